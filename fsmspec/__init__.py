@@ -1,0 +1,30 @@
+"""fsmspec: communication protocols of vehicle teams as checkable YAML state machines.
+
+    >>> from fsmspec import load_protocol, build_topology, check
+    >>> report = check(load_protocol("examples/protocols/acs_naive.yaml"),
+    ...                build_topology("ring", 2))
+    >>> report.verdict, report.kind
+    ('violated', 'deadlock')
+"""
+
+from .check import CheckReport, check, check_network
+from .errors import (
+    EXIT_HOLDS,
+    EXIT_INCONCLUSIVE,
+    EXIT_INVALID,
+    EXIT_VIOLATED,
+    Diagnostic,
+    SpecError,
+)
+from .network import Machine, Message, Move, Network, Step, compile_network
+from .parse import load_protocol, load_protocol_with_warnings, parse_protocol_text
+from .topology import build_topology
+from .trace import Trace, format_table, label_trace, trace_json
+
+__all__ = [
+    "EXIT_HOLDS", "EXIT_INCONCLUSIVE", "EXIT_INVALID", "EXIT_VIOLATED",
+    "CheckReport", "Diagnostic", "Machine", "Message", "Move", "Network", "SpecError", "Step",
+    "Trace", "build_topology", "check", "check_network", "compile_network", "format_table",
+    "label_trace", "load_protocol", "load_protocol_with_warnings", "parse_protocol_text",
+    "trace_json",
+]

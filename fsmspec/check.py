@@ -1,0 +1,50 @@
+"""Checking a protocol on a topology: the bridge between the compiled network and `verify`."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import networkx as nx
+
+from verify import Limits, Stats, explore
+
+from .model import Protocol
+from .network import Network, compile_network
+from .trace import Trace, label_trace
+
+PROPERTIES = ("deadlock",)
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """The verdict of one check, with its counterexample (labelled) and statistics."""
+
+    network: Network
+    verdict: str  # "holds" | "violated" | "inconclusive"
+    kind: str
+    reason: str
+    trace: Trace | None
+    stats: Stats
+    limit: str
+
+    @property
+    def exit_code(self) -> int:
+        return {"holds": 0, "violated": 1, "inconclusive": 3}[self.verdict]
+
+
+def check_network(net: Network, limits: Limits = Limits(),
+                  progress: Callable[[Stats], None] | None = None) -> CheckReport:
+    """Explore `net` exhaustively for deadlocks and semantic violations."""
+    result = explore([net.initial_state], net.successor_states,
+                     is_deadlock=lambda s: not net.is_valid_end(s),
+                     violation=net.violation, limits=limits, progress=progress)
+    trace = label_trace(net, result.trace) if result.trace else None
+    return CheckReport(net, result.verdict, result.kind, result.reason, trace, result.stats,
+                       result.limit)
+
+
+def check(protocol: Protocol, graph: nx.Graph, limits: Limits = Limits(),
+          progress: Callable[[Stats], None] | None = None) -> CheckReport:
+    """Compile `protocol` on `graph` and check it."""
+    return check_network(compile_network(protocol, graph), limits, progress)

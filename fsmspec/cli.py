@@ -1,0 +1,197 @@
+"""The `fsmspec` command line: validate and check protocol files.
+
+Exit codes (also in `fsmspec check --help`):
+  0  the property holds
+  1  a property is violated (counterexample printed)
+  2  invalid input or usage (located error messages)
+  3  inconclusive: a limit was hit (--max-states, --time-limit, Ctrl-C)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from verify import Limits, Stats
+
+from .check import check
+from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError
+from .parse import load_protocol_with_warnings
+from .topology import build_topology
+from .trace import format_table, trace_json
+
+EXIT_CODES = """exit codes:
+  0  the property holds
+  1  a property is violated (the counterexample is printed)
+  2  invalid input or usage (errors name file:line:column)
+  3  inconclusive: a limit was hit (--max-states, --time-limit, Ctrl-C)"""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="fsmspec", description=__doc__.splitlines()[0],
+                     epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    v = sub.add_parser("validate", help="check a protocol file without exploring",
+                       epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    v.add_argument("file")
+    v.set_defaults(func=cmd_validate)
+
+    c = sub.add_parser("check", help="explore the composed network for deadlocks",
+                       epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    c.add_argument("file")
+    c.add_argument("--vehicles", "-n", default=None,
+                   help="number of vehicles N, or a range like 2..6 for a sweep")
+    c.add_argument("--topology", "-t", default="ring",
+                   help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file "
+                        "with 'edges: [[0, 1], ...]'; several, comma-separated names sweep")
+    c.add_argument("--max-states", type=int, default=None, help="stop after this many states")
+    c.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
+    c.add_argument("--json", action="store_true", help="print the result as JSON")
+    c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    c.set_defaults(func=cmd_check)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except SpecError as exc:
+        _print_diagnostics(exc.diagnostics)
+        return EXIT_INVALID
+
+
+def _print_diagnostics(diags: Sequence[Diagnostic]) -> None:
+    for d in diags:
+        print(d, file=sys.stderr)
+    n = sum(d.severity == "error" for d in diags)
+    if n:
+        print(f"{n} error{'s' if n != 1 else ''}", file=sys.stderr)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    protocol, warnings = load_protocol_with_warnings(args.file)
+    _print_diagnostics(warnings)
+    counts = ", ".join(f"{t.name} ({t.per}): {len(t.states)} states, "
+                       f"{len(t.transitions)} transitions" for t in protocol.templates)
+    print(f"{args.file}: valid protocol '{protocol.name}' — {counts}")
+    return EXIT_HOLDS
+
+
+def _vehicle_counts(text: str | None, parser_hint: str) -> list[int | None]:
+    if text is None:
+        return [None]
+    try:
+        if ".." in text:
+            lo, hi = (int(x) for x in text.split("..", 1))
+            if lo > hi:
+                raise ValueError
+            return list(range(lo, hi + 1))
+        return [int(x) for x in text.split(",")]
+    except ValueError:
+        raise SpecError([Diagnostic("error", None, "--vehicles",
+                                    f"expected N, N1,N2 or LO..HI, got {text!r}",
+                                    parser_hint)]) from None
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    protocol, warnings = load_protocol_with_warnings(args.file)
+    _print_diagnostics(warnings)
+    counts = _vehicle_counts(args.vehicles, "e.g. --vehicles 3 or --vehicles 2..6")
+    topologies = [t.strip() for t in args.topology.split(",")] \
+        if "-" not in args.topology else [args.topology]
+    limits = Limits(args.max_states, args.time_limit)
+    runs = [(n, t) for t in topologies for n in counts]
+    graphs = [(n, t, build_topology(t, n)) for n, t in runs]
+    show_progress = not args.quiet and not args.json and sys.stderr.isatty()
+    reports = []
+    for n, t, g in graphs:
+        progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
+        report = check(protocol, g, limits, progress)
+        if show_progress:
+            print(file=sys.stderr)
+        reports.append((g.number_of_nodes(), t, report))
+    if len(reports) == 1:
+        n, t, report = reports[0]
+        _print_single(args, protocol.name, n, t, report)
+        return report.exit_code
+    _print_sweep(args, protocol.name, reports)
+    return max(r.exit_code for _, _, r in reports)
+
+
+def _print_single(args, name: str, n: int, topo: str, report) -> None:
+    if args.json:
+        out = {"protocol": name, "file": args.file, "vehicles": n, "topology": topo,
+               **_result_dict(report)}
+        if report.trace is not None:
+            out["counterexample"] = trace_json(report.network, report.trace)
+        print(json.dumps(out, indent=2))
+        return
+    print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
+          f"{len(report.network.machines)} machines")
+    if report.verdict == "holds":
+        print("verdict: HOLDS — no deadlock is reachable")
+    elif report.verdict == "inconclusive":
+        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no deadlock among the "
+              f"states explored")
+    else:
+        what = "DEADLOCK" if report.kind == "deadlock" else "VIOLATION"
+        print(f"verdict: {what} — {report.reason}; shortest counterexample, "
+              f"{len(report.trace)} steps:")
+        net = report.network
+        stuck = [net.machines[m].full_name for m in net.not_at_end(report.trace.states[-1])]
+        note = f"not in a valid end state: {', '.join(stuck)}" if report.kind == "deadlock" else ""
+        print(format_table(report.network, report.trace, note))
+    print(_stats_line(report.stats))
+
+
+def _print_sweep(args, name: str, reports) -> None:
+    if args.json:
+        print(json.dumps({"protocol": name, "file": args.file, "runs": [
+            {"vehicles": n, "topology": t, **_result_dict(r)} for n, t, r in reports]},
+            indent=2))
+        return
+    print(f"{args.file}: protocol '{name}'")
+    header = f"{'N':>3}  {'topology':<10} {'verdict':<13} {'states':>10} {'depth':>6} {'time':>8}"
+    print(header)
+    print("-" * len(header))
+    for n, t, r in reports:
+        verdict = r.kind if r.verdict == "violated" else r.verdict
+        print(f"{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} {r.stats.depth:>6} "
+              f"{r.stats.elapsed:>7.2f}s")
+
+
+def _result_dict(report) -> dict:
+    d = {"verdict": report.verdict, "property": report.kind or None,
+         "reason": report.reason or None, "limit": report.limit or None,
+         "statistics": report.stats.as_dict()}
+    if report.trace is not None:
+        d["counterexample_length"] = len(report.trace)
+    return d
+
+
+def _stats_line(s: Stats) -> str:
+    rate = f"{s.states_per_s:,.0f} states/s" if s.elapsed > 0 else ""
+    return (f"states: {s.states:,}  transitions: {s.transitions:,}  depth: {s.depth}  "
+            f"time: {s.elapsed:.3f} s  {rate}  peak memory: {s.peak_rss / 2**20:.0f} MiB")
+
+
+def _progress_printer(prefix: str):
+    def show(s: Stats) -> None:
+        print(f"\r{prefix}: {s.states:,} states, depth {s.depth}, "
+              f"{s.states_per_s:,.0f} states/s, {s.peak_rss / 2**20:.0f} MiB",
+              end="", file=sys.stderr, flush=True)
+    return show
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

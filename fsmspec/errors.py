@@ -1,0 +1,91 @@
+"""Located diagnostics: every problem in a protocol file names file:line:column and a YAML path."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+EXIT_HOLDS = 0
+EXIT_VIOLATED = 1
+EXIT_INVALID = 2
+EXIT_INCONCLUSIVE = 3
+
+
+@dataclass(frozen=True)
+class Location:
+    """A position in a source file (1-based line and column)."""
+
+    file: str
+    line: int
+    column: int
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}"
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    """One error or warning: where, the YAML path, what is wrong and what was expected."""
+
+    severity: str  # "error" | "warning"
+    location: Location | None
+    path: str
+    message: str
+    hint: str = ""
+
+    def __str__(self) -> str:
+        where = f"{self.location}: " if self.location else ""
+        at = f" (at {self.path})" if self.path else ""
+        hint = f"; {self.hint}" if self.hint else ""
+        return f"{where}{self.severity}: {self.message}{at}{hint}"
+
+
+class SpecError(Exception):
+    """Raised when a protocol or scenario file is invalid; carries every error found."""
+
+    def __init__(self, diagnostics: Iterable[Diagnostic]) -> None:
+        self.diagnostics = tuple(diagnostics)
+        super().__init__("\n".join(str(d) for d in self.diagnostics))
+
+    @property
+    def errors(self) -> tuple[Diagnostic, ...]:
+        return tuple(d for d in self.diagnostics if d.severity == "error")
+
+
+def did_you_mean(name: str, known: Iterable[str]) -> str:
+    """A 'did you mean …' hint when a known name is close to the unknown one."""
+    close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else ""
+
+
+@dataclass
+class Collector:
+    """Gathers diagnostics so that all errors of a file are reported, not only the first."""
+
+    file: str
+    items: list[Diagnostic] = field(default_factory=list)
+
+    def error(self, loc: Location | None, path: str, message: str, hint: str = "") -> None:
+        self.items.append(Diagnostic("error", loc, path, message, hint))
+
+    def warning(self, loc: Location | None, path: str, message: str, hint: str = "") -> None:
+        self.items.append(Diagnostic("warning", loc, path, message, hint))
+
+    @property
+    def has_errors(self) -> bool:
+        return any(d.severity == "error" for d in self.items)
+
+    def raise_if_errors(self) -> None:
+        if self.has_errors:
+            raise SpecError(sorted(self.items, key=_order))
+
+    @property
+    def warnings(self) -> tuple[Diagnostic, ...]:
+        return tuple(d for d in self.items if d.severity == "warning")
+
+
+def _order(d: Diagnostic) -> tuple[int, int, int]:
+    if d.location is None:
+        return (0, 0, 0)
+    return (1, d.location.line, d.location.column)

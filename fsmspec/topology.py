@@ -1,0 +1,111 @@
+"""Communication graphs: complete, ring, line, star and custom edge lists, built with networkx.
+
+Vehicles are the nodes 0..N-1; a vehicle's neighbours are its graph neighbours. Custom graphs
+come inline (`"0-1,1-2"`) or from a YAML file holding `edges: [[0, 1], [1, 2]]`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import networkx as nx
+
+from .errors import Collector, Location, SpecError, did_you_mean
+from .yamlload import read_yaml_file
+
+NAMED = ("complete", "ring", "line", "star")
+
+
+def build_topology(spec: str, n: int | None) -> nx.Graph:
+    """A graph over vehicles 0..n-1 from a name, an inline edge list or an edge-list file."""
+    out = Collector("<topology>")
+    graph = _build(spec, n, out)
+    out.raise_if_errors()
+    assert graph is not None
+    return graph
+
+
+def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
+    spec = spec.strip()
+    where = Location("--topology", 1, 1)
+    if spec in NAMED:
+        if n is None or n < 1:
+            out.error(where, "", f"topology '{spec}' needs --vehicles N with N >= 1")
+            return None
+        if spec == "ring" and n < 3:
+            # A ring of 2 is a single edge (networkx would make a multigraph-free line).
+            return nx.path_graph(n)
+        return {"complete": nx.complete_graph, "ring": nx.cycle_graph,
+                "line": nx.path_graph, "star": nx.star_graph}[spec](n if spec != "star" else n - 1)
+    if Path(spec).suffix in (".yaml", ".yml") or Path(spec).is_file():
+        return _from_file(spec, n, out)
+    if "-" in spec:
+        return _from_pairs(spec, n, out, where)
+    out.error(where, "", f"unknown topology '{spec}'",
+              did_you_mean(spec, NAMED) or
+              "expected complete, ring, line, star, an edge list like 0-1,1-2, or a YAML file")
+    return None
+
+
+def _from_pairs(spec: str, n: int | None, out: Collector, where: Location) -> nx.Graph | None:
+    edges = []
+    for k, part in enumerate(spec.split(",")):
+        a, _, b = part.strip().partition("-")
+        if not (a.strip().isdigit() and b.strip().isdigit()):
+            col = where.column + sum(len(p) + 1 for p in spec.split(",")[:k])
+            out.error(Location(where.file, 1, col), f"edges[{k}]",
+                      f"expected an edge 'I-J' with vehicle ids, got '{part.strip()}'")
+            continue
+        edges.append(((int(a), int(b)), Location(where.file, 1, where.column)))
+    return _graph(edges, n, out)
+
+
+def _from_file(path: str, n: int | None, out: Collector) -> nx.Graph | None:
+    file_out = Collector(path)
+    root = read_yaml_file(path, file_out)
+    out.items.extend(file_out.items)
+    if root is None:
+        return None
+    edges_node = root.get("edges") if root.is_map else None
+    if edges_node is None or not edges_node.is_seq:
+        out.error(root.loc, "edges", "expected a mapping with 'edges: [[I, J], ...]'")
+        return None
+    edges = []
+    for k, e in enumerate(edges_node.value):
+        pair = e.plain()
+        if not (isinstance(pair, list) and len(pair) == 2
+                and all(isinstance(x, int) and not isinstance(x, bool) for x in pair)):
+            out.error(e.loc, f"edges[{k}]", f"expected a pair of vehicle ids [I, J], got {pair!r}")
+            continue
+        edges.append(((pair[0], pair[1]), e.loc))
+    return _graph(edges, n, out)
+
+
+def _graph(edges: list[tuple[tuple[int, int], Location]], n: int | None,
+           out: Collector) -> nx.Graph | None:
+    ok = True
+    if n is None:
+        n = 1 + max((max(e) for e, _ in edges), default=-1)
+    g = nx.Graph()
+    g.add_nodes_from(range(n))
+    for k, ((a, b), loc) in enumerate(edges):
+        if a == b:
+            out.error(loc, f"edges[{k}]", f"self-loop {a}-{b}: a vehicle is not its own neighbour")
+            ok = False
+        elif not (0 <= a < n and 0 <= b < n):
+            out.error(loc, f"edges[{k}]", f"edge {a}-{b} names a vehicle outside 0..{n - 1}",
+                      f"--vehicles is {n}")
+            ok = False
+        else:
+            g.add_edge(a, b)
+    if ok and n > 1 and not nx.is_connected(g):
+        out.warning(None, "edges", f"the graph is not connected: "
+                    f"{nx.number_connected_components(g)} components")
+    return g if ok else None
+
+
+def topology_error(message: str) -> SpecError:
+    """A usage error about the topology, in the same located form as file errors."""
+    c = Collector("--topology")
+    c.error(Location("--topology", 1, 1), "", message)
+    return SpecError(c.items)

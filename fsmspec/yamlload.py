@@ -1,0 +1,124 @@
+"""YAML loading that keeps node positions and rejects duplicate keys.
+
+The loader returns plain Python values wrapped so that every mapping, sequence and scalar knows
+its file:line:column; the parser reports errors against those positions.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import Collector, Location
+
+
+@dataclass(frozen=True)
+class Node:
+    """A YAML value with its location; `value` is a dict[str, Node], list[Node] or a scalar."""
+
+    value: Any
+    loc: Location
+    key_locs: dict[str, Location] | None = None
+    quoted: bool = False
+
+    def get(self, key: str) -> Node | None:
+        return self.value.get(key) if isinstance(self.value, dict) else None
+
+    @property
+    def is_map(self) -> bool:
+        return isinstance(self.value, dict)
+
+    @property
+    def is_seq(self) -> bool:
+        return isinstance(self.value, list)
+
+    def plain(self) -> Any:
+        """The value without positions (for JSON-schema validation and tests)."""
+        if isinstance(self.value, dict):
+            return {k: v.plain() for k, v in self.value.items()}
+        if isinstance(self.value, list):
+            return [v.plain() for v in self.value]
+        return self.value
+
+
+def _loc(file: str, mark: yaml.Mark) -> Location:
+    return Location(file, mark.line + 1, mark.column + 1)
+
+
+def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
+    loc = _loc(file, node.start_mark)
+    if isinstance(node, yaml.MappingNode):
+        result: dict[str, Node] = {}
+        key_locs: dict[str, Location] = {}
+        for key_node, value_node in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                out.error(_loc(file, key_node.start_mark), path,
+                          "YAML merge keys are not supported")
+                continue
+            key = str(_CONSTRUCTOR.construct_object(key_node))  # type: ignore[arg-type]
+            kloc = _loc(file, key_node.start_mark)
+            if key in result:
+                first = key_locs[key]
+                out.error(kloc, f"{path}.{key}" if path else key,
+                          f"duplicate key '{key}'", f"first defined at line {first.line}")
+                continue
+            key_locs[key] = kloc
+            result[key] = _convert(file, value_node, out, f"{path}.{key}" if path else key)
+        return Node(result, loc, key_locs)
+    if isinstance(node, yaml.SequenceNode):
+        return Node([_convert(file, v, out, f"{path}[{i}]") for i, v in enumerate(node.value)], loc)
+    value = _CONSTRUCTOR.construct_object(node)  # type: ignore[arg-type]
+    return Node(value, loc, None, getattr(node, "style", None) in ("'", '"'))
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader with YAML 1.2 booleans: only true/false, so `on:` stays the string "on"."""
+
+
+_Loader.yaml_implicit_resolvers = {
+    ch: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for ch, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+for _ch in "tTfF":
+    _Loader.yaml_implicit_resolvers.setdefault(_ch, []).insert(
+        0, ("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")))
+
+_CONSTRUCTOR = _Loader("")
+
+
+def load_yaml(text: str, file: str, out: Collector) -> Node | None:
+    """Parse YAML text into located nodes; syntax errors go to `out` with their position."""
+    try:
+        root = yaml.compose(text, Loader=_Loader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        loc = _loc(file, mark) if mark else Location(file, 1, 1)
+        problem = exc.problem or "invalid YAML"
+        context = f" {exc.context}" if exc.context else ""
+        out.error(loc, "", f"YAML syntax error: {problem}{context}")
+        return None
+    except yaml.YAMLError as exc:  # pragma: no cover - non-marked errors are rare
+        out.error(Location(file, 1, 1), "", f"YAML error: {exc}")
+        return None
+    if root is None:
+        out.error(Location(file, 1, 1), "", "the file is empty", "expected a mapping")
+        return None
+    return _convert(file, root, out, "")
+
+
+def read_yaml_file(path: str | Path, out: Collector) -> Node | None:
+    """Read and parse a YAML file; a missing or unreadable file is a located error too."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        out.error(Location(str(p), 1, 1), "", f"cannot read file: {exc.strerror or exc}")
+        return None
+    except UnicodeDecodeError as exc:
+        out.error(Location(str(p), 1, 1), "", f"file is not UTF-8 text: {exc.reason}")
+        return None
+    return load_yaml(text, str(p), out)

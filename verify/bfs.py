@@ -1,0 +1,143 @@
+"""Breadth-first search with parent links: reachable states, deadlocks, state violations.
+
+States are any hashable values. The visited set maps each state to its discovery index; parents
+are kept in a compact integer array, and the discovery list doubles as the BFS queue, so a
+counterexample is rebuilt by walking parent indices back to an initial state. Because states are
+expanded in order of depth, the first deadlock or violation found is at minimal depth: the
+counterexample is a shortest one.
+"""
+
+from __future__ import annotations
+
+import resource
+import time
+from array import array
+from collections.abc import Callable, Hashable, Iterable, Sequence
+from dataclasses import dataclass, field
+
+S = Hashable
+
+
+@dataclass(frozen=True)
+class Limits:
+    """When to stop with an inconclusive verdict (None = no limit)."""
+
+    max_states: int | None = None
+    time_limit: float | None = None
+
+
+@dataclass(frozen=True)
+class Stats:
+    states: int
+    transitions: int
+    depth: int
+    elapsed: float
+    peak_rss: int  # bytes, whole process
+
+    @property
+    def states_per_s(self) -> float:
+        return self.states / self.elapsed if self.elapsed > 0 else float("inf")
+
+    def as_dict(self) -> dict:
+        return {"states": self.states, "transitions": self.transitions, "depth": self.depth,
+                "elapsed_s": round(self.elapsed, 4),
+                "states_per_s": round(self.states_per_s) if self.elapsed > 0 else None,
+                "peak_rss_bytes": self.peak_rss}
+
+
+@dataclass(frozen=True)
+class Result:
+    """The outcome of one exploration.
+
+    verdict: "holds", "violated" or "inconclusive".
+    kind: for a violation, "deadlock" or "violation" (a state predicate failed); `reason` says
+    which. trace: the states from an initial state to the bad one (shortest).
+    """
+
+    verdict: str
+    kind: str = ""
+    reason: str = ""
+    trace: tuple = ()
+    stats: Stats = field(default_factory=lambda: Stats(0, 0, 0, 0.0, 0))
+    limit: str = ""
+
+
+def _peak_rss() -> int:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+
+def explore(
+    initial: Sequence[S],
+    successors: Callable[[S], Iterable[S]],
+    *,
+    is_deadlock: Callable[[S], bool] | None = None,
+    violation: Callable[[S], str | None] | None = None,
+    limits: Limits = Limits(),
+    progress: Callable[[Stats], None] | None = None,
+    progress_every: float = 0.5,
+    clock: Callable[[], float] = time.perf_counter,
+) -> Result:
+    """Explore every reachable state.
+
+    is_deadlock(s) is asked of states without successors (None: every such state is one);
+    violation(s) returns a reason when `s` is bad. Stops at the first deadlock or violation.
+    """
+    start = clock()
+    index: dict[S, int] = {}
+    order: list[S] = []
+    parent = array("q")
+    for s in initial:
+        if s not in index:
+            index[s] = len(order)
+            order.append(s)
+            parent.append(-1)
+    transitions = 0
+    depth = 0
+    level_end = len(order)
+    next_report = start + progress_every
+    cursor = 0
+
+    def stats() -> Stats:
+        return Stats(len(order), transitions, depth, clock() - start, _peak_rss())
+
+    def path_to(k: int) -> tuple:
+        path = []
+        while k >= 0:
+            path.append(order[k])
+            k = parent[k]
+        return tuple(reversed(path))
+
+    try:
+        while cursor < len(order):
+            if cursor == level_end:
+                depth += 1
+                level_end = len(order)
+            state = order[cursor]
+            if violation is not None and (reason := violation(state)) is not None:
+                return Result("violated", "violation", reason, path_to(cursor), stats())
+            has_successor = False
+            for succ in successors(state):
+                has_successor = True
+                transitions += 1
+                if succ not in index:
+                    index[succ] = len(order)
+                    order.append(succ)
+                    parent.append(cursor)
+            if not has_successor and (is_deadlock is None or is_deadlock(state)):
+                return Result("violated", "deadlock", "no step is enabled",
+                              path_to(cursor), stats())
+            cursor += 1
+            if (cursor & 1023) == 0:
+                now = clock()
+                if limits.time_limit is not None and now - start >= limits.time_limit:
+                    return Result("inconclusive", limit=f"time limit {limits.time_limit:g} s",
+                                  stats=stats())
+                if progress is not None and now >= next_report:
+                    progress(stats())
+                    next_report = now + progress_every
+            if limits.max_states is not None and len(order) > limits.max_states:
+                return Result("inconclusive", limit=f"max states {limits.max_states}",
+                              stats=stats())
+    except KeyboardInterrupt:
+        return Result("inconclusive", limit="interrupted", stats=stats())
+    return Result("holds", stats=stats())
