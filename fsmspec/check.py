@@ -33,18 +33,18 @@ class CheckReport:
         return {"holds": 0, "violated": 1, "inconclusive": 3}[self.verdict]
 
 
-def check_network(net: Network, limits: Limits = Limits(),
+def check_network(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None) -> CheckReport:
     """Explore `net` exhaustively for deadlocks and semantic violations."""
     result = explore([net.initial_state], net.successor_states,
                      is_deadlock=lambda s: not net.is_valid_end(s),
-                     violation=net.violation, limits=limits, progress=progress)
+                     violation=net.violation, limits=limits or Limits(), progress=progress)
     trace = label_trace(net, result.trace) if result.trace else None
     return CheckReport(net, result.verdict, result.kind, result.reason, trace, result.stats,
                        result.limit)
 
 
-def check(protocol: Protocol, graph: nx.Graph, limits: Limits = Limits(),
+def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None) -> CheckReport:
     """Compile `protocol` on `graph` and check it."""
     return check_network(compile_network(protocol, graph), limits, progress)

@@ -111,10 +111,10 @@ def cmd_check(args: argparse.Namespace) -> int:
         if "-" not in args.topology else [args.topology]
     limits = Limits(args.max_states, args.time_limit)
     runs = [(n, t) for t in topologies for n in counts]
-    graphs = [(n, t, build_topology(t, n)) for n, t in runs]
+    graphs = [(t, build_topology(t, n)) for n, t in runs]
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
-    for n, t, g in graphs:
+    for t, g in graphs:
         progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
         report = check(protocol, g, limits, progress)
         if show_progress:
