@@ -176,9 +176,13 @@ class _Checker:
         cond = self._expect(node.test, BOOL)
         bt, bf = self.visit(node.body)
         ot, of = self.visit(node.orelse)
-        if not _comparable(bt, ot):
+        if bt.kind == "enum" and ot.kind == "enum":
+            # the union: 'lo' if c else 'hi' is an enum{lo, hi}; uses check subsets of it
+            typ = Type("enum", tuple(dict.fromkeys(bt.values + ot.values)))
+        elif bt.kind != ot.kind:
             raise ExprError(f"branches have different types {bt} and {ot}", node.col_offset)
-        typ = bt if bt.kind != "enum" or len(bt.values) >= len(ot.values) else ot
+        else:
+            typ = bt
         return typ, lambda env: bf(env) if cond(env) else of(env)
 
     def _expect(self, node: ast.expr, want: Type) -> Evaluator:

@@ -202,6 +202,8 @@ class Network:
             fifo_effects = []
             for e in static:
                 if e[0] == "send" and self.channels[e[1]].kind == "rendezvous":
+                    if e[2] == ():
+                        continue  # a target that is not a neighbour, reported above
                     dst = None if e[2] is None else e[2][0]
                     rendezvous = (e[1], dst, e[3])
                 else:
