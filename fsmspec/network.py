@@ -26,7 +26,7 @@ a violation (reported by `violation`).
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import networkx as nx
@@ -34,7 +34,7 @@ import networkx as nx
 from .errors import Collector
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send, Template
 
-State = tuple[int, ...]
+State = bytes | tuple[int, ...]
 
 # Trigger kinds, as small ints in the compiled tables.
 INTERNAL, INPUT, TIMEOUT, RECEIVE = 0, 1, 2, 3
@@ -92,19 +92,26 @@ class Step:
     lost: Message | None = None
 
 
-@dataclass(frozen=True)
+# Effect opcodes of compiled transitions.
+PUSH, ACQ, REL = 0, 1, 2
+
+
+@dataclass(frozen=True, slots=True)
 class _Entry:
-    """A compiled transition from one local state of one machine."""
+    """A compiled transition from one local state of one machine (receives: one per source)."""
 
     transition: int
     kind: int
     input: str
     signal: int          # trigger signal id (receive)
     channel: int         # trigger channel id (receive)
-    sources: tuple[int, ...]  # allowed source vehicles (receive)
+    source: int          # source vehicle (receive), else -1
+    qslot: int           # the FIFO queue a receive reads, else -1
+    head: list[int]      # head signal per queue content (FIFO receive)
+    pop: list[int]       # content after popping the head (FIFO receive)
     dst_local: int
-    effects: tuple[tuple, ...]  # ("send", chan, dsts|None, sig) | ("acq", slot) | ("rel", slot)
-    rendezvous: tuple | None    # (chan, dst vehicle | None for sender, sig) of the joint send
+    ops: tuple[tuple, ...]  # (PUSH, slot, sig, push table) | (ACQ, slot) | (REL, slot)
+    rendezvous: tuple[int, int, int] | None  # (channel, destination vehicle, signal)
     overflow: str
 
 
@@ -133,11 +140,25 @@ class Network:
         self.machines: tuple[Machine, ...] = tuple(machines)
         self._layout()
         errors = Collector(protocol.file)
-        self._tables = [self._compile_machine(m, errors) for m in self.machines]
+        tables = [self._compile_machine(m, errors) for m in self.machines]
         errors.raise_if_errors()
+        # Split each machine's table: entries that can start a step, passive rendezvous
+        # receives (they only join a sender's step), and out-of-range assignments.
+        def part(pred) -> list[tuple[tuple[_Entry, ...], ...]]:
+            return [tuple(tuple(e for e in row if pred(e)) for row in t) for t in tables]
+        def passive(e: _Entry) -> bool:
+            return e.kind == RECEIVE and e.qslot < 0
+
+        self._active = part(lambda e: not e.overflow and not passive(e))
+        self._passive = part(lambda e: not e.overflow and passive(e))
+        self._overflow = part(lambda e: bool(e.overflow) and not passive(e))
         self._end = [tuple(mi.controls[lo // mi.valuations] in mi.end_names
                            for lo in range(mi.size)) for mi in self._minfo]
-        self.initial_state: State = tuple(
+        radix = max([mi.size for mi in self._minfo] + [len(c) for c in self._contents.values()]
+                    + [len(self.machines) + 1])
+        # States are bytes when every slot fits in one (compact and fast to hash), else tuples.
+        self._pack = bytes if radix <= 256 else tuple
+        self.initial_state: State = self._pack(
             [self._local_index(m, m.template.initial.name,
                                {d.name: d.init for d in m.template.variables})
              for m in self.machines] + [0] * (len(self.queues) + len(self.resource_slots)))
@@ -161,6 +182,7 @@ class Network:
         self._contents: dict[int, list[tuple[int, ...]]] = {}
         self._push: dict[int, list[list[int]]] = {}
         self._pop: dict[int, list[int]] = {}
+        self._head: dict[int, list[int]] = {}
         for c in self.channels:
             if c.kind != "fifo":
                 continue
@@ -172,67 +194,81 @@ class Network:
             self._push[cid] = [[where.get(q + (s,), -1) for s in range(nsig + 1)]
                                for q in contents]
             self._pop[cid] = [where[q[1:]] if q else 0 for q in contents]
+            self._head[cid] = [q[0] if q else 0 for q in contents]
         self._minfo = [_MachineInfo(m) for m in self.machines]
 
     def _local_index(self, m: Machine, control: str, values: dict) -> int:
         return self._minfo[m.index].index(control, values)
 
     # ---- compilation ------------------------------------------------------------------------
-    def _compile_machine(self, m: Machine, errors: Collector) -> list[tuple[_Entry, ...]]:
+    def _compile_machine(self, m: Machine, errors: Collector) -> list[list[_Entry]]:
+        """Every transition of `m` from every local state, guards and assignments evaluated."""
         mi = self._minfo[m.index]
-        t = m.template
         builtins = {"self": m.vehicle, "degree": len(self.neighbours[m.vehicle]), "N": self.n}
         if m.peer is not None:
             builtins["peer"] = m.peer
         table: list[list[_Entry]] = [[] for _ in range(mi.size)]
-        for tr in t.transitions:
-            sources = self._endpoint(m, tr.trigger.source, tr.loc, errors, "receive from") \
-                if tr.trigger.kind == "receive" else ()
-            static = []
-            for a in tr.actions:
-                if isinstance(a, Send):
-                    dsts = None if a.to == SENDER else self._endpoint(m, a.to, a.loc, errors,
-                                                                      "send to")
-                    static.append(("send", self._chan_id[a.channel], dsts, self._sig_id[a.signal]))
-                elif isinstance(a, Acquire):
-                    static.append(("acq", self._res_slot[(m.vehicle, a.resource)]))
-                elif isinstance(a, Release):
-                    static.append(("rel", self._res_slot[(m.vehicle, a.resource)]))
-            rendezvous = None
-            fifo_effects = []
-            for e in static:
-                if e[0] == "send" and self.channels[e[1]].kind == "rendezvous":
-                    if e[2] == ():
-                        continue  # a target that is not a neighbour, reported above
-                    dst = None if e[2] is None else e[2][0]
-                    rendezvous = (e[1], dst, e[3])
-                else:
-                    fifo_effects.append(e)
+        for tr in m.template.transitions:
+            trig = tr.trigger
+            sources: tuple[int, ...] = (-1,)
+            if trig.kind == "receive":
+                sources = self._endpoint(m, trig.source, tr.loc, errors, "receive from")
+            chan = self._chan_id.get(trig.channel, -1)
+            fifo_receive = chan >= 0 and self.channels[chan].kind == "fifo"
             ci = mi.controls.index(tr.src)
-            for vi, values in enumerate(mi.valuation_list):
-                env = {**builtins, **values}
-                try:
-                    if tr.guard is not None and not tr.guard.evaluate(env):
+            for src in sources:
+                ops, rendezvous = self._compile_actions(m, tr.actions, src, errors)
+                qslot = self._queue_slot[(trig.channel, src, m.vehicle)] if fifo_receive else -1
+                for vi, values in enumerate(mi.valuation_list):
+                    env = {**builtins, **values}
+                    if trig.kind == "receive":
+                        env["sender"] = src
+                    outcome = self._evaluate(m, mi, tr, env)
+                    if outcome is None:
                         continue
-                    overflow = ""
-                    for a in tr.actions:
-                        if isinstance(a, Assign):
-                            v = a.expr.evaluate(env)
-                            decl = mi.decl[a.var]
-                            if decl.type.kind == "int" and not decl.lo <= v <= decl.hi:
-                                overflow = (f"{m.full_name}: assignment {a.var} := {a.expr.text} "
-                                            f"gives {v}, outside [{decl.lo}, {decl.hi}]")
-                                break
-                            env[a.var] = v
-                except ZeroDivisionError as exc:
-                    overflow = f"{m.full_name}: {exc} in transition {tr.src}->{tr.dst}"
-                dst = 0 if overflow else mi.index(tr.dst, {k: env[k] for k in mi.decl})
-                table[ci * mi.valuations + vi].append(_Entry(
-                    tr.index, _KIND[tr.trigger.kind], tr.trigger.name,
-                    self._sig_id.get(tr.trigger.name, 0),
-                    self._chan_id.get(tr.trigger.channel, -1), sources, dst,
-                    tuple(fifo_effects), rendezvous, overflow))
-        return [tuple(row) for row in table]
+                    dst, overflow = outcome
+                    table[ci * mi.valuations + vi].append(_Entry(
+                        tr.index, _KIND[trig.kind], trig.name, self._sig_id.get(trig.name, 0),
+                        chan, src, qslot, self._head.get(chan, []), self._pop.get(chan, []),
+                        dst, ops, rendezvous, overflow))
+        return table
+
+    def _compile_actions(self, m: Machine, actions, sender: int, errors: Collector):
+        ops: list[tuple] = []
+        rendezvous = None
+        for a in actions:
+            if isinstance(a, Send):
+                chan = self._chan_id[a.channel]
+                dsts = (sender,) if a.to == SENDER else \
+                    self._endpoint(m, a.to, a.loc, errors, "send to")
+                sig = self._sig_id[a.signal]
+                if self.channels[chan].kind == "rendezvous":
+                    rendezvous = (chan, dsts[0], sig) if dsts else None
+                else:
+                    ops.extend((PUSH, self._queue_slot[(a.channel, m.vehicle, w)], sig,
+                                self._push[chan]) for w in dsts)
+            elif isinstance(a, Acquire):
+                ops.append((ACQ, self._res_slot[(m.vehicle, a.resource)]))
+            elif isinstance(a, Release):
+                ops.append((REL, self._res_slot[(m.vehicle, a.resource)]))
+        return tuple(ops), rendezvous
+
+    def _evaluate(self, m: Machine, mi: _MachineInfo, tr, env: dict) -> tuple[int, str] | None:
+        """(destination local state, overflow message) of a transition, None if its guard fails."""
+        try:
+            if tr.guard is not None and not tr.guard.evaluate(env):
+                return None
+            for a in tr.actions:
+                if isinstance(a, Assign):
+                    v = a.expr.evaluate(env)
+                    decl = mi.decl[a.var]
+                    if decl.type.kind == "int" and not decl.lo <= v <= decl.hi:
+                        return 0, (f"{m.full_name}: assignment {a.var} := {a.expr.text} gives "
+                                   f"{v}, outside [{decl.lo}, {decl.hi}]")
+                    env[a.var] = v
+        except ZeroDivisionError as exc:
+            return 0, f"{m.full_name}: {exc} in transition {tr.src}->{tr.dst}"
+        return mi.index(tr.dst, {k: env[k] for k in mi.decl}), ""
 
     def _endpoint(self, m: Machine, who: str | int, loc, errors: Collector,
                   what: str) -> tuple[int, ...]:
@@ -268,75 +304,63 @@ class Network:
                 return target
         raise ValueError(f"step is not enabled in this state: {step}")
 
-    def _expand(self, state: State) -> Iterator[tuple[tuple, State]]:
-        tables = self._tables
-        for m in range(len(self.machines)):
-            for entry in tables[m][state[m]]:
-                if entry.overflow:
-                    continue
-                if entry.kind != RECEIVE:
-                    yield from self._fire(state, m, entry, None, None)
-                    continue
-                if self.channels[entry.channel].kind == "rendezvous":
-                    continue  # passive: joins a sender's step
-                v = self.machines[m].vehicle
-                name = self.channels[entry.channel].name
-                for src in entry.sources:
-                    slot = self._queue_slot[(name, src, v)]
-                    content = self._contents[entry.channel][state[slot]]
-                    if content and content[0] == entry.signal:
-                        yield from self._fire(state, m, entry, slot, src)
-        for slot in self._lossy_slots:
-            if state[slot]:
+    def _expand(self, state: State, rows=None) -> list[tuple[tuple, State]]:
+        """(step info, successor) pairs; the single implementation of the successor relation.
+
+        With `rows=self._overflow` it lists the out-of-range assignments that would otherwise
+        be enabled (trigger available, not blocked), which `violation` reports.
+        """
+        out: list[tuple[tuple, State]] = []
+        pack = self._pack
+        effects = self._effects
+        for m, row in enumerate(self._active if rows is None else rows):
+            for e in row[state[m]]:
                 new = list(state)
-                new[slot] = self._pop[self._slot_chan[slot]][state[slot]]
-                yield ("loss", slot, state[slot]), tuple(new)
+                if e.qslot >= 0:
+                    q = state[e.qslot]
+                    if e.head[q] != e.signal:
+                        continue
+                    new[e.qslot] = e.pop[q]
+                if not effects(new, m, e):
+                    continue
+                if e.rendezvous is None:
+                    out.append((("local", m, e), pack(new)))
+                    continue
+                chan, dst, sig = e.rendezvous
+                v = self.machines[m].vehicle
+                for m2 in self._machines_at[dst]:
+                    for e2 in self._passive[m2][new[m2]]:
+                        if e2.channel == chan and e2.signal == sig and e2.source == v:
+                            joint = list(new)
+                            if effects(joint, m2, e2):
+                                out.append((("rv", m, e, m2, e2), pack(joint)))
+        for slot in self._lossy_slots if rows is None else ():
+            q = state[slot]
+            if q:
+                new = list(state)
+                new[slot] = self._pop[self._slot_chan[slot]][q]
+                out.append((("loss", slot, q), pack(new)))
+        return out
 
-    def _fire(self, state: State, m: int, entry: _Entry, slot: int | None,
-              src: int | None) -> Iterator[tuple[tuple, State]]:
-        new = list(state)
-        if slot is not None:
-            new[slot] = self._pop[entry.channel][new[slot]]
-        if not self._effects(new, m, entry, src):
-            return
-        if entry.rendezvous is None:
-            yield ("local", m, entry, src), tuple(new)
-            return
-        chan, dst, sig = entry.rendezvous
-        if dst is None:
-            dst = src
-        v = self.machines[m].vehicle
-        for m2 in self._machines_at[dst]:  # type: ignore[index]
-            for e2 in self._tables[m2][new[m2]]:
-                if (e2.kind == RECEIVE and e2.channel == chan and e2.signal == sig
-                        and v in e2.sources and not e2.overflow):
-                    joint = list(new)
-                    if self._effects(joint, m2, e2, v):
-                        yield ("rv", m, entry, src, m2, e2), tuple(joint)
-
-    def _effects(self, new: list[int], m: int, entry: _Entry, sender: int | None) -> bool:
+    @staticmethod
+    def _effects(new: list[int], m: int, e: _Entry) -> bool:
         """Apply a transition's local effects in place; False when it is blocked."""
-        new[m] = entry.dst_local
-        v = self.machines[m].vehicle
-        for eff in entry.effects:
-            op = eff[0]
-            if op == "send":
-                _, chan, dsts, sig = eff
-                name = self.channels[chan].name
-                for w in ((sender,) if dsts is None else dsts):
-                    qslot = self._queue_slot[(name, v, w)]
-                    q = self._push[chan][new[qslot]][sig]
-                    if q < 0:
-                        return False
-                    new[qslot] = q
-            elif op == "acq":
-                if new[eff[1]] != 0:
+        new[m] = e.dst_local
+        for op in e.ops:
+            code, slot = op[0], op[1]
+            if code == PUSH:
+                q = op[3][new[slot]][op[2]]
+                if q < 0:
+                    return False  # the FIFO is full: the send blocks
+                new[slot] = q
+            elif code == ACQ:
+                if new[slot] != 0:
                     return False
-                new[eff[1]] = m + 1
-            elif new[eff[1]] != m + 1:  # release of a resource this machine does not hold
+                new[slot] = m + 1
+            elif new[slot] != m + 1:  # release of a resource this machine does not hold
                 return False
             else:
-                new[eff[1]] = 0
+                new[slot] = 0
         return True
 
     def _step(self, state: State, info: tuple) -> Step:
@@ -345,29 +369,28 @@ class Network:
             chan, i, j = self.queues[slot - len(self.machines)]
             sig = self._contents[self._chan_id[chan]][content][0]
             return Step("loss", "loss", "", (), (), (), Message(chan, i, j, self.signals[sig - 1]))
-        moves = [(info[1], info[2], info[3])]
+        parts = [(info[1], info[2])]
         if info[0] == "rv":
-            moves.append((info[4], info[5], self.machines[info[1]].vehicle))
-        out_moves, sent, received = [], [], []
-        for m, entry, src in moves:
+            parts.append((info[3], info[4]))
+        moves, sent, received = [], [], []
+        for m, e in parts:
             machine = self.machines[m]
-            tr = machine.template.transitions[entry.transition]
-            out_moves.append(Move(m, entry.transition, tr.src, tr.dst))
-            if entry.kind == RECEIVE:
-                received.append(Message(self.channels[entry.channel].name, src, machine.vehicle,
-                                        self.signals[entry.signal - 1]))
-            for eff in entry.effects:
-                if eff[0] == "send":
-                    for w in ((src,) if eff[2] is None else eff[2]):
-                        sent.append(Message(self.channels[eff[1]].name, machine.vehicle, w,
-                                            self.signals[eff[3] - 1]))
-            if entry.rendezvous is not None:
-                chan, dst, sig = entry.rendezvous
-                sent.append(Message(self.channels[chan].name, machine.vehicle,
-                                    src if dst is None else dst, self.signals[sig - 1]))
-        first = moves[0][1]
-        return Step("rendezvous" if info[0] == "rv" else "local", _CAUSE[first.kind], first.input,
-                    tuple(out_moves), tuple(sent), tuple(received))
+            tr = machine.template.transitions[e.transition]
+            moves.append(Move(m, e.transition, tr.src, tr.dst))
+            if e.kind == RECEIVE:
+                received.append(Message(self.channels[e.channel].name, e.source,
+                                        machine.vehicle, self.signals[e.signal - 1]))
+            for op in e.ops:
+                if op[0] == PUSH:
+                    chan, i, j = self.queues[op[1] - len(self.machines)]
+                    sent.append(Message(chan, i, j, self.signals[op[2] - 1]))
+            if e.rendezvous is not None:
+                chan, dst, sig = e.rendezvous
+                sent.append(Message(self.channels[chan].name, machine.vehicle, dst,
+                                    self.signals[sig - 1]))
+        first = parts[0][1]
+        return Step("rendezvous" if info[0] == "rv" else "local", _CAUSE[first.kind],
+                    first.input, tuple(moves), tuple(sent), tuple(received))
 
     # ---- predicates -------------------------------------------------------------------------
     def is_valid_end(self, state: State) -> bool:
@@ -381,24 +404,8 @@ class Network:
 
     def violation(self, state: State) -> str | None:
         """A semantic error enabled in this state (an out-of-range assignment), or None."""
-        for m in range(len(self.machines)):
-            for entry in self._tables[m][state[m]]:
-                if entry.overflow and self._trigger_available(state, m, entry):
-                    return entry.overflow
-        return None
-
-    def _trigger_available(self, state: State, m: int, entry: _Entry) -> bool:
-        if entry.kind != RECEIVE:
-            return True
-        chan = self.channels[entry.channel]
-        if chan.kind == "rendezvous":
-            return False
-        v = self.machines[m].vehicle
-        for src in entry.sources:
-            content = self._contents[entry.channel][state[self._queue_slot[(chan.name, src, v)]]]
-            if content and content[0] == entry.signal:
-                return True
-        return False
+        enabled = self._expand(state, self._overflow)
+        return enabled[0][0][2].overflow if enabled else None
 
     # ---- reading a state --------------------------------------------------------------------
     def local(self, state: State, machine: int) -> tuple[str, dict]:

@@ -1,0 +1,97 @@
+"""Verdicts of the shipped example protocols, through the CLI and the package API."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from fsmspec import build_topology, check, load_protocol
+from fsmspec.cli import main
+from verify import Limits
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "protocols"
+
+
+def _file(name: str) -> str:
+    return str(EXAMPLES / f"{name}.yaml")
+
+
+@pytest.mark.parametrize("name", ["acs", "scs", "acs_naive", "scs_naive"])
+def test_examples_validate(name: str, capsys) -> None:
+    assert main(["validate", _file(name)]) == 0
+    out = capsys.readouterr()
+    assert "valid protocol" in out.out
+    assert "warning" not in out.err
+
+
+@pytest.mark.parametrize("name", ["acs", "scs"])
+@pytest.mark.parametrize("topology,n", [("ring", 2), ("line", 3), ("star", 3), ("complete", 2)])
+def test_recommended_protocols_are_deadlock_free(name: str, topology: str, n: int) -> None:
+    report = check(load_protocol(_file(name)), build_topology(topology, n))
+    assert report.verdict == "holds", report.trace
+    assert report.stats.states > 10
+
+
+@pytest.mark.parametrize("name", ["acs_naive", "scs_naive"])
+@pytest.mark.parametrize("topology,n", [("ring", 2), ("ring", 3), ("complete", 3), ("line", 4)])
+def test_naive_protocols_deadlock(name: str, topology: str, n: int) -> None:
+    net_report = check(load_protocol(_file(name)), build_topology(topology, n))
+    assert net_report.verdict == "violated" and net_report.kind == "deadlock"
+    net, trace = net_report.network, net_report.trace
+    # The counterexample replays through the successor relation and ends stuck.
+    state = net.initial_state
+    for step, nxt in zip(trace.steps, trace.states[1:], strict=True):
+        assert net.apply(state, step) == nxt
+        state = nxt
+    assert net.successors(state) == [] and not net.is_valid_end(state)
+
+
+def test_naive_acs_ring2_counterexample_is_the_lost_answer(capsys) -> None:
+    code = main(["check", _file("acs_naive"), "--vehicles", "2", "--topology", "ring"])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "DEADLOCK" in out and "3 steps" in out
+    assert "lost ack from 1" in out
+    assert "not in a valid end state: v0.link->1, v1.link->0" in out
+
+
+def test_json_output_carries_the_counterexample(capsys) -> None:
+    code = main(["check", _file("scs_naive"), "-n", "2", "-t", "ring", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 1
+    assert data["verdict"] == "violated" and data["property"] == "deadlock"
+    steps = data["counterexample"]
+    assert steps[0]["step"] == 0 and len(steps) == data["counterexample_length"] + 1
+    assert {"moves", "sent", "received", "per_vehicle", "state"} <= set(steps[1])
+    assert data["statistics"]["states"] > 0
+
+
+def test_limits_give_inconclusive_exit_3(capsys) -> None:
+    code = main(["check", _file("acs"), "-n", "3", "-t", "ring", "--max-states", "500"])
+    out = capsys.readouterr().out
+    assert code == 3
+    assert "INCONCLUSIVE" in out and "max states 500" in out
+    report = check(load_protocol(_file("acs")), build_topology("ring", 3),
+                   Limits(time_limit=0.0))
+    assert report.verdict == "inconclusive" and report.limit.startswith("time limit")
+
+
+def test_sweep_prints_one_table(capsys) -> None:
+    code = main(["check", _file("acs_naive"), "--vehicles", "2..3",
+                 "--topology", "ring,line", "--json"])
+    runs = json.loads(capsys.readouterr().out)["runs"]
+    assert code == 1
+    assert [(r["vehicles"], r["topology"]) for r in runs] == [
+        (2, "ring"), (3, "ring"), (2, "line"), (3, "line")]
+    assert all(r["verdict"] == "violated" for r in runs)
+
+
+def test_holds_exit_0_and_statistics(capsys) -> None:
+    code = main(["check", _file("acs"), "-n", "2", "-t", "ring"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "HOLDS" in out
+    for word in ("states:", "transitions:", "depth:", "time:", "states/s", "peak memory:"):
+        assert word in out
