@@ -1,0 +1,55 @@
+# SCS: the synchronous communication strategy (seed §5.2.1).
+#
+# A vehicle runs one estimator of itself; when its error passes th the vehicle must update every
+# neighbour. The handshake with each neighbour is supervised by one machine per link: the
+# simulator raises the vehicle-wide `threshold` event on all of the vehicle's link machines at
+# once (the checker lets each link's event fire on its own, which includes that case). The
+# update flows one way: the initiator's path parameter goes to the neighbour over the optical
+# link; the neighbour only answers the handshake. One optical modem per vehicle (`modem`), so a
+# vehicle updates its neighbours one after another. Timeouts cancel (the seed's fix) and
+# crossing requests are resolved by vehicle id: the higher id serves first.
+protocol: scs
+description: Synchronous strategy, one-way updates per link with timeouts, cancel and id priority.
+signals: [req, ack, cancel, update]
+inputs: [threshold, aligned]
+resources: [modem]
+channels:
+  acoustic: {kind: fifo, capacity: 1, lossy: true}
+  optical: {kind: rendezvous}
+templates:
+  link:
+    per: link
+    states:
+      Idle: {initial: true, end: true, description: nothing pending on this link}
+      Wait: {timeout: 10, description: 'update announced, waiting for the answer'}
+      Search: {timeout: 20, description: initiator points and sweeps the optical modem}
+      Listen: {timeout: 20, description: neighbour points and waits for the update}
+      Sent: {progress: true, description: the update reached the neighbour}
+      Got: {progress: true, description: the neighbour's estimate was reset}
+    transitions:
+      # initiator: announce, wait, point, send the update one way
+      - {from: Idle, to: Wait, on: {input: threshold},
+         do: [{send: req, to: peer, via: acoustic}]}
+      - {from: Wait, to: Search, on: {receive: ack, via: acoustic}, do: [{acquire: modem}]}
+      - {from: Wait, to: Idle, on: timeout, do: [{send: cancel, to: peer, via: acoustic}]}
+      - {from: Search, to: Sent, on: {input: aligned},
+         do: [{send: update, to: peer, via: optical}]}
+      - {from: Search, to: Idle, on: timeout,
+         do: [{release: modem}, {send: cancel, to: peer, via: acoustic}]}
+      - {from: Search, to: Idle, on: {receive: cancel, via: acoustic}, do: [{release: modem}]}
+      - {from: Sent, to: Idle, do: [{release: modem}]}
+      # neighbour: answer, point, receive
+      - {from: Idle, to: Listen, on: {receive: req, via: acoustic},
+         do: [{acquire: modem}, {send: ack, to: peer, via: acoustic}]}
+      - {from: Listen, to: Got, on: {receive: update, via: optical}}
+      - {from: Listen, to: Idle, on: timeout,
+         do: [{release: modem}, {send: cancel, to: peer, via: acoustic}]}
+      - {from: Listen, to: Idle, on: {receive: cancel, via: acoustic}, do: [{release: modem}]}
+      - {from: Got, to: Idle, do: [{release: modem}]}
+      # crossing announcements: the higher id listens first, the lower id drops the request
+      - {from: Wait, to: Listen, on: {receive: req, via: acoustic}, guard: self > peer,
+         do: [{acquire: modem}, {send: ack, to: peer, via: acoustic}]}
+      - {from: Wait, to: Wait, on: {receive: req, via: acoustic}, guard: self < peer}
+      # stale messages left by a cancel are discarded
+      - {from: [Idle, Wait], to: Idle, on: {receive: cancel, via: acoustic}}
+      - {from: Idle, to: Idle, on: {receive: ack, via: acoustic}}

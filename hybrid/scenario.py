@@ -1,0 +1,395 @@
+"""Scenario files (YAML, documented in docs/scenarios.md) → a frozen :class:`Scenario`.
+
+Loading reuses fsmspec's positioned YAML (duplicate keys rejected) and its diagnostics, so a bad
+scenario reports every error as ``file:line:column: error: ... (at yaml.path)`` in one
+:class:`fsmspec.errors.SpecError`. Built-in scenarios and protocols live in ``hybrid/data``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path as FsPath
+
+import networkx as nx
+
+from fsmspec import load_protocol
+from fsmspec.errors import Collector, SpecError
+from fsmspec.model import Protocol
+from fsmspec.yamlload import Node, read_yaml_file
+from hybrid import paths as P
+from hybrid.channels import WATER_ATTENUATION, AcousticConfig, OpticalConfig, beer_lambert_range
+from hybrid.consensus import ConsensusParams
+from hybrid.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_SURGE_GAIN, DEFAULT_V_MAX
+from hybrid.guidance import GuidanceParams
+from hybrid.presets import DEFAULT_PRESET, PRESETS, VehicleParams
+from hybrid.yamlfields import Fields, get
+
+DATA = FsPath(__file__).resolve().parent / "data"
+TOP_KEYS = ("scenario", "description", "protocol", "vehicles", "path", "graph", "estimators",
+            "coordination", "control", "guidance", "acoustic", "optical", "current", "duration",
+            "step", "seed", "output")
+PARAM_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams) if f.name not in
+                   ("name", "source"))
+PATH_TYPES = ("race_track", "line", "circle", "lawn_mower", "segments")
+GRAPHS = ("complete", "ring", "line", "star")
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle: parameters, lane offset [m] (> 0 starboard), start arc length and speed."""
+
+    name: str
+    params: VehicleParams
+    offset: float
+    s0: float
+    speed: float
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """Everything a run needs; SI units and radians (YAML ``_deg`` keys are converted)."""
+
+    name: str
+    description: str
+    file: str
+    protocol_file: str
+    vehicles: tuple[VehicleSpec, ...]
+    path: P.Path
+    graph: nx.Graph
+    strategy: str
+    th: float
+    delay_compensation: bool
+    consensus: ConsensusParams
+    guidance: GuidanceParams
+    surge_gain: float
+    bryson: tuple[float, float, float]
+    sway_feedback: bool
+    allocation: str
+    acoustic: AcousticConfig
+    packet_bits: int
+    backoff: float
+    carrier_sense: bool
+    inbox_expiry: float | None
+    optical: OpticalConfig
+    dwell: float
+    current: tuple[float, float]
+    duration: float
+    step: float
+    seed: int
+    sample_every: float
+    converged_after: float
+
+    @property
+    def n(self) -> int:
+        return len(self.vehicles)
+
+    def lanes(self) -> tuple[P.Path, ...]:
+        return tuple(P.formation_paths(self.path, [v.offset for v in self.vehicles]))
+
+    def protocol(self) -> Protocol:
+        return load_protocol(self.protocol_file)
+
+    def with_overrides(self, protocol: str | None = None, duration: float | None = None,
+                       seed: int | None = None) -> Scenario:
+        """A copy with command-line overrides (a protocol name or file, duration, seed)."""
+        out = Collector("<command line>")
+        changes: dict = {}
+        if protocol is not None:
+            changes["protocol_file"] = resolve_protocol(protocol, FsPath.cwd(), None, out,
+                                                        "--protocol")
+        if duration is not None:
+            if not duration > 0.0:
+                out.error(None, "--duration", f"expected a positive duration, got {duration:g}")
+            changes["duration"] = duration
+        if seed is not None:
+            changes["seed"] = seed
+        out.raise_if_errors()
+        return dataclasses.replace(self, **changes)
+
+
+def builtin_scenarios() -> dict[str, FsPath]:
+    """Built-in scenario files by name (hybrid/data/*.scenario.yaml)."""
+    return {p.name.removesuffix(".scenario.yaml"): p
+            for p in sorted(DATA.glob("*.scenario.yaml"))}
+
+
+def load_scenario(name_or_path: str | FsPath) -> Scenario:
+    """Load a built-in scenario by name, or a scenario file; raises SpecError when invalid."""
+    builtin = builtin_scenarios()
+    path = builtin.get(str(name_or_path), FsPath(name_or_path))
+    out = Collector(str(path))
+    root = read_yaml_file(path, out)
+    scenario = None if root is None else _Loader(out, path).scenario(root)
+    out.raise_if_errors()
+    assert scenario is not None
+    return scenario
+
+
+def resolve_protocol(spec: str, base: FsPath, node: Node | None, out: Collector,
+                     where: str) -> str:
+    """A built-in protocol name (hybrid/data/NAME.yaml) or a file relative to ``base``."""
+    if "/" not in spec and not spec.endswith((".yaml", ".yml")):
+        p = DATA / f"{spec}.yaml"
+        if not p.is_file():
+            known = sorted(q.stem for q in DATA.glob("*.yaml") if ".scenario" not in q.name)
+            out.error(node.loc if node else None, where, f"unknown built-in protocol '{spec}'",
+                      f"known: {', '.join(known)}, or give a .yaml file")
+        return str(p)
+    p = FsPath(spec)
+    p = p if p.is_absolute() else base / p
+    if not p.is_file():
+        out.error(node.loc if node else None, where, f"protocol file not found: {p}")
+    return str(p)
+
+
+class _Loader:
+    def __init__(self, out: Collector, path: FsPath) -> None:
+        self.out = out
+        self.f = Fields(out)
+        self.path = path
+
+    def scenario(self, root: Node) -> Scenario | None:
+        f = self.f
+        r = f.mapping(root, "", TOP_KEYS, required=("vehicles", "path", "protocol"))
+        if r is None:
+            return None
+        name = f.string(r.get("scenario"), "scenario", self.path.stem.split(".")[0])
+        proto_node = r.get("protocol")
+        proto = f.string(proto_node, "protocol", "acs")
+        protocol_file = resolve_protocol(proto, self.path.parent, proto_node, self.out,
+                                         "protocol")
+        consensus = self.coordination(r.get("coordination"))
+        vehicles = self.vehicles(r.get("vehicles"), consensus.u_f)
+        path = self.base_path(r.get("path"))
+        graph = self.graph(r.get("graph"), len(vehicles))
+        est = f.mapping(r.get("estimators"), "estimators", ("strategy", "th",
+                                                            "delay_compensation"))
+        default_strategy = FsPath(protocol_file).stem if FsPath(protocol_file).stem in (
+            "acs", "scs") else "acs"
+        strategy = f.choice(get(est, "strategy"), "estimators.strategy", ("acs", "scs"),
+                            default_strategy)
+        th = f.number(get(est, "th"), "estimators.th", 0.02, lo=0.0)
+        comp = f.boolean(get(est, "delay_compensation"), "estimators.delay_compensation", True)
+        ctl = f.mapping(r.get("control"), "control", ("surge_gain", "v_max", "r_max", "psi_max",
+                                                      "sway_feedback", "allocation"))
+        bryson = (f.number(get(ctl, "v_max"), "control.v_max", DEFAULT_V_MAX, positive=True),
+                  f.number(get(ctl, "r_max"), "control.r_max", DEFAULT_R_MAX, positive=True),
+                  f.number(get(ctl, "psi_max"), "control.psi_max", DEFAULT_PSI_MAX,
+                           positive=True))
+        acoustic, bits, backoff, csma, expiry = self.acoustic(r.get("acoustic"))
+        optical, dwell = self.optical(r.get("optical"))
+        outn = f.mapping(r.get("output"), "output", ("sample_every", "converged_after"))
+        step = f.number(r.get("step"), "step", 0.01, positive=True, hi=1.0)
+        duration = f.number(r.get("duration"), "duration", 600.0, positive=True)
+        sample = f.number(get(outn, "sample_every"), "output.sample_every", 0.1, positive=True)
+        if sample < step or abs(sample / step - round(sample / step)) > 1e-6:
+            f.err(get(outn, "sample_every") or r, "output.sample_every",
+                  f"sample interval {sample:g} s must be a multiple of the step {step:g} s")
+        return Scenario(
+            name=name, description=f.string(r.get("description"), "description", ""),
+            file=str(self.path), protocol_file=protocol_file, vehicles=vehicles, path=path,
+            graph=graph, strategy=strategy, th=th, delay_compensation=comp,
+            consensus=consensus, guidance=self.guidance(r.get("guidance")),
+            surge_gain=f.number(get(ctl, "surge_gain"), "control.surge_gain",
+                                DEFAULT_SURGE_GAIN, positive=True),
+            bryson=bryson,
+            sway_feedback=f.boolean(get(ctl, "sway_feedback"), "control.sway_feedback", False),
+            allocation=f.choice(get(ctl, "allocation"), "control.allocation",
+                                ("yaw_priority", "clip"), "yaw_priority"),
+            acoustic=acoustic, packet_bits=bits, backoff=backoff, carrier_sense=csma,
+            inbox_expiry=expiry,
+            optical=optical, dwell=dwell,
+            current=f.pair(r.get("current"), "current", (0.0, 0.0)),
+            duration=duration, step=step, seed=f.integer(r.get("seed"), "seed", 1, lo=0),
+            sample_every=sample,
+            converged_after=f.number(get(outn, "converged_after"), "output.converged_after",
+                                     min(200.0, duration / 3.0), lo=0.0))
+
+    def vehicles(self, node: Node | None, u_f: float) -> tuple[VehicleSpec, ...]:
+        f = self.f
+        items = f.seq(node, "vehicles")
+        if node is not None and node.is_seq and not items:
+            f.err(node, "vehicles", "a scenario needs at least one vehicle")
+        out = []
+        for k, item in enumerate(items):
+            p = f"vehicles[{k}]"
+            v = f.mapping(item, p, ("name", "preset", "params", "offset", "start"))
+            preset_name = f.choice(get(v, "preset"), f"{p}.preset", tuple(PRESETS),
+                                   DEFAULT_PRESET)
+            params = PRESETS[preset_name]
+            pn = f.mapping(get(v, "params"), f"{p}.params", PARAM_KEYS)
+            if pn is not None:
+                over = {key: f.number(pn.get(key), f"{p}.params.{key}", getattr(params, key))
+                        for key in pn.value}
+                params = dataclasses.replace(params, name=f"{params.name}*", **over)
+                for key in ("m", "I_z", "arm", "f_max"):
+                    if getattr(params, key) <= 0.0:
+                        f.err(pn.get(key) or pn, f"{p}.params.{key}", f"{key} must be positive")
+            st = f.mapping(get(v, "start"), f"{p}.start", ("s", "speed"))
+            out.append(VehicleSpec(
+                name=f.string(get(v, "name"), f"{p}.name", f"v{k}"), params=params,
+                offset=f.number(get(v, "offset"), f"{p}.offset", 0.0),
+                s0=f.number(get(st, "s"), f"{p}.start.s", 0.0),
+                speed=f.number(get(st, "speed"), f"{p}.start.speed", u_f, lo=0.0)))
+        return tuple(out)
+
+    def base_path(self, node: Node | None) -> P.Path:
+        f = self.f
+        keys = ("type", "straight", "radius", "length", "leg", "spacing", "legs", "start",
+                "heading_deg", "turn", "pieces", "closed")
+        m = f.mapping(node, "path", keys, required=("type",) if node is not None else ())
+        kind = f.choice(get(m, "type"), "path.type", PATH_TYPES, "race_track")
+        start = f.pair(get(m, "start"), "path.start", (0.0, 0.0))
+        heading = math.radians(f.number(get(m, "heading_deg"), "path.heading_deg", 0.0))
+        turn = 1 if f.choice(get(m, "turn"), "path.turn", ("starboard", "port"),
+                             "starboard") == "starboard" else -1
+        num = f.number
+        try:
+            if kind == "race_track":
+                return P.race_track(num(get(m, "straight"), "path.straight", 30.0, positive=True),
+                                    num(get(m, "radius"), "path.radius", 12.0, positive=True),
+                                    start, heading, turn)
+            if kind == "line":
+                return P.line(start, heading,
+                              num(get(m, "length"), "path.length", 1000.0, positive=True))
+            if kind == "circle":
+                return P.circle(start, heading,
+                                num(get(m, "radius"), "path.radius", 20.0, positive=True), turn)
+            if kind == "lawn_mower":
+                return P.lawn_mower(num(get(m, "leg"), "path.leg", 50.0, positive=True),
+                                    num(get(m, "spacing"), "path.spacing", 20.0, positive=True),
+                                    f.integer(get(m, "legs"), "path.legs", 4, lo=1),
+                                    start, heading, turn)
+            return self.pieces(get(m, "pieces"), start, heading,
+                               f.boolean(get(m, "closed"), "path.closed", False))
+        except ValueError as exc:
+            f.err(node, "path", str(exc))
+            return P.race_track()
+
+    def pieces(self, node: Node | None, start: tuple[float, float], heading: float,
+               closed: bool) -> P.Path:
+        f = self.f
+        if node is None:
+            f.err(None, "path.pieces", "path type 'segments' needs 'pieces'")
+        prims: list = []
+        for k, item in enumerate(f.seq(node, "path.pieces")):
+            p = f"path.pieces[{k}]"
+            m = f.mapping(item, p, ("line", "arc"))
+            if m is None or len(m.value) != 1:
+                f.err(item, p, "each piece is {line: LENGTH} or {arc: {radius, angle_deg}}")
+                continue
+            if "line" in m.value:
+                prims.append(("line", f.number(m.value["line"], f"{p}.line", 1.0,
+                                               positive=True)))
+            else:
+                a = f.mapping(m.value["arc"], f"{p}.arc", ("radius", "angle_deg"),
+                              required=("radius", "angle_deg"))
+                prims.append(("arc", f.number(get(a, "radius"), f"{p}.arc.radius", 1.0,
+                                              positive=True),
+                              math.radians(f.number(get(a, "angle_deg"), f"{p}.arc.angle_deg",
+                                                    90.0))))
+        return P.from_primitives(prims or [("line", 100.0)], start, heading, closed)
+
+    def graph(self, node: Node | None, n: int) -> nx.Graph:
+        f = self.f
+        if node is None or isinstance(node.value, str):
+            kind = f.choice(node, "graph", GRAPHS, "complete")
+            if kind == "ring" and n >= 3:
+                return nx.cycle_graph(n)
+            if kind == "star":
+                return nx.star_graph(max(n - 1, 0))
+            return nx.path_graph(n) if kind in ("line", "ring") else nx.complete_graph(n)
+        m = f.mapping(node, "graph", ("edges",), required=("edges",))
+        g = nx.Graph()
+        g.add_nodes_from(range(n))
+        for k, e in enumerate(f.seq(get(m, "edges"), "graph.edges")):
+            pair = e.plain()
+            ok = (isinstance(pair, list) and len(pair) == 2 and all(
+                isinstance(x, int) and not isinstance(x, bool) and 0 <= x < n for x in pair)
+                and pair[0] != pair[1])
+            if not ok:
+                f.err(e, f"graph.edges[{k}]",
+                      f"expected a pair of distinct vehicle indices in 0..{n - 1}, got {pair!r}")
+                continue
+            g.add_edge(pair[0], pair[1])
+        if m is not None and n > 1 and not nx.is_connected(g):
+            f.err(m, "graph", "the communication graph is not connected")
+        return g
+
+    def coordination(self, node: Node | None) -> ConsensusParams:
+        f = self.f
+        m = f.mapping(node, "coordination", ("u_f", "K_u", "K_sn", "u_min", "u_max", "form"))
+        d = ConsensusParams()
+        kw = {k: f.number(get(m, k), f"coordination.{k}", getattr(d, k), lo=0.0)
+              for k in ("u_f", "K_u", "K_sn", "u_min", "u_max")}
+        kw["form"] = f.choice(get(m, "form"), "coordination.form", ("laplacian", "mean"), d.form)
+        try:
+            return ConsensusParams(**kw)
+        except ValueError as exc:
+            f.err(node, "coordination", str(exc))
+            return d
+
+    def guidance(self, node: Node | None) -> GuidanceParams:
+        f = self.f
+        m = f.mapping(node, "guidance", ("mode", "delta", "sigma"))
+        d = GuidanceParams()
+        return GuidanceParams(mode=f.choice(get(m, "mode"), "guidance.mode", ("los", "ilos"),
+                                            d.mode),
+                              delta=f.number(get(m, "delta"), "guidance.delta", d.delta,
+                                             positive=True),
+                              sigma=f.number(get(m, "sigma"), "guidance.sigma", d.sigma, lo=0.0))
+
+    def acoustic(self, node: Node | None) -> tuple[AcousticConfig, int, float, bool,
+                                                   float | None]:
+        f = self.f
+        m = f.mapping(node, "acoustic", ("sound_speed", "bitrate", "packet_bits", "range",
+                                         "p_loss", "half_duplex", "collisions", "backoff",
+                                         "carrier_sense", "inbox_expiry"))
+        d = AcousticConfig()
+        expiry = get(m, "inbox_expiry")
+        cfg = AcousticConfig(
+            sound_speed=f.number(get(m, "sound_speed"), "acoustic.sound_speed", d.sound_speed,
+                                 positive=True),
+            bitrate=f.number(get(m, "bitrate"), "acoustic.bitrate", d.bitrate, positive=True),
+            range_max=f.number(get(m, "range"), "acoustic.range", d.range_max, positive=True),
+            p_loss=f.number(get(m, "p_loss"), "acoustic.p_loss", d.p_loss, lo=0.0, hi=1.0),
+            half_duplex=f.boolean(get(m, "half_duplex"), "acoustic.half_duplex", d.half_duplex),
+            collisions=f.boolean(get(m, "collisions"), "acoustic.collisions", d.collisions))
+        return (cfg, f.integer(get(m, "packet_bits"), "acoustic.packet_bits", 512, lo=1),
+                f.number(get(m, "backoff"), "acoustic.backoff", 1.0, lo=0.0),
+                f.boolean(get(m, "carrier_sense"), "acoustic.carrier_sense", True),
+                None if expiry is not None and expiry.value is None else
+                f.number(expiry, "acoustic.inbox_expiry", 30.0, positive=True))
+
+    def optical(self, node: Node | None) -> tuple[OpticalConfig, float]:
+        f = self.f
+        m = f.mapping(node, "optical", ("range", "water", "aperture_deg", "rotation_rate_deg",
+                                        "search_arc_deg", "dwell", "bitrate"))
+        d = OpticalConfig()
+        rng = f.number(get(m, "range"), "optical.range", d.range_max, positive=True)
+        if get(m, "water") is not None:
+            if get(m, "range") is not None:
+                f.err(get(m, "water"), "optical.water", "give either 'range' or 'water', not both")
+            water = f.choice(get(m, "water"), "optical.water", tuple(WATER_ATTENUATION),
+                             "clear_ocean")
+            rng = beer_lambert_range(WATER_ATTENUATION[water])
+        aperture = f.number(get(m, "aperture_deg"), "optical.aperture_deg", 20.0, lo=0.1, hi=360)
+        rate = f.number(get(m, "rotation_rate_deg"), "optical.rotation_rate_deg", 90.0,
+                        positive=True)
+        cfg = OpticalConfig(
+            range_max=rng, aperture=math.radians(aperture), rotation_rate=math.radians(rate),
+            search_arc=math.radians(f.number(get(m, "search_arc_deg"), "optical.search_arc_deg",
+                                             180.0, lo=aperture, hi=360.0)),
+            bitrate=f.number(get(m, "bitrate"), "optical.bitrate", d.bitrate, positive=True))
+        dwell = f.number(get(m, "dwell"), "optical.dwell",
+                         (math.degrees(cfg.search_arc) + 2.0 * aperture) / rate, positive=True)
+        return cfg, dwell
+
+
+def scenario_error(message: str, where: str = "") -> SpecError:
+    """A usage error in the same located form as file errors."""
+    c = Collector(where or "<command line>")
+    c.error(None, where, message)
+    return SpecError(c.items)
