@@ -1,4 +1,4 @@
-"""The `fsmspec` command line: validate and check protocol files.
+"""The `fsmspec` command line: validate, check and draw protocol files.
 
 Exit codes (also in `fsmspec check --help`):
   0  the property holds
@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from verify import Limits, Stats
 
 from .check import check
+from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError
 from .parse import load_protocol_with_warnings
 from .topology import build_topology
@@ -57,7 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
+    add_diagram_parser(sub, EXIT_CODES)
     return parser
 
 
@@ -111,6 +114,7 @@ def cmd_check(args: argparse.Namespace) -> int:
         if "-" not in args.topology else [args.topology]
     limits = Limits(args.max_states, args.time_limit)
     runs = [(n, t) for t in topologies for n in counts]
+    check_trace_out(args, runs)
     graphs = [(t, build_topology(t, n)) for n, t in runs]
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
@@ -123,6 +127,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     if len(reports) == 1:
         n, t, report = reports[0]
         _print_single(args, protocol.name, n, t, report)
+        write_trace_out(args, protocol.name, n, t, report)
         return report.exit_code
     _print_sweep(args, protocol.name, reports)
     return max(r.exit_code for _, _, r in reports)
