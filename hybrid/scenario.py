@@ -93,12 +93,17 @@ class Scenario:
 
     def with_overrides(self, protocol: str | None = None, duration: float | None = None,
                        seed: int | None = None) -> Scenario:
-        """A copy with command-line overrides (a protocol name or file, duration, seed)."""
+        """A copy with command-line overrides (a protocol name or file, duration, seed).
+
+        A protocol file named acs.yaml or scs.yaml also selects that estimator strategy.
+        """
         out = Collector("<command line>")
         changes: dict = {}
         if protocol is not None:
             changes["protocol_file"] = resolve_protocol(protocol, FsPath.cwd(), None, out,
                                                         "--protocol")
+            if FsPath(changes["protocol_file"]).stem in ("acs", "scs"):
+                changes["strategy"] = FsPath(changes["protocol_file"]).stem
         if duration is not None:
             if not duration > 0.0:
                 out.error(None, "--duration", f"expected a positive duration, got {duration:g}")
