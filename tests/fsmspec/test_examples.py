@@ -95,3 +95,13 @@ def test_holds_exit_0_and_statistics(capsys) -> None:
     assert "HOLDS" in out
     for word in ("states:", "transitions:", "depth:", "time:", "states/s", "peak memory:"):
         assert word in out
+
+
+def test_custom_topology_file_and_inline_edges(capsys) -> None:
+    topo = str(EXAMPLES.parent / "topologies" / "triangle_tail.yaml")
+    assert main(["check", _file("scs_naive"), "--topology", topo, "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert data["vehicles"] == 4 and data["property"] == "deadlock"
+    graph = build_topology(topo, None)
+    assert sorted(graph.edges) == [(0, 1), (0, 2), (1, 2), (2, 3)]
+    assert sorted(build_topology("0-1,1-2", None).edges) == [(0, 1), (1, 2)]
