@@ -152,6 +152,7 @@ class Network:
         self._active = part(lambda e: not e.overflow and not passive(e))
         self._passive = part(lambda e: not e.overflow and passive(e))
         self._overflow = part(lambda e: bool(e.overflow) and not passive(e))
+        self._passive_overflow = part(lambda e: bool(e.overflow) and passive(e))
         self._end = [tuple(mi.controls[lo // mi.valuations] in mi.end_names
                            for lo in range(mi.size)) for mi in self._minfo]
         radix = max([mi.size for mi in self._minfo] + [len(c) for c in self._contents.values()]
@@ -304,15 +305,17 @@ class Network:
                 return target
         raise ValueError(f"step is not enabled in this state: {step}")
 
-    def _expand(self, state: State, rows=None) -> list[tuple[tuple, State]]:
+    def _expand(self, state: State, rows=None, partners=None) -> list[tuple[tuple, State]]:
         """(step info, successor) pairs; the single implementation of the successor relation.
 
         With `rows=self._overflow` it lists the out-of-range assignments that would otherwise
-        be enabled (trigger available, not blocked), which `violation` reports.
+        be enabled (trigger available, not blocked), which `violation` reports; with
+        `partners=self._passive_overflow`, the rendezvous whose receiver's assignment is.
         """
         out: list[tuple[tuple, State]] = []
         pack = self._pack
         effects = self._effects
+        passive = self._passive if partners is None else partners
         for m, row in enumerate(self._active if rows is None else rows):
             for e in row[state[m]]:
                 new = list(state)
@@ -329,7 +332,7 @@ class Network:
                 chan, dst, sig = e.rendezvous
                 v = self.machines[m].vehicle
                 for m2 in self._machines_at[dst]:
-                    for e2 in self._passive[m2][new[m2]]:
+                    for e2 in passive[m2][new[m2]]:
                         if e2.channel == chan and e2.signal == sig and e2.source == v:
                             joint = list(new)
                             if effects(joint, m2, e2):
@@ -405,7 +408,14 @@ class Network:
     def violation(self, state: State) -> str | None:
         """A semantic error enabled in this state (an out-of-range assignment), or None."""
         enabled = self._expand(state, self._overflow)
-        return enabled[0][0][2].overflow if enabled else None
+        if enabled:
+            return enabled[0][0][2].overflow
+        if any(row[state[m]] for m, row in enumerate(self._passive_overflow)):
+            for rows in (self._active, self._overflow):  # the receiver of a rendezvous
+                for info, _ in self._expand(state, rows, self._passive_overflow):
+                    if info[0] == "rv":
+                        return info[2].overflow or info[4].overflow
+        return None
 
     # ---- reading a state --------------------------------------------------------------------
     def local(self, state: State, machine: int) -> tuple[str, dict]:

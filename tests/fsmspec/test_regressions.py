@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.expr import INT, Type, compile_expr
 
 RV_TO_ID = """\
@@ -81,3 +81,47 @@ templates:
 def test_conditional_with_branches_of_different_kinds_is_rejected():
     with pytest.raises(Exception, match="branches have different types"):
         compile_expr("1 if x == 0 else true", {"x": INT})
+
+
+RV_OVERFLOW = """\
+signals: [a]
+channels:
+  rv: {kind: rendezvous}
+templates:
+  T:
+    per: link
+    variables:
+      x: {type: int, min: 0, max: 0}
+    states:
+      S0: {initial: true}
+    transitions:
+      - {from: S0, to: S0, do: [{send: a, to: peer}]}
+      - {from: S0, to: S0, on: {receive: a}, guard: "GUARD", do: [{set: {x: "x + 1"}}]}
+"""
+
+
+def test_out_of_range_assignment_of_a_rendezvous_receiver_is_a_violation():
+    # The joint step is enabled but the receiver's x := x + 1 leaves [0, 0]: a violation.
+    # It used to be silently dropped, and the state reported as a deadlock instead.
+    protocol, _ = parse_protocol_text(RV_OVERFLOW.replace("GUARD", "true"))
+    net = compile_network(protocol, build_topology("line", 2))
+    assert net.successor_states(net.initial_state) == []
+    reason = net.violation(net.initial_state)
+    assert reason is not None and "x := x + 1 gives 1, outside [0, 0]" in reason
+    report = check(protocol, build_topology("line", 2))
+    assert (report.verdict, report.kind, len(report.trace)) == ("violated", "violation", 0)
+
+
+def test_rendezvous_receiver_whose_guard_fails_is_no_violation():
+    protocol, _ = parse_protocol_text(RV_OVERFLOW.replace("GUARD", "x > 0"))
+    net = compile_network(protocol, build_topology("line", 2))
+    assert net.violation(net.initial_state) is None
+    assert check(protocol, build_topology("line", 2)).kind == "deadlock"
+
+
+def test_rendezvous_receiver_violation_next_to_an_enabled_local_step():
+    text = RV_OVERFLOW.replace("GUARD", "true") + "      - {from: S0, to: S0, on: {input: go}}\n"
+    protocol, _ = parse_protocol_text("inputs: [go]\n" + text)
+    net = compile_network(protocol, build_topology("line", 2))
+    assert len(net.successor_states(net.initial_state)) == 2  # the input, on either vehicle
+    assert "x := x + 1 gives 1" in net.violation(net.initial_state)
