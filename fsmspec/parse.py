@@ -47,6 +47,7 @@ STATE_KEYS = ("initial", "end", "progress", "timeout", "description")
 TRANSITION_KEYS = ("name", "from", "to", "on", "guard", "do")
 TRIGGER_KEYS = ("receive", "from", "via", "input", "timeout", "internal")
 SEND_KEYS = ("send", "to", "via")
+ACTION_VERBS = ("send", "set", "acquire", "release")
 
 
 def load_protocol(path: str | Path) -> Protocol:
@@ -552,7 +553,8 @@ class _Parser:
                          "{acquire: RESOURCE} or {release: RESOURCE}")
                 ok = False
                 continue
-            verb = next(iter(anode.value))
+            # The verb is the action key wherever it stands: {to: peer, send: req} is a send.
+            verb = next((k for k in ACTION_VERBS if k in anode.value), next(iter(anode.value)))
             made = None
             if verb == "send":
                 made = self.send(anode, apath, per, trigger)
