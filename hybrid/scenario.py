@@ -389,7 +389,8 @@ class _Loader:
                                              180.0, lo=aperture, hi=360.0)),
             bitrate=f.number(get(m, "bitrate"), "optical.bitrate", d.bitrate, positive=True))
         dwell = f.number(get(m, "dwell"), "optical.dwell",
-                         (math.degrees(cfg.search_arc) + 2.0 * aperture) / rate, positive=True)
+                         (2.0 * math.degrees(cfg.search_arc) + 2.0 * aperture) / rate,
+                         positive=True)
         return cfg, dwell
 
 

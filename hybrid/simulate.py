@@ -105,6 +105,10 @@ class Simulation:
         self.snap[:, 0] = self.fs.S
         self.has_modem = MODEM in self.protocol.resources
         self.target = [-1] * n
+        self.fast = [False] * n  # this modem sweeps (responder); else it steps (initiator)
+        self.aligned_states = [{tr.src for tr in m.template.transitions
+                                if tr.trigger.kind == "input" and tr.trigger.name == "aligned"}
+                               for m in self.machines]
         self.acquired = np.zeros(n)
         self.busy_since = np.full(n, np.nan)
         self.search_time = np.zeros(n)
@@ -219,6 +223,7 @@ class Simulation:
                 o = rt.owner(v, MODEM)
                 if o is not None and self.machines[o].peer is not None:
                     target = int(self.machines[o].peer)  # type: ignore[arg-type]
+                    self.fast[v] = rt.control(o) not in self.aligned_states[o]
             if target != self.target[v]:
                 if self.target[v] >= 0:
                     self.search_time[v] += t - self.acquired[v]
@@ -247,8 +252,9 @@ class Simulation:
     def _modems(self, t: float) -> None:
         """Advance every held modem one step: point at the estimate, scan around it.
 
-        The lower id of the link sweeps the search arc back and forth at the rotation rate; the
-        higher id steps through the beam positions (centre first), one per sweep (``dwell``).
+        The responder (its machine awaits no ``aligned`` input) sweeps the search arc back and
+        forth at the rotation rate: its estimate of the initiator is the one that crossed th.
+        The initiator steps through the beam positions (centre first), one per ``dwell``.
         """
         o, X, dt = self.sc.optical, self.fs.X, self.sc.step
         K_sn = self.sc.consensus.K_sn
@@ -259,7 +265,7 @@ class Simulation:
             s_hat = self.bank.nbr[v, p] + self.rate * t
             xh, yh = estimated_position(self.form.seg[p], self.form.meta[p], s_hat, K_sn)
             point = pointing_angle(X[v, 0], X[v, 1], X[v, 2], xh, yh)
-            if v < p:
+            if self.fast[v]:
                 self.modems.step(o, v, point, dt, True)
             else:
                 off = nested_scan_offset(t - self.acquired[v], self.sc.dwell, self.offsets, 0)

@@ -1,0 +1,81 @@
+"""Scenario files: the built-in example, located errors for bad files, protocol copies."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from fsmspec.errors import SpecError
+from hybrid.cli import main
+from hybrid.scenario import DATA, builtin_scenarios, load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+
+BAD = """\
+scenario: bad
+protocol: acs
+duration: -5
+path: {type: race_trak, straight: 30}
+vehicles:
+  - {preset: farol, offest: 0}
+  - {preset: medusa, offset: 5}
+guidance: {mode: ilos, delta: zero}
+graph: {edges: [[0, 7]]}
+seed: 1
+seed: 2
+"""
+
+
+def test_example_is_the_ist_trial_formation() -> None:
+    sc = load_scenario("example")
+    assert "example" in builtin_scenarios()
+    assert [v.offset for v in sc.vehicles] == [0.0, -5.0, 5.0]
+    assert {v.params.name for v in sc.vehicles} == {"farol"}
+    assert sc.strategy == "acs" and Path(sc.protocol_file).name == "acs.yaml"
+    assert sc.consensus.u_f == 0.5 and sc.step == 0.01 and sc.duration == 600.0
+    assert math.isclose(sc.path.length, 2 * 30.0 + 2 * math.pi * 12.0)
+    assert sc.graph.number_of_edges() == 3
+
+
+def test_bad_file_reports_every_error_with_its_location(tmp_path: Path) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_text(BAD)
+    with pytest.raises(SpecError) as exc:
+        load_scenario(f)
+    text = str(exc.value)
+    expected = [(3, "expected a positive number"), (4, "race_trak"), (6, "unknown key 'offest'"),
+                (7, "medusa"), (8, "expected a number"), (9, "vehicle indices"),
+                (11, "duplicate key 'seed'")]
+    for line, what in expected:
+        hit = [d for d in exc.value.errors if d.location and d.location.line == line]
+        assert hit, f"no error on line {line}: {text}"
+        assert any(what in str(d) for d in hit), text
+    assert all(str(d).startswith(f"{f}:") for d in exc.value.errors)
+    assert "did you mean 'offset'?" in text and "did you mean 'race_track'?" in text
+
+
+def test_cli_exit_2_and_located_message_for_a_bad_file(tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_text(BAD)
+    assert main(["simulate", str(f), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}:4:" in err and "errors" in err
+    assert not (tmp_path / "run").exists()
+
+
+def test_missing_protocol_and_bad_overrides_exit_2(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture) -> None:
+    assert main(["simulate", "example", "--protocol", "nope.yaml"]) == 2
+    assert main(["simulate", "example", "--duration", "-1"]) == 2
+    assert main(["simulate", "no_such_file.yaml"]) == 2
+    err = capsys.readouterr().err
+    assert "protocol file not found" in err and "cannot read file" in err
+
+
+def test_builtin_protocols_are_copies_of_the_examples() -> None:
+    for name in ("acs", "scs"):
+        assert (DATA / f"{name}.yaml").read_text() == \
+            (ROOT / "examples" / "protocols" / f"{name}.yaml").read_text()
