@@ -3,7 +3,9 @@
 Modules: ``presets`` (vehicle parameters), ``dynamics`` (3-DOF model, allocation, RK4),
 ``control`` (LQR yaw, surge), ``paths`` (lines/arcs, projection, offsets), ``guidance``
 (LOS/ILOS), ``consensus`` (coordination law), ``estimators`` (SCS/ACS event-triggered),
-``channels`` (acoustic and optical links) and ``formation`` (the compiled per-step kernel).
+``channels`` (acoustic and optical links) and ``formation`` (the compiled per-step kernel);
+the simulator: ``scenario`` (YAML files), ``runtime`` (protocol steps in simulated time),
+``monitor``, ``simulate``, ``outputs``, ``plots`` and ``cli`` (`hybrid simulate`).
 """
 
 from hybrid.numerics import wrap_angle, wrap_angles
