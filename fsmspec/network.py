@@ -210,6 +210,8 @@ class Network:
             builtins["peer"] = m.peer
         table: list[list[_Entry]] = [[] for _ in range(mi.size)]
         for tr in m.template.transitions:
+            if not self._guard_can_hold(tr, builtins, mi):
+                continue  # never enabled here, so a vehicle id it names need not be a neighbour
             trig = tr.trigger
             sources: tuple[int, ...] = (-1,)
             if trig.kind == "receive":
@@ -233,6 +235,19 @@ class Network:
                         chan, src, qslot, self._head.get(chan, []), self._pop.get(chan, []),
                         dst, ops, rendezvous, overflow))
         return table
+
+    @staticmethod
+    def _guard_can_hold(tr, builtins: dict, mi: _MachineInfo) -> bool:
+        """Whether the guard of `tr` holds for some valuation on this machine."""
+        if tr.guard is None:
+            return True
+        for values in mi.valuation_list:
+            try:
+                if tr.guard.evaluate({**builtins, **values}):
+                    return True
+            except ZeroDivisionError:
+                return True
+        return False
 
     def _compile_actions(self, m: Machine, actions, sender: int, errors: Collector):
         ops: list[tuple] = []
