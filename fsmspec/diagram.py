@@ -14,7 +14,7 @@ only how it looks. Nothing here knows a file format, and nothing in the model kn
 Roles (a small closed vocabulary the renderers style):
   nodes: initial, end, progress, timeout, deadlock, violation, trace
   edges: trace
-  arrows: fifo, rendezvous; notes: move, loss, final, verdict
+  arrows: fifo, rendezvous, dropped; notes: move, loss, final, verdict
 """
 
 from __future__ import annotations
@@ -120,6 +120,8 @@ def step_label(net: Network, step: Step) -> str:
         tr = m.template.transitions[mv.transition]
         label = tr.label()
         parts.append(f"{m.full_name} {mv.src}→{mv.dst}" + (f" ({label})" if label else ""))
+    for msg in getattr(step, "dropped", ()):
+        parts.append(f"{msg.signal} {msg.src}→{msg.dst} lost, queue full ({msg.channel})")
     if step.lost is not None:
         msg = step.lost
         parts.append(f"lost {msg.signal} {msg.src}→{msg.dst} ({msg.channel})")
@@ -237,7 +239,7 @@ class Arrow:
     src: int
     dst: int
     label: str
-    role: str  # "fifo" | "rendezvous"
+    role: str  # "fifo" | "rendezvous" | "dropped" (sent into a full lossy FIFO, lost)
 
 
 @dataclass(frozen=True)
@@ -280,7 +282,8 @@ def sequence_chart(net: Network, trace: Trace, title: str = "",
     """A trace as a chart: per step, the movers' notes, then one arrow per message sent.
 
     A FIFO message is drawn when it is sent (what the receiver does with it is its note later);
-    a loss is a note over the receiving vehicle; a rendezvous is one arrow. The chart ends with
+    a loss is a note over the receiving vehicle; a rendezvous is one arrow; a message sent into
+    a full lossy queue is a crossed arrow. The chart ends with
     each vehicle's final control states and, when given, the verdict over every lifeline.
     """
     events: list[Arrow | Note] = []
@@ -292,6 +295,9 @@ def sequence_chart(net: Network, trace: Trace, title: str = "",
             role = "rendezvous" if net.protocol.channel(msg.channel).kind == "rendezvous" \
                 else "fifo"
             events.append(Arrow(k, msg.src, msg.dst, f"{msg.signal} ({msg.channel})", role))
+        for msg in getattr(step, "dropped", ()):  # sent into a full lossy FIFO
+            events.append(Arrow(k, msg.src, msg.dst,
+                                f"{msg.signal} ({msg.channel}) lost: queue full", "dropped"))
         if step.lost is not None:
             msg = step.lost
             events.append(Note(k, (msg.dst,), f"{k}. {msg.signal} from v{msg.src} lost "

@@ -205,12 +205,19 @@ def examples(directory: Path = EXAMPLES) -> list[Path]:
 
 
 def generate(out_dir: Path = DOCS, max_states: int = MAX_STATES, jobs: int = 1,
-             sources: Sequence[Path] | None = None) -> dict[Path, str]:
-    """Every page's path and text (nothing is written)."""
+             sources: Sequence[Path] | None = None, reuse: bool = False) -> dict[Path, str]:
+    """Every page's path and text (nothing is written).
+
+    reuse: take the verdict rows recorded in the existing pages (re-rendering only, in seconds)
+    where a page exists and records the full grid; compute the others.
+    """
     pages: dict[Path, str] = {}
     done = []
     for path in sources if sources is not None else examples():
-        rows = compute_rows(path, max_states, jobs)
+        page = out_dir / f"{path.stem}.md"
+        rows = parse_rows(page.read_text(encoding="utf-8")) if reuse and page.is_file() else []
+        if len(rows) != len(VEHICLES) * len(TOPOLOGIES):
+            rows = compute_rows(path, max_states, jobs)
         pages[out_dir / f"{path.stem}.md"] = render_page(path, rows, max_states)
         done.append((path, rows))
     pages[out_dir / "README.md"] = render_index(done, max_states)
@@ -224,8 +231,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="regenerate in memory; exit 1 when a committed page differs")
     ap.add_argument("--out", type=Path, default=DOCS)
     ap.add_argument("--jobs", "-j", type=int, default=2, help="checks run in parallel")
+    ap.add_argument("--reuse-verdicts", action="store_true",
+                    help="keep the verdict rows recorded in the pages; re-render the rest")
     args = ap.parse_args(argv)
-    pages = generate(args.out, MAX_STATES, args.jobs)
+    pages = generate(args.out, MAX_STATES, args.jobs, reuse=args.reuse_verdicts)
     if args.check:
         stale = [p for p, text in pages.items()
                  if not p.is_file() or p.read_text(encoding="utf-8") != text]

@@ -19,6 +19,8 @@ INSTALL_HINT = (
     "Windows 'winget install graphviz' (https://graphviz.org/download/); or use --format dot "
     "or --format mermaid, which need nothing")
 
+XLABEL_EDGES = 60
+
 _NODE_STYLE = {
     # role: DOT attributes, applied in this order (later ones win)
     "progress": {"fillcolor": "#dff3df"},
@@ -51,6 +53,11 @@ def _attrs(attrs: dict[str, str]) -> str:
 def graph(g: Graph) -> str:
     """A state graph as a DOT digraph."""
     top = {"label": "\n".join((g.title, *g.notes)), "labelloc": "t", "fontname": "Helvetica"}
+    # Edge labels make dot's layout slow on big graphs (each becomes a ranked virtual node):
+    # beyond XLABEL_EDGES edges they are placed after the layout instead (xlabel).
+    edge_label = "label" if len(g.edges) <= XLABEL_EDGES else "xlabel"
+    if edge_label == "xlabel":
+        top["forcelabels"] = "true"
     lines = [f"digraph {quote(g.name)} {{",
              f"  graph [{_attrs(top)}];",
              '  node [shape="box", style="rounded,filled", fillcolor="white", '
@@ -66,7 +73,7 @@ def graph(g: Graph) -> str:
                 attrs.update(style)
         lines.append(f"  {quote(n.id)} [{_attrs(attrs)}];")
     for e in g.edges:
-        attrs = {"label": f"{e.step}. {e.label}" if e.step else e.label}
+        attrs = {edge_label: f"{e.step}. {e.label}" if e.step else e.label}
         if "trace" in e.roles:
             attrs.update({"color": "#b00000", "fontcolor": "#b00000", "penwidth": "2.5"})
         lines.append(f"  {quote(e.src)} -> {quote(e.dst)} [{_attrs(attrs)}];")

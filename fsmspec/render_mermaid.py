@@ -11,10 +11,12 @@ from __future__ import annotations
 from .diagram import Arrow, Graph, Note, SequenceChart
 
 # Characters that end or change a Mermaid statement or label, and their entity codes.
-# '#' comes first so that the codes themselves are not escaped again.
 _ENTITIES = (("#", "#35;"), ('"', "#quot;"), (";", "#59;"), (":", "#58;"), ("<", "#lt;"),
              ("&", "#amp;"), ("%", "#37;"), ("{", "#123;"), ("}", "#125;"), ("|", "#124;"),
              ("`", "#96;"))
+
+_TABLE = {ord(ch): code for ch, code in _ENTITIES}
+_TABLE_NO_COLON = {k: v for k, v in _TABLE.items() if k != ord(":")}
 
 _NODE_CLASSES = {
     # role: (class name, style); later lines win where styles overlap
@@ -34,11 +36,8 @@ def escape(text: str, colon: bool = True) -> str:
     A state diagram's descriptions end at a colon, so `colon` escapes it too; a sequence
     diagram's message and note texts may hold colons after the first one.
     """
-    text = " ".join(str(text).split())
-    for ch, code in _ENTITIES:
-        if colon or ch != ":":
-            text = text.replace(ch, code)
-    return text
+    table = _TABLE if colon else _TABLE_NO_COLON
+    return " ".join(str(text).split()).translate(table)  # one pass: codes are not re-escaped
 
 
 def _comment(text: str) -> str:
@@ -65,12 +64,12 @@ def graph(g: Graph) -> str:
 
 
 def sequence(chart: SequenceChart) -> str:
-    """A sequence chart as `sequenceDiagram`: FIFO messages `-)`, rendezvous `->>`."""
+    """A sequence chart as `sequenceDiagram`: FIFO `-)`, rendezvous `->>`, lost when sent `-x`."""
     lines = ["sequenceDiagram", _comment(chart.title)]
     lines += [f"    participant {name} as vehicle {name[1:]}" for name in chart.lifelines]
     for e in chart.events:
         if isinstance(e, Arrow):
-            arrow = "->>" if e.role == "rendezvous" else "-)"
+            arrow = {"rendezvous": "->>", "dropped": "-x"}.get(e.role, "-)")
             lines.append(f"    {chart.lifelines[e.src]}{arrow}{chart.lifelines[e.dst]}: "
                          f"{escape(e.label, colon=False)}")
         else:

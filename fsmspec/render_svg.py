@@ -1,7 +1,8 @@
 """A sequence chart as a standalone SVG, drawn directly (no Graphviz, no browser).
 
 Layout: one column per lifeline; each event takes one row, top to bottom, in chart order. FIFO
-messages are dashed arrows with an open head, rendezvous messages solid with a filled head;
+messages are dashed arrows with an open head, rendezvous messages solid with a filled head, a
+message lost because its lossy queue was full a red dashed arrow ending in a cross;
 notes are boxes over their lifelines (losses red, the verdict spanning all lifelines).
 """
 
@@ -69,10 +70,12 @@ def sequence(chart: SequenceChart) -> str:
             lines = _wrap(e.label, max(abs(x2 - x1) - 20, COL - 40))
             y += LINE_H * len(lines)
             rows.append(_text((x1 + x2) / 2, y - LINE_H * len(lines) + 4, lines))
-            dash = ' stroke-dasharray="6 4"' if e.role == "fifo" else ""
-            marker = "open" if e.role == "fifo" else "filled"
+            dash = ' stroke-dasharray="6 4"' if e.role != "rendezvous" else ""
+            marker = {"fifo": "open", "dropped": "cross"}.get(e.role, "filled")
+            color = "#b00000" if e.role == "dropped" else "#222"
             rows.append(f'<line x1="{x1:.1f}" y1="{y + 6:.1f}" x2="{x2:.1f}" y2="{y + 6:.1f}" '
-                        f'stroke="#222" stroke-width="1.4"{dash} marker-end="url(#{marker})"/>')
+                        f'stroke="{color}" stroke-width="1.4"{dash} '
+                        f'marker-end="url(#{marker})"/>')
             y += 22
         else:
             assert isinstance(e, Note)
@@ -97,7 +100,10 @@ def sequence(chart: SequenceChart) -> str:
             'markerHeight="8" orient="auto"><path d="M0,0 L10,5 L0,10 z" fill="#222"/></marker>'
             '<marker id="open" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" '
             'markerHeight="8" orient="auto"><path d="M0,0 L10,5 L0,10" fill="none" '
-            'stroke="#222" stroke-width="1.5"/></marker></defs>')
+            'stroke="#222" stroke-width="1.5"/></marker>'
+            '<marker id="cross" viewBox="0 0 10 10" refX="5" refY="5" markerWidth="9" '
+            'markerHeight="9" orient="auto"><path d="M0,0 L10,10 M0,10 L10,0" '
+            'stroke="#b00000" stroke-width="2"/></marker></defs>')
     return (f'<?xml version="1.0" encoding="UTF-8"?>\n'
             f'<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0f}" height="{height:.0f}" '
             f'viewBox="0 0 {width:.0f} {height:.0f}">\n'

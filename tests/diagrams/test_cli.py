@@ -1,0 +1,121 @@
+"""`fsmspec diagram` and `fsmspec check --trace-out` through the command line."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from .helpers import ACS, NAIVE, needs_dot, run_cli
+from .mermaid_lint import lint_sequence, lint_state_diagram
+
+
+def test_diagram_mermaid_to_stdout(capsys) -> None:
+    code, out, _ = run_cli(capsys, "diagram", ACS)
+    assert code == 0
+    parsed = lint_state_diagram(out)
+    assert set(parsed["states"].values()) == {"Idle", "Wait", "Search", "Serve", "Comm"}
+    assert any("timeout 10 s" in d for d in sum(parsed["descriptions"].values(), []))
+
+
+def test_diagram_dot_and_template_selection(capsys, tmp_path) -> None:
+    code, out, _ = run_cli(capsys, "diagram", ACS, "--template", "link", "--format", "dot")
+    assert code == 0 and out.startswith('digraph "link" {')
+    code, _, err = run_cli(capsys, "diagram", ACS, "--template", "lnk")
+    assert code == 2 and "did you mean 'link'" in err
+    out_file = tmp_path / "acs.gv"
+    assert run_cli(capsys, "diagram", ACS, "-o", out_file)[0] == 0
+    assert out_file.read_text().startswith("digraph")
+
+
+def test_diagram_markdown_page(capsys, tmp_path) -> None:
+    page = tmp_path / "d.md"
+    assert run_cli(capsys, "diagram", NAIVE, "-o", page)[0] == 0
+    text = page.read_text()
+    assert text.count("```mermaid\nstateDiagram-v2\n") == 1
+
+
+@needs_dot
+def test_diagram_svg_and_png(capsys, tmp_path) -> None:
+    svg, png = tmp_path / "a.svg", tmp_path / "a.png"
+    assert run_cli(capsys, "diagram", NAIVE, "-o", svg)[0] == 0
+    ET.fromstring(svg.read_bytes())
+    assert run_cli(capsys, "diagram", NAIVE, "--format", "png", "-o", png)[0] == 0
+    assert png.read_bytes().startswith(b"\x89PNG\r\n\x1a\n")
+
+
+def test_svg_without_graphviz_says_how_to_install(capsys, tmp_path, monkeypatch) -> None:
+    monkeypatch.setenv("FSMSPEC_DOT", str(tmp_path / "no-such-dot"))
+    for fmt in ("svg", "png"):
+        code, _, err = run_cli(capsys, "diagram", ACS, "-f", fmt, "-o", tmp_path / f"x.{fmt}")
+        assert code == 2
+        assert "Graphviz is not installed" in err and "apt-get install graphviz" in err
+        assert "brew install graphviz" in err and "--format dot" in err
+        assert not (tmp_path / f"x.{fmt}").exists()
+    assert run_cli(capsys, "diagram", ACS, "-f", "dot")[0] == 0  # DOT still works
+
+
+def test_product_diagram(capsys) -> None:
+    code, out, _ = run_cli(capsys, "diagram", NAIVE, "--product", "--vehicles", "2")
+    assert code == 0
+    parsed = lint_state_diagram(out)
+    assert len(parsed["states"]) == 22
+    assert len(parsed["classes"]["fsm_deadlock"]) == 3
+    assert sum(label.startswith("step ") for _, _, label in parsed["edges"]) == 3
+    assert "verdict: deadlock, shortest counterexample of 3 steps highlighted" in out
+
+
+def test_product_too_large_is_refused_with_its_size(capsys) -> None:
+    code, out, err = run_cli(capsys, "diagram", NAIVE, "--product", "-n", "2",
+                             "--max-states", "10")
+    assert code == 2 and out == ""
+    assert "has 22 states" in err and "limited to 10 states" in err
+    code, _, err = run_cli(capsys, "diagram", NAIVE, "--product", "-n", "3", "-t", "complete")
+    assert code == 2 and "reachable product of 'acs_naive' on complete, N=3 has" in err
+
+
+@pytest.mark.parametrize("argv", [["--vehicles", "2"], ["--product"],
+                                  ["--product", "-n", "2", "--template", "link"],
+                                  ["--format", "png"], ["--format", "pdf"]])
+def test_diagram_usage_errors(capsys, argv) -> None:
+    assert run_cli(capsys, "diagram", NAIVE, *argv)[0] == 2
+
+
+def test_trace_out_markdown_keeps_the_check_exit_code(capsys, tmp_path) -> None:
+    out = tmp_path / "trace.md"
+    code, stdout, err = run_cli(capsys, "check", NAIVE, "-n", "2", "--trace-out", out)
+    assert code == 1 and "DEADLOCK" in stdout and "wrote the counterexample chart" in err
+    text = out.read_text()
+    assert text.startswith("# acs_naive on ring, N=2: counterexample, 3 steps\n")
+    body = text.split("```mermaid\n", 1)[1].split("```", 1)[0]
+    parsed = lint_sequence(body)
+    assert parsed["participants"] == ["v0", "v1"]
+    assert [(a, b, t) for a, _, b, t in parsed["messages"]] == \
+        [("v0", "v1", "req (acoustic)"), ("v1", "v0", "ack (acoustic)")]
+    assert parsed["notes"][-1][0] == ("v0", "v1") and "DEADLOCK" in parsed["notes"][-1][1]
+
+
+def test_trace_out_svg_and_json(capsys, tmp_path) -> None:
+    svg, js = tmp_path / "t.svg", tmp_path / "t.json"
+    assert run_cli(capsys, "check", NAIVE, "-n", "3", "--trace-out", svg)[0] == 1
+    root = ET.fromstring(svg.read_bytes())
+    assert root.tag.endswith("svg")
+    assert run_cli(capsys, "check", NAIVE, "-n", "3", "-q", "--trace-out", js)[0] == 1
+    data = json.loads(js.read_text())
+    assert data["property"] == "deadlock" and data["vehicles"] == 3
+    assert len(data["counterexample"]) == data["sequence"]["steps"] + 1
+    assert data["sequence"]["lifelines"] == ["v0", "v1", "v2"]
+
+
+def test_trace_out_when_the_property_holds(capsys, tmp_path) -> None:
+    out = tmp_path / "t.md"
+    code, _, err = run_cli(capsys, "check", ACS, "-n", "2", "--trace-out", out)
+    assert code == 0 and "no counterexample" in err and not out.exists()
+
+
+def test_trace_out_usage_errors(capsys, tmp_path) -> None:
+    code, _, err = run_cli(capsys, "check", NAIVE, "-n", "2", "--trace-out", tmp_path / "t.txt")
+    assert code == 2 and ".md, .mmd, .svg or .json" in err
+    code, _, err = run_cli(capsys, "check", NAIVE, "-n", "2..3", "--trace-out", tmp_path / "t.md")
+    assert code == 2 and "one counterexample" in err
