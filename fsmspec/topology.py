@@ -51,12 +51,12 @@ def _from_pairs(spec: str, n: int | None, out: Collector, where: Location) -> nx
     edges = []
     for k, part in enumerate(spec.split(",")):
         a, _, b = part.strip().partition("-")
+        col = where.column + sum(len(p) + 1 for p in spec.split(",")[:k])
         if not (a.strip().isdigit() and b.strip().isdigit()):
-            col = where.column + sum(len(p) + 1 for p in spec.split(",")[:k])
             out.error(Location(where.file, 1, col), f"edges[{k}]",
                       f"expected an edge 'I-J' with vehicle ids, got '{part.strip()}'")
             continue
-        edges.append(((int(a), int(b)), Location(where.file, 1, where.column)))
+        edges.append(((int(a), int(b)), Location(where.file, 1, col), k))
     return _graph(edges, n, out)
 
 
@@ -77,18 +77,18 @@ def _from_file(path: str, n: int | None, out: Collector) -> nx.Graph | None:
                 and all(isinstance(x, int) and not isinstance(x, bool) for x in pair)):
             out.error(e.loc, f"edges[{k}]", f"expected a pair of vehicle ids [I, J], got {pair!r}")
             continue
-        edges.append(((pair[0], pair[1]), e.loc))
+        edges.append(((pair[0], pair[1]), e.loc, k))
     return _graph(edges, n, out)
 
 
-def _graph(edges: list[tuple[tuple[int, int], Location]], n: int | None,
+def _graph(edges: list[tuple[tuple[int, int], Location, int]], n: int | None,
            out: Collector) -> nx.Graph | None:
     ok = True
     if n is None:
-        n = 1 + max((max(e) for e, _ in edges), default=-1)
+        n = 1 + max((max(e) for e, _, _ in edges), default=-1)
     g = nx.Graph()
     g.add_nodes_from(range(n))
-    for k, ((a, b), loc) in enumerate(edges):
+    for (a, b), loc, k in edges:  # k: the edge's index in the input
         if a == b:
             out.error(loc, f"edges[{k}]", f"self-loop {a}-{b}: a vehicle is not its own neighbour")
             ok = False
