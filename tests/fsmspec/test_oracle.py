@@ -1,0 +1,580 @@
+"""Differential test: the compiled network against a naive reference explorer.
+
+Hypothesis writes small random protocols as YAML text (every trigger kind, fifo and rendezvous
+channels, lossy or not, sends to peer/all/sender, guards and assignments on one variable,
+acquire/release of a resource, end/progress/timeout flags) and picks a small topology. The
+reference explorer below interprets the *parsed model* directly — guards through
+`expr.evaluate(env)` — on a readable global state, following the semantics written in the
+docstring of `fsmspec.network`; it shares no code with `fsmspec.network`.
+
+Both state spaces are explored completely and compared as sets of readable states, edge by
+edge; deadlock and violation states must agree; and the counterexample of `check` must replay
+through `net.successors` and be as short as the reference explorer's BFS distance.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import deque
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
+
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec.model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send
+
+MAX_STATES = 1500
+
+# ---------------------------------------------------------------------------------------------
+# Random protocols, rendered as YAML text
+# ---------------------------------------------------------------------------------------------
+
+GUARDS = {
+    None: ["true"],
+    "bool": ["b", "not b", "b or self == 0"],
+    "int": ["x < 1", "x == 0", "x >= 1", "x + 1 <= 1"],
+    "enum": ["e == 'lo'", "e != 'lo'"],
+}
+BUILTIN_GUARDS = {"vehicle": ["self == 0", "degree > 1", "N == 2"],
+                  "link": ["self < peer", "self > peer", "degree > 1"]}
+ASSIGN = {
+    "bool": ["not b", "true", "false"],
+    "int": ["x + 1", "x - 1", "0", "1 - x", "x * 2"],
+    "enum": ["'hi'", "lo", "'lo' if e == 'hi' else 'hi'"],
+}
+VAR_NAME = {"bool": "b", "int": "x", "enum": "e"}
+
+
+def _flow(d: dict) -> str:
+    return "{" + ", ".join(f"{k}: {v}" for k, v in d.items()) + "}"
+
+
+def _q(expr: str) -> str:
+    return '"' + expr + '"'
+
+
+@st.composite
+def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
+                  ids: bool) -> str:
+    """The YAML text of one template (explicit vehicle ids as endpoints only when `ids`)."""
+    per = draw(st.sampled_from(["vehicle", "link"]))
+    var = draw(st.sampled_from([None, "bool", "int", "enum"]))
+    lines = [f"  {name}:", f"    per: {per}"]
+    if var == "bool":
+        init = draw(st.sampled_from(["true", "false"]))
+        lines += ["    variables:", f"      b: {{type: bool, init: {init}}}"]
+    elif var == "int":
+        hi = draw(st.integers(1, 2))
+        lines += ["    variables:",
+                  f"      x: {{type: int, min: 0, max: {hi}, init: {draw(st.integers(0, hi))}}}"]
+    elif var == "enum":
+        lines += ["    variables:",
+                  f"      e: {{type: enum, values: [lo, hi], init: "
+                  f"{draw(st.sampled_from(['lo', 'hi']))}}}"]
+    nstates = draw(st.sampled_from([2, 2, 3, 3, 4]))
+    timeouts = [draw(st.booleans()) for _ in range(nstates)]
+    lines.append("    states:")
+    for i in range(nstates):
+        flags = {}
+        if i == 0:
+            flags["initial"] = "true"
+        if draw(st.booleans()):
+            flags["end"] = "true"
+        if draw(st.integers(0, 3)) == 0:
+            flags["progress"] = "true"
+        if timeouts[i]:
+            flags["timeout"] = "5"
+        lines.append(f"      S{i}: {_flow(flags)}")
+    lines.append("    transitions:")
+    ntrans = draw(st.integers(2, 5))
+    reached = {0}
+    for k in range(ntrans):
+        starter = k == 0 and draw(st.integers(0, 3)) > 0  # spontaneous and sending, from S0
+        # leave a state already reached (mostly), so that the machine does something
+        src = draw(st.sampled_from(sorted(reached))) if draw(st.integers(0, 4)) else \
+            draw(st.integers(0, nstates - 1))
+        if starter:
+            src = 0
+        dst = draw(st.integers(0, nstates - 1))
+        reached.add(dst)
+        kinds = ["internal", "receive", "receive"]
+        if inputs:
+            kinds.append("input")
+        if timeouts[src]:
+            kinds.append("timeout")
+        kind = draw(st.sampled_from([k for k in kinds if k != "receive"] if starter else kinds))
+        tr = {"from": f"S{src}", "to": f"S{dst}"}
+        trig_chan = None
+        if kind == "internal":
+            style = draw(st.integers(0, 2))
+            if style == 1:
+                tr["on"] = "internal"
+            elif style == 2:
+                tr["on"] = "{internal: true}"
+        elif kind == "input":
+            tr["on"] = "{input: go}"
+        elif kind == "timeout":
+            tr["on"] = "timeout"
+        else:
+            trig_chan = draw(st.sampled_from(sorted(channels)))
+            trig = {"receive": draw(st.sampled_from(signals))}
+            sources = [None, ANY] + ([PEER] if per == "link" else [])
+            source = draw(st.sampled_from(sources))
+            if ids and draw(st.integers(0, 3)) == 0:
+                source = draw(st.integers(0, 2))
+            if source is not None:
+                trig["from"] = source
+            if len(channels) > 1 or draw(st.booleans()):
+                trig["via"] = trig_chan
+            tr["on"] = _flow(trig)
+        if draw(st.integers(0, 2)) == 0:
+            tr["guard"] = _q(draw(st.sampled_from(GUARDS[var] + BUILTIN_GUARDS[per])))
+        actions = []
+        rv_sent = False
+        for j in range(draw(st.integers(1 if starter else 0, 3))):
+            what = "send" if starter and j == 0 else \
+                draw(st.sampled_from(["send", "send", "set", "acquire", "release"]))
+            if what == "send":
+                chan = draw(st.sampled_from(sorted(channels)))
+                rv = channels[chan] == "rendezvous"
+                if rv and (rv_sent or (trig_chan is not None and channels[trig_chan] ==
+                                       "rendezvous")):
+                    continue
+                targets = ([] if rv else [ALL]) + ([PEER] if per == "link" else []) + \
+                    ([SENDER] if kind == "receive" else [])
+                if ids and draw(st.integers(0, 3)) == 0:
+                    targets = [draw(st.integers(0, 2))]
+                if not targets:
+                    continue
+                send = {"send": draw(st.sampled_from(signals)),
+                        "to": draw(st.sampled_from(targets))}
+                if len(channels) > 1 or draw(st.booleans()):
+                    send["via"] = chan
+                rv_sent = rv_sent or rv
+                actions.append(_flow(send))
+            elif what == "set" and var is not None:
+                expr = draw(st.sampled_from(ASSIGN[var]))
+                actions.append(f"{{set: {{{VAR_NAME[var]}: {_q(expr)}}}}}")
+            elif what in ("acquire", "release") and resources:
+                actions.append(f"{{{what}: r}}")
+        if actions:
+            tr["do"] = "[" + ", ".join(actions) + "]"
+        lines.append(f"      - {_flow(tr)}")
+    return "\n".join(lines)
+
+
+@st.composite
+def protocol_yaml(draw) -> str:
+    signals = ["a", "b"][: draw(st.integers(1, 2))]
+    channels: dict[str, str] = {}
+    chan_lines = []
+    if draw(st.booleans()):
+        channels["f"] = "fifo"
+        chan_lines.append(f"  f: {{kind: fifo, capacity: {draw(st.integers(1, 2))}, "
+                          f"lossy: {draw(st.sampled_from(['true', 'false']))}}}")
+    if not channels or draw(st.booleans()):
+        channels["rv"] = "rendezvous"
+        chan_lines.append("  rv: {kind: rendezvous}")
+    inputs = ["go"] if draw(st.booleans()) else []
+    resources = ["r"] if draw(st.booleans()) else []
+    ids = draw(st.integers(0, 9)) == 0  # sometimes name vehicles by id (often not neighbours)
+    templates = [draw(template_yaml(f"T{i}", signals, channels, inputs, resources, ids))
+                 for i in range(draw(st.integers(1, 2)))]
+    text = ["protocol: gen", f"signals: [{', '.join(signals)}]"]
+    if inputs:
+        text.append("inputs: [go]")
+    if resources:
+        text.append("resources: [r]")
+    text += ["channels:", *chan_lines, "templates:", *templates]
+    return "\n".join(text) + "\n"
+
+
+@st.composite
+def topologies(draw) -> tuple[str, int, frozenset[tuple[int, int]]]:
+    """(spec for build_topology, N, the undirected edges the spec is meant to give)."""
+    n = draw(st.integers(2, 3))
+    kind = draw(st.sampled_from(["ring", "line", "star", "complete", "custom"]))
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n)]
+    if kind == "ring":
+        edges = {(i, (i + 1) % n) for i in range(n)}
+    elif kind == "line":
+        edges = {(i, i + 1) for i in range(n - 1)}
+    elif kind == "star":
+        edges = {(0, i) for i in range(1, n)}
+    elif kind == "complete":
+        edges = set(pairs)
+    else:
+        chosen = draw(st.lists(st.sampled_from(pairs), min_size=1, unique=True))
+        edges = set(chosen)
+        kind = ",".join(f"{a}-{b}" if draw(st.booleans()) else f"{b}-{a}" for a, b in chosen)
+    return kind, n, frozenset(tuple(sorted(e)) for e in edges)
+
+
+# ---------------------------------------------------------------------------------------------
+# The reference explorer
+# ---------------------------------------------------------------------------------------------
+
+# A readable global state:
+#   (((control, (var values in declaration order)) per machine key ...),
+#    (queue content as a tuple of signal names per (channel, src, dst) ...),
+#    (owner machine key or None per (vehicle, resource) ...))
+# in the order of Oracle.keys, Oracle.queues and Oracle.slots.
+
+
+class Blocked(Exception):
+    pass
+
+
+@dataclass
+class _World:
+    """A mutable copy of a readable state while one step is being built."""
+
+    locs: list
+    queues: dict
+    owners: dict
+
+
+class Oracle:
+    def __init__(self, protocol: Protocol, n: int, edges: frozenset[tuple[int, int]]) -> None:
+        self.p = protocol
+        self.n = n
+        self.nb = {v: sorted({b for a, b in edges if a == v} | {a for a, b in edges if b == v})
+                   for v in range(n)}
+        self.tmpl = {t.name: t for t in protocol.templates}
+        self.chan = {c.name: c for c in protocol.channels}
+        self.keys = [(v, t.name, p) for v in range(n) for t in protocol.templates
+                     for p in (self.nb[v] if t.per == "link" else [None])]
+        self.queues = [(c.name, i, j) for c in protocol.channels if c.kind == "fifo"
+                       for i in range(n) for j in self.nb[i]]
+        self.slots = [(v, r) for v in range(n) for r in protocol.resources]
+
+    # -- static checks --------------------------------------------------------------------
+    def bad_endpoints(self) -> bool:
+        """Whether some instance names, as an explicit id, a vehicle that is not a neighbour,
+        in a transition whose guard can hold there (one that cannot is never enabled)."""
+        for key in self.keys:
+            v, tname, _ = key
+            t = self.tmpl[tname]
+            for tr in t.transitions:
+                if tr.guard is not None and not any(
+                        tr.guard.evaluate(self.env(key, values))
+                        for values in itertools.product(*(d.domain for d in t.variables))):
+                    continue
+                ids = [a.to for a in tr.actions if isinstance(a, Send)]
+                if tr.trigger.kind == "receive":
+                    ids.append(tr.trigger.source)
+                if any(isinstance(w, int) and w not in self.nb[v] for w in ids):
+                    return True
+        return False
+
+    # -- states ---------------------------------------------------------------------------
+    def initial(self):
+        locs = tuple((self.tmpl[t].initial.name, tuple(d.init for d in self.tmpl[t].variables))
+                     for _, t, _ in self.keys)
+        return (locs, tuple(() for _ in self.queues), tuple(None for _ in self.slots))
+
+    def thaw(self, s) -> _World:
+        return _World(list(s[0]), dict(zip(self.queues, s[1], strict=True)),
+                      dict(zip(self.slots, s[2], strict=True)))
+
+    def freeze(self, w: _World):
+        return (tuple(w.locs), tuple(w.queues[q] for q in self.queues),
+                tuple(w.owners[r] for r in self.slots))
+
+    def all_end(self, s) -> bool:
+        return all(self.tmpl[t].state(control).end
+                   for (_, t, _), (control, _) in zip(self.keys, s[0], strict=True))
+
+    def sources(self, key, source) -> list[int]:
+        v, _, peer = key
+        if source == PEER:
+            return [peer]
+        if source == ANY:
+            return list(self.nb[v])
+        return [source]
+
+    # -- steps ----------------------------------------------------------------------------
+    def step(self, s) -> tuple[set, bool]:
+        """(successor states, whether an out-of-range assignment is enabled here)."""
+        succ: set = set()
+        flags = {"violation": False}
+        for mi, key in enumerate(self.keys):
+            v = key[0]
+            control, _ = s[0][mi]
+            for tr in self.tmpl[key[1]].transitions:
+                if tr.src != control:
+                    continue
+                trig = tr.trigger
+                if trig.kind != "receive":
+                    self.fire(self.thaw(s), mi, tr, None, succ, flags)
+                    continue
+                if self.chan[trig.channel].kind == "rendezvous":
+                    continue  # joins a sender's step
+                for src in self.sources(key, trig.source):
+                    w = self.thaw(s)
+                    q = w.queues[(trig.channel, src, v)]
+                    if q and q[0] == trig.name:
+                        w.queues[(trig.channel, src, v)] = q[1:]
+                        self.fire(w, mi, tr, src, succ, flags)
+        for q in self.queues:
+            if self.chan[q[0]].lossy:
+                w = self.thaw(s)
+                if w.queues[q]:
+                    w.queues[q] = w.queues[q][1:]
+                    succ.add(self.freeze(w))
+        return succ, flags["violation"]
+
+    def fire(self, w: _World, mi: int, tr, sender, succ: set, flags: dict) -> None:
+        key = self.keys[mi]
+        try:
+            outcome = self.local_effects(w, mi, tr, sender)
+        except Blocked:
+            return
+        if outcome is None:
+            return
+        rv = [a for a in tr.actions if isinstance(a, Send)
+              and self.chan[a.channel].kind == "rendezvous"]
+        if not rv:
+            if outcome == "overflow":
+                flags["violation"] = True
+            else:
+                succ.add(self.freeze(w))
+            return
+        a = rv[0]
+        dst = sender if a.to == SENDER else key[2] if a.to == PEER else a.to
+        for mj, key2 in enumerate(self.keys):
+            if key2[0] != dst:
+                continue
+            for tr2 in self.tmpl[key2[1]].transitions:
+                trig = tr2.trigger
+                if (tr2.src != w.locs[mj][0] or trig.kind != "receive"
+                        or trig.channel != a.channel or trig.name != a.signal
+                        or key[0] not in self.sources(key2, trig.source)):
+                    continue
+                w2 = _World(list(w.locs), dict(w.queues), dict(w.owners))
+                try:
+                    outcome2 = self.local_effects(w2, mj, tr2, key[0])
+                except Blocked:
+                    continue
+                if outcome2 is None:
+                    continue
+                if "overflow" in (outcome, outcome2):
+                    flags["violation"] = True
+                else:
+                    succ.add(self.freeze(w2))
+
+    def env(self, key, values) -> dict:
+        """The names a guard or an assignment of machine `key` sees."""
+        v, tname, peer = key
+        env = {"self": v, "degree": len(self.nb[v]), "N": self.n}
+        if peer is not None:
+            env["peer"] = peer
+        env.update(zip((d.name for d in self.tmpl[tname].variables), values, strict=True))
+        return env
+
+    def local_effects(self, w: _World, mi: int, tr, sender) -> str | None:
+        """Apply one machine's transition to `w`: None if its guard is false, "overflow" if an
+        assignment leaves its range, else "ok"; raises Blocked for a full fifo or a busy or
+        foreign resource. Rendezvous sends are left to `fire`."""
+        key = self.keys[mi]
+        v, tname, peer = key
+        t = self.tmpl[tname]
+        env = self.env(key, w.locs[mi][1])
+        if tr.guard is not None and not tr.guard.evaluate(env):
+            return None
+        outcome = "ok"
+        decls = {d.name: d for d in t.variables}
+        for a in tr.actions:
+            if isinstance(a, Assign):
+                value = a.expr.evaluate(env)
+                d = decls[a.var]
+                if d.type.kind == "int" and not d.lo <= value <= d.hi:
+                    outcome = "overflow"
+                env[a.var] = value
+            elif isinstance(a, Send):
+                if self.chan[a.channel].kind == "rendezvous":
+                    continue
+                if a.to == ALL:
+                    dests = self.nb[v]
+                elif a.to == SENDER:
+                    dests = [sender]
+                elif a.to == PEER:
+                    dests = [peer]
+                else:
+                    dests = [a.to]
+                for dst in dests:
+                    q = w.queues[(a.channel, v, dst)]
+                    if len(q) >= self.chan[a.channel].capacity:
+                        raise Blocked
+                    w.queues[(a.channel, v, dst)] = q + (a.signal,)
+            elif isinstance(a, Acquire):
+                if w.owners[(v, a.resource)] is not None:
+                    raise Blocked
+                w.owners[(v, a.resource)] = key
+            elif isinstance(a, Release):
+                if w.owners[(v, a.resource)] != key:
+                    raise Blocked
+                w.owners[(v, a.resource)] = None
+        w.locs[mi] = (tr.dst, tuple(env[d.name] for d in t.variables))
+        return outcome
+
+    # -- exploration ----------------------------------------------------------------------
+    def explore(self, cap: int = MAX_STATES):
+        """BFS: distance of each reachable state, its successors, and its violation flag."""
+        init = self.initial()
+        dist = {init: 0}
+        graph: dict = {}
+        violating: set = set()
+        todo = deque([init])
+        while todo:
+            s = todo.popleft()
+            succ, bad = self.step(s)
+            graph[s] = succ
+            if bad:
+                violating.add(s)
+            for t in succ:
+                if t not in dist:
+                    dist[t] = dist[s] + 1
+                    if len(dist) > cap:
+                        return None
+                    todo.append(t)
+        return dist, graph, violating
+
+
+# ---------------------------------------------------------------------------------------------
+# Mapping the compiled network's states to readable ones
+# ---------------------------------------------------------------------------------------------
+
+
+def readable_of(net, oracle: Oracle):
+    index = {(m.vehicle, m.template.name, m.peer): m.index for m in net.machines}
+    assert sorted(index) == sorted(oracle.keys)
+    assert sorted(net.queues) == sorted(oracle.queues)
+    assert sorted(net.resource_slots) == sorted(oracle.slots)
+    key_of = {i: k for k, i in index.items()}
+    order = [index[k] for k in oracle.keys]
+    decls = {t.name: [d.name for d in t.variables] for t in net.protocol.templates}
+
+    def readable(state):
+        locs = []
+        for k, m in zip(oracle.keys, order, strict=True):
+            control, values = net.local(state, m)
+            assert sorted(values) == sorted(decls[k[1]])
+            locs.append((control, tuple(values[name] for name in decls[k[1]])))
+        queues = tuple(net.queue(state, c, i, j) for c, i, j in oracle.queues)
+        owners = []
+        for v, r in oracle.slots:
+            o = net.owner(state, v, r)
+            owners.append(None if o is None else key_of[o])
+        return (tuple(locs), queues, tuple(owners))
+    return readable
+
+
+def explore_network(net, cap: int):
+    init = net.initial_state
+    seen = {init: 0}
+    todo = deque([init])
+    graph = {}
+    while todo:
+        s = todo.popleft()
+        graph[s] = net.successor_states(s)
+        for t in graph[s]:
+            if t not in seen:
+                seen[t] = seen[s] + 1
+                assert len(seen) <= cap, "the network has more states than the reference"
+                todo.append(t)
+    return seen, graph
+
+
+# ---------------------------------------------------------------------------------------------
+# The property
+# ---------------------------------------------------------------------------------------------
+
+
+def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
+            cap: int = MAX_STATES) -> str:
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    graph = build_topology(spec, n)
+    assert sorted(graph.nodes) == list(range(n))
+    assert {tuple(sorted(e)) for e in graph.edges} == set(edges)
+    oracle = Oracle(protocol, n, edges)
+    if oracle.bad_endpoints():
+        with pytest.raises(SpecError, match="not a neighbour"):
+            compile_network(protocol, graph)
+        return "compile error"
+    net = compile_network(protocol, graph)
+    explored = oracle.explore(cap)
+    assume(explored is not None)
+    dist, ograph, oviolating = explored
+    size = "<10" if len(dist) < 10 else "<100" if len(dist) < 100 else ">=100"
+    readable = readable_of(net, oracle)
+    assert readable(net.initial_state) == oracle.initial()
+
+    seen, ngraph = explore_network(net, cap + 1)
+    as_readable = {s: readable(s) for s in seen}
+    assert len(set(as_readable.values())) == len(seen), "two network states read the same"
+    assert set(as_readable.values()) == set(dist), "reachable state sets differ"
+    for s, succ in ngraph.items():
+        r = as_readable[s]
+        assert {as_readable[t] for t in succ} == ograph[r], f"successors differ at {r}"
+        assert net.is_valid_end(s) == oracle.all_end(r)
+        assert (net.violation(s) is not None) == (r in oviolating), f"violation differs at {r}"
+        assert set(net.not_at_end(s)) == {
+            i for i, m in enumerate(net.machines)
+            if not net.protocol.template(m.template.name).state(net.local(s, i)[0]).end}
+
+    deadlocks = {r for r, succ in ograph.items() if not succ and not oracle.all_end(r)}
+    bad = deadlocks | oviolating
+    report = check(protocol, graph)
+    if not bad:
+        assert report.verdict == "holds"
+        assert report.trace is None
+        assert report.stats.states == len(dist)
+        return f"holds, {size} states"
+    assert report.verdict == "violated"
+    trace = report.trace
+    assert trace is not None
+    assert trace.states[0] == net.initial_state
+    assert len(trace.states) == len(trace.steps) + 1
+    for k, step in enumerate(trace.steps):
+        a, b = trace.states[k], trace.states[k + 1]
+        targets = [t for st_, t in net.successors(a) if st_ == step]
+        assert b in targets, "the counterexample does not replay through net.successors"
+    last = trace.states[-1]
+    shortest = min(dist[r] for r in bad)
+    assert len(trace) == shortest == dist[readable(last)]
+    if report.kind == "deadlock":
+        assert net.successors(last) == []
+        assert not net.is_valid_end(last)
+        assert readable(last) in deadlocks
+        assert readable(last) not in oviolating  # a violation is reported before a deadlock
+    else:
+        assert report.kind == "violation"
+        assert readable(last) in oviolating
+        assert net.violation(last) == report.reason
+    return f"{report.kind}, {size} states"
+
+
+@settings(max_examples=400, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(protocol_yaml(), topologies())
+def test_network_agrees_with_reference_explorer(text, topo):
+    spec, n, edges = topo
+    outcome = compare(text, spec, n, edges)
+    event(outcome)  # see the mix with --hypothesis-show-statistics
+
+
+EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("spec,n,edges", [
+    ("line", 2, frozenset({(0, 1)})),
+    ("star", 3, frozenset({(0, 1), (0, 2)})),
+])
+def test_examples_agree_with_reference_explorer(path, spec, n, edges):
+    explored = compare(path.read_text(encoding="utf-8"), spec, n, edges, cap=20_000)
+    assert explored.split(",")[0] in ("holds", "deadlock", "violation")
