@@ -507,7 +507,8 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
         return "compile error"
     net = compile_network(protocol, graph)
     explored = oracle.explore(cap)
-    assume(explored is not None)
+    if explored is None:
+        assume(False)  # more than `cap` states: too big for a generated case
     dist, ograph, oviolating = explored
     size = "<10" if len(dist) < 10 else "<100" if len(dist) < 100 else ">=100"
     readable = readable_of(net, oracle)
