@@ -314,6 +314,8 @@ class Oracle:
                 if self.chan[trig.channel].kind == "rendezvous":
                     continue  # joins a sender's step
                 for src in self.sources(key, trig.source):
+                    if src not in self.nb[v]:
+                        continue  # no such queue; its guard never holds (see bad_endpoints)
                     w = self.thaw(s)
                     q = w.queues[(trig.channel, src, v)]
                     if q and q[0] == trig.name:
