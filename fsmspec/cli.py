@@ -141,8 +141,9 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
             out["counterexample"] = trace_json(report.network, report.trace)
         print(json.dumps(out, indent=2))
         return
+    count = len(report.network.machines)
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
-          f"{len(report.network.machines)} machines")
+          f"{count} machine{'s' if count != 1 else ''}")
     if report.verdict == "holds":
         print("verdict: HOLDS — no deadlock is reachable")
     elif report.verdict == "inconclusive":

@@ -207,8 +207,8 @@ class _Parser:
                             ("resource", self.resources)):
             for n in names:
                 if n in seen:
-                    self.err(None, f"{kind}s", f"'{n}' is declared both as a {seen[n]} and "
-                             f"as a {kind}")
+                    self.err(None, f"{kind}s", f"'{n}' is declared both as {_a(seen[n])} and "
+                             f"as {_a(kind)}")
                 seen[n] = kind
 
     def channel(self, name: str, node: Node, kloc: Location) -> Channel | None:
@@ -481,6 +481,11 @@ class _Parser:
             name = self.ref(node.get("input"), self.inputs, path + ".input", "input")
             return None if name is None else Trigger("input", name)
         if kind in ("timeout", "internal"):
+            if node.get(kind).value is not True:
+                self.err(node.get(kind), f"{path}.{kind}",
+                         f"expected '{kind}: true' (or the plain string '{kind}'), "
+                         f"got {node.get(kind).value!r}")
+                return None
             return Trigger(kind)
         signal = self.ref(node.get("receive"), self.signals, path + ".receive", "signal")
         source = self.endpoint(node.get("from"), path + ".from", per, receive=True)
@@ -670,6 +675,10 @@ def _kind(node: Node) -> str:
     if isinstance(v, list):
         return "a list"
     return f"{type(v).__name__} {v!r}"
+
+
+def _a(word: str) -> str:
+    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
 
 
 def _text(node: Node | None) -> str:

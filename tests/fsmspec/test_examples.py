@@ -105,3 +105,28 @@ def test_custom_topology_file_and_inline_edges(capsys) -> None:
     graph = build_topology(topo, None)
     assert sorted(graph.edges) == [(0, 1), (0, 2), (1, 2), (2, 3)]
     assert sorted(build_topology("0-1,1-2", None).edges) == [(0, 1), (1, 2)]
+
+
+def test_timeout_false_is_rejected_not_read_as_a_timeout() -> None:
+    from fsmspec import SpecError, parse_protocol_text
+
+    text = """signals: [a]
+channels: {c: {kind: fifo, capacity: 1}}
+templates:
+  t:
+    states:
+      A: {initial: true, end: true, timeout: 1}
+    transitions:
+      - {from: A, to: A, on: {timeout: false}}
+"""
+    with pytest.raises(SpecError) as err:
+        parse_protocol_text(text, "t.yaml")
+    assert "t.yaml:8:" in str(err.value) and "expected 'timeout: true'" in str(err.value)
+
+
+def test_declared_twice_message_uses_the_right_article() -> None:
+    from fsmspec import SpecError, parse_protocol_text
+
+    with pytest.raises(SpecError, match="as a signal and as an input"):
+        parse_protocol_text("signals: [go]\ninputs: [go]\ntemplates:\n  t:\n    states:\n"
+                            "      A: {initial: true, end: true}\n", "x.yaml")
