@@ -33,7 +33,9 @@ print(json.dumps({"verdict": r.verdict, "states": s.states, "transitions": s.tra
 
 def run(protocol: str, topo: str, n: int, limit: float) -> dict:
     out = subprocess.run([sys.executable, "-c", CHILD, protocol, topo, str(n), str(limit)],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(f"{topo} N={n} failed:\n{out.stderr}")
     return json.loads(out.stdout)
 
 
