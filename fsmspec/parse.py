@@ -242,7 +242,7 @@ class _Parser:
             if not _is_int(capacity) or not 1 <= capacity <= 8:
                 self.err(cap_node, path + ".capacity",
                          f"capacity must be an integer from 1 to 8, got {capacity!r}")
-                return None
+                capacity = 1  # keep the channel, so its uses do not report it as unknown
         else:
             if cap_node is not None:
                 self.err(cap_node, path + ".capacity", "a rendezvous channel has no capacity",
@@ -382,6 +382,7 @@ class _Parser:
                         or tn.value <= 0:
                     self.err(tn, spath + ".timeout",
                              f"expected a positive duration in seconds, got {tn.value!r}")
+                    timeout = 1.0  # keeps its timeout transitions from reporting twice
                 else:
                     timeout = float(tn.value)
             states[sname] = StateDecl(

@@ -130,3 +130,24 @@ def test_declared_twice_message_uses_the_right_article() -> None:
     with pytest.raises(SpecError, match="as a signal and as an input"):
         parse_protocol_text("signals: [go]\ninputs: [go]\ntemplates:\n  t:\n    states:\n"
                             "      A: {initial: true, end: true}\n", "x.yaml")
+
+
+def test_a_bad_capacity_or_timeout_is_reported_once() -> None:
+    from fsmspec import SpecError, parse_protocol_text
+
+    text = """signals: [a]
+channels: {radio: {kind: fifo, capacity: 0}}
+templates:
+  t:
+    states:
+      A: {initial: true, end: true, timeout: -1}
+    transitions:
+      - {from: A, to: A, on: timeout, do: [{send: a, to: all, via: radio}]}
+      - {from: A, to: A, on: {receive: a, via: radio}}
+"""
+    with pytest.raises(SpecError) as err:
+        parse_protocol_text(text, "x.yaml")
+    messages = [d.message for d in err.value.errors]
+    assert len(messages) == 2, messages
+    assert "capacity must be an integer" in messages[0]
+    assert "positive duration" in messages[1]
