@@ -20,6 +20,7 @@ from .check import check
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError
 from .parse import load_protocol_with_warnings
+from .promela import add_export_parser
 from .topology import build_topology
 from .trace import format_table, trace_json
 
@@ -61,6 +62,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
     add_diagram_parser(sub, EXIT_CODES)
+    add_export_parser(sub, EXIT_CODES)
     return parser
 
 
