@@ -1,0 +1,438 @@
+"""Export a compiled network as a Promela model for SPIN, with the semantics of `fsmspec.network`.
+
+The mapping (also in docs/promela.md):
+
+- Machine instances. One `active proctype` per machine instance (template × vehicle, or
+  template × link); `self`, `peer`, `degree` and `N` are constants in its body. Each control
+  state is a labelled location `S_<state>`; a state declared `end` also carries an `end_<state>`
+  label (SPIN's valid end state), a `progress` state a `progress_<state>` label. The variables of
+  a machine are globals `m<k>_<var>` (bool, int, enum values as small ints), and its control
+  state is mirrored in the global `st_<k>` (a function of the location, so it adds no state) so
+  that a rendezvous sender can test whether its partner is ready.
+- Transitions. Every transition is one option of the location's `if`, one `d_step` (one SPIN
+  step, no intermediate state): its first statement is the whole enabling condition — the
+  trigger (internal, input and timeout triggers are plain nondeterministic options: the model is
+  untimed, and SPIN's `timeout` keyword is *not* used since it means "everything is blocked"),
+  the guard, room in every FIFO it sends into, every resource it acquires free and every
+  resource it releases its own, and the range of every int it assigns. A receive from `any`
+  neighbour is one option per neighbour. Then come the effects in order, then `goto` the target
+  location (SPIN follows jump chains, so the `goto` is no step).
+- Channels. A FIFO channel is one Promela channel `q_<chan>_<i>_<j>` of the declared capacity per
+  directed edge (i, j), of `mtype` signals; a receive is a head match: `q?[sig]` in the
+  condition and `q?sig` among the effects. A lossy FIFO may lose its head message at any time:
+  a daemon process `lossy` has one option `q?_` per lossy queue.
+- Rendezvous. A rendezvous channel is one capacity-0 Promela channel `rv_<chan>_<i>_<j>` of
+  `{mtype, byte}` per directed edge. A joint step is one option of the *sender* per matching
+  receive transition of a machine at the destination: `atomic { cond_sender && st_<r> == src &&
+  cond_receiver -> effects_sender; rv!sig,tid }`, where `tid` numbers the receive transition,
+  which does `atomic { rv?sig,tid -> effects_receiver }`. The handshake passes control straight
+  to the receiver, and SPIN stores neither the states inside the atomic sequences nor the
+  handshake state: one stored state per joint step, sender effects first.
+- Resources. One global owner `own_<vehicle>_<resource>` (0 free, else machine index + 1).
+- Violations. An assignment out of an int variable's range is a separate option, with the same
+  condition except that the range fails, doing `assert(false)` and staying put; so a violation is
+  SPIN's "assertion violated", and the option, a self-loop, adds no state.
+- Deadlocks. Every process rests at a location; SPIN's "invalid end state" is a state where no
+  option is executable and some process is not at an `end` label — exactly a deadlock here. The
+  `lossy` daemon sits at an `end` label.
+
+State count: with `-DNOREDUCE` the global states SPIN stores are in one-to-one correspondence
+with the reachable states of `fsmspec.network` (locations and `st_<k>` are functions of the
+control states, variables and queues and owners are the same data), so SPIN's "states, stored"
+equals `check(...).stats.states` of a full exploration, with offset 0, when SPIN's search runs
+to completion (`-A -E`: assertion failures and invalid end states do not stop the search).
+
+Not mapped: a division by zero (a violation in fsmspec) evaluates to 0 in the Promela model.
+"""
+
+from __future__ import annotations
+
+import ast
+import itertools
+import re
+from collections.abc import Callable
+
+from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Release, Send, Transition
+from .network import Network
+
+_PRELUDE = """\
+/* floor division and modulo with Python's semantics (a zero divisor gives 0) */
+#define FDIV(a, b) ((b) == 0 -> 0 : ((a) / (b) - \\
+    ((((a) % (b)) != 0 && (((a) < 0) != ((b) < 0))) -> 1 : 0)))
+#define FMOD(a, b) ((b) == 0 -> 0 : ((a) - (b) * FDIV(a, b)))
+"""
+
+
+def _ident(text: str) -> str:
+    return re.sub(r"\W", "_", str(text))
+
+
+class _Expr:
+    """Translate a checked fsmspec expression (its text) into a Promela expression."""
+
+    def __init__(self, names: dict[str, str], enum_ids: dict[str, int]) -> None:
+        self.names = names
+        self.enum_ids = enum_ids
+
+    def __call__(self, text: str) -> str:
+        return self.visit(ast.parse(str(text).strip(), mode="eval").body)
+
+    def visit(self, n: ast.expr) -> str:  # noqa: PLR0911, PLR0912
+        if isinstance(n, ast.Constant):
+            if isinstance(n.value, bool):
+                return "true" if n.value else "false"
+            if isinstance(n.value, int):
+                return str(n.value)
+            return str(self.enum_ids[n.value])
+        if isinstance(n, ast.Name):
+            if n.id in ("true", "True"):
+                return "true"
+            if n.id in ("false", "False"):
+                return "false"
+            if n.id in self.names:
+                return self.names[n.id]
+            return str(self.enum_ids[n.id])
+        if isinstance(n, ast.BoolOp):
+            op = " && " if isinstance(n.op, ast.And) else " || "
+            return "(" + op.join(self.visit(v) for v in n.values) + ")"
+        if isinstance(n, ast.UnaryOp):
+            return ("(!" if isinstance(n.op, ast.Not) else "(-") + self.visit(n.operand) + ")"
+        if isinstance(n, ast.BinOp):
+            a, b = self.visit(n.left), self.visit(n.right)
+            if isinstance(n.op, ast.FloorDiv):
+                return f"FDIV({a}, {b})"
+            if isinstance(n.op, ast.Mod):
+                return f"FMOD({a}, {b})"
+            op = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*"}[type(n.op)]
+            return f"({a} {op} {b})"
+        if isinstance(n, ast.Compare):
+            ops = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">",
+                   ast.GtE: ">="}
+            items = [self.visit(x) for x in [n.left, *n.comparators]]
+            parts = [f"({a} {ops[type(o)]} {b})"
+                     for o, a, b in zip(n.ops, items, items[1:], strict=False)]
+            return "(" + " && ".join(parts) + ")"
+        if isinstance(n, ast.IfExp):
+            return f"({self.visit(n.test)} -> {self.visit(n.body)} : {self.visit(n.orelse)})"
+        raise ValueError(f"cannot translate {ast.unparse(n)!r}")
+
+
+def _conj(parts: list[str]) -> str:
+    parts = [p for p in parts if p and p != "true"]
+    return " && ".join(f"({p})" for p in parts) if parts else "true"
+
+
+class _Exporter:
+    def __init__(self, net: Network) -> None:
+        self.net = net
+        self.p = net.protocol
+        enum_values: list[str] = []
+        for t in self.p.templates:
+            for d in t.variables:
+                if d.type.kind == "enum":
+                    enum_values += [v for v in d.type.values if v not in enum_values]
+        self.enum_ids = {v: i for i, v in enumerate(enum_values)}
+        self.mindex = {(m.vehicle, m.template.name, m.peer): m.index for m in net.machines}
+        self.tids: dict[tuple[int, int, int], int] = {}  # (machine, transition, source) -> tid
+
+    # ---- names ---------------------------------------------------------------------------
+    def proc(self, k: int) -> str:
+        m = self.net.machines[k]
+        return _ident(f"v{m.vehicle}_{m.template.name}" +
+                      (f"_{m.peer}" if m.peer is not None else ""))
+
+    @staticmethod
+    def var(k: int, name: str) -> str:
+        return f"m{k}_{name}"
+
+    @staticmethod
+    def queue(chan: str, i: int, j: int) -> str:
+        return f"q_{_ident(chan)}_{i}_{j}"
+
+    @staticmethod
+    def rv(chan: str, i: int, j: int) -> str:
+        return f"rv_{_ident(chan)}_{i}_{j}"
+
+    @staticmethod
+    def sig(s: str) -> str:
+        return f"s_{_ident(s)}"
+
+    @staticmethod
+    def own(v: int, r: str) -> str:
+        return f"own_{v}_{_ident(r)}"
+
+    def builtins(self, k: int) -> dict:
+        m = self.net.machines[k]
+        b = {"self": m.vehicle, "degree": len(self.net.neighbours[m.vehicle]), "N": self.net.n}
+        if m.peer is not None:
+            b["peer"] = m.peer
+        return b
+
+    def names(self, k: int) -> dict[str, str]:
+        out = {name: str(v) for name, v in self.builtins(k).items()}
+        out.update({d.name: self.var(k, d.name) for d in self.net.machines[k].template.variables})
+        return out
+
+    # ---- transitions ---------------------------------------------------------------------
+    def live(self, k: int, tr: Transition) -> bool:
+        """Whether the guard of `tr` holds for some valuation (as the compiler prunes)."""
+        if tr.guard is None:
+            return True
+            decls = self.net.machines[k].template.variables
+        for combo in itertools.product(*[d.domain for d in decls]):
+            env = {**self.builtins(k), **{d.name: v for d, v in zip(decls, combo, strict=True)}}
+            try:
+                if tr.guard.evaluate(env):
+                    return True
+            except ZeroDivisionError:
+                return True
+        return False
+
+    def endpoints(self, k: int, who, sender: int) -> tuple[int, ...]:
+        m = self.net.machines[k]
+        if who == SENDER:
+            return (sender,)
+        if who == PEER:
+            return (m.peer,)  # type: ignore[return-value]
+        if who in (ANY, ALL):
+            return self.net.neighbours[m.vehicle]
+        return (who,)
+
+    def parts(self, k: int, tr: Transition, sender: int) -> dict:
+        """Enabling condition, range condition, effects and rendezvous of `tr` from `sender`."""
+        m = self.net.machines[k]
+        expr = _Expr(self.names(k), self.enum_ids)
+        cond: list[str] = []
+        effects: list[str] = []
+        trig = tr.trigger
+        if trig.kind == "receive" and self.p.channel(trig.channel).kind == "fifo":
+            q = self.queue(trig.channel, sender, m.vehicle)
+            cond.append(f"{q}?[{self.sig(trig.name)}]")
+            effects.append(f"{q}?{self.sig(trig.name)}")
+        if tr.guard is not None:
+            cond.append(expr(tr.guard.text))
+        # assignments: the range of each value, substituting earlier assignments
+        subst = dict(self.names(k))
+        ranges: list[str] = []
+        decl = {d.name: d for d in m.template.variables}
+        for a in tr.actions:
+            if isinstance(a, Assign):
+                value = _Expr(subst, self.enum_ids)(a.expr.text)
+                d = decl[a.var]
+                if d.type.kind == "int":
+                    ranges.append(f"{d.lo} <= {value} && {value} <= {d.hi}")
+                subst[a.var] = f"({value})"
+                effects.append(f"{self.var(k, a.var)} = {expr(a.expr.text)}")
+        # sends, acquires, releases in order; the conditions for them not to block
+        pushes: dict[str, int] = {}
+        res_state: dict[str, str] = {}  # resource -> "free" | "mine" after the ops so far
+        rendezvous = None
+        blocked = False
+        for a in tr.actions:
+            if isinstance(a, Send):
+                c = self.p.channel(a.channel)
+                dsts = self.endpoints(k, a.to, sender)
+                if c.kind == "rendezvous":
+                    rendezvous = (a.channel, dsts[0], a.signal) if dsts else None
+                    continue
+                for w in dsts:
+                    q = self.queue(a.channel, m.vehicle, w)
+                    pushes[q] = pushes.get(q, 0) + 1
+                    if pushes[q] > c.capacity:
+                        blocked = True
+                    effects.append(f"{q}!{self.sig(a.signal)}")
+            elif isinstance(a, (Acquire, Release)):
+                o = self.own(m.vehicle, a.resource)
+                now = res_state.get(o)
+                if isinstance(a, Acquire):
+                    if now is None:
+                        cond.append(f"{o} == 0")
+                    elif now == "mine":
+                        blocked = True
+                    res_state[o] = "mine"
+                    effects.append(f"{o} = {k + 1}")
+                else:
+                    if now is None:
+                        cond.append(f"{o} == {k + 1}")
+                    elif now == "free":
+                        blocked = True
+                    res_state[o] = "free"
+                    effects.append(f"{o} = 0")
+        for q, count in pushes.items():
+            cond.append(f"len({q}) <= {self.chan_capacity(q) - count}")
+        if blocked:
+            cond = ["false"]
+        return {"cond": _conj(cond), "range": _conj(ranges), "effects": effects,
+                "rendezvous": rendezvous}
+
+    def chan_capacity(self, q: str) -> int:
+        return self.qcap[q]
+
+    def sources(self, k: int, tr: Transition) -> tuple[int, ...]:
+        if tr.trigger.kind != "receive":
+            return (-1,)
+        return self.endpoints(k, tr.trigger.source, -1)
+
+    # ---- the model -----------------------------------------------------------------------
+    def export(self) -> str:
+        net, p = self.net, self.p
+        self.qcap = {self.queue(c, i, j): p.channel(c).capacity for c, i, j in net.queues}
+        out = [f"/* Promela model of protocol '{p.name}' exported by fsmspec: N={net.n}, edges "
+               f"{sorted(net.graph.edges)}. See fsmspec/promela.py for the mapping. */", "",
+               _PRELUDE]
+        out.append("mtype = { " + ", ".join(self.sig(s) for s in p.signals or ("none",)) + " };")
+        for c, i, j in net.queues:
+            out.append(f"chan {self.queue(c, i, j)} = [{max(p.channel(c).capacity, 1)}] of "
+                       f"{{ mtype }};")
+        for c in p.channels:
+            if c.kind == "rendezvous":
+                for i in range(net.n):
+                    for j in net.neighbours[i]:
+                        out.append(f"chan {self.rv(c.name, i, j)} = [0] of {{ mtype, byte }};")
+        for v, r in net.resource_slots:
+            out.append(f"byte {self.own(v, r)} = 0;")
+        for m in net.machines:
+            t = m.template
+            out.append(f"byte st_{m.index} = {[s.name for s in t.states].index(t.initial.name)};"
+                       f"  /* control state of {m.full_name} */")
+            for d in t.variables:
+                typ = {"bool": "bool", "int": "int", "enum": "byte"}[d.type.kind]
+                init = ("true" if d.init else "false") if d.type.kind == "bool" else \
+                    (self.enum_ids[d.init] if d.type.kind == "enum" else d.init)
+                out.append(f"{typ} {self.var(m.index, d.name)} = {init};  "
+                           f"/* {m.full_name}.{d.name} */")
+        # passive rendezvous receives: (vehicle, channel, source, signal) -> receivers
+        self.passive: dict[tuple, list[tuple[int, Transition]]] = {}
+        for m in net.machines:
+            for tr in m.template.transitions:
+                trig = tr.trigger
+                if trig.kind == "receive" and p.channel(trig.channel).kind == "rendezvous" \
+                        and self.live(m.index, tr):
+                    for src in self.sources(m.index, tr):
+                        key = (m.vehicle, trig.channel, src, trig.name)
+                        self.passive.setdefault(key, []).append((m.index, tr))
+                        self.tids[(m.index, tr.index, src)] = len(self.tids)
+        out.append("")
+        for m in net.machines:
+            out += self.proctype(m.index)
+        lossy = [(c, i, j) for c, i, j in net.queues if p.channel(c).lossy]
+        if lossy:
+            out += ["", "active proctype lossy() {  /* a lossy FIFO may drop its head */",
+                    "end_lossy:", "  do"]
+            out += [f"  :: {self.queue(c, i, j)}?_" for c, i, j in lossy]
+            out += ["  od", "}"]
+        return "\n".join(out) + "\n"
+
+    def proctype(self, k: int) -> list[str]:
+        m = self.net.machines[k]
+        t = m.template
+        names = [s.name for s in t.states]
+        out = ["", f"active proctype {self.proc(k)}() {{  /* machine {k}: {m.full_name} */"]
+        # the initial state's location comes first: a process starts there
+        order = sorted(range(len(t.states)), key=lambda i: not t.states[i].initial)
+        for si in order:
+            s = t.states[si]
+            labels = f"S_{_ident(s.name)}: "
+            if s.end:
+                labels += f"end_{_ident(s.name)}: "
+            if s.progress:
+                labels += f"progress_{_ident(s.name)}: "
+            options = []
+            for tr in t.transitions:
+                if tr.src != s.name or not self.live(k, tr):
+                    continue
+                trig = tr.trigger
+                if trig.kind == "receive" and self.p.channel(trig.channel).kind == "rendezvous":
+                    for src in self.sources(k, tr):
+                        tid = self.tids[(k, tr.index, src)]
+                        pt = self.parts(k, tr, src)
+                        effects = [*pt["effects"], f"st_{k} = {names.index(tr.dst)}"]
+                        options.append(
+                            f":: atomic {{ {self.rv(trig.channel, src, m.vehicle)}?"
+                            f"{self.sig(trig.name)},{tid} -> {'; '.join(effects)} }}; "
+                            f"goto S_{_ident(tr.dst)}")
+                    continue
+                for src in self.sources(k, tr):
+                    options += self.active_options(k, tr, src, names)
+            out.append(f"{labels}/* {si} */")
+            if options:
+                out.append("  if")
+                out += ["  " + o for o in options]
+                out.append("  fi;")
+            else:
+                out.append("  false;")
+        out.append("}")
+        return out
+
+    def active_options(self, k: int, tr: Transition, src: int, names: list[str]) -> list[str]:
+        m = self.net.machines[k]
+        pt = self.parts(k, tr, src)
+        here = f"goto S_{_ident(tr.src)}"
+        there = f"goto S_{_ident(tr.dst)}"
+        label = tr.label().replace("*/", "* /")
+        st_set = f"st_{k} = {names.index(tr.dst)}"
+        if pt["rendezvous"] is None:
+            effects = "; ".join([*pt["effects"], st_set])
+            opts = [f":: d_step {{ {_conj([pt['cond'], pt['range']])} -> {effects} }}; {there}"
+                    f"  /* {label} */"]
+            if pt["range"] != "true":
+                opts.append(f":: d_step {{ {_conj([pt['cond'], '!(' + pt['range'] + ')'])} -> "
+                            f"assert(false) }}; {here}  /* out of range: {label} */")
+            return opts
+        chan, dst, sig = pt["rendezvous"]
+        opts = []
+        for m2, tr2 in self.passive.get((dst, chan, m.vehicle, sig), []):
+            p2 = self.parts(m2, tr2, m.vehicle)
+            names2 = [s.name for s in self.net.machines[m2].template.states]
+            ready = _conj([pt["cond"], f"st_{m2} == {names2.index(tr2.src)}", p2["cond"]])
+            tid = self.tids[(m2, tr2.index, m.vehicle)]
+            effects = "; ".join([*pt["effects"], st_set,
+                                 f"{self.rv(chan, m.vehicle, dst)}!{self.sig(sig)},{tid}"])
+            ok = _conj([pt["range"], p2["range"]])
+            opts.append(f":: atomic {{ {_conj([ready, ok])} -> {effects} }}; {there}"
+                        f"  /* {label} with {self.net.machines[m2].full_name} */")
+            if ok != "true":
+                opts.append(f":: d_step {{ {_conj([ready, '!(' + ok + ')'])} -> assert(false) }}; "
+                            f"{here}  /* out of range: {label} */")
+        return opts
+
+
+def export_promela(net: Network) -> str:
+    """The Promela text of a compiled network (see the module docstring for the mapping)."""
+    return _Exporter(net).export()
+
+
+def write_promela(net: Network, path: str, opener: Callable = open) -> None:
+    with opener(path, "w", encoding="utf-8") as f:
+        f.write(export_promela(net))
+
+
+# ---- the `fsmspec export` subcommand (hooked into fsmspec.cli) -----------------------------
+def add_export_parser(sub, epilog: str) -> None:
+    import argparse
+    e = sub.add_parser("export", help="write the composed network as a Promela model for SPIN",
+                       epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
+    e.add_argument("file")
+    e.add_argument("--promela", required=True, metavar="OUT.pml", help="the Promela file to write")
+    e.add_argument("--vehicles", "-n", type=int, default=None, help="number of vehicles N")
+    e.add_argument("--topology", "-t", default="ring",
+                   help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file")
+    e.set_defaults(func=cmd_export)
+
+
+def cmd_export(args) -> int:
+    import sys
+
+    from .errors import EXIT_HOLDS
+    from .network import compile_network
+    from .parse import load_protocol_with_warnings
+    from .topology import build_topology
+    protocol, warnings = load_protocol_with_warnings(args.file)
+    for w in warnings:
+        print(w, file=sys.stderr)
+    net = compile_network(protocol, build_topology(args.topology, args.vehicles))
+    write_promela(net, args.promela)
+    print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
+          f"{len(net.machines)} machine processes; verify with: spin -a {args.promela} && "
+          f"gcc -O2 -DNOREDUCE -DSAFETY -o pan pan.c && ./pan -m100000")
+    return EXIT_HOLDS
