@@ -178,7 +178,7 @@ class _Exporter:
         """Whether the guard of `tr` holds for some valuation (as the compiler prunes)."""
         if tr.guard is None:
             return True
-            decls = self.net.machines[k].template.variables
+        decls = self.net.machines[k].template.variables
         for combo in itertools.product(*[d.domain for d in decls]):
             env = {**self.builtins(k), **{d.name: v for d, v in zip(decls, combo, strict=True)}}
             try:
