@@ -433,6 +433,6 @@ def cmd_export(args) -> int:
     net = compile_network(protocol, build_topology(args.topology, args.vehicles))
     write_promela(net, args.promela)
     print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
-          f"{len(net.machines)} machine processes; verify with: spin -a {args.promela} && "
+          f"{len(net.machines)} machine processes; verify with: spin -o2 -a {args.promela} && "
           f"gcc -O2 -DNOREDUCE -DSAFETY -o pan pan.c && ./pan -m100000")
     return EXIT_HOLDS

@@ -1,6 +1,6 @@
 """Cross-check the Promela export against SPIN: same verdicts, same number of states.
 
-For each model: `spin -a`, `gcc -DNOREDUCE -DSAFETY`, `./pan -m100000 -c0` (the search does not
+For each model: `spin -o2 -a`, `gcc -DNOREDUCE -DSAFETY`, `./pan -m100000 -c0` (the search does not
 stop at errors). SPIN's errors ("invalid end state", "assertion violated") must be exactly the
 kinds of error states of a full exploration of the compiled network (deadlock: no successor, not
 all machines at end, no violation enabled; violation: `net.violation`), and SPIN's "states,
@@ -68,7 +68,7 @@ def spin(text: str, opt: str = "-O2") -> tuple[set[str], int]:
         Path(d, "model.pml").write_text(text, encoding="utf-8")
         run = lambda *cmd: subprocess.run(cmd, cwd=d, capture_output=True, text=True,  # noqa: E731
                                           check=True, timeout=120).stdout
-        run("spin", "-a", "model.pml")
+        run("spin", "-o2", "-a", "model.pml")  # -o2: keep write-only variables in the state
         run("gcc", opt, "-DNOREDUCE", "-DSAFETY", "-o", "pan", "pan.c")
         out = run("./pan", "-m100000", "-c0")
     assert "max search depth too small" not in out, out
@@ -111,9 +111,6 @@ BATCH = 25
 CHECKED: list[str] = []
 
 
-@pytest.mark.xfail(reason="open: SPIN stores fewer states than fsmspec reaches for a transition "
-                   "sending twice into one FIFO in a d_step (e.g. 9 vs 16); under investigation",
-                   strict=False)
 @settings(max_examples=10, deadline=None, derandomize=True, database=None,
           phases=[Phase.generate],  # shrinking a batch of 25 models takes too long
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
