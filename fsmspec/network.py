@@ -30,7 +30,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import networkx as nx
+import numpy as np
 
+from . import kernel
 from .errors import Collector
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send, Template
 
@@ -163,6 +165,9 @@ class Network:
             [self._local_index(m, m.template.initial.name,
                                {d.name: d.init for d in m.template.variables})
              for m in self.machines] + [0] * (len(self.queues) + len(self.resource_slots)))
+        self._flat = kernel.Flat(self)
+        self._out, self._desc = self._flat.buffers()
+        self._sbuf = np.zeros(self._flat.width, dtype=self._flat.dtype)
 
     # ---- layout of the global state ---------------------------------------------------------
     def _layout(self) -> None:
@@ -323,63 +328,32 @@ class Network:
     def _expand(self, state: State, rows=None, partners=None) -> list[tuple[tuple, State]]:
         """(step info, successor) pairs; the single implementation of the successor relation.
 
+        The work is done by the compiled kernel `fsmspec.kernel.expand` (which the compiled
+        checker calls too); this decodes its step descriptors into
+        ("local", m, entry) | ("rv", m, entry, m2, entry2) | ("loss", slot, content).
         With `rows=self._overflow` it lists the out-of-range assignments that would otherwise
         be enabled (trigger available, not blocked), which `violation` reports; with
         `partners=self._passive_overflow`, the rendezvous whose receiver's assignment is.
         """
-        out: list[tuple[tuple, State]] = []
-        pack = self._pack
-        effects = self._effects
-        passive = self._passive if partners is None else partners
-        for m, row in enumerate(self._active if rows is None else rows):
-            for e in row[state[m]]:
-                new = list(state)
-                if e.qslot >= 0:
-                    q = state[e.qslot]
-                    if e.head[q] != e.signal:
-                        continue
-                    new[e.qslot] = e.pop[q]
-                if not effects(new, m, e):
-                    continue
-                if e.rendezvous is None:
-                    out.append((("local", m, e), pack(new)))
-                    continue
-                chan, dst, sig = e.rendezvous
-                v = self.machines[m].vehicle
-                for m2 in self._machines_at[dst]:
-                    for e2 in passive[m2][new[m2]]:
-                        if e2.channel == chan and e2.signal == sig and e2.source == v:
-                            joint = list(new)
-                            if effects(joint, m2, e2):
-                                out.append((("rv", m, e, m2, e2), pack(joint)))
-        for slot in self._lossy_slots if rows is None else ():
-            q = state[slot]
-            if q:
-                new = list(state)
-                new[slot] = self._pop[self._slot_chan[slot]][q]
-                out.append((("loss", slot, q), pack(new)))
-        return out
-
-    @staticmethod
-    def _effects(new: list[int], m: int, e: _Entry) -> bool:
-        """Apply a transition's local effects in place; False when it is blocked."""
-        new[m] = e.dst_local
-        for op in e.ops:
-            code, slot = op[0], op[1]
-            if code == PUSH:
-                q = op[3][new[slot]][op[2]]
-                if q < 0:
-                    return False  # the FIFO is full: the send blocks
-                new[slot] = q
-            elif code == ACQ:
-                if new[slot] != 0:
-                    return False
-                new[slot] = m + 1
-            elif new[slot] != m + 1:  # release of a resource this machine does not hold
-                return False
+        buf, out, desc = self._sbuf, self._out, self._desc
+        buf[:] = np.frombuffer(state, np.uint8) if self._pack is bytes else state
+        k = kernel.expand(buf, self._flat.prog, int(rows is self._overflow),
+                          int(partners is self._passive_overflow), rows is None, out, desc)
+        entries = self._flat.entries
+        if self._pack is bytes:
+            blob, w = out[:k].tobytes(), self._flat.width
+            succ = [blob[i * w:(i + 1) * w] for i in range(k)]
+        else:
+            succ = [tuple(row) for row in out[:k].tolist()]
+        result: list[tuple[tuple, State]] = []
+        for (kind, m, e, m2, e2, slot), s in zip(desc[:k].tolist(), succ, strict=True):
+            if kind == kernel.LOCAL:
+                result.append((("local", m, entries[e]), s))
+            elif kind == kernel.RV:
+                result.append((("rv", m, entries[e], m2, entries[e2]), s))
             else:
-                new[slot] = 0
-        return True
+                result.append((("loss", slot, state[slot]), s))
+        return result
 
     def _step(self, state: State, info: tuple) -> Step:
         if info[0] == "loss":

@@ -1,0 +1,254 @@
+"""The compiled successor relation: the network's tables flattened into one int32 array, and the
+one numba kernel that expands a global state.
+
+`Network._expand` (hence `successors`, `successor_states`, `violation`, the simulator runtime and
+the diagrams) and the compiled checker (`fsmspec.fastcheck`) all call `expand` below, so there is
+one implementation of the semantics described in `fsmspec.network`'s docstring.
+
+`expand(state, prog, rows, partners, loss, out, desc)` writes the successors of `state` (a
+uint8 row, or an int32 row when the network's states are tuples) into `out[0:k]` and a
+descriptor per step into `desc[0:k]`, and returns k. `rows` picks the entries that start a step
+(0: the active ones, 1: the out-of-range assignments), `partners` the passive rendezvous receives
+that join one (0: the regular ones, 1: those with an out-of-range assignment), `loss` whether the
+loss steps of lossy queues come last. A descriptor is
+    (step kind, machine, entry, partner machine, partner entry, loss slot)
+with step kind LOCAL, RV or LOSS and -1 in the fields a kind does not use; `entry` numbers the
+compiled transitions (`Flat.entries`). `out` has `bound + 2` rows: the last two are scratch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+LOCAL, RV, LOSS = 0, 1, 2
+
+# Header of the flat program (positions of sizes and of the offsets of its tables).
+H_NM, H_W, H_LOCBASE, H_MVEH, H_END, H_MATPTR, H_MAT, H_ENT, H_OPS, H_LOSSY, H_NLOSSY, \
+    H_NSIG1, H_HAS_OVER, H_HAS_POVER, H_BOUND = range(15)
+H_PTR, H_IDS, HEADER = 16, 20, 24  # the CSR (ptr, ids) offsets of the four row categories
+# Row categories (ptr at H_PTR + category, ids at H_IDS + category).
+ACTIVE, OVERFLOW, PASSIVE, PASSIVE_OVERFLOW = 0, 1, 2, 3
+# Fields of an entry record.
+E_KIND, E_SIG, E_CHAN, E_SRC, E_QSLOT, E_HEAD, E_POP, E_DST, E_OP0, E_NOPS, E_RVCHAN, E_RVDST, \
+    E_RVSIG = range(13)
+ENT = 13
+OP = 4  # (code, slot, signal, offset of the push table)
+
+
+class Flat:
+    """The tables of a Network as one int32 program, plus the entry objects by number."""
+
+    def __init__(self, net) -> None:
+        from .network import PUSH
+
+        nm = len(net.machines)
+        width = len(net.initial_state)
+        sizes = [mi.size for mi in net._minfo]
+        locbase = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        nloc = int(locbase[-1])
+        data: list[int] = []
+
+        def put(values) -> int:
+            off = HEADER + len(data)
+            data.extend(int(v) for v in values)
+            return off
+
+        # Queue tables: head/pop per channel, push as content * (nsig + 1) + signal.
+        nsig1 = len(net.signals) + 1
+        head_off = {c: put(t) for c, t in net._head.items()}
+        pop_off = {c: put(t) for c, t in net._pop.items()}
+        push_off = {c: put(v for row in t for v in row) for c, t in net._push.items()}
+        self.entries: list = []
+        number: dict[int, int] = {}
+        ops: list[int] = []
+        records: list[int] = []
+
+        def entry_id(e) -> int:
+            if id(e) in number:
+                return number[id(e)]
+            number[id(e)] = len(self.entries)
+            self.entries.append(e)
+            op0 = len(ops) // OP
+            for op in e.ops:
+                if op[0] == PUSH:
+                    chan = net._slot_chan[op[1]]
+                    ops.extend((PUSH, op[1], op[2], push_off[chan]))
+                else:
+                    ops.extend((op[0], op[1], 0, 0))
+            rv = e.rendezvous or (-1, -1, -1)
+            records.extend((e.kind, e.signal, e.channel, e.source, e.qslot,
+                            head_off.get(e.channel, 0), pop_off.get(e.channel, 0), e.dst_local,
+                            op0, len(e.ops), *rv))
+            return number[id(e)]
+
+        cats = (net._active, net._overflow, net._passive, net._passive_overflow)
+        ptrs, ids = [], []
+        for table in cats:
+            ptr, lst = [0], []
+            for t in table:
+                for row in t:
+                    lst.extend(entry_id(e) for e in row)
+                    ptr.append(len(lst))
+            ptrs.append(put(ptr))
+            ids.append(put(lst))
+        assert len(ptr) == nloc + 1
+        end = put(int(flag) for t in net._end for flag in t)
+        matptr = put(np.cumsum([0] + [len(net._machines_at[v]) for v in range(net.n)]))
+        mat = put(m for v in range(net.n) for m in net._machines_at[v])
+        lossy = put(v for slot in net._lossy_slots for v in (slot, pop_off[net._slot_chan[slot]]))
+        ent = put(records)
+        op_off = put(ops)
+        bound = self._bound(net, cats)
+        header = [0] * HEADER
+        header[H_NM], header[H_W], header[H_NLOSSY], header[H_NSIG1] = \
+            nm, width, len(net._lossy_slots), nsig1
+        header[H_LOCBASE] = put(locbase[:-1])
+        header[H_MVEH] = put(m.vehicle for m in net.machines)
+        header[H_END], header[H_MATPTR], header[H_MAT], header[H_ENT], header[H_OPS], \
+            header[H_LOSSY], header[H_BOUND] = end, matptr, mat, ent, op_off, lossy, bound
+        header[H_HAS_OVER] = int(any(e for t in net._overflow for row in t for e in row))
+        header[H_HAS_POVER] = int(any(e for t in net._passive_overflow for row in t for e in row))
+        header[H_PTR:H_PTR + 4] = ptrs
+        header[H_IDS:H_IDS + 4] = ids
+        self.prog = np.array(header + data, dtype=np.int32)
+        self.width = width
+        self.bound = bound
+        self.dtype = np.uint8 if net._pack is bytes else np.int32
+
+    @staticmethod
+    def _bound(net, cats) -> int:
+        """An upper bound of the number of steps `expand` lists, in any mode."""
+        longest = [[max((len(r) for r in t), default=0) for t in table] for table in cats]
+        starts = max(sum(longest[ACTIVE]), sum(longest[OVERFLOW]))
+        joins = max(max(sum(longest[c][m] for m in net._machines_at[v]) for v in range(net.n))
+                    for c in (PASSIVE, PASSIVE_OVERFLOW))
+        return starts * max(1, joins) + len(net._lossy_slots) + 1
+
+    def buffers(self):
+        return (np.zeros((self.bound + 2, self.width), dtype=self.dtype),
+                np.zeros((self.bound, 6), dtype=np.int32))
+
+
+@njit(cache=True, inline="always")
+def _effects(row, m, eb, prog) -> bool:
+    """Apply the local effects of the entry record at `eb` for machine m; False if blocked."""
+    row[m] = prog[eb + E_DST]
+    op = prog[H_OPS] + prog[eb + E_OP0] * OP
+    nsig1 = prog[H_NSIG1]
+    for _ in range(prog[eb + E_NOPS]):
+        code, slot = prog[op], prog[op + 1]
+        if code == 0:  # PUSH
+            q = prog[prog[op + 3] + np.int64(row[slot]) * nsig1 + prog[op + 2]]
+            if q < 0:
+                return False  # the FIFO is full: the send blocks
+            row[slot] = q
+        elif code == 1:  # ACQ
+            if row[slot] != 0:
+                return False
+            row[slot] = m + 1
+        else:  # REL
+            if row[slot] != m + 1:
+                return False
+            row[slot] = 0
+        op += OP
+    return True
+
+
+@njit(cache=True)
+def expand(state, prog, rows, partners, loss, out, desc) -> int:
+    """Successors of `state` into out[0:k], step descriptors into desc[0:k]; returns k."""
+    nm, width = prog[H_NM], prog[H_W]
+    locbase, ent = prog[H_LOCBASE], prog[H_ENT]
+    ptr, ids = prog[H_PTR + rows], prog[H_IDS + rows]
+    pptr, pids = prog[H_PTR + PASSIVE + partners], prog[H_IDS + PASSIVE + partners]
+    scratch = out[out.shape[0] - 1]
+    k = 0
+    for m in range(nm):
+        lb = prog[locbase + m] + np.int64(state[m])
+        for p in range(prog[ptr + lb], prog[ptr + lb + 1]):
+            e = prog[ids + p]
+            eb = ent + e * ENT
+            row = out[k]
+            for i in range(width):
+                row[i] = state[i]
+            qslot = prog[eb + E_QSLOT]
+            if qslot >= 0:
+                q = np.int64(state[qslot])
+                if prog[prog[eb + E_HEAD] + q] != prog[eb + E_SIG]:
+                    continue
+                row[qslot] = prog[prog[eb + E_POP] + q]
+            if not _effects(row, m, eb, prog):
+                continue
+            chan = prog[eb + E_RVCHAN]
+            if chan < 0:
+                d = desc[k]
+                d[0], d[1], d[2], d[3], d[4], d[5] = LOCAL, m, e, -1, -1, -1
+                k += 1
+                continue
+            for i in range(width):
+                scratch[i] = row[i]
+            dst, sig = prog[eb + E_RVDST], prog[eb + E_RVSIG]
+            v = prog[prog[H_MVEH] + m]
+            for mi in range(prog[prog[H_MATPTR] + dst], prog[prog[H_MATPTR] + dst + 1]):
+                m2 = prog[prog[H_MAT] + mi]
+                lb2 = prog[locbase + m2] + np.int64(scratch[m2])
+                for p2 in range(prog[pptr + lb2], prog[pptr + lb2 + 1]):
+                    e2 = prog[pids + p2]
+                    eb2 = ent + e2 * ENT
+                    if prog[eb2 + E_CHAN] == chan and prog[eb2 + E_SIG] == sig \
+                            and prog[eb2 + E_SRC] == v:
+                        joint = out[k]
+                        for i in range(width):
+                            joint[i] = scratch[i]
+                        if _effects(joint, m2, eb2, prog):
+                            d = desc[k]
+                            d[0], d[1], d[2], d[3], d[4], d[5] = RV, m, e, m2, e2, -1
+                            k += 1
+    if loss:
+        lossy = prog[H_LOSSY]
+        for i in range(prog[H_NLOSSY]):
+            slot, pop = prog[lossy + 2 * i], prog[lossy + 2 * i + 1]
+            q = np.int64(state[slot])
+            if q:
+                row = out[k]
+                for j in range(width):
+                    row[j] = state[j]
+                row[slot] = prog[pop + q]
+                d = desc[k]
+                d[0], d[1], d[2], d[3], d[4], d[5] = LOSS, -1, -1, -1, -1, slot
+                k += 1
+    return k
+
+
+@njit(cache=True)
+def all_end(state, prog) -> bool:
+    """Every machine rests in an `end` state."""
+    locbase, end = prog[H_LOCBASE], prog[H_END]
+    for m in range(prog[H_NM]):
+        if prog[end + prog[locbase + m] + np.int64(state[m])] == 0:
+            return False
+    return True
+
+
+@njit(cache=True)
+def violates(state, prog, out, desc) -> bool:
+    """Whether `Network.violation(state)` is not None (clobbers out and desc)."""
+    if prog[H_HAS_OVER] and expand(state, prog, OVERFLOW, 0, False, out, desc) > 0:
+        return True
+    if not prog[H_HAS_POVER]:
+        return False
+    locbase, pptr = prog[H_LOCBASE], prog[H_PTR + PASSIVE_OVERFLOW]
+    armed = False
+    for m in range(prog[H_NM]):
+        lb = prog[locbase + m] + np.int64(state[m])
+        if prog[pptr + lb + 1] > prog[pptr + lb]:
+            armed = True
+    if not armed:
+        return False
+    for rows in (ACTIVE, OVERFLOW):
+        k = expand(state, prog, rows, 1, False, out, desc)
+        for i in range(k):
+            if desc[i, 0] == RV:
+                return True
+    return False
