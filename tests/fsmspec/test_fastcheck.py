@@ -1,0 +1,107 @@
+"""The compiled checker against the pure one: same counts, depth, verdict and counterexample.
+
+`check_network(engine="compiled")` (fsmspec.fastcheck over verify.fastbfs) and
+`check_network(engine="python")` (verify.explore over Network.successor_states) must explore the
+same states in the same order, so everything in their reports agrees but the timings.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+from fsmspec import SpecError, build_topology, check_network, compile_network, parse_protocol_text
+from fsmspec.check import CheckReport
+from verify import Limits
+
+from .test_oracle import protocol_yaml, topologies
+
+EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
+
+
+def same(a: CheckReport, b: CheckReport) -> None:
+    assert (a.verdict, a.kind, a.reason, a.limit) == (b.verdict, b.kind, b.reason, b.limit)
+    sa, sb = a.stats, b.stats
+    assert (sa.states, sa.transitions, sa.depth) == (sb.states, sb.transitions, sb.depth)
+    if a.trace is None:
+        assert b.trace is None
+    else:
+        assert b.trace is not None
+        assert a.trace.states == b.trace.states
+        assert a.trace.steps == b.trace.steps
+
+
+def both(net, limits: Limits | None = None) -> CheckReport:
+    fast = check_network(net, limits, engine="compiled")
+    pure = check_network(net, limits, engine="python")
+    same(fast, pure)
+    return fast
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("spec,n", [("line", 2), ("ring", 2), ("star", 3), ("ring", 3),
+                                    ("complete", 3)])
+def test_examples_same_report(path, spec, n):
+    protocol, _ = parse_protocol_text(path.read_text(encoding="utf-8"), str(path))
+    net = compile_network(protocol, build_topology(spec, n))
+    report = both(net, Limits(max_states=30_000))
+    assert check_network(net, Limits(max_states=30_000)).stats.states == report.stats.states
+
+
+@pytest.mark.parametrize("max_states", [1, 5, 50, 400])
+def test_max_states_same_cut(max_states):
+    path = EXAMPLES[0]
+    protocol, _ = parse_protocol_text(path.read_text(encoding="utf-8"), str(path))
+    net = compile_network(protocol, build_topology("ring", 3))
+    report = both(net, Limits(max_states=max_states))
+    assert report.verdict == "inconclusive"
+    assert report.limit == f"max states {max_states}"
+
+
+def test_time_limit_is_inconclusive():
+    path = EXAMPLES[0]
+    protocol, _ = parse_protocol_text(path.read_text(encoding="utf-8"), str(path))
+    net = compile_network(protocol, build_topology("ring", 3))
+    report = check_network(net, Limits(time_limit=0.0), engine="compiled")
+    assert report.verdict == "inconclusive"
+    assert report.limit == "time limit 0 s"
+
+
+def test_tuple_states_use_the_pure_engine():
+    text = """protocol: wide
+signals: [a]
+channels:
+  rv: {kind: rendezvous}
+templates:
+  T:
+    per: vehicle
+    variables:
+      x: {type: int, min: 0, max: 260, init: 0}
+    states:
+      s: {initial: true, end: true}
+    transitions:
+      - {from: s, to: s, guard: "self == 0 and x < 260", do: [{set: {x: "x + 1"}}]}
+"""
+    protocol, _ = parse_protocol_text(text, "wide.yaml")
+    net = compile_network(protocol, build_topology("line", 2))
+    assert isinstance(net.initial_state, tuple)
+    with pytest.raises(TypeError):
+        check_network(net, engine="compiled")
+    report = check_network(net)  # auto: the pure engine, over the same kernel
+    assert report.verdict == "holds"
+    assert report.stats.states == 261
+
+
+@settings(max_examples=300, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(protocol_yaml(), topologies())
+def test_generated_protocols_same_report(text, topo):
+    spec, n, _ = topo
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    try:
+        net = compile_network(protocol, build_topology(spec, n))
+    except SpecError:
+        return
+    both(net, Limits(max_states=3000))
