@@ -28,8 +28,11 @@ from verify.fastbfs import (
     explore_rows,
     insert,
     must_grow,
+    pack,
     row_hash,
+    slot_bits,
     touch,
+    unpack,
 )
 
 from . import kernel
@@ -37,8 +40,8 @@ from .network import Network
 
 
 @njit(cache=True)
-def _chunk(store, parent, table, counters, budget, max_states, margin, prog, out, desc,
-           hashes) -> int:
+def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, out, desc,
+           hashes, packed, state) -> int:
     n, cursor, level_end = counters[STATES], counters[CURSOR], counters[LEVEL_END]
     depth, transitions = counters[DEPTH], counters[TRANSITIONS]
     checks = prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER]
@@ -54,18 +57,19 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, prog, out
         if cursor == level_end:
             depth += 1
             level_end = n
-        state = store[cursor]
+        unpack(store[cursor], bits, state)
         if checks and kernel.violates(state, prog, out, desc):
             code = VIOLATION
             break
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         transitions += k
-        for i in range(k):  # hash all, then probe all: the memory reads overlap
-            hashes[i] = row_hash(out[i])
+        for i in range(k):  # pack and hash all, then probe all: the memory reads overlap
+            pack(out[i], bits, packed[i])
+            hashes[i] = row_hash(packed[i])
         for i in range(k):
             hashes[k] ^= touch(store, table, hashes[i])
         for i in range(k):
-            if insert(store, table, n, out[i], hashes[i]) == n:
+            if insert(store, table, n, packed[i], hashes[i]) == n:
                 parent[n] = cursor
                 n += 1
         if k == 0 and not kernel.all_end(state, prog):
@@ -89,6 +93,10 @@ def explore_network(net: Network, limits: Limits | None = None,
     flat = net._flat
     out, desc = flat.buffers()
     hashes = np.zeros(flat.bound + 1, np.uint64)
-    return explore_rows(net.initial_state, _chunk, (flat.prog, out, desc, hashes), flat.bound,
+    bits = slot_bits(flat.radix)
+    packed = np.zeros((flat.bound, (int(bits.sum()) + 7) // 8 or 1), np.uint8)
+    state = np.zeros(flat.width, np.uint8)
+    return explore_rows(net.initial_state, bits, _chunk,
+                        (flat.prog, out, desc, hashes, packed, state), flat.bound,
                         reason=lambda s: net.violation(s) or "", limits=limits,
                         progress=progress, **kw)

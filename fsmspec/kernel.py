@@ -115,6 +115,10 @@ class Flat:
         self.width = width
         self.bound = bound
         self.dtype = np.uint8 if net._pack is bytes else np.int32
+        # The values a slot can hold: 0 .. radix - 1.
+        self.radix = [mi.size for mi in net._minfo] + \
+            [len(net._contents[net._slot_chan[net._queue_slot[q]]]) for q in net.queues] + \
+            [nm + 1] * len(net.resource_slots)
 
     @staticmethod
     def _bound(net, cats) -> int:
@@ -169,15 +173,14 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
         for p in range(prog[ptr + lb], prog[ptr + lb + 1]):
             e = prog[ids + p]
             eb = ent + e * ENT
+            qslot = prog[eb + E_QSLOT]
+            if qslot >= 0 and prog[prog[eb + E_HEAD] + np.int64(state[qslot])] != prog[eb + E_SIG]:
+                continue  # the head of the queue is not this entry's signal
             row = out[k]
             for i in range(width):
                 row[i] = state[i]
-            qslot = prog[eb + E_QSLOT]
             if qslot >= 0:
-                q = np.int64(state[qslot])
-                if prog[prog[eb + E_HEAD] + q] != prog[eb + E_SIG]:
-                    continue
-                row[qslot] = prog[prog[eb + E_POP] + q]
+                row[qslot] = prog[prog[eb + E_POP] + np.int64(state[qslot])]
             if not _effects(row, m, eb, prog):
                 continue
             chan = prog[eb + E_RVCHAN]

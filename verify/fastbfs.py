@@ -1,9 +1,9 @@
 """Compiled breadth-first search over fixed-width uint8 state rows.
 
 The same search as `verify.bfs.explore` (same discovery order, counts, depth, verdicts and
-shortest counterexamples), with the visited set as an open-addressing hash table (int32 slots
-holding a row index + 1, linear probing) over a packed store of rows (uint8, one row per state,
-growable), parents in an int32 array, and the discovery order doubling as the BFS queue.
+shortest counterexamples), with the visited set as an open-addressing hash table (uint32 slots,
+linear probing, filled to 70 % at most) over a packed store of rows (uint8, one row per state),
+parents in an int32 array, and the discovery order doubling as the BFS queue.
 
 Numba cannot cache (`cache=True`) a compiled function that takes another compiled function as an
 argument, and cold-start latency matters for the command line, so the system is not passed in as
@@ -12,8 +12,15 @@ up to `budget` states with `insert` below and returns one of the codes below. Th
 it: it grows the store and the table between chunks, checks the time limit and reports progress
 every chunk, and builds the same `Result` and `Stats` as `verify.explore`.
 
-Chunk convention: chunk(store, parent, table, counters, budget, max_states, margin, *args)
-    counters = [states, cursor, level_end, depth, transitions] (int64, updated in place);
+Rows are stored bit-packed (`pack`, `unpack`: slot i in bits[i] bits), and a table slot holds
+5 bits of the row's hash as a tag besides the index, so that a probe rarely reads a stored row
+that differs. The store and parent arrays are reserved for half the RAM up front: pages that are
+never written cost nothing, so they grow without copies.
+
+Chunk convention:
+    chunk(store, parent, table, counters, budget, max_states, margin, bits, *args)
+    counters = [states, cursor, level_end, depth, transitions] (int64, updated in place); it
+    unpacks store[cursor] to expand it and packs each successor before `insert`;
     return GROW before expanding a state when `must_grow(...)`; DEADLOCK or VIOLATION with
     counters[CURSOR] at the bad state; MAX_STATES after the expansion that exceeded max_states
     (max_states < 0: none); BUDGET after `budget` expansions; DONE when the queue is empty.
@@ -21,6 +28,7 @@ Chunk convention: chunk(store, parent, table, counters, budget, max_states, marg
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 
@@ -31,7 +39,7 @@ from .bfs import Limits, Result, Stats, _peak_rss
 
 DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES = range(6)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
-LOAD = 0.7  # the largest fill of the hash table
+
 CHUNK = 8192  # expansions between two returns to Python
 
 
@@ -50,34 +58,48 @@ def row_hash(row) -> np.uint64:
     return h ^ (h >> np.uint64(29))
 
 
+INDEX_BITS = 27  # a table slot: 5 bits of the hash (a tag), then the row index + 1 (0: empty)
+MAX_ROWS = (1 << INDEX_BITS) - 2
+_INDEX = np.uint32((1 << INDEX_BITS) - 1)
+
+
+@njit(cache=True, inline="always")
+def _tag(h) -> np.uint32:
+    return np.uint32(h >> np.uint64(64 - 32 + INDEX_BITS)) << np.uint32(INDEX_BITS)
+
+
 @njit(cache=True, inline="always")
 def touch(store, table, h) -> int:
     """Read the first slot and row `h` probes (lets a batch of probes overlap in memory)."""
     k = table[h & np.uint64(table.shape[0] - 1)]
-    return np.int64(store[k - 1, 0]) if k else 0
+    if k == 0 or (k & ~_INDEX) != _tag(h):
+        return 0
+    return np.int64(store[np.int64(k & _INDEX) - 1, 0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def insert(store, table, n, row, h) -> int:
-    """The index of `row` (hash h) in the store; when it is new, it is appended at index n."""
+    """The index of packed `row` (hash h) in the store; a new one is appended at index n."""
     mask = np.uint64(table.shape[0] - 1)
     width = store.shape[1]
+    tag = _tag(h)
     i = h & mask
     while True:
         k = table[i]
         if k == 0:
             for j in range(width):
                 store[n, j] = row[j]
-            table[i] = n + 1
+            table[i] = tag | np.uint32(n + 1)
             return n
-        k -= 1
-        same = True
-        for j in range(width):
-            if store[k, j] != row[j]:
-                same = False
-                break
-        if same:
-            return k
+        if (k & ~_INDEX) == tag:
+            r = np.int64(k & _INDEX) - 1
+            same = True
+            for j in range(width):
+                if store[r, j] != row[j]:
+                    same = False
+                    break
+            if same:
+                return r
         i = (i + np.uint64(1)) & mask
 
 
@@ -91,10 +113,11 @@ def add(store, table, n, row) -> int:
 def _rehash(store, n, table) -> None:
     mask = np.uint64(table.shape[0] - 1)
     for k in range(n):
-        i = row_hash(store[k]) & mask
+        h = row_hash(store[k])
+        i = h & mask
         while table[i] != 0:
             i = (i + np.uint64(1)) & mask
-        table[i] = k + 1
+        table[i] = _tag(h) | np.uint32(k + 1)
 
 
 @njit(cache=True, inline="always")
@@ -103,26 +126,80 @@ def must_grow(n, margin, store, table) -> bool:
     return n + margin > store.shape[0] or (n + margin) * 10 > table.shape[0] * 7
 
 
-def explore_rows(initial: bytes, chunk, args: tuple, margin: int, *,
+@njit(cache=True, inline="always")
+def pack(row, bits, out) -> None:
+    """Pack a row of small integers, slot i in bits[i] bits, little-endian, into bytes `out`."""
+    acc = np.uint64(0)
+    fill = 0
+    j = 0
+    for i in range(row.shape[0]):
+        acc |= np.uint64(row[i]) << np.uint64(fill)
+        fill += bits[i]
+        if fill >= 8:  # bits[i] <= 8: one byte at most is complete
+            out[j] = acc & np.uint64(255)
+            acc >>= np.uint64(8)
+            fill -= 8
+            j += 1
+    if fill > 0:
+        out[j] = acc & np.uint64(255)
+
+
+@njit(cache=True, inline="always")
+def unpack(packed, bits, row) -> None:
+    """The inverse of `pack`."""
+    acc = np.uint64(0)
+    fill = 0
+    j = 0
+    for i in range(row.shape[0]):
+        b = bits[i]
+        if fill < b:  # b <= 8: one more byte is enough
+            acc |= np.uint64(packed[j]) << np.uint64(fill)
+            fill += 8
+            j += 1
+        row[i] = acc & ((np.uint64(1) << np.uint64(b)) - np.uint64(1))
+        acc >>= np.uint64(b)
+        fill -= b
+
+
+def slot_bits(radix) -> np.ndarray:
+    """The bits a slot needs to hold values 0 .. radix - 1 (at most 8: rows are uint8)."""
+    return np.array([max(0, int(r - 1).bit_length()) for r in radix], dtype=np.int64)
+
+
+def _reserve(rows: int, width: int) -> int:
+    """Rows to reserve: untouched pages cost no memory, so reserve for half the RAM."""
+    try:
+        ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError):
+        ram = 1 << 32
+    return max(rows, min(MAX_ROWS, ram // (2 * (width + 4))))
+
+
+def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: int, *,
                  reason: Callable[[bytes], str], deadlock_reason: str = "no step is enabled",
                  limits: Limits | None = None, progress: Callable[[Stats], None] | None = None,
                  progress_every: float = 0.5,
                  clock: Callable[[], float] = time.perf_counter) -> Result:
-    """Explore from one initial row; `reason(state)` explains a VIOLATION (states as bytes)."""
+    """Explore from one initial row (slot i in bits[i] bits in the store); `reason(state)`
+    explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`."""
     start = clock()
-    width = len(initial)
-    cap = 1 << 12
-    while cap < 2 * margin:
-        cap <<= 1
+    width = (int(bits.sum()) + 7) // 8 or 1
+    limits = limits or Limits()
+    max_states = -1 if limits.max_states is None else limits.max_states
+    cap = _reserve(4 * margin, width)
+    if max_states >= 0:
+        cap = min(cap, max_states + 2 * margin + 1)
     store = np.empty((cap, width), dtype=np.uint8)
     parent = np.empty(cap, dtype=np.int32)
-    table = np.zeros(2 * cap, dtype=np.int32)
-    row = np.frombuffer(initial, dtype=np.uint8).copy()
+    size = 1 << 12
+    while size * 7 < (4 * margin) * 10:
+        size <<= 1
+    table = np.zeros(size, dtype=np.uint32)
+    row = np.zeros(width, dtype=np.uint8)
+    pack(np.frombuffer(initial, dtype=np.uint8), bits, row)
     add(store, table, 0, row)
     parent[0] = -1
     counters = np.array([1, 0, 1, 0, 0], dtype=np.int64)
-    limits = limits or Limits()
-    max_states = -1 if limits.max_states is None else limits.max_states
     next_report = start + progress_every
 
     def stats() -> Stats:
@@ -131,18 +208,23 @@ def explore_rows(initial: bytes, chunk, args: tuple, margin: int, *,
 
     def path_to(k: int) -> tuple:
         path = []
+        row = np.zeros(len(initial), dtype=np.uint8)
         while k >= 0:
-            path.append(store[k].tobytes())
+            unpack(store[k], bits, row)
+            path.append(row.tobytes())
             k = int(parent[k])
         return tuple(reversed(path))
 
     try:
         while True:
-            code = chunk(store, parent, table, counters, CHUNK, max_states, margin, *args)
+            code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
             if code == GROW:
                 n = int(counters[STATES])
+                if n + margin > MAX_ROWS:
+                    return Result("inconclusive", limit=f"state store full ({MAX_ROWS} states)",
+                                  stats=stats())
                 if n + margin > store.shape[0]:
-                    cap = max(2 * store.shape[0], n + margin)
+                    cap = min(max(2 * store.shape[0], n + margin), MAX_ROWS + 1)
                     store = _grown(store, n, cap)
                     parent = _grown(parent, n, cap)
                 if (n + margin) * 10 > table.shape[0] * 7:
@@ -150,7 +232,7 @@ def explore_rows(initial: bytes, chunk, args: tuple, margin: int, *,
                     while (n + margin) * 10 > size * 7:
                         size *= 2
                     del table
-                    table = np.zeros(size, dtype=np.int32)
+                    table = np.zeros(size, dtype=np.uint32)
                     _rehash(store, n, table)
                 continue
             if code == DONE:
