@@ -1,7 +1,10 @@
 """The compiled network: a protocol instantiated for N vehicles over a communication graph.
 
 This module is the single definition of the protocol semantics. The checker explores it, the
-simulator's protocol runtime steps it, and exports and diagrams read it.
+simulator's protocol runtime steps it, and exports and diagrams read it. It compiles the
+protocol into integer tables; `fsmspec.kernel` flattens them into one array and executes the
+successor relation below in one numba kernel, which `Network._expand` and the compiled checker
+(`fsmspec.fastcheck`) both call.
 
 Global state: a tuple of small integers,
     (local state of each machine ..., content of each FIFO queue ..., owner of each resource ...)
