@@ -29,7 +29,6 @@ from verify.fastbfs import (
     insert,
     must_grow,
     pack,
-    row_hash,
     slot_bits,
     touch,
     unpack,
@@ -64,8 +63,7 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         transitions += k
         for i in range(k):  # pack and hash all, then probe all: the memory reads overlap
-            pack(out[i], bits, packed[i])
-            hashes[i] = row_hash(packed[i])
+            hashes[i] = pack(out[i], bits, packed[i])
         for i in range(k):
             hashes[k] ^= touch(store, table, hashes[i])
         for i in range(k):

@@ -26,8 +26,8 @@ LOCAL, RV, LOSS = 0, 1, 2
 # Header of the flat program (positions of sizes and of the offsets of its tables).
 H_NM, H_W, H_LOCBASE, H_MVEH, H_END, H_MATPTR, H_MAT, H_ENT, H_OPS, H_LOSSY, H_NLOSSY, \
     H_NSIG1, H_HAS_OVER, H_HAS_POVER, H_BOUND = range(15)
-H_PTR, H_IDS, HEADER = 16, 20, 24  # the CSR (ptr, ids) offsets of the four row categories
-# Row categories (ptr at H_PTR + category, ids at H_IDS + category).
+H_PTR, H_IDS, HEADER = 16, 20, 24  # per row category: offset of its CSR ptr, its first entry
+# Row categories (ptr offset at H_PTR + category, first entry number at H_IDS + category).
 ACTIVE, OVERFLOW, PASSIVE, PASSIVE_OVERFLOW = 0, 1, 2, 3
 # Fields of an entry record.
 E_KIND, E_SIG, E_CHAN, E_SRC, E_QSLOT, E_HEAD, E_POP, E_DST, E_OP0, E_NOPS, E_RVCHAN, E_RVDST, \
@@ -91,7 +91,9 @@ class Flat:
                     lst.extend(entry_id(e) for e in row)
                     ptr.append(len(lst))
             ptrs.append(put(ptr))
-            ids.append(put(lst))
+            # Entries are numbered in this order, so the entry at ptr position p is base + p.
+            assert lst == list(range(lst[0], lst[0] + len(lst))) if lst else True
+            ids.append(lst[0] if lst else 0)
         assert len(ptr) == nloc + 1
         end = put(int(flag) for t in net._end for flag in t)
         matptr = put(np.cumsum([0] + [len(net._machines_at[v]) for v in range(net.n)]))
@@ -171,7 +173,7 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
     for m in range(nm):
         lb = prog[locbase + m] + np.int64(state[m])
         for p in range(prog[ptr + lb], prog[ptr + lb + 1]):
-            e = prog[ids + p]
+            e = ids + p
             eb = ent + e * ENT
             qslot = prog[eb + E_QSLOT]
             if qslot >= 0 and prog[prog[eb + E_HEAD] + np.int64(state[qslot])] != prog[eb + E_SIG]:
@@ -197,7 +199,7 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
                 m2 = prog[prog[H_MAT] + mi]
                 lb2 = prog[locbase + m2] + np.int64(scratch[m2])
                 for p2 in range(prog[pptr + lb2], prog[pptr + lb2 + 1]):
-                    e2 = prog[pids + p2]
+                    e2 = pids + p2
                     eb2 = ent + e2 * ENT
                     if prog[eb2 + E_CHAN] == chan and prog[eb2 + E_SIG] == sig \
                             and prog[eb2 + E_SRC] == v:

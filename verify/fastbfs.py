@@ -48,14 +48,22 @@ _MIX.setflags(write=False)
 
 
 @njit(cache=True, inline="always")
-def row_hash(row) -> np.uint64:
-    """A multilinear hash of a row (independent products, then a 64-bit finaliser)."""
-    h = np.uint64(0x9E3779B97F4A7C15)
-    for i in range(row.shape[0]):
-        h += np.uint64(row[i] + 1) * _MIX[i & 255]
+def _finish(h) -> np.uint64:
     h ^= h >> np.uint64(31)
     h *= np.uint64(0xBF58476D1CE4E5B9)
     return h ^ (h >> np.uint64(29))
+
+
+_SEED = np.uint64(0x9E3779B97F4A7C15)
+
+
+@njit(cache=True, inline="always")
+def row_hash(row) -> np.uint64:
+    """A multilinear hash of a packed row (independent products, then a 64-bit finaliser)."""
+    h = _SEED
+    for i in range(row.shape[0]):
+        h += np.uint64(row[i] + 1) * _MIX[i & 255]
+    return _finish(h)
 
 
 INDEX_BITS = 27  # a table slot: 5 bits of the hash (a tag), then the row index + 1 (0: empty)
@@ -127,21 +135,28 @@ def must_grow(n, margin, store, table) -> bool:
 
 
 @njit(cache=True, inline="always")
-def pack(row, bits, out) -> None:
-    """Pack a row of small integers, slot i in bits[i] bits, little-endian, into bytes `out`."""
+def pack(row, bits, out) -> np.uint64:
+    """Pack a row of small integers, slot i in bits[i] bits, little-endian, into bytes `out`;
+    returns `row_hash(out)`."""
     acc = np.uint64(0)
+    h = _SEED
     fill = 0
     j = 0
     for i in range(row.shape[0]):
         acc |= np.uint64(row[i]) << np.uint64(fill)
         fill += bits[i]
         if fill >= 8:  # bits[i] <= 8: one byte at most is complete
-            out[j] = acc & np.uint64(255)
+            byte = acc & np.uint64(255)
+            out[j] = byte
+            h += (byte + np.uint64(1)) * _MIX[j & 255]
             acc >>= np.uint64(8)
             fill -= 8
             j += 1
-    if fill > 0:
-        out[j] = acc & np.uint64(255)
+    if j < out.shape[0]:
+        byte = acc & np.uint64(255)
+        out[j] = byte
+        h += (byte + np.uint64(1)) * _MIX[j & 255]
+    return _finish(h)
 
 
 @njit(cache=True, inline="always")
@@ -196,7 +211,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
         size <<= 1
     table = np.zeros(size, dtype=np.uint32)
     row = np.zeros(width, dtype=np.uint8)
-    pack(np.frombuffer(initial, dtype=np.uint8), bits, row)
+    pack(np.frombuffer(initial, dtype=np.uint8).copy(), bits, row)
     add(store, table, 0, row)
     parent[0] = -1
     counters = np.array([1, 0, 1, 0, 0], dtype=np.int64)
