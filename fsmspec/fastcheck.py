@@ -29,6 +29,7 @@ from verify.fastbfs import (
     insert,
     must_grow,
     pack,
+    prefetch,
     slot_bits,
     touch,
     unpack,
@@ -38,14 +39,33 @@ from . import kernel
 from .network import Network
 
 
+@njit(cache=True, inline="always")
+def _prepare(store, table, bits, prog, checks, c, state, out, desc, packed, hashes) -> int:
+    """Expand store[c]: its successors packed and hashed, their first probes prefetched;
+    returns their number, or -1 when the state is a violation (then it is not expanded)."""
+    unpack(store[c], bits, state)
+    if checks and kernel.violates(state, prog, out, desc):
+        return -1
+    k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
+    for i in range(k):
+        hashes[i] = pack(out[i], bits, packed[i])
+        prefetch(table, hashes[i])
+    return k
+
+
 @njit(cache=True)
-def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, out, desc,
-           hashes, packed, state) -> int:
+def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, outs, descs,
+           hashes, packed, states) -> int:
+    """Expand up to `budget` states (see verify.fastbfs). Software-pipelined by one state: the
+    next state is expanded while the probes of this one's successors are being fetched; it has
+    no effect on the store until its turn, so the search order is exactly BFS order."""
     n, cursor, level_end = counters[STATES], counters[CURSOR], counters[LEVEL_END]
     depth, transitions = counters[DEPTH], counters[TRANSITIONS]
     checks = prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER]
     code = DONE
     done = 0
+    x, ready = 0, False  # buffer x holds the expansion of `cursor` when `ready`
+    ks = np.zeros(2, np.int64)
     while cursor < n:
         if done == budget:
             code = BUDGET
@@ -56,25 +76,32 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         if cursor == level_end:
             depth += 1
             level_end = n
-        unpack(store[cursor], bits, state)
-        if checks and kernel.violates(state, prog, out, desc):
+        if not ready:
+            ks[x] = _prepare(store, table, bits, prog, checks, cursor, states[x], outs[x],
+                             descs[x], packed[x], hashes[x])
+        k = ks[x]
+        if k < 0:
             code = VIOLATION
             break
-        k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         transitions += k
-        for i in range(k):  # pack and hash all, then probe all: the memory reads overlap
-            hashes[i] = pack(out[i], bits, packed[i])
-        for i in range(k):
-            hashes[k] ^= touch(store, table, hashes[i])
-        for i in range(k):
-            if insert(store, table, n, packed[i], hashes[i]) == n:
-                parent[n] = cursor
-                n += 1
-        if k == 0 and not kernel.all_end(state, prog):
+        if k == 0 and not kernel.all_end(states[x], prog):
             code = DEADLOCK
             break
+        y = 1 - x
+        ready = cursor + 1 < n
+        if ready:
+            ks[y] = _prepare(store, table, bits, prog, checks, cursor + 1, states[y], outs[y],
+                             descs[y], packed[y], hashes[y])
+        hx, px = hashes[x], packed[x]
+        for i in range(k):  # probe all, then insert: the memory reads overlap
+            hx[k] ^= touch(store, table, hx[i])
+        for i in range(k):
+            if insert(store, table, n, px[i], hx[i]) == n:
+                parent[n] = cursor
+                n += 1
         cursor += 1
         done += 1
+        x = y
         if 0 <= max_states < n:
             code = MAX_STATES
             break
@@ -89,12 +116,13 @@ def explore_network(net: Network, limits: Limits | None = None,
     if not isinstance(net.initial_state, bytes):
         raise TypeError("the compiled checker needs a network whose states are bytes")
     flat = net._flat
-    out, desc = flat.buffers()
-    hashes = np.zeros(flat.bound + 1, np.uint64)
     bits = slot_bits(flat.radix)
-    packed = np.zeros((flat.bound, (int(bits.sum()) + 7) // 8 or 1), np.uint8)
-    state = np.zeros(flat.width, np.uint8)
+    out, desc = flat.buffers()
+    outs, descs = np.stack([out, out]), np.stack([desc, desc])
+    hashes = np.zeros((2, flat.bound + 1), np.uint64)
+    packed = np.zeros((2, flat.bound, (int(bits.sum()) + 7) // 8 or 1), np.uint8)
+    states = np.zeros((2, flat.width), np.uint8)
     return explore_rows(net.initial_state, bits, _chunk,
-                        (flat.prog, out, desc, hashes, packed, state), flat.bound,
+                        (flat.prog, outs, descs, hashes, packed, states), flat.bound,
                         reason=lambda s: net.violation(s) or "", limits=limits,
                         progress=progress, **kw)

@@ -33,7 +33,10 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from .bfs import Limits, Result, Stats, _peak_rss
 
@@ -74,6 +77,27 @@ _INDEX = np.uint32((1 << INDEX_BITS) - 1)
 @njit(cache=True, inline="always")
 def _tag(h) -> np.uint32:
     return np.uint32(h >> np.uint64(64 - 32 + INDEX_BITS)) << np.uint32(INDEX_BITS)
+
+
+@intrinsic
+def _prefetch_item(typingctx, arr, idx):
+    """Ask the CPU to fetch arr[idx] into the cache (no effect on the program's values)."""
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [ptr, i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+    return types.void(arr, types.intp), codegen
+
+
+@njit(cache=True, inline="always")
+def prefetch(table, h) -> None:
+    """Start fetching the first slot `h` probes."""
+    _prefetch_item(table, np.intp(h & np.uint64(table.shape[0] - 1)))
 
 
 @njit(cache=True, inline="always")
