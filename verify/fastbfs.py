@@ -5,16 +5,18 @@ shortest counterexamples), with the visited set as an open-addressing hash table
 linear probing, filled to 70 % at most) over a packed store of rows (uint8, one row per state),
 parents in an int32 array, and the discovery order doubling as the BFS queue.
 
-Numba cannot cache (`cache=True`) a compiled function that takes another compiled function as an
-argument, and cold-start latency matters for the command line, so the system is not passed in as
-a function: the caller writes a compiled *chunk* function (see `fsmspec.fastcheck`) that expands
-up to `budget` states with `insert` below and returns one of the codes below. This module drives
+The system is not passed in as a compiled function (numba's first-class functions): a search
+taking one is specialised per function passed, we did not verify that numba's on-disk cache
+(`cache=True`) serves it, and cold-start latency matters for the command line. Instead the caller
+writes a compiled *chunk* function (see `fsmspec.fastcheck`) that expands up to `budget` states
+with `pack`, `insert` and `unpack` below and returns one of the codes below. This module drives
 it: it grows the store and the table between chunks, checks the time limit and reports progress
 every chunk, and builds the same `Result` and `Stats` as `verify.explore`.
 
 Rows are stored bit-packed (`pack`, `unpack`: slot i in bits[i] bits), and a table slot holds
 5 bits of the row's hash as a tag besides the index, so that a probe rarely reads a stored row
-that differs. The store and parent arrays are reserved for half the RAM up front: pages that are
+that differs; at most MAX_ROWS (2^27 - 2) states are stored, beyond that the result is
+inconclusive. The store and parent arrays are reserved for half the RAM up front: pages that are
 never written cost nothing, so they grow without copies.
 
 Chunk convention:
@@ -143,13 +145,19 @@ def add(store, table, n, row) -> int:
 
 @njit(cache=True)
 def _rehash(store, n, table) -> None:
+    """Enter rows 0 .. n-1 into an empty table, 64 at a time: hash, prefetch, then place."""
     mask = np.uint64(table.shape[0] - 1)
-    for k in range(n):
-        h = row_hash(store[k])
-        i = h & mask
-        while table[i] != 0:
-            i = (i + np.uint64(1)) & mask
-        table[i] = _tag(h) | np.uint32(k + 1)
+    hs = np.empty(64, np.uint64)
+    for base in range(0, n, 64):
+        m = min(64, n - base)
+        for j in range(m):
+            hs[j] = row_hash(store[base + j])
+            prefetch(table, hs[j])
+        for j in range(m):
+            i = hs[j] & mask
+            while table[i] != 0:
+                i = (i + np.uint64(1)) & mask
+            table[i] = _tag(hs[j]) | np.uint32(base + j + 1)
 
 
 @njit(cache=True, inline="always")
