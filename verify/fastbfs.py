@@ -1,0 +1,310 @@
+"""Compiled breadth-first search over fixed-width uint8 state rows.
+
+The same search as `verify.bfs.explore` (same discovery order, counts, depth, verdicts and
+shortest counterexamples), with the visited set as an open-addressing hash table (uint32 slots,
+linear probing, filled to 70 % at most) over a packed store of rows (uint8, one row per state),
+parents in an int32 array, and the discovery order doubling as the BFS queue.
+
+The system is not passed in as a compiled function (numba's first-class functions): a search
+taking one is specialised per function passed, we did not verify that numba's on-disk cache
+(`cache=True`) serves it, and cold-start latency matters for the command line. Instead the caller
+writes a compiled *chunk* function (see `fsmspec.fastcheck`) that expands up to `budget` states
+with `pack`, `insert` and `unpack` below and returns one of the codes below. This module drives
+it: it grows the store and the table between chunks, checks the time limit and reports progress
+every chunk, and builds the same `Result` and `Stats` as `verify.explore`.
+
+Rows are stored bit-packed (`pack`, `unpack`: slot i in bits[i] bits), and a table slot holds
+5 bits of the row's hash as a tag besides the index, so that a probe rarely reads a stored row
+that differs; at most MAX_ROWS (2^27 - 2) states are stored, beyond that the result is
+inconclusive. The store and parent arrays are reserved for half the RAM up front: pages that are
+never written cost nothing, so they grow without copies.
+
+Chunk convention:
+    chunk(store, parent, table, counters, budget, max_states, margin, bits, *args)
+    counters = [states, cursor, level_end, depth, transitions] (int64, updated in place); it
+    unpacks store[cursor] to expand it and packs each successor before `insert`;
+    return GROW before expanding a state when `must_grow(...)`; DEADLOCK or VIOLATION with
+    counters[CURSOR] at the bad state; MAX_STATES after the expansion that exceeded max_states
+    (max_states < 0: none); BUDGET after `budget` expansions; DONE when the queue is empty.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+
+import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from .bfs import Limits, Result, Stats, _peak_rss
+
+DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES = range(6)
+STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
+
+CHUNK = 8192  # expansions between two returns to Python
+
+
+_MIX = np.random.default_rng(20261213).integers(1, 2**63, size=256, dtype=np.uint64) | 1
+_MIX.setflags(write=False)
+
+
+@njit(cache=True, inline="always")
+def _finish(h) -> np.uint64:
+    h ^= h >> np.uint64(31)
+    h *= np.uint64(0xBF58476D1CE4E5B9)
+    return h ^ (h >> np.uint64(29))
+
+
+_SEED = np.uint64(0x9E3779B97F4A7C15)
+
+
+@njit(cache=True, inline="always")
+def row_hash(row) -> np.uint64:
+    """A multilinear hash of a packed row (independent products, then a 64-bit finaliser)."""
+    h = _SEED
+    for i in range(row.shape[0]):
+        h += np.uint64(row[i] + 1) * _MIX[i & 255]
+    return _finish(h)
+
+
+INDEX_BITS = 27  # a table slot: 5 bits of the hash (a tag), then the row index + 1 (0: empty)
+MAX_ROWS = (1 << INDEX_BITS) - 2
+_INDEX = np.uint32((1 << INDEX_BITS) - 1)
+
+
+@njit(cache=True, inline="always")
+def _tag(h) -> np.uint32:
+    return np.uint32(h >> np.uint64(64 - 32 + INDEX_BITS)) << np.uint32(INDEX_BITS)
+
+
+@intrinsic
+def _prefetch_item(typingctx, arr, idx):
+    """Ask the CPU to fetch arr[idx] into the cache (no effect on the program's values)."""
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [ptr, i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
+    return types.void(arr, types.intp), codegen
+
+
+@njit(cache=True, inline="always")
+def prefetch(table, h) -> None:
+    """Start fetching the first slot `h` probes."""
+    _prefetch_item(table, np.intp(h & np.uint64(table.shape[0] - 1)))
+
+
+@njit(cache=True, inline="always")
+def touch(store, table, h) -> int:
+    """Read the first slot and row `h` probes (lets a batch of probes overlap in memory)."""
+    k = table[h & np.uint64(table.shape[0] - 1)]
+    if k == 0 or (k & ~_INDEX) != _tag(h):
+        return 0
+    return np.int64(store[np.int64(k & _INDEX) - 1, 0])
+
+
+@njit(cache=True, inline="always")
+def insert(store, table, n, row, h) -> int:
+    """The index of packed `row` (hash h) in the store; a new one is appended at index n."""
+    mask = np.uint64(table.shape[0] - 1)
+    width = store.shape[1]
+    tag = _tag(h)
+    i = h & mask
+    while True:
+        k = table[i]
+        if k == 0:
+            for j in range(width):
+                store[n, j] = row[j]
+            table[i] = tag | np.uint32(n + 1)
+            return n
+        if (k & ~_INDEX) == tag:
+            r = np.int64(k & _INDEX) - 1
+            same = True
+            for j in range(width):
+                if store[r, j] != row[j]:
+                    same = False
+                    break
+            if same:
+                return r
+        i = (i + np.uint64(1)) & mask
+
+
+@njit(cache=True)
+def add(store, table, n, row) -> int:
+    """`insert`, hashing the row."""
+    return insert(store, table, n, row, row_hash(row))
+
+
+@njit(cache=True)
+def _rehash(store, n, table) -> None:
+    """Enter rows 0 .. n-1 into an empty table, 64 at a time: hash, prefetch, then place."""
+    mask = np.uint64(table.shape[0] - 1)
+    hs = np.empty(64, np.uint64)
+    for base in range(0, n, 64):
+        m = min(64, n - base)
+        for j in range(m):
+            hs[j] = row_hash(store[base + j])
+            prefetch(table, hs[j])
+        for j in range(m):
+            i = hs[j] & mask
+            while table[i] != 0:
+                i = (i + np.uint64(1)) & mask
+            table[i] = _tag(hs[j]) | np.uint32(base + j + 1)
+
+
+@njit(cache=True, inline="always")
+def must_grow(n, margin, store, table) -> bool:
+    """Whether `margin` more states might not fit the store or the table's fill limit."""
+    return n + margin > store.shape[0] or (n + margin) * 10 > table.shape[0] * 7
+
+
+@njit(cache=True, inline="always")
+def pack(row, bits, out) -> np.uint64:
+    """Pack a row of small integers, slot i in bits[i] bits, little-endian, into bytes `out`;
+    returns `row_hash(out)`."""
+    acc = np.uint64(0)
+    h = _SEED
+    fill = 0
+    j = 0
+    for i in range(row.shape[0]):
+        acc |= np.uint64(row[i]) << np.uint64(fill)
+        fill += bits[i]
+        if fill >= 8:  # bits[i] <= 8: one byte at most is complete
+            byte = acc & np.uint64(255)
+            out[j] = byte
+            h += (byte + np.uint64(1)) * _MIX[j & 255]
+            acc >>= np.uint64(8)
+            fill -= 8
+            j += 1
+    if j < out.shape[0]:
+        byte = acc & np.uint64(255)
+        out[j] = byte
+        h += (byte + np.uint64(1)) * _MIX[j & 255]
+    return _finish(h)
+
+
+@njit(cache=True, inline="always")
+def unpack(packed, bits, row) -> None:
+    """The inverse of `pack`."""
+    acc = np.uint64(0)
+    fill = 0
+    j = 0
+    for i in range(row.shape[0]):
+        b = bits[i]
+        if fill < b:  # b <= 8: one more byte is enough
+            acc |= np.uint64(packed[j]) << np.uint64(fill)
+            fill += 8
+            j += 1
+        row[i] = acc & ((np.uint64(1) << np.uint64(b)) - np.uint64(1))
+        acc >>= np.uint64(b)
+        fill -= b
+
+
+def slot_bits(radix) -> np.ndarray:
+    """The bits a slot needs to hold values 0 .. radix - 1 (at most 8: rows are uint8)."""
+    return np.array([max(0, int(r - 1).bit_length()) for r in radix], dtype=np.int64)
+
+
+def _reserve(rows: int, width: int) -> int:
+    """Rows to reserve: untouched pages cost no memory, so reserve for half the RAM."""
+    try:
+        ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError):
+        ram = 1 << 32
+    return max(rows, min(MAX_ROWS, ram // (2 * (width + 4))))
+
+
+def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: int, *,
+                 reason: Callable[[bytes], str], deadlock_reason: str = "no step is enabled",
+                 limits: Limits | None = None, progress: Callable[[Stats], None] | None = None,
+                 progress_every: float = 0.5,
+                 clock: Callable[[], float] = time.perf_counter) -> Result:
+    """Explore from one initial row (slot i in bits[i] bits in the store); `reason(state)`
+    explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`."""
+    start = clock()
+    width = (int(bits.sum()) + 7) // 8 or 1
+    limits = limits or Limits()
+    max_states = -1 if limits.max_states is None else limits.max_states
+    cap = _reserve(4 * margin, width)
+    if max_states >= 0:
+        cap = min(cap, max_states + 2 * margin + 1)
+    store = np.empty((cap, width), dtype=np.uint8)
+    parent = np.empty(cap, dtype=np.int32)
+    size = 1 << 12
+    while size * 7 < (4 * margin) * 10:
+        size <<= 1
+    table = np.zeros(size, dtype=np.uint32)
+    row = np.zeros(width, dtype=np.uint8)
+    pack(np.frombuffer(initial, dtype=np.uint8).copy(), bits, row)
+    add(store, table, 0, row)
+    parent[0] = -1
+    counters = np.array([1, 0, 1, 0, 0], dtype=np.int64)
+    next_report = start + progress_every
+
+    def stats() -> Stats:
+        return Stats(int(counters[STATES]), int(counters[TRANSITIONS]), int(counters[DEPTH]),
+                     clock() - start, _peak_rss())
+
+    def path_to(k: int) -> tuple:
+        path = []
+        row = np.zeros(len(initial), dtype=np.uint8)
+        while k >= 0:
+            unpack(store[k], bits, row)
+            path.append(row.tobytes())
+            k = int(parent[k])
+        return tuple(reversed(path))
+
+    try:
+        while True:
+            code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
+            if code == GROW:
+                n = int(counters[STATES])
+                if n + margin > MAX_ROWS:
+                    return Result("inconclusive", limit=f"state store full ({MAX_ROWS} states)",
+                                  stats=stats())
+                if n + margin > store.shape[0]:
+                    cap = min(max(2 * store.shape[0], n + margin), MAX_ROWS + 1)
+                    store = _grown(store, n, cap)
+                    parent = _grown(parent, n, cap)
+                if (n + margin) * 10 > table.shape[0] * 7:
+                    size = table.shape[0]
+                    while (n + margin) * 10 > size * 7:
+                        size *= 2
+                    del table
+                    table = np.zeros(size, dtype=np.uint32)
+                    _rehash(store, n, table)
+                continue
+            if code == DONE:
+                return Result("holds", stats=stats())
+            if code == DEADLOCK:
+                return Result("violated", "deadlock", deadlock_reason,
+                              path_to(int(counters[CURSOR])), stats())
+            if code == VIOLATION:
+                trace = path_to(int(counters[CURSOR]))
+                return Result("violated", "violation", reason(trace[-1]), trace, stats())
+            if code == MAX_STATES:
+                return Result("inconclusive", limit=f"max states {limits.max_states}",
+                              stats=stats())
+            now = clock()
+            if limits.time_limit is not None and now - start >= limits.time_limit:
+                return Result("inconclusive", limit=f"time limit {limits.time_limit:g} s",
+                              stats=stats())
+            if progress is not None and now >= next_report:
+                progress(stats())
+                next_report = now + progress_every
+    except KeyboardInterrupt:
+        return Result("inconclusive", limit="interrupted", stats=stats())
+
+
+def _grown(a: np.ndarray, n: int, cap: int) -> np.ndarray:
+    b = np.empty((cap,) + a.shape[1:], dtype=a.dtype)
+    b[:n] = a[:n]
+    return b
