@@ -179,6 +179,9 @@ def simulate_open_loop(
     X = np.array(X0, dtype=float, copy=True)
     cur = np.asarray(current, dtype=float)
     th = np.ascontiguousarray(thrust, dtype=float)
+    if not (X.shape[0] == th.shape[0] == P.shape[0]):
+        raise ValueError(f"state, thrust and parameters must cover the same vehicles: "
+                         f"{X.shape[0]}, {th.shape[0]}, {P.shape[0]}")
     out = np.empty((n_steps + 1,) + X.shape)
     out[0] = X
     for k in range(n_steps):

@@ -110,9 +110,16 @@ def test_top_speed_and_mirror_symmetry() -> None:
     X0 = np.zeros((2, 6))
     traj = simulate_open_loop(X0, np.array([[36.0, 36.0], [36.0, 20.0]]), P, 0.05, 1200)
     assert traj[-1, 0, 3] == pytest.approx(FAROL.top_speed, rel=1e-6)
-    mirror = simulate_open_loop(X0, np.array([[20.0, 36.0]]), pack_params(FAROL, 1), 0.05, 1200)
+    mirror = simulate_open_loop(X0[:1], np.array([[20.0, 36.0]]), pack_params(FAROL, 1), 0.05,
+                                1200)
     np.testing.assert_allclose(mirror[:, 0, [0, 3]], traj[:, 1, [0, 3]], atol=1e-9)
     np.testing.assert_allclose(mirror[:, 0, [1, 2, 4, 5]], -traj[:, 1, [1, 2, 4, 5]], atol=1e-9)
+
+
+def test_open_loop_rejects_mismatched_vehicle_counts() -> None:
+    """Regression: a 2-vehicle state with 1-vehicle thrust read past the arrays (flaky)."""
+    with pytest.raises(ValueError, match="vehicles"):
+        simulate_open_loop(np.zeros((2, 6)), np.zeros((1, 2)), pack_params(FAROL, 1), 0.1, 1)
 
 
 def test_current_adds_to_kinematics_only() -> None:
