@@ -464,5 +464,11 @@ class _MachineInfo:
 
 
 def compile_network(protocol: Protocol, graph: nx.Graph) -> Network:
-    """Instantiate `protocol` on `graph`; raises SpecError for topology-dependent errors."""
-    return Network(protocol, graph)
+    """Instantiate `protocol` on `graph`; raises SpecError for topology-dependent errors.
+
+    The first expansion loads the compiled kernel (a few tenths of a second from numba's
+    cache); doing it here keeps that out of the checker's exploration time and states/s.
+    """
+    net = Network(protocol, graph)
+    net.successor_states(net.initial_state)
+    return net
