@@ -11,6 +11,7 @@ from __future__ import annotations
 from xml.sax.saxutils import escape as _xml
 
 from .diagram import Arrow, Note, SequenceChart
+from .trace import wrap_words
 
 COL = 230          # distance between lifelines
 MARGIN = 30
@@ -24,22 +25,7 @@ _NOTE_FILL = {"move": ("#fff8d6", "#a08a2a"), "loss": ("#fde0e0", "#b00000"),
 
 
 def _wrap(text: str, width_px: float) -> list[str]:
-    limit = max(8, int(width_px / CHAR_W))
-    out, line = [], ""
-    for word in text.split():
-        while len(word) > limit:  # a very long word is cut
-            if line:
-                out.append(line)
-                line = ""
-            out.append(word[:limit])
-            word = word[limit:]
-        if line and len(line) + 1 + len(word) > limit:
-            out.append(line)
-            line = word
-        else:
-            line = f"{line} {word}" if line else word
-    out.append(line)
-    return out
+    return wrap_words(text, max(8, int(width_px / CHAR_W)))
 
 
 def _text(x: float, y: float, lines: list[str], anchor: str = "middle", extra: str = "") -> str:

@@ -7,6 +7,7 @@ rendering shows exactly what the successor relation did.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -67,7 +68,7 @@ def format_table(net: Network, trace: Trace, final_note: str = "") -> str:
     widths = [min(w, 48) for w in widths]
     lines = []
     for i, row in enumerate([headers, *rows]):
-        wrapped = [_wrap(cell, w) for cell, w in zip(row, widths, strict=True)]
+        wrapped = [wrap_words(cell, w) for cell, w in zip(row, widths, strict=True)]
         height = max(len(w) for w in wrapped)
         for h in range(height):
             lines.append(" | ".join((w[h] if h < len(w) else "").ljust(widths[c])
@@ -92,18 +93,10 @@ def _rest(net: Network, state: State, vehicle: int) -> str:
     return " ".join(parts)
 
 
-def _wrap(cell: str, width: int) -> list[str]:
-    if len(cell) <= width:
-        return [cell]
-    out, line = [], ""
-    for word in cell.split(" "):
-        if line and len(line) + 1 + len(word) > width:
-            out.append(line)
-            line = word
-        else:
-            line = f"{line} {word}" if line else word
-    out.append(line)
-    return out
+def wrap_words(text: str, width: int) -> list[str]:
+    """Lines of at most `width` characters, breaking at spaces (never at the '-' of '->');
+    a longer word is cut."""
+    return textwrap.wrap(text, width, break_on_hyphens=False) or [""]
 
 
 def trace_json(net: Network, trace: Trace) -> list[dict]:
