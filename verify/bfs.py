@@ -66,6 +66,27 @@ def _peak_rss() -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
+class Watch:
+    """What every engine checks between batches of work: the time limit and progress reports."""
+
+    def __init__(self, limits: Limits, progress: Callable[[Stats], None] | None,
+                 every: float, clock: Callable[[], float], start: float) -> None:
+        self.limits, self.progress, self.every, self.clock = limits, progress, every, clock
+        self.start = start
+        self.next_report = start + every
+
+    def poll(self, stats: Callable[[], Stats]) -> Result | None:
+        """An inconclusive result once the time limit is reached; else report progress if due."""
+        now = self.clock()
+        if self.limits.time_limit is not None and now - self.start >= self.limits.time_limit:
+            return Result("inconclusive", limit=f"time limit {self.limits.time_limit:g} s",
+                          stats=stats())
+        if self.progress is not None and now >= self.next_report:
+            self.progress(stats())
+            self.next_report = now + self.every
+        return None
+
+
 def explore(
     initial: Sequence[S],
     successors: Callable[[S], Iterable[S]],
@@ -94,7 +115,7 @@ def explore(
     transitions = 0
     depth = 0
     level_end = len(order)
-    next_report = start + progress_every
+    watch = Watch(limits, progress, progress_every, clock, start)
     cursor = 0
 
     def stats() -> Stats:
@@ -127,14 +148,8 @@ def explore(
                 return Result("violated", "deadlock", "no step is enabled",
                               path_to(cursor), stats())
             cursor += 1
-            if (cursor & 1023) == 0:
-                now = clock()
-                if limits.time_limit is not None and now - start >= limits.time_limit:
-                    return Result("inconclusive", limit=f"time limit {limits.time_limit:g} s",
-                                  stats=stats())
-                if progress is not None and now >= next_report:
-                    progress(stats())
-                    next_report = now + progress_every
+            if (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
+                return stop
             if limits.max_states is not None and len(order) > limits.max_states:
                 return Result("inconclusive", limit=f"max states {limits.max_states}",
                               stats=stats())

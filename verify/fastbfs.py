@@ -40,7 +40,7 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .bfs import Limits, Result, Stats, _peak_rss
+from .bfs import Limits, Result, Stats, Watch, _peak_rss
 
 DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES = range(6)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
@@ -247,7 +247,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
     add(store, table, 0, row)
     parent[0] = -1
     counters = np.array([1, 0, 1, 0, 0], dtype=np.int64)
-    next_report = start + progress_every
+    watch = Watch(limits, progress, progress_every, clock, start)
 
     def stats() -> Stats:
         return Stats(int(counters[STATES]), int(counters[TRANSITIONS]), int(counters[DEPTH]),
@@ -293,13 +293,8 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
             if code == MAX_STATES:
                 return Result("inconclusive", limit=f"max states {limits.max_states}",
                               stats=stats())
-            now = clock()
-            if limits.time_limit is not None and now - start >= limits.time_limit:
-                return Result("inconclusive", limit=f"time limit {limits.time_limit:g} s",
-                              stats=stats())
-            if progress is not None and now >= next_report:
-                progress(stats())
-                next_report = now + progress_every
+            if (stop := watch.poll(stats)) is not None:
+                return stop
     except KeyboardInterrupt:
         return Result("inconclusive", limit="interrupted", stats=stats())
 
