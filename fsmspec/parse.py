@@ -31,7 +31,7 @@ from .model import (
     Trigger,
     VarDecl,
 )
-from .yamlload import Node, load_yaml, read_yaml_file
+from .yamlload import Node, load_yaml, read_yaml_file, unknown_keys
 
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 BUILTINS = ("self", "peer", "degree", "N")
@@ -94,14 +94,7 @@ class _Parser:
         self.out.error(loc, path, msg, hint)
 
     def keys(self, node: Node, allowed: Iterable[str], path: str) -> None:
-        allowed = tuple(allowed)
-        assert node.key_locs is not None
-        for key, kloc in node.key_locs.items():
-            if key not in allowed:
-                hint = did_you_mean(key, allowed) or f"expected one of: {', '.join(allowed)}"
-                if " " in key:
-                    hint += "; a comma inside {...} starts a new key: quote text with commas"
-                self.err(kloc, f"{path}.{key}" if path else key, f"unknown key '{key}'", hint)
+        unknown_keys(node, tuple(allowed), path, self.out)
 
     def mapping(self, node: Node | None, path: str, what: str) -> Node | None:
         if node is None:
@@ -109,7 +102,7 @@ class _Parser:
         if node.value is None:
             return Node({}, node.loc, {})
         if not node.is_map:
-            self.err(node, path, f"expected a mapping ({what}), got {_kind(node)}")
+            self.err(node, path, f"expected a mapping ({what}), got {node.kind()}")
             return None
         return node
 
@@ -127,7 +120,7 @@ class _Parser:
         if node is None or node.value is None:
             return ()
         if not node.is_seq:
-            self.err(node, path, f"expected a list of {what} names, got {_kind(node)}")
+            self.err(node, path, f"expected a list of {what} names, got {node.kind()}")
             return ()
         names: list[str] = []
         for i, item in enumerate(node.value):
@@ -163,7 +156,7 @@ class _Parser:
     # ---- top level -----------------------------------------------------------------------
     def protocol(self, root: Node) -> Protocol | None:
         if not root.is_map:
-            self.err(root, "", f"expected a mapping at the top of the file, got {_kind(root)}")
+            self.err(root, "", f"expected a mapping at the top of the file, got {root.kind()}")
             return None
         self.keys(root, TOP_KEYS, "")
         name = self.default_name
@@ -405,7 +398,7 @@ class _Parser:
         if node is None or node.value is None:
             return []
         if not node.is_seq:
-            self.err(node, path, f"expected a list of transitions, got {_kind(node)}")
+            self.err(node, path, f"expected a list of transitions, got {node.kind()}")
             return []
         result: list[Transition] = []
         for i, tnode in enumerate(node.value):
@@ -531,7 +524,7 @@ class _Parser:
         if isinstance(text, bool):
             text = "true" if text else "false"
         if not isinstance(text, str | int):
-            self.err(node, path, f"expected an expression, got {_kind(node)}")
+            self.err(node, path, f"expected an expression, got {node.kind()}")
             return None
         try:
             return compile_expr(str(text), scope)
@@ -547,7 +540,7 @@ class _Parser:
         if node is None or node.value is None:
             return ()
         if not node.is_seq:
-            self.err(node, path, f"expected a list of actions, got {_kind(node)}")
+            self.err(node, path, f"expected a list of actions, got {node.kind()}")
             return None
         vars_by_name = {v.name: v for v in variables}
         ok = True
@@ -667,15 +660,6 @@ class _Parser:
         for s in self.signals:
             if s in sent and s not in received:
                 self.out.warning(None, "signals", f"signal '{s}' is sent but never received")
-
-
-def _kind(node: Node) -> str:
-    v = node.value
-    if isinstance(v, dict):
-        return "a mapping"
-    if isinstance(v, list):
-        return "a list"
-    return f"{type(v).__name__} {v!r}"
 
 
 def _a(word: str) -> str:

@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-from .errors import Collector, Location
+from .errors import Collector, Location, did_you_mean
 
 
 @dataclass(frozen=True)
@@ -36,6 +36,17 @@ class Node:
     def is_seq(self) -> bool:
         return isinstance(self.value, list)
 
+    def kind(self) -> str:
+        """What the value is, for 'expected …, got …' messages."""
+        v = self.value
+        if isinstance(v, dict):
+            return "a mapping"
+        if isinstance(v, list):
+            return "a list"
+        if v is None:
+            return "nothing"
+        return f"{type(v).__name__} {v!r}"
+
     def plain(self) -> Any:
         """The value without positions (for JSON-schema validation and tests)."""
         if isinstance(self.value, dict):
@@ -43,6 +54,17 @@ class Node:
         if isinstance(self.value, list):
             return [v.plain() for v in self.value]
         return self.value
+
+
+def unknown_keys(node: Node, allowed: tuple[str, ...], path: str, out: Collector) -> None:
+    """Report every key of a mapping node that is not `allowed`, with a 'did you mean'."""
+    assert node.key_locs is not None
+    for key, kloc in node.key_locs.items():
+        if key not in allowed:
+            hint = did_you_mean(key, allowed) or f"expected one of: {', '.join(allowed)}"
+            if " " in key:
+                hint += "; a comma inside {...} starts a new key: quote text with commas"
+            out.error(kloc, f"{path}.{key}" if path else key, f"unknown key '{key}'", hint)
 
 
 def _loc(file: str, mark: yaml.Mark) -> Location:

@@ -11,18 +11,7 @@ from collections.abc import Iterable, Sequence
 from typing import Any
 
 from fsmspec.errors import Collector, Location, did_you_mean
-from fsmspec.yamlload import Node
-
-
-def _kind(node: Node) -> str:
-    v = node.value
-    if isinstance(v, dict):
-        return "a mapping"
-    if isinstance(v, list):
-        return "a list"
-    if v is None:
-        return "nothing"
-    return f"{type(v).__name__} {v!r}"
+from fsmspec.yamlload import Node, unknown_keys
 
 
 class Fields:
@@ -43,14 +32,9 @@ class Fields:
         if node.value is None:
             return Node({}, node.loc, {})
         if not node.is_map:
-            self.err(node, path, f"expected a mapping, got {_kind(node)}")
+            self.err(node, path, f"expected a mapping, got {node.kind()}")
             return None
-        allowed = tuple(allowed)
-        assert node.key_locs is not None
-        for key, kloc in node.key_locs.items():
-            if key not in allowed:
-                hint = did_you_mean(key, allowed) or f"expected one of: {', '.join(allowed)}"
-                self.err(kloc, _join(path, key), f"unknown key '{key}'", hint)
+        unknown_keys(node, tuple(allowed), path, self.out)
         for key in required:
             if key not in node.value:
                 self.err(node, path, f"missing required key '{key}'")
@@ -62,7 +46,7 @@ class Fields:
             return default
         v = node.value
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            self.err(node, path, f"expected a number, got {_kind(node)}")
+            self.err(node, path, f"expected a number, got {node.kind()}")
             return default
         v = float(v)
         if positive and v <= 0.0:
@@ -79,7 +63,7 @@ class Fields:
             return default
         v = node.value
         if isinstance(v, bool) or not isinstance(v, int):
-            self.err(node, path, f"expected an integer, got {_kind(node)}")
+            self.err(node, path, f"expected an integer, got {node.kind()}")
             return default
         if lo is not None and v < lo:
             self.err(node, path, f"expected an integer >= {lo}, got {v}")
@@ -90,7 +74,7 @@ class Fields:
         if node is None:
             return default
         if not isinstance(node.value, bool):
-            self.err(node, path, f"expected true or false, got {_kind(node)}")
+            self.err(node, path, f"expected true or false, got {node.kind()}")
             return default
         return bool(node.value)
 
@@ -98,7 +82,7 @@ class Fields:
         if node is None:
             return default
         if not isinstance(node.value, str):
-            self.err(node, path, f"expected a string, got {_kind(node)}")
+            self.err(node, path, f"expected a string, got {node.kind()}")
             return default
         return str(node.value)
 
@@ -118,7 +102,7 @@ class Fields:
         if node is None:
             return default
         if not node.is_seq or len(node.value) != 2:
-            self.err(node, path, f"expected a pair [a, b] of numbers, got {_kind(node)}")
+            self.err(node, path, f"expected a pair [a, b] of numbers, got {node.kind()}")
             return default
         a = self.number(node.value[0], f"{path}[0]", default[0])
         b = self.number(node.value[1], f"{path}[1]", default[1])
@@ -128,13 +112,9 @@ class Fields:
         if node is None:
             return []
         if not node.is_seq:
-            self.err(node, path, f"expected a list, got {_kind(node)}")
+            self.err(node, path, f"expected a list, got {node.kind()}")
             return []
         return list(node.value)
-
-
-def _join(path: str, key: str) -> str:
-    return f"{path}.{key}" if path else key
 
 
 def get(node: Node | None, key: str) -> Any:
