@@ -3,8 +3,11 @@
     hybrid list                                  built-in scenarios
     hybrid simulate example                      run a built-in scenario
     hybrid simulate my.yaml --out runs/a --seed 3 --duration 120 --protocol scs
+    hybrid sweep SWEEP.yaml [--out runs/NAME] [--jobs 2 | --scheduler tcp://HOST:8786]
+    hybrid report runs/NAME/results.csv [--out report.md]
 
-Exit codes: 0 ok, 1 a monitor violation stopped the run, 2 invalid input or usage.
+Exit codes: 0 ok, 1 a monitor violation stopped the run (sweep: some runs failed), 2 invalid
+input or usage.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from fsmspec.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
-from hybrid.scenario import builtin_scenarios, load_scenario
+from hybrid.scenario import builtin_scenarios, load_scenario, scenario_error
 
 EXIT_OK = 0
 EPILOG = """exit codes:
@@ -45,7 +48,65 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=cmd_simulate)
     ls = sub.add_parser("list", help="list the built-in scenarios")
     ls.set_defaults(func=cmd_list)
+    w = sub.add_parser("sweep", help="run a parameter sweep into a results table",
+                       epilog=SWEEP_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    w.add_argument("sweep", help="a sweep file (docs/sweeps.md)")
+    w.add_argument("--out", help="results folder (default runs/SWEEPNAME); holds results.csv")
+    w.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
+    w.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT)")
+    w.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    w.set_defaults(func=cmd_sweep)
+    r = sub.add_parser("report", help="plots and a Markdown summary of a sweep's results")
+    r.add_argument("results", help="a results.csv written by `hybrid sweep`")
+    r.add_argument("--out", help="Markdown file (default: report.md beside the table)")
+    r.add_argument("--figures", help="folder of the figures (default: FOLDER-of-out/img)")
+    r.add_argument("--title", help="title of the summary")
+    r.add_argument("--intro", help="a Markdown file placed after the title")
+    r.set_defaults(func=cmd_report)
     return p
+
+
+SWEEP_EPILOG = """exit codes:
+  0  every run completed
+  1  the sweep completed, some runs failed or were stopped by the monitor (see results.csv)
+  2  invalid input or usage (errors name file:line:column)"""
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from hybrid.sweep import load_sweep
+    from hybrid.sweeprun import run_sweep
+
+    if args.jobs is not None and args.jobs < 1:
+        raise scenario_error(f"expected a positive number of jobs, got {args.jobs}", "--jobs")
+    if args.jobs is not None and args.scheduler:
+        raise scenario_error("give either --jobs (local pool) or --scheduler (Dask)", "--jobs")
+    sweep = load_sweep(args.sweep)
+    out = Path(args.out) if args.out else Path("runs") / sweep.name
+    try:
+        res = run_sweep(sweep, out, args.jobs, args.scheduler, not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished runs are in {out / 'results.csv'}; rerun to continue",
+              file=sys.stderr)
+        return 130
+    print(f"sweep {sweep.name}: {res.total} runs, {res.skipped} already done, {res.ran} run now"
+          f" ({res.failed} failed or stopped); table: {res.table}")
+    return EXIT_VIOLATED if res.failed_total else EXIT_OK
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from hybrid.report import write_report
+
+    table = Path(args.results)
+    out = Path(args.out) if args.out else table.with_name("report.md")
+    figures = Path(args.figures) if args.figures else out.parent / "img"
+    try:
+        intro = Path(args.intro).read_text(encoding="utf-8") if args.intro else ""
+    except OSError as exc:
+        raise scenario_error(f"cannot read {args.intro}: {exc.strerror or exc}", "--intro") \
+            from None
+    write_report(table, out, figures, args.title or f"Sweep report: {table.parent.name}", intro)
+    print(f"report: {out} (figures in {figures})")
+    return EXIT_OK
 
 
 def main(argv: Sequence[str] | None = None) -> int:

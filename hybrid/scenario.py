@@ -120,16 +120,26 @@ def builtin_scenarios() -> dict[str, FsPath]:
             for p in sorted(DATA.glob("*.scenario.yaml"))}
 
 
+def scenario_path(name_or_path: str | FsPath) -> FsPath:
+    """The file of a built-in scenario name, or the path itself."""
+    return builtin_scenarios().get(str(name_or_path), FsPath(name_or_path))
+
+
 def load_scenario(name_or_path: str | FsPath) -> Scenario:
     """Load a built-in scenario by name, or a scenario file; raises SpecError when invalid."""
-    builtin = builtin_scenarios()
-    path = builtin.get(str(name_or_path), FsPath(name_or_path))
+    path = scenario_path(name_or_path)
     out = Collector(str(path))
     root = read_yaml_file(path, out)
-    scenario = None if root is None else _Loader(out, path).scenario(root)
+    scenario = None if root is None else scenario_from_node(root, path, out)
     out.raise_if_errors()
     assert scenario is not None
     return scenario
+
+
+def scenario_from_node(root: Node, path: FsPath, out: Collector) -> Scenario | None:
+    """Validate parsed scenario YAML (errors go to ``out``); relative files resolve from
+    ``path``'s folder. Sweeps use it on YAML with overridden keys."""
+    return _Loader(out, path).scenario(root)
 
 
 def resolve_protocol(spec: str, base: FsPath, node: Node | None, out: Collector,

@@ -1,0 +1,271 @@
+"""`hybrid report`: comparisons drawn from a sweep's results table, and a Markdown summary.
+
+Statistics use the runs with status ``ok``. For each protocol and th: the median and the
+interquartile range over the other varied keys (seeds, typically) of the formation error, the
+messages and the search time; a plot of each against th; the share of the variance of each
+metric explained by each varied key (eta squared of a one-way split); and, when the table has
+both ACS and SCS, the seed's claims checked one by one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from hybrid.results import number, read_table  # noqa: E402
+
+SHOWN = (("along_path_error_m.rms", "formation error, along-path rms [m]"),
+         ("estimator_error_m.rms", "estimator error, rms [m]"),
+         ("messages", "messages (acoustic + optical)"),
+         ("total_search_time_s", "search time, all vehicles [s]"))
+MARGIN = 0.05  # an error lower by less than this share is not counted as lower
+
+
+@dataclass(frozen=True)
+class Cell:
+    """Median and quartiles of one metric over the runs of one (protocol, th) group."""
+
+    n: int
+    median: float
+    q1: float
+    q3: float
+
+    def text(self) -> str:
+        if self.n == 0:
+            return "n/a"
+        return f"{fmt(self.median)} [{fmt(self.q1)}, {fmt(self.q3)}]"
+
+
+def fmt(v: float) -> str:
+    """Numbers in the summary: three significant digits."""
+    return "n/a" if not np.isfinite(v) else f"{v:.3g}"
+
+
+def values(rows: list[dict[str, str]], metric: str) -> np.ndarray:
+    """One metric per row (``messages`` = acoustic + optical)."""
+    if metric == "messages":
+        return np.array([number(r["acoustic_messages"]) + number(r["optical_messages"])
+                         for r in rows])
+    return np.array([number(r[metric]) for r in rows])
+
+
+def cell(rows: list[dict[str, str]], metric: str) -> Cell:
+    x = values(rows, metric)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return Cell(0, np.nan, np.nan, np.nan)
+    q1, med, q3 = np.percentile(x, [25, 50, 75])
+    return Cell(int(x.size), float(med), float(q1), float(q3))
+
+
+def label(row: dict[str, str]) -> str:
+    """The protocol of a run (file stem) and, when they differ, its estimator strategy."""
+    stem = Path(row["protocol"]).stem
+    return stem if stem == row["strategy"] else f"{stem}/{row['strategy']}"
+
+
+def groups(rows: list[dict[str, str]]) -> dict[tuple[str, float], list[dict[str, str]]]:
+    g: dict[tuple[str, float], list[dict[str, str]]] = defaultdict(list)
+    for r in rows:
+        g[(label(r), float(r["th"]))].append(r)
+    return dict(sorted(g.items()))
+
+
+def eta_squared(rows: list[dict[str, str]], column: str, metric: str) -> float:
+    """Share of the variance of ``metric`` explained by the levels of ``column``."""
+    y = values(rows, metric)
+    keep = np.isfinite(y)
+    y = y[keep]
+    levels = np.array([r[column] for r in rows])[keep]
+    if y.size < 2 or np.var(y) == 0.0:
+        return float("nan")
+    between = sum(np.sum(levels == lv) * (y[levels == lv].mean() - y.mean()) ** 2
+                  for lv in np.unique(levels))
+    return float(between / (np.var(y) * y.size))
+
+
+def varied(rows: list[dict[str, str]]) -> list[str]:
+    """The ``vary.*`` columns that take more than one value."""
+    cols = [c for c in rows[0] if c.startswith("vary.")] if rows else []
+    return [c for c in cols if len({r[c] for r in rows}) > 1]
+
+
+def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
+    """Each shown metric against th, one line per protocol: median and interquartile band."""
+    fig, axes = plt.subplots(1, len(SHOWN), figsize=(4.2 * len(SHOWN), 3.6))
+    protocols = sorted({p for p, _ in g})
+    for ax, (metric, title) in zip(axes, SHOWN, strict=True):
+        for p in protocols:
+            ths = sorted(th for q, th in g if q == p)
+            cells = [cell(g[(p, th)], metric) for th in ths]
+            med = [c.median for c in cells]
+            line, = ax.plot(ths, med, "o-", label=p)
+            ax.fill_between(ths, [c.q1 for c in cells], [c.q3 for c in cells],
+                            color=line.get_color(), alpha=0.2, linewidth=0)
+        ax.set_xscale("log")
+        ax.set_xlabel("th")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(title="protocol")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def claims(g: dict[tuple[str, float], list[dict[str, str]]], rows: list[dict[str, str]],
+           keys: list[str]) -> list[str]:
+    """The seed's conclusions, each checked against the table (ACS against SCS at equal th)."""
+    both = sorted({th for p, th in g if (("acs", th) in g and ("scs", th) in g)})
+    silent = [th for th in both if all(cell(g[(p, th)], "messages").median == 0.0
+                                       for p in ("acs", "scs"))]
+    ths = [th for th in both if th not in silent]
+    if not ths:
+        return []
+    out = []
+    if silent:
+        out.append(f"- At th {', '.join(f'{t:g}' for t in silent)} neither protocol sends a "
+                   "message in most runs (the errors stay below th); those th values are left "
+                   "out of the comparisons below.")
+
+    def compare(metric: str) -> tuple[int, list[str]]:
+        wins, parts = 0, []
+        for th in ths:
+            a, s = cell(g[("acs", th)], metric).median, cell(g[("scs", th)], metric).median
+            wins += bool(a < s)
+            parts.append(f"th {th:g}: {fmt(a)} vs {fmt(s)}")
+        return wins, parts
+
+    for metric, what in (("messages", "messages"), ("total_search_time_s", "search time [s]"),
+                         ("along_path_error_m.rms", "formation error [m]"),
+                         ("estimator_error_m.rms", "estimator error [m]")):
+        wins, parts = compare(metric)
+        verdict = ("agrees" if wins == len(ths) else "disagrees" if wins == 0 else "mixed")
+        out.append(f"- ACS lower {what} than SCS at {wins} of {len(ths)} th values "
+                   f"(median ACS vs SCS: {'; '.join(parts)}): **{verdict}**.")
+    out += dominance(g, ths, both)
+    out += below_threshold(g, ths)
+    if keys:
+        out += influence(rows, keys)
+    return out
+
+
+def dominance(g: dict[tuple[str, float], list[dict[str, str]]], ths: list[float],
+              both: list[float]) -> list[str]:
+    """Efficiency: SCS settings for which some ACS th gives less error (by more than
+    ``MARGIN``) for no more cost."""
+    out = []
+    err = "along_path_error_m.rms"
+    for cost, what in (("messages", "messages"), ("total_search_time_s", "search time")):
+        beaten, n = [], 0
+        for th in ths:
+            e_s, c_s = cell(g[("scs", th)], err).median, cell(g[("scs", th)], cost).median
+            if c_s == 0.0:
+                continue
+            better = [t for t in both if cell(g[("acs", t)], err).median < (1 - MARGIN) * e_s
+                      and cell(g[("acs", t)], cost).median <= c_s]
+            n += bool(better)
+            by = "ACS th " + ", ".join(f"{t:g}" for t in better) if better else "none"
+            beaten.append(f"th {th:g}: {by}")
+        if beaten:
+            out.append(f"- SCS settings (with any {what}) for which an ACS th reaches a median "
+                       f"formation error lower by more than {MARGIN:.0%} with no more median "
+                       f"{what}: {n} of "
+                       f"{len(beaten)} ({'; '.join(beaten)}).")
+    return out
+
+
+def below_threshold(g: dict[tuple[str, float], list[dict[str, str]]],
+                    ths: list[float]) -> list[str]:
+    """Whether the estimator error stays below the threshold th K_sn (errors under th are
+    corrected only when a link exchange resets them, as ACS's bidirectional exchange does)."""
+    out = []
+    for p in ("acs", "scs"):
+        parts, n = [], 0
+        for th in ths:
+            rs = g[(p, th)]
+            e, th_m = cell(rs, "estimator_error_m.rms").median, number(rs[0]["th_m"])
+            n += bool(e < th_m)
+            parts.append(f"th {th:g} ({fmt(th_m)} m): {fmt(e)}")
+        out.append(f"- {p.upper()} median estimator error below th K_sn at {n} of {len(ths)} "
+                   f"th values ({'; '.join(parts)}).")
+    return out
+
+
+def influence(rows: list[dict[str, str]], keys: list[str]) -> list[str]:
+    """Which varied key explains most of the formation error, overall and per protocol."""
+    err = "along_path_error_m.rms"
+    shares = {k: eta_squared(rows, k, err) for k in keys}
+    top = max(shares, key=lambda k: -1.0 if np.isnan(shares[k]) else shares[k])
+    out = [f"- Over all runs the key that explains most of the formation error's variance is "
+           f"`{top.removeprefix('vary.')}` (eta² {fmt(shares[top])}; the seed says th): "
+           f"**{'agrees' if top == 'vary.th' else 'disagrees'}**."]
+    inner = [k for k in keys if k != "vary.protocol"]
+    for p in sorted({label(r) for r in rows}):
+        rs = [r for r in rows if label(r) == p]
+        sh = {k: eta_squared(rs, k, err) for k in inner}
+        if sh:
+            out.append(f"- Within {p}: " + ", ".join(
+                f"`{k.removeprefix('vary.')}` {fmt(v)}" for k, v in sh.items()) + ".")
+    return out
+
+
+def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, title: str,
+            intro: str) -> str:
+    """The Markdown summary of a results table (the figure is drawn by :func:`write_report`)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    bad = [r for r in rows if r["status"] != "ok"]
+    g = groups(ok)
+    keys = varied(rows)
+    lines = [f"# {title}", ""]
+    if intro:
+        lines += [intro.strip(), ""]
+    count = {s: sum(r["status"] == s for r in rows) for s in ("ok", "failed", "violation")}
+    names = ", ".join(f"`{k.removeprefix('vary.')}`" for k in keys) or "nothing"
+    lines += [f"Table `{table}`: {len(rows)} runs ({count['ok']} ok, {count['failed']} failed, "
+              f"{count['violation']} stopped by the monitor); varied: {names}. Statistics over "
+              "the ok runs: median [first quartile, third quartile].", ""]
+    lines += [f"![metrics against th]({os.path.relpath(figure, out.parent)})", "",
+              "| protocol | th | runs | " + " | ".join(t for _, t in SHOWN) + " |",
+              "|---|---|---|" + "---|" * len(SHOWN)]
+    for (p, th), rs in g.items():
+        lines.append(f"| {p} | {th:g} | {len(rs)} | "
+                     + " | ".join(cell(rs, m).text() for m, _ in SHOWN) + " |")
+    if keys and ok:
+        lines += ["", "Share of each metric's variance explained by each varied key (eta², one-"
+                  "way split over all ok runs):", "",
+                  "| key | " + " | ".join(t for _, t in SHOWN) + " |",
+                  "|---|" + "---|" * len(SHOWN)]
+        for k in keys:
+            lines.append(f"| `{k.removeprefix('vary.')}` | "
+                         + " | ".join(fmt(eta_squared(ok, k, m)) for m, _ in SHOWN) + " |")
+    checked = claims(g, ok, keys)
+    if checked:
+        lines += ["", "## The seed's conclusions, checked", ""] + checked
+    if bad:
+        lines += ["", "## Runs that did not complete", "", "| run | status | error |",
+                  "|---|---|---|"]
+        lines += [f"| {r['run']} | {r['status']} | {r['error'].replace('|', '/')} |"
+                  for r in bad[:20]]
+        if len(bad) > 20:
+            lines.append(f"| … | | {len(bad) - 20} more in the table |")
+    return "\n".join(lines) + "\n"
+
+
+def write_report(table: Path, out: Path, figures: Path, title: str, intro: str = "") -> Path:
+    """Write the Markdown summary and its figure (``figures/metrics_vs_th.png``)."""
+    figure = figures / "metrics_vs_th.png"
+    rows = read_table(table)
+    text = summary(rows, table, out, figure, title, intro)
+    plot(groups([r for r in rows if r["status"] == "ok"]), figure)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text, encoding="utf-8")
+    return out

@@ -1,0 +1,158 @@
+"""The results table of a sweep: one CSV row per run, appended and fsynced as runs finish.
+
+Columns: ``run`` (index in the sweep), ``key`` (hash of the run's settings), ``vary.KEY`` for
+each varied key, ``status`` (ok, failed, violation), ``error``, ``wall_time_s``, the run's
+resolved ``scenario``, ``protocol``, ``strategy``, ``n``, ``th``, ``th_m`` (th K_sn, metres),
+``seed``, ``duration_s`` (simulated), and the metrics of :func:`hybrid.outputs.metrics`
+flattened with dots (``METRICS``). Every row is one line (errors are kept on one line), so a
+row cut short by a kill is recognised and dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+from fsmspec.errors import Collector, Location, SpecError
+
+STATS = ("along_path_error_m", "formation_spread_m", "cross_track_error_m", "estimator_error_m",
+         "self_estimator_error_m")
+METRICS = tuple(f"{s}.{k}" for s in STATS for k in ("rms", "max")) + (
+    "acoustic_messages", "optical_messages", "total_search_time_s", "total_communicating_time_s",
+    "protocol_steps", "blocked_machines_at_end")
+RUN_COLUMNS = ("scenario", "protocol", "strategy", "n", "th", "th_m", "seed", "duration_s")
+STATUSES = ("ok", "failed", "violation")
+TIMING = ("wall_time_s",)
+
+
+def columns(keys: tuple[str, ...]) -> list[str]:
+    """The header of a sweep's table."""
+    return (["run", "key"] + [f"vary.{k}" for k in keys] + ["status", "error", "wall_time_s"]
+            + list(RUN_COLUMNS) + list(METRICS))
+
+
+def metric_cells(m: dict) -> dict[str, Any]:
+    """The table's metric cells from a metrics dict (None where a statistic is undefined)."""
+    cells: dict[str, Any] = {}
+    for s in STATS:
+        for k in ("rms", "max"):
+            cells[f"{s}.{k}"] = m[s][k]
+    for k in METRICS[2 * len(STATS):]:
+        v = m[k]
+        cells[k] = len(v) if isinstance(v, dict) else v
+    return cells
+
+
+def cell(v: Any) -> str:
+    """One value as CSV text: floats exact (repr), None empty, values JSON otherwise."""
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ""
+    if isinstance(v, int | str):
+        return str(v).replace("\r", " ").replace("\n", " | ")
+    return json.dumps(v, sort_keys=True)
+
+
+def _line(header: list[str], row: dict) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([cell(row.get(c)) for c in header])
+    return buf.getvalue()
+
+
+class ResultsTable:
+    """Open (or resume) a results file: complete rows are kept, a cut-off last row is dropped."""
+
+    def __init__(self, path: Path, keys: tuple[str, ...], valid_keys: set[str]) -> None:
+        self.path = path
+        self.header = columns(keys)
+        self.rows: dict[str, dict[str, str]] = {}
+        if path.exists():
+            self._resume(valid_keys)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._rewrite(sorted(self.rows.values(), key=lambda r: int(r["run"])))
+        self.fh = open(path, "a", encoding="utf-8", newline="")
+
+    def _resume(self, valid_keys: set[str]) -> None:
+        text = self.path.read_text(encoding="utf-8")
+        lines = text.split("\n")
+        complete = lines[:-1]  # the part after the last newline is a row cut short
+        if not complete:
+            return
+        got = next(csv.reader([complete[0]]))
+        out = Collector(str(self.path))
+        if got != self.header:
+            out.error(Location(str(self.path), 1, 1), "",
+                      "this results table was written by a different sweep (its columns differ)",
+                      "use another --out folder, or delete the table to start over")
+            out.raise_if_errors()
+        stale = 0
+        for line in complete[1:]:
+            vals = next(csv.reader([line]), [])
+            if len(vals) != len(self.header):
+                continue
+            row = dict(zip(self.header, vals, strict=True))
+            if row["key"] not in valid_keys:
+                stale += 1
+            elif row["status"] in STATUSES:
+                self.rows[row["key"]] = row
+        if stale:
+            out.error(Location(str(self.path), 1, 1), "",
+                      f"{stale} rows of this table are runs that the sweep no longer has "
+                      "(its values or its base scenario changed)",
+                      "use another --out folder, or delete the table to start over")
+            out.raise_if_errors()
+
+    def _rewrite(self, rows: list[dict]) -> None:
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            fh.write(_line(self.header, {c: c for c in self.header}))
+            for r in rows:
+                fh.write(_line(self.header, r))
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path)
+
+    def append(self, row: dict) -> None:
+        """Write one finished run and force it to disk."""
+        self.fh.write(_line(self.header, row))
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+        self.rows[str(row["key"])] = {c: cell(row.get(c)) for c in self.header}
+
+    def finish(self) -> None:
+        """Close the file, rewritten in run order (a deterministic table)."""
+        self.fh.close()
+        self._rewrite(sorted(self.rows.values(), key=lambda r: int(r["run"])))
+
+
+def read_table(path: str | Path) -> list[dict[str, str]]:
+    """The rows of a results table (complete lines only); a bad file is a located error."""
+    p = Path(path)
+    out = Collector(str(p))
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        out.error(Location(str(p), 1, 1), "", f"cannot read results: {exc.strerror or exc}")
+        raise SpecError(out.items) from None
+    lines = text.split("\n")[:-1]
+    header = next(csv.reader(lines[:1]), [])
+    missing = [c for c in ("run", "status", "error", *RUN_COLUMNS, *METRICS) if c not in header]
+    if missing:
+        out.error(Location(str(p), 1, 1), "", "not a sweep results table (no column "
+                  f"{', '.join(missing[:4])}{', ...' if len(missing) > 4 else ''})",
+                  "expected the results.csv that `hybrid sweep` writes")
+        raise SpecError(out.items)
+    return [r for r in csv.DictReader(lines) if None not in r and None not in r.values()]
+
+
+def number(v: str) -> float:
+    """A table cell as a float (nan when empty)."""
+    return float(v) if v not in ("", None) else math.nan

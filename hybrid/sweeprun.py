@@ -1,0 +1,173 @@
+"""Running a sweep: a local process pool by default, or an existing Dask cluster.
+
+Each run applies its validated scenario and protocol (timeouts included), simulates and
+computes the metrics; any exception inside a run is caught there and becomes a ``failed`` row
+with its error, so one bad run never stops the sweep. Rows go to the results table as runs
+finish; runs whose key the table already holds are skipped.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import os
+import sys
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, TextIO
+
+from fsmspec import parse_protocol_text
+from fsmspec.model import Protocol
+from hybrid.results import ResultsTable, metric_cells
+from hybrid.scenario import scenario_error
+from hybrid.sweep import RunSpec, Sweep, apply_timeouts
+
+
+@lru_cache(maxsize=16)
+def _protocol(text: str, file: str, timeouts: tuple[tuple[str, float], ...]) -> Protocol:
+    return apply_timeouts(parse_protocol_text(text, file)[0], timeouts)
+
+
+def run_one(spec: RunSpec) -> dict[str, Any]:
+    """Simulate one run and return its table row (never raises for a failing scenario)."""
+    from hybrid.outputs import metrics
+    from hybrid.simulate import simulate
+
+    sc = spec.scenario
+    row: dict[str, Any] = {"run": spec.index, "key": spec.key, "scenario": sc.name,
+                           "protocol": Path(sc.protocol_file).name, "strategy": sc.strategy,
+                           "n": sc.n, "th": sc.th, "th_m": sc.th * sc.consensus.K_sn,
+                           "seed": sc.seed, "duration_s": sc.duration}
+    row.update({f"vary.{k}": v for k, v in spec.params})
+    t0 = time.perf_counter()
+    try:
+        res = simulate(sc, _protocol(spec.protocol_text, sc.protocol_file, spec.timeouts))
+        m = metrics(res)
+    except Exception as exc:  # noqa: BLE001 - a failing run is recorded, the sweep goes on
+        row.update(status="failed", error=f"{type(exc).__name__}: {exc}")
+    else:
+        row.update(metric_cells(m), duration_s=m["duration_s"])
+        if res.violation is None:
+            row.update(status="ok", error=None)
+        else:
+            v = m["violation"]
+            row.update(status="violation",
+                       error=f"monitor: {v.get('kind')} at t = {v.get('time')}: "
+                             f"{v.get('message')}")
+    row["wall_time_s"] = time.perf_counter() - t0
+    return row
+
+
+class Progress:
+    """One line on stderr: done, failed, remaining and an ETA (redrawn in place on a TTY)."""
+
+    def __init__(self, total: int, skipped: int, stream: TextIO = sys.stderr) -> None:
+        self.total, self.skipped, self.stream = total, skipped, stream
+        self.done = self.failed = 0
+        self.t0 = time.monotonic()
+        self.tty = stream.isatty()
+        self.last = -1.0
+
+    def update(self, status: str | None = None) -> None:
+        if status is not None:
+            self.done += 1
+            self.failed += status != "ok"
+        now = time.monotonic()
+        todo = self.total - self.skipped
+        left = todo - self.done
+        final = left == 0
+        if not final and now - self.last < (0.2 if self.tty else 10.0):
+            return
+        self.last = now
+        rate = self.done / max(now - self.t0, 1e-9)
+        eta = "--:--" if self.done == 0 else _clock(left / rate)
+        width = 24
+        fill = int(width * (self.skipped + self.done) / max(self.total, 1))
+        line = (f"[{'#' * fill}{'.' * (width - fill)}] {self.skipped + self.done}/{self.total} "
+                f"done ({self.skipped} before), {self.failed} failed, {left} remaining, "
+                f"ETA {eta}")
+        self.stream.write(("\r" + line + "\x1b[K") if self.tty else line + "\n")
+        if final and self.tty:
+            self.stream.write("\n")
+        self.stream.flush()
+
+
+def _clock(seconds: float) -> str:
+    m, s = divmod(int(round(seconds)), 60)
+    return f"{m // 60}:{m % 60:02d}:{s:02d}" if m >= 60 else f"{m}:{s:02d}"
+
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    """What a call of :func:`run_sweep` did."""
+
+    table: Path
+    total: int
+    skipped: int
+    ran: int
+    failed: int  # of the runs made now
+    failed_total: int  # rows of the table that are not ok
+
+
+def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str | None = None,
+              progress: bool = True) -> SweepOutcome:
+    """Run every run of ``sweep`` that ``out/results.csv`` does not hold yet."""
+    table = ResultsTable(out / "results.csv", sweep.keys, {r.key for r in sweep.runs})
+    todo = [r for r in sweep.runs if r.key not in table.rows]
+    bar = Progress(len(sweep.runs), len(sweep.runs) - len(todo)) if progress else None
+    failed = ran = 0
+    try:
+        if bar:
+            bar.update()
+        runner = _dask_results if scheduler else _pool_results
+        for row in runner(todo, jobs, scheduler):
+            table.append(row)
+            ran += 1
+            failed += row["status"] != "ok"
+            if bar:
+                bar.update(row["status"])
+    finally:
+        table.finish()
+    bad = sum(r["status"] != "ok" for r in table.rows.values())
+    return SweepOutcome(table.path, len(sweep.runs), len(sweep.runs) - len(todo), ran, failed,
+                        bad)
+
+
+def _pool_results(todo: list[RunSpec], jobs: int | None,
+                  _scheduler: str | None) -> Iterator[dict]:
+    if not todo:
+        return
+    workers = max(1, min(jobs or os.cpu_count() or 1, len(todo)))
+    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(run_one, r) for r in todo]
+        try:
+            for fut in cf.as_completed(futures):
+                yield fut.result()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+
+def _dask_results(todo: list[RunSpec], _jobs: int | None, scheduler: str | None) -> Iterator[dict]:
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise scenario_error("--scheduler needs dask.distributed: pip install "
+                             "'medusa-fsm[dask]'", "--scheduler") from None
+    if not todo:
+        return
+    try:
+        client = Client(scheduler, timeout=10)
+    except (OSError, TimeoutError) as exc:
+        raise scenario_error(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
+                             "--scheduler") from None
+    with client:
+        futures = [client.submit(run_one, r, pure=False) for r in todo]
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+        finally:
+            client.cancel(futures)
+
