@@ -112,7 +112,7 @@ class SweepOutcome:
 
 
 def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str | None = None,
-              progress: bool = True) -> SweepOutcome:
+              progress: bool = True, connect_timeout: float = 10.0) -> SweepOutcome:
     """Run every run of ``sweep`` that ``out/results.csv`` does not hold yet."""
     table = ResultsTable(out / "results.csv", sweep.keys, {r.key for r in sweep.runs})
     todo = [r for r in sweep.runs if r.key not in table.rows]
@@ -121,8 +121,9 @@ def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str |
     try:
         if bar:
             bar.update()
-        runner = _dask_results if scheduler else _pool_results
-        for row in runner(todo, jobs, scheduler):
+        results = (_dask_results(todo, scheduler, connect_timeout) if scheduler else
+                   _pool_results(todo, jobs))
+        for row in results:
             table.append(row)
             ran += 1
             failed += row["status"] != "ok"
@@ -135,8 +136,7 @@ def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str |
                         bad)
 
 
-def _pool_results(todo: list[RunSpec], jobs: int | None,
-                  _scheduler: str | None) -> Iterator[dict]:
+def _pool_results(todo: list[RunSpec], jobs: int | None) -> Iterator[dict]:
     if not todo:
         return
     workers = max(1, min(jobs or os.cpu_count() or 1, len(todo)))
@@ -150,7 +150,7 @@ def _pool_results(todo: list[RunSpec], jobs: int | None,
                 fut.cancel()
 
 
-def _dask_results(todo: list[RunSpec], _jobs: int | None, scheduler: str | None) -> Iterator[dict]:
+def _dask_results(todo: list[RunSpec], scheduler: str, timeout: float) -> Iterator[dict]:
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -159,7 +159,7 @@ def _dask_results(todo: list[RunSpec], _jobs: int | None, scheduler: str | None)
     if not todo:
         return
     try:
-        client = Client(scheduler, timeout=10)
+        client = Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise scenario_error(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
                              "--scheduler") from None
