@@ -219,13 +219,15 @@ def influence(rows: list[dict[str, str]], keys: list[str]) -> list[str]:
 
 
 def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, title: str,
-            intro: str) -> str:
-    """The Markdown summary of a results table (the figure is drawn by :func:`write_report`)."""
+            intro: str, level: int = 1) -> str:
+    """The Markdown summary of a results table, its title a heading of ``level`` (the figure
+    is drawn by :func:`plot`)."""
     ok = [r for r in rows if r["status"] == "ok"]
     bad = [r for r in rows if r["status"] != "ok"]
     g = groups(ok)
     keys = varied(rows)
-    lines = [f"# {title}", ""]
+    h = "#" * level
+    lines = [f"{h} {title}", ""]
     if intro:
         lines += [intro.strip(), ""]
     count = {s: sum(r["status"] == s for r in rows) for s in ("ok", "failed", "violation")}
@@ -249,9 +251,9 @@ def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, ti
                          + " | ".join(fmt(eta_squared(ok, k, m)) for m, _ in SHOWN) + " |")
     checked = claims(g, ok, keys)
     if checked:
-        lines += ["", "## The seed's conclusions, checked", ""] + checked
+        lines += ["", f"{h}# The seed's conclusions, checked", ""] + checked
     if bad:
-        lines += ["", "## Runs that did not complete", "", "| run | status | error |",
+        lines += ["", f"{h}# Runs that did not complete", "", "| run | status | error |",
                   "|---|---|---|"]
         lines += [f"| {r['run']} | {r['status']} | {r['error'].replace('|', '/')} |"
                   for r in bad[:20]]
