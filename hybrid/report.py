@@ -100,8 +100,10 @@ def varied(rows: list[dict[str, str]]) -> list[str]:
 
 def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
     """Each shown metric against th, one line per protocol: median and interquartile band."""
-    fig, axes = plt.subplots(1, len(SHOWN), figsize=(4.2 * len(SHOWN), 3.6))
+    fig, grid = plt.subplots(2, 2, figsize=(9.0, 6.6))
+    axes = grid.ravel()
     protocols = sorted({p for p, _ in g})
+    every = sorted({th for _, th in g})
     for ax, (metric, title) in zip(axes, SHOWN, strict=True):
         for p in protocols:
             ths = sorted(th for q, th in g if q == p)
@@ -111,6 +113,8 @@ def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
             ax.fill_between(ths, [c.q1 for c in cells], [c.q3 for c in cells],
                             color=line.get_color(), alpha=0.2, linewidth=0)
         ax.set_xscale("log")
+        ax.set_xticks(every, [f"{t:g}" for t in every])
+        ax.minorticks_off()
         ax.set_xlabel("th")
         ax.set_title(title, fontsize=9)
         ax.grid(True, alpha=0.3)
