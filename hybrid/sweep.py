@@ -105,6 +105,7 @@ class _SweepLoader:
         if mode == "grid" and r.get("samples") is not None:
             f.err(r.get("samples"), "samples", "'samples' applies to mode: random only")
         seed = f.integer(r.get("sample_seed"), "sample_seed", 0, lo=0)
+        self.no_twice([k for k, _ in fixed] + [v.key for v in vary])
         if base_root is None or not vary:
             return None
         combos = self.grid(vary) if mode == "grid" else self.sample(vary, samples, seed)
@@ -116,6 +117,15 @@ class _SweepLoader:
             name=f.string(r.get("sweep"), "sweep", self.path.stem.split(".")[0]),
             description=f.string(r.get("description"), "description", ""), file=str(self.path),
             base=str(base), mode=mode, keys=tuple(v.key for v in vary), runs=runs)
+
+    def no_twice(self, keys: list[str]) -> None:
+        """One scenario key is set or varied once (``th`` and ``estimators.th`` are one key)."""
+        seen: dict[str, str] = {}
+        for key in keys:
+            if canonical(key) in seen:
+                self.f.err(self.key_locs[key], key, f"'{key}' is the same scenario key as "
+                           f"'{seen[canonical(key)]}'", "set or vary each key once")
+            seen.setdefault(canonical(key), key)
 
     def open_map(self, node: Node | None, where: str) -> Node | None:
         """A mapping whose keys are scenario keys (checked by :meth:`pairs`)."""

@@ -104,6 +104,8 @@ BAD = [
     ("base: nowhere.yaml\nvary: {seed: [1]}\n", "1:7", "base scenario not found",
      "a built-in name"),
     ("base: example\nvary: {seed: [1]}\nsamples: many\n", "3:10", "expected an integer", ""),
+    ("base: example\nset: {th: 0.01}\nvary:\n  estimators.th: [0.02]\n", "4:3",
+     "'estimators.th' is the same scenario key as 'th'", "set or vary each key once"),
 ]
 
 
