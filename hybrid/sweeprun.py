@@ -13,6 +13,7 @@ import os
 import sys
 import time
 from collections.abc import Iterator
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -24,10 +25,23 @@ from hybrid.results import ResultsTable, metric_cells
 from hybrid.scenario import scenario_error
 from hybrid.sweep import RunSpec, Sweep, apply_timeouts
 
+POOL_ATTEMPTS = 3
+
 
 @lru_cache(maxsize=16)
 def _protocol(text: str, file: str, timeouts: tuple[tuple[str, float], ...]) -> Protocol:
     return apply_timeouts(parse_protocol_text(text, file)[0], timeouts)
+
+
+def _row(spec: RunSpec) -> dict[str, Any]:
+    """The cells of a run known before it runs."""
+    sc = spec.scenario
+    row: dict[str, Any] = {"run": spec.index, "key": spec.key, "scenario": sc.name,
+                           "protocol": Path(sc.protocol_file).name, "strategy": sc.strategy,
+                           "n": sc.n, "th": sc.th, "th_m": sc.th * sc.consensus.K_sn,
+                           "seed": sc.seed, "duration_s": sc.duration}
+    row.update({f"vary.{k}": v for k, v in spec.params})
+    return row
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
@@ -35,15 +49,11 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     from hybrid.outputs import metrics
     from hybrid.simulate import simulate
 
-    sc = spec.scenario
-    row: dict[str, Any] = {"run": spec.index, "key": spec.key, "scenario": sc.name,
-                           "protocol": Path(sc.protocol_file).name, "strategy": sc.strategy,
-                           "n": sc.n, "th": sc.th, "th_m": sc.th * sc.consensus.K_sn,
-                           "seed": sc.seed, "duration_s": sc.duration}
-    row.update({f"vary.{k}": v for k, v in spec.params})
+    row = _row(spec)
     t0 = time.perf_counter()
     try:
-        res = simulate(sc, _protocol(spec.protocol_text, sc.protocol_file, spec.timeouts))
+        res = simulate(spec.scenario, _protocol(spec.protocol_text, spec.scenario.protocol_file,
+                                                spec.timeouts))
         m = metrics(res)
     except Exception as exc:  # noqa: BLE001 - a failing run is recorded, the sweep goes on
         row.update(status="failed", error=f"{type(exc).__name__}: {exc}")
@@ -58,6 +68,11 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
                              f"{v.get('message')}")
     row["wall_time_s"] = time.perf_counter() - t0
     return row
+
+
+def lost_row(spec: RunSpec, why: str) -> dict[str, Any]:
+    """The row of a run whose worker died or whose task the executor lost."""
+    return {**_row(spec), "status": "failed", "error": why, "wall_time_s": None}
 
 
 class Progress:
@@ -137,17 +152,29 @@ def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str |
 
 
 def _pool_results(todo: list[RunSpec], jobs: int | None) -> Iterator[dict]:
-    if not todo:
-        return
-    workers = max(1, min(jobs or os.cpu_count() or 1, len(todo)))
-    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = [pool.submit(run_one, r) for r in todo]
+    """Rows from a local process pool; a pool broken by a dying worker is restarted for the
+    unfinished runs (twice), then they are recorded as failed."""
+    pending = {r.key: r for r in todo}
+    why = ""
+    for _attempt in range(POOL_ATTEMPTS):
+        if not pending:
+            return
+        workers = max(1, min(jobs or os.cpu_count() or 1, len(pending)))
         try:
-            for fut in cf.as_completed(futures):
-                yield fut.result()
-        finally:
-            for fut in futures:
-                fut.cancel()
+            with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+                futures = {pool.submit(run_one, r): r for r in pending.values()}
+                try:
+                    for fut in cf.as_completed(futures):
+                        row = fut.result()
+                        del pending[futures[fut].key]
+                        yield row
+                finally:
+                    for fut in futures:
+                        fut.cancel()
+        except BrokenProcessPool as exc:
+            why = f"a worker process died while it ran ({exc})"
+    for r in list(pending.values()):
+        yield lost_row(r, why)
 
 
 def _dask_results(todo: list[RunSpec], scheduler: str, timeout: float) -> Iterator[dict]:
@@ -164,10 +191,13 @@ def _dask_results(todo: list[RunSpec], scheduler: str, timeout: float) -> Iterat
         raise scenario_error(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
                              "--scheduler") from None
     with client:
-        futures = [client.submit(run_one, r, pure=False) for r in todo]
+        futures = {client.submit(run_one, r, pure=False): r for r in todo}
         try:
-            for fut in as_completed(futures):
-                yield fut.result()
+            for fut in as_completed(list(futures)):
+                try:
+                    yield fut.result()
+                except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: record the run
+                    yield lost_row(futures[fut], f"{type(exc).__name__}: {exc}")
         finally:
-            client.cancel(futures)
+            client.cancel(list(futures))
 
