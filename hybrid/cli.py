@@ -114,11 +114,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except SpecError as exc:
-        for d in exc.diagnostics:
-            print(d, file=sys.stderr)
-        n = sum(d.severity == "error" for d in exc.diagnostics)
-        print(f"{n} error{'s' if n != 1 else ''}", file=sys.stderr)
-        return EXIT_INVALID
+        return print_errors(exc)
+
+
+def print_errors(exc: SpecError) -> int:
+    """Print located diagnostics and their count on stderr; the exit code of invalid input."""
+    for d in exc.diagnostics:
+        print(d, file=sys.stderr)
+    n = sum(d.severity == "error" for d in exc.diagnostics)
+    print(f"{n} error{'s' if n != 1 else ''}", file=sys.stderr)
+    return EXIT_INVALID
 
 
 def cmd_list(_args: argparse.Namespace) -> int:

@@ -57,7 +57,8 @@ def values(rows: list[dict[str, str]], metric: str) -> np.ndarray:
     return np.array([number(r[metric]) for r in rows])
 
 
-def cell(rows: list[dict[str, str]], metric: str) -> Cell:
+def stats(rows: list[dict[str, str]], metric: str) -> Cell:
+    """Median and quartiles of ``metric`` over ``rows`` (undefined values left out)."""
     x = values(rows, metric)
     x = x[np.isfinite(x)]
     if x.size == 0:
@@ -107,7 +108,7 @@ def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
     for ax, (metric, title) in zip(axes, SHOWN, strict=True):
         for p in protocols:
             ths = sorted(th for q, th in g if q == p)
-            cells = [cell(g[(p, th)], metric) for th in ths]
+            cells = [stats(g[(p, th)], metric) for th in ths]
             med = [c.median for c in cells]
             line, = ax.plot(ths, med, "o-", label=p)
             ax.fill_between(ths, [c.q1 for c in cells], [c.q3 for c in cells],
@@ -129,7 +130,7 @@ def claims(g: dict[tuple[str, float], list[dict[str, str]]], rows: list[dict[str
            keys: list[str]) -> list[str]:
     """The seed's conclusions, each checked against the table (ACS against SCS at equal th)."""
     both = sorted({th for p, th in g if (("acs", th) in g and ("scs", th) in g)})
-    silent = [th for th in both if all(cell(g[(p, th)], "messages").median == 0.0
+    silent = [th for th in both if all(stats(g[(p, th)], "messages").median == 0.0
                                        for p in ("acs", "scs"))]
     ths = [th for th in both if th not in silent]
     if not ths:
@@ -143,7 +144,7 @@ def claims(g: dict[tuple[str, float], list[dict[str, str]]], rows: list[dict[str
     def compare(metric: str) -> tuple[int, list[str]]:
         wins, parts = 0, []
         for th in ths:
-            a, s = cell(g[("acs", th)], metric).median, cell(g[("scs", th)], metric).median
+            a, s = stats(g[("acs", th)], metric).median, stats(g[("scs", th)], metric).median
             wins += bool(a < s)
             parts.append(f"th {th:g}: {fmt(a)} vs {fmt(s)}")
         return wins, parts
@@ -171,11 +172,11 @@ def dominance(g: dict[tuple[str, float], list[dict[str, str]]], ths: list[float]
     for cost, what in (("messages", "messages"), ("total_search_time_s", "search time")):
         beaten, n = [], 0
         for th in ths:
-            e_s, c_s = cell(g[("scs", th)], err).median, cell(g[("scs", th)], cost).median
+            e_s, c_s = stats(g[("scs", th)], err).median, stats(g[("scs", th)], cost).median
             if c_s == 0.0:
                 continue
-            better = [t for t in both if cell(g[("acs", t)], err).median < (1 - MARGIN) * e_s
-                      and cell(g[("acs", t)], cost).median <= c_s]
+            better = [t for t in both if stats(g[("acs", t)], err).median < (1 - MARGIN) * e_s
+                      and stats(g[("acs", t)], cost).median <= c_s]
             n += bool(better)
             by = "ACS th " + ", ".join(f"{t:g}" for t in better) if better else "none"
             beaten.append(f"th {th:g}: {by}")
@@ -196,7 +197,7 @@ def below_threshold(g: dict[tuple[str, float], list[dict[str, str]]],
         parts, n = [], 0
         for th in ths:
             rs = g[(p, th)]
-            e, th_m = cell(rs, "estimator_error_m.rms").median, number(rs[0]["th_m"])
+            e, th_m = stats(rs, "estimator_error_m.rms").median, number(rs[0]["th_m"])
             n += bool(e < th_m)
             parts.append(f"th {th:g} ({fmt(th_m)} m): {fmt(e)}")
         out.append(f"- {p.upper()} median estimator error below th K_sn at {n} of {len(ths)} "
@@ -244,7 +245,7 @@ def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, ti
               "|---|---|---|" + "---|" * len(SHOWN)]
     for (p, th), rs in g.items():
         lines.append(f"| {p} | {th:g} | {len(rs)} | "
-                     + " | ".join(cell(rs, m).text() for m, _ in SHOWN) + " |")
+                     + " | ".join(stats(rs, m).text() for m, _ in SHOWN) + " |")
     if keys and ok:
         lines += ["", "Share of each metric's variance explained by each varied key (eta², one-"
                   "way split over all ok runs):", "",

@@ -14,7 +14,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from fsmspec.errors import EXIT_INVALID, SpecError
+from fsmspec.errors import SpecError
+from hybrid.cli import print_errors
 from hybrid.report import groups, plot, summary
 from hybrid.results import read_table
 from hybrid.sweep import load_sweep
@@ -64,9 +65,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         out = build([ROOT / s for s in SWEEPS], Path(a.runs), Path(a.out), Path(a.figures),
                     (ROOT / TEXT).read_text(encoding="utf-8"), a.jobs, a.scheduler)
     except SpecError as exc:
-        for d in exc.diagnostics:
-            print(d, file=sys.stderr)
-        return EXIT_INVALID
+        return print_errors(exc)
     print(f"study: {out}")
     return 0
 
