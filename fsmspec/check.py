@@ -14,7 +14,8 @@ from .model import Protocol
 from .network import Network, compile_network
 from .trace import Trace, label_trace
 
-PROPERTIES = ("deadlock",)
+PROPERTIES = ("deadlock", "invariants")
+SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first search
 ENGINES = ("auto", "compiled", "python")
 
 
@@ -29,35 +30,55 @@ class CheckReport:
     trace: Trace | None
     stats: Stats
     limit: str
+    properties: tuple[str, ...] = SAFETY
 
     @property
     def exit_code(self) -> int:
         return {"holds": 0, "violated": 1, "inconclusive": 3}[self.verdict]
 
 
+def default_properties(protocol: Protocol) -> tuple[str, ...]:
+    """What `fsmspec check` verifies when no --property is given: all the file declares."""
+    return ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
+
+
 def check_network(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
-                  engine: str = "auto") -> CheckReport:
-    """Explore `net` exhaustively for deadlocks and semantic violations.
+                  engine: str = "auto",
+                  properties: tuple[str, ...] = SAFETY) -> CheckReport:
+    """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
-    engine: "compiled" (`fsmspec.fastcheck`, needs states that are bytes), "python"
-    (`verify.explore` over `Network.successor_states`), or "auto": compiled when it can be.
-    Both explore the same states in the same order and give the same report.
+    properties: which of "deadlock" and "invariants" to report (semantic errors such as an
+    out-of-range assignment are always reported). engine: "compiled" (`fsmspec.fastcheck`,
+    needs states that are bytes), "python" (`verify.explore` over `Network.successor_states`),
+    or "auto": compiled when it can be. Both explore the same states in the same order and
+    give the same report. kind of a violation: "deadlock", "invariant" or "violation".
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
+    unknown = set(properties) - set(SAFETY)
+    if unknown:
+        raise ValueError(f"check_network checks {SAFETY}, not {sorted(unknown)}")
+    deadlocks, invariants = "deadlock" in properties, "invariants" in properties
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
-        result = explore_network(net, limits or Limits(), progress)
+        result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
+                                 invariants=invariants)
     else:
         result = explore([net.initial_state], net.successor_states,
-                         is_deadlock=lambda s: not net.is_valid_end(s),
-                         violation=net.violation, limits=limits or Limits(), progress=progress)
+                         is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
+                         else (lambda s: False),
+                         violation=lambda s: net.violation(s, invariants),
+                         limits=limits or Limits(), progress=progress)
     trace = label_trace(net, result.trace) if result.trace else None
-    return CheckReport(net, result.verdict, result.kind, result.reason, trace, result.stats,
-                       result.limit)
+    kind = result.kind
+    if kind == "violation" and net.semantic_error(result.trace[-1]) is None:
+        kind = "invariant"
+    return CheckReport(net, result.verdict, kind, result.reason, trace, result.stats,
+                       result.limit, tuple(p for p in SAFETY if p in properties))
 
 
 def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
-          progress: Callable[[Stats], None] | None = None, engine: str = "auto") -> CheckReport:
+          progress: Callable[[Stats], None] | None = None, engine: str = "auto",
+          properties: tuple[str, ...] = SAFETY) -> CheckReport:
     """Compile `protocol` on `graph` and check it."""
-    return check_network(compile_network(protocol, graph), limits, progress, engine)
+    return check_network(compile_network(protocol, graph), limits, progress, engine, properties)

@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 
 from verify import Limits, Stats
 
-from .check import check
+from .check import PROPERTIES, check, default_properties
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
-from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError
+from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
 from .parse import load_protocol_with_warnings
 from .promela import add_export_parser
 from .topology import build_topology
@@ -57,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "with 'edges: [[0, 1], ...]'; several, comma-separated names sweep")
     c.add_argument("--max-states", type=int, default=None, help="stop after this many states")
     c.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
+    c.add_argument("--property", "-p", default=None,
+                   help="comma-separated properties to check: deadlock, invariants "
+                        "(default: all that the file declares)")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     add_trace_out_option(c)
@@ -73,6 +77,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SpecError as exc:
         _print_diagnostics(exc.diagnostics)
         return EXIT_INVALID
+    except BrokenPipeError:  # `fsmspec check ... | head`: the reader left; exit as Unix tools do
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
+        return 128 + 13  # SIGPIPE
 
 
 def _print_diagnostics(diags: Sequence[Diagnostic]) -> None:
@@ -115,6 +122,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     topologies = [t.strip() for t in args.topology.split(",")] \
         if "-" not in args.topology else [args.topology]
     limits = Limits(args.max_states, args.time_limit)
+    args.properties = _properties(args.property, protocol)
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)
     graphs = [(t, build_topology(t, n)) for n, t in runs]
@@ -122,7 +130,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     reports = []
     for t, g in graphs:
         progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
-        report = check(protocol, g, limits, progress)
+        report = check(protocol, g, limits, progress, properties=args.properties)
         if show_progress:
             print(file=sys.stderr)
         reports.append((g.number_of_nodes(), t, report))
@@ -146,13 +154,17 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     count = len(report.network.machines)
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
           f"{count} machine{'s' if count != 1 else ''}")
+    claims = _claims(args.properties, report.network)
     if report.verdict == "holds":
-        print("verdict: HOLDS — no deadlock is reachable")
+        print(f"verdict: HOLDS — {' and '.join(claims)}")
     elif report.verdict == "inconclusive":
-        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no deadlock among the "
-              f"states explored")
+        found = [w for p, w in (("deadlock", "deadlock"), ("invariants", "invariant violation"))
+                 if p in args.properties] or ["semantic error"]
+        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no "
+              f"{' or '.join(found)} among the states explored")
     else:
-        what = "DEADLOCK" if report.kind == "deadlock" else "VIOLATION"
+        what = {"deadlock": "DEADLOCK", "invariant": "INVARIANT VIOLATED"}.get(report.kind,
+                                                                              "VIOLATION")
         print(f"verdict: {what} — {report.reason}; shortest counterexample, "
               f"{len(report.trace)} steps:")
         net = report.network
@@ -160,6 +172,41 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
         note = f"not in a valid end state: {', '.join(stuck)}" if report.kind == "deadlock" else ""
         print(format_table(report.network, report.trace, note))
     print(_stats_line(report.stats))
+
+
+def _properties(text: str | None, protocol) -> tuple[str, ...]:
+    """The --property list, checked against what exists and what the file declares."""
+    if text is None:
+        return default_properties(protocol)
+    names = tuple(dict.fromkeys(p.strip() for p in text.split(",") if p.strip()))
+    errors = []
+    for name in names:
+        if name not in PROPERTIES:
+            errors.append(Diagnostic("error", None, "--property", f"unknown property '{name}'",
+                                     did_you_mean(name, PROPERTIES)
+                                     or f"expected some of: {', '.join(PROPERTIES)}"))
+    if "invariants" in names and not protocol.invariants:
+        errors.append(Diagnostic("error", None, "--property",
+                                 f"{protocol.file} declares no invariants",
+                                 "add an 'invariants:' section or drop 'invariants'"))
+    if not names:
+        errors.append(Diagnostic("error", None, "--property", "no property named",
+                                 f"expected some of: {', '.join(PROPERTIES)}"))
+    if errors:
+        raise SpecError(errors)
+    return names
+
+
+def _claims(properties: tuple[str, ...], net) -> list[str]:
+    """What a HOLDS verdict establishes, in words."""
+    claims = []
+    if "deadlock" in properties:
+        claims.append("no deadlock is reachable")
+    if "invariants" in properties:
+        k = len(net.protocol.invariants)
+        claims.append(f"the {k} invariants hold in every reachable state" if k != 1
+                      else "the invariant holds in every reachable state")
+    return claims or ["no semantic error is reachable"]
 
 
 def _print_sweep(args, name: str, reports) -> None:
@@ -179,7 +226,8 @@ def _print_sweep(args, name: str, reports) -> None:
 
 
 def _result_dict(report) -> dict:
-    d = {"verdict": report.verdict, "property": report.kind or None,
+    d = {"verdict": report.verdict, "properties": list(report.properties),
+         "property": report.kind or None,
          "reason": report.reason or None, "limit": report.limit or None,
          "statistics": report.stats.as_dict()}
     if report.trace is not None:

@@ -36,15 +36,18 @@ from verify.fastbfs import (
 )
 
 from . import kernel
+from .invariants import NO_INVARIANTS, holds
 from .network import Network
 
 
 @njit(cache=True, inline="always")
-def _prepare(store, table, bits, prog, checks, c, state, out, desc, packed, hashes) -> int:
+def _prepare(store, table, bits, prog, checks, inv, c, state, out, desc, packed, hashes) -> int:
     """Expand store[c]: its successors packed and hashed, their first probes prefetched;
     returns their number, or -1 when the state is a violation (then it is not expanded)."""
     unpack(store[c], bits, state)
     if checks and kernel.violates(state, prog, out, desc):
+        return -1
+    if holds(state, inv) >= 0:
         return -1
     k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
     for i in range(k):
@@ -55,7 +58,7 @@ def _prepare(store, table, bits, prog, checks, c, state, out, desc, packed, hash
 
 @njit(cache=True)
 def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, outs, descs,
-           hashes, packed, states) -> int:
+           hashes, packed, states, inv, deadlocks) -> int:
     """Expand up to `budget` states (see verify.fastbfs). Software-pipelined by one state: the
     next state is expanded while the probes of this one's successors are being fetched; it has
     no effect on the store until its turn, so the search order is exactly BFS order."""
@@ -77,20 +80,20 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
             depth += 1
             level_end = n
         if not ready:
-            ks[x] = _prepare(store, table, bits, prog, checks, cursor, states[x], outs[x],
+            ks[x] = _prepare(store, table, bits, prog, checks, inv, cursor, states[x], outs[x],
                              descs[x], packed[x], hashes[x])
         k = ks[x]
         if k < 0:
             code = VIOLATION
             break
         transitions += k
-        if k == 0 and not kernel.all_end(states[x], prog):
+        if k == 0 and deadlocks and not kernel.all_end(states[x], prog):
             code = DEADLOCK
             break
         y = 1 - x
         ready = cursor + 1 < n
         if ready:
-            ks[y] = _prepare(store, table, bits, prog, checks, cursor + 1, states[y], outs[y],
+            ks[y] = _prepare(store, table, bits, prog, checks, inv, cursor + 1, states[y], outs[y],
                              descs[y], packed[y], hashes[y])
         hx, px = hashes[x], packed[x]
         for i in range(k):  # probe all, then insert: the memory reads overlap
@@ -111,8 +114,10 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
 
 
 def explore_network(net: Network, limits: Limits | None = None,
-                    progress: Callable[[Stats], None] | None = None, **kw) -> Result:
-    """Check `net` (whose states must be bytes) for deadlocks and violations, compiled."""
+                    progress: Callable[[Stats], None] | None = None, *,
+                    deadlocks: bool = True, invariants: bool = True, **kw) -> Result:
+    """Check `net` (whose states must be bytes) for deadlocks (if `deadlocks`), semantic
+    errors and (if `invariants`) the declared invariants, compiled."""
     if not isinstance(net.initial_state, bytes):
         raise TypeError("the compiled checker needs a network whose states are bytes")
     flat = net._flat
@@ -123,6 +128,8 @@ def explore_network(net: Network, limits: Limits | None = None,
     packed = np.zeros((2, flat.bound, (int(bits.sum()) + 7) // 8 or 1), np.uint8)
     states = np.zeros((2, flat.width), np.uint8)
     return explore_rows(net.initial_state, bits, _chunk,
-                        (flat.prog, outs, descs, hashes, packed, states), flat.bound,
-                        reason=lambda s: net.violation(s) or "", limits=limits,
+                        (flat.prog, outs, descs, hashes, packed, states,
+                         net.invariant_program if invariants else NO_INVARIANTS, deadlocks),
+                        flat.bound, reason=lambda s: net.violation(s, invariants) or "",
+                        limits=limits,
                         progress=progress, **kw)

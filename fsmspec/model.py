@@ -170,6 +170,16 @@ class Channel:
 
 
 @dataclass(frozen=True)
+class InvariantDecl:
+    """A named boolean expression over the global state (see `fsmspec.invariants`)."""
+
+    name: str
+    expr: str
+    description: str = ""
+    loc: Location | None = None  # of the expression text
+
+
+@dataclass(frozen=True)
 class Protocol:
     """A whole protocol file."""
 
@@ -181,6 +191,7 @@ class Protocol:
     resources: tuple[str, ...]
     templates: tuple[Template, ...]
     file: str = ""
+    invariants: tuple[InvariantDecl, ...] = ()
 
     def channel(self, name: str) -> Channel:
         return next(c for c in self.channels if c.name == name)

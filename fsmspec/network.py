@@ -37,6 +37,7 @@ import numpy as np
 
 from . import kernel
 from .errors import Collector
+from .invariants import compile_invariants, holds
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send, Template
 
 State = bytes | tuple[int, ...]
@@ -143,9 +144,11 @@ class Network:
                     machines.append(Machine(len(machines), v, t, p))
                     self._machines_at[v].append(len(machines) - 1)
         self.machines: tuple[Machine, ...] = tuple(machines)
+        self._machine_of = {(m.template.name, m.vehicle, m.peer): m.index for m in machines}
         self._layout()
         errors = Collector(protocol.file)
         tables = [self._compile_machine(m, errors) for m in self.machines]
+        self.conjuncts, self.invariant_program = compile_invariants(self, errors)
         errors.raise_if_errors()
         # Split each machine's table: entries that can start a step, passive rendezvous
         # receives (they only join a sender's step), and out-of-range assignments.
@@ -397,8 +400,26 @@ class Network:
         """The machines that are not resting in an `end` state."""
         return [m for m in range(len(self.machines)) if not self._end[m][state[m]]]
 
-    def violation(self, state: State) -> str | None:
-        """A semantic error enabled in this state (an out-of-range assignment), or None."""
+    def violation(self, state: State, invariants: bool = True) -> str | None:
+        """A semantic error enabled in this state (an out-of-range assignment) or, with
+        `invariants`, a declared invariant that fails in it; None when there is neither."""
+        return self.semantic_error(state) or (self.broken_invariant(state) if invariants
+                                              else None)
+
+    def broken_invariant(self, state: State) -> str | None:
+        """Which instance of a declared invariant fails in `state`, or None."""
+        if not self.conjuncts:
+            return None
+        c = holds(np.frombuffer(state, np.uint8) if self._pack is bytes
+                  else np.asarray(state, np.int64), self.invariant_program)
+        if c < 0:
+            return None
+        inv = self.conjuncts[c].invariant
+        return self.conjuncts[c].describe() + (f": {inv.description}" if inv.description
+                                               else "")
+
+    def semantic_error(self, state: State) -> str | None:
+        """An out-of-range assignment or division by zero enabled in `state`, or None."""
         enabled = self._expand(state, self._overflow)
         if enabled:
             return enabled[0][0][2].overflow

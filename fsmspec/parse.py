@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .errors import Collector, Location, SpecError, did_you_mean
 from .expr import BOOL, INT, ExprError, Type, assignable, compile_expr
+from .invariants import Context, check_text
 from .model import (
     ALL,
     ANY,
@@ -22,6 +23,7 @@ from .model import (
     Action,
     Assign,
     Channel,
+    InvariantDecl,
     Protocol,
     Release,
     Send,
@@ -34,12 +36,15 @@ from .model import (
 from .yamlload import Node, load_yaml, read_yaml_file, unknown_keys
 
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_LABEL = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")  # invariant names
 BUILTINS = ("self", "peer", "degree", "N")
 RESERVED = set(BUILTINS) | {PEER, ANY, ALL, SENDER, "true", "false", "True", "False",
                             "and", "or", "not", "if", "else", "timeout", "internal"}
 MAX_LOCAL_STATES = 200_000
 
-TOP_KEYS = ("protocol", "description", "signals", "channels", "inputs", "resources", "templates")
+TOP_KEYS = ("protocol", "description", "signals", "channels", "inputs", "resources", "templates",
+            "invariants")
+INVARIANT_KEYS = ("expr", "description")
 CHANNEL_KEYS = ("kind", "capacity", "lossy", "description")
 TEMPLATE_KEYS = ("per", "description", "variables", "states", "transitions")
 VAR_KEYS = ("type", "min", "max", "values", "init")
@@ -191,8 +196,52 @@ class _Parser:
             self.err(templates_node, "templates", "no templates declared",
                      "expected at least one machine template")
         self._usage_warnings(templates)
+        invariants = self.invariants(root.get("invariants"), templates)
         return Protocol(name, description, self.signals, tuple(self.channels.values()),
-                        self.inputs, self.resources, tuple(templates), self.out.file)
+                        self.inputs, self.resources, tuple(templates), self.out.file, invariants)
+
+    def invariants(self, node: Node | None, templates: list[Template]
+                   ) -> tuple[InvariantDecl, ...]:
+        """`invariants: {name: EXPR | {expr: EXPR, description: TEXT}}`, type-checked."""
+        node = self.mapping(node, "invariants", "invariant name → expression")
+        if node is None:
+            return ()
+        ctx = Context.of(templates, self.resources, self.channels.values())
+        result = []
+        for name, inode in node.value.items():
+            path = f"invariants.{name}"
+            if not _LABEL.match(name):
+                self.err(node.key_locs[name], path,  # type: ignore[index]
+                         f"'{name}' is not a valid invariant name",
+                         "use letters, digits, '_', '-' and '.', starting with a letter")
+            description = ""
+            if inode.is_map:
+                self.keys(inode, INVARIANT_KEYS, path)
+                description = _text(inode.get("description"))
+                if inode.get("expr") is None:
+                    self.err(inode, path, "missing key 'expr'", "expected the invariant's "
+                             "expression, e.g. expr: \"all(... for i in vehicles)\"")
+                    continue
+                inode = inode.get("expr")  # type: ignore[assignment]
+                path += ".expr"
+            text = inode.value
+            if isinstance(text, bool):
+                text = "true" if text else "false"
+            if not isinstance(text, str):
+                self.err(inode, path, f"expected an expression, got {inode.kind()}")
+                continue
+            try:
+                check_text(text, ctx)
+            except ExprError as exc:
+                shift = exc.offset + (1 if inode.quoted else 0)
+                loc = Location(inode.loc.file, inode.loc.line, inode.loc.column + shift)
+                self.err(loc, path, f"in invariant '{text}': {exc.message}", exc.hint)
+                continue
+            shift = 1 if inode.quoted else 0
+            result.append(InvariantDecl(name, text.strip(), description,
+                                        Location(inode.loc.file, inode.loc.line,
+                                                 inode.loc.column + shift)))
+        return tuple(result)
 
     def _unique_across(self) -> None:
         seen: dict[str, str] = {}

@@ -52,6 +52,7 @@ import itertools
 import re
 from collections.abc import Callable
 
+from .expr import INT, compile_expr
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Release, Send, Transition
 from .network import Network
 
@@ -321,7 +322,19 @@ class _Exporter:
                     "end_lossy:", "  do"]
             out += [f"  :: {self.queue(c, i, j)}?_" for c, i, j in lossy]
             out += ["  od", "}"]
+        out += self.invariant_monitor()
         return "\n".join(out) + "\n"
+
+    def invariant_monitor(self) -> list[str]:
+        """A monitor process that asserts the conjunction of the declared invariants. It waits
+        at an end label, so it changes no verdict and, until an invariant fails, no state."""
+        if not self.net.conjuncts:
+            return []
+        tr = _InvariantExpr(self)
+        invs = self.p.invariants
+        body = " &&\n      ".join(f"{tr.invariant(i.expr)}  /* {i.name} */" for i in invs)
+        return ["", "active proctype invariants() {  /* the protocol's declared invariants */",
+                "end_invariants:", f"  atomic {{ !(\n      {body}) -> assert(false) }}", "}"]
 
     def proctype(self, k: int) -> list[str]:
         m = self.net.machines[k]
@@ -395,6 +408,118 @@ class _Exporter:
                 opts.append(f":: d_step {{ {_conj([ready, '!(' + ok + ')'])} -> assert(false) }}; "
                             f"{here}  /* out of range: {label} */")
         return opts
+
+
+class _InvariantExpr:
+    """Translate one instance of an invariant (`fsmspec.invariants`) into Promela, with its
+    quantifiers expanded over the topology and its state readers mapped to the globals."""
+
+    def __init__(self, ex: _Exporter) -> None:
+        self.ex, self.net = ex, ex.net
+
+    def invariant(self, text: str) -> str:
+        return self.visit(ast.parse(text, mode="eval").body, {"N": self.net.n})
+
+    @staticmethod
+    def static(n: ast.expr, env: dict) -> int:
+        """A vehicle argument or quantifier condition (checked: over bound names only)."""
+        return compile_expr(ast.unparse(n), {k: INT for k in env}).evaluate(env)  # type: ignore
+
+    def machine(self, n: ast.Call, env: dict) -> int:
+        args = [self.static(a, env) for a in n.args]
+        key = (n.func.id, args[0], args[1] if len(args) > 1 else None)  # type: ignore
+        return self.net._machine_of[key]
+
+    def is_machine(self, n: ast.expr) -> bool:
+        return isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and \
+            n.func.id in {t.name for t in self.net.protocol.templates}
+
+    def value(self, n: ast.expr, env: dict, states: list[str] | None) -> str:
+        """A constant compared with a machine's control state (state index) or an enum."""
+        name = n.value if isinstance(n, ast.Constant) else getattr(n, "id", None)
+        if states is not None and isinstance(name, str) and name in states:
+            return str(states.index(name))
+        return self.visit(n, env)
+
+    def domain(self, gen: ast.GeneratorExp, env: dict) -> list[dict]:
+        envs = [dict(env)]
+        for comp in gen.generators:
+            name = comp.target.id  # type: ignore[attr-defined]
+            new = []
+            for e in envs:
+                it = comp.iter
+                dom = range(self.net.n) if isinstance(it, ast.Name) else \
+                    self.net.neighbours[self.static(it.args[0], e)]  # type: ignore[attr-defined]
+                for v in dom:
+                    e2 = {**e, name: v}
+                    if all(self.static(c, e2) for c in comp.ifs):
+                        new.append(e2)
+            envs = new
+        return envs
+
+    def visit(self, n: ast.expr, env: dict) -> str:  # noqa: PLR0911, PLR0912
+        if self.is_machine(n):
+            return f"st_{self.machine(n, env)}"  # type: ignore[arg-type]
+        if isinstance(n, ast.Attribute):
+            return self.ex.var(self.machine(n.value, env), n.attr)  # type: ignore[arg-type]
+        if isinstance(n, ast.Name) and n.id in env:
+            return str(env[n.id])
+        if isinstance(n, ast.Call):
+            f = n.func.id  # type: ignore[attr-defined]
+            if f == "implies":
+                return f"(!{self.visit(n.args[0], env)} || {self.visit(n.args[1], env)})"
+            if f == "owns":
+                k = self.machine(n.args[0], env)  # type: ignore[arg-type]
+                v = self.net.machines[k].vehicle
+                return f"({self.ex.own(v, n.args[1].id)} == {k + 1})"  # type: ignore[attr-defined]
+            if f == "queued":
+                i, j = (self.static(a, env) for a in n.args[1:])
+                return f"len({self.ex.queue(n.args[0].id, i, j)})"  # type: ignore[attr-defined]
+            gen = n.args[0]
+            terms = [self.visit(gen.elt, e) for e in self.domain(gen, env)]  # type: ignore
+            if f == "sum":
+                return "(" + " + ".join(f"({t} -> 1 : 0)" if self._is_bool(gen.elt) else t
+                                        for t in terms) + ")" if terms else "0"
+            if not terms:
+                return "true" if f == "all" else "false"
+            return "(" + (" && " if f == "all" else " || ").join(terms) + ")"
+        if isinstance(n, ast.Compare):
+            left = n.left
+            states = self._states(left) or self._states(n.comparators[0])
+            if isinstance(n.ops[0], ast.In | ast.NotIn):
+                a = self.visit(left, env)
+                opts = " || ".join(f"({a} == {self.value(e, env, states)})"
+                                   for e in n.comparators[0].elts)  # type: ignore[attr-defined]
+                return f"(!({opts}))" if isinstance(n.ops[0], ast.NotIn) else f"({opts})"
+            ops = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">",
+                   ast.GtE: ">="}
+            items = [self.value(x, env, states) for x in [left, *n.comparators]]
+            return "(" + " && ".join(f"({a} {ops[type(o)]} {b})" for o, a, b in
+                                     zip(n.ops, items, items[1:], strict=False)) + ")"
+        if isinstance(n, ast.BoolOp):
+            op = " && " if isinstance(n.op, ast.And) else " || "
+            return "(" + op.join(self.visit(v, env) for v in n.values) + ")"
+        if isinstance(n, ast.UnaryOp) and isinstance(n.op, ast.Not):
+            return f"(!{self.visit(n.operand, env)})"
+        if isinstance(n, ast.IfExp):
+            return (f"({self.visit(n.test, env)} -> {self.visit(n.body, env)} : "
+                    f"{self.visit(n.orelse, env)})")
+        if isinstance(n, ast.UnaryOp | ast.BinOp | ast.Constant | ast.Name):
+            names = {"N": str(self.net.n)} | {k: str(v) for k, v in env.items()}
+            return _Expr(names, self.ex.enum_ids).visit(n)  # type: ignore[arg-type]
+        raise ValueError(f"cannot translate {ast.unparse(n)!r}")
+
+    def _states(self, n: ast.expr) -> list[str] | None:
+        if self.is_machine(n):
+            t = self.net.protocol.template(n.func.id)  # type: ignore[attr-defined]
+            return [s.name for s in t.states]
+        return None
+
+    def _is_bool(self, n: ast.expr) -> bool:
+        return isinstance(n, ast.Compare | ast.BoolOp) or (
+            isinstance(n, ast.UnaryOp) and isinstance(n.op, ast.Not)) or (
+            isinstance(n, ast.Call) and getattr(n.func, "id", "") in ("owns", "implies", "all",
+                                                                       "any"))
 
 
 def export_promela(net: Network) -> str:

@@ -1,0 +1,425 @@
+"""Invariants: boolean expressions over the global state, declared in a protocol file.
+
+An invariant extends the guard language (`fsmspec.expr`) with readers of the global state and
+bounded quantifiers over the vehicles of the topology:
+
+    link(i, j)                 control state of the per-link machine `link` on vehicle i for peer j
+    ctrl(i)                    control state of the per-vehicle machine `ctrl` on vehicle i
+    link(i, j).retries         a variable of that machine
+    owns(link(i, j), modem)    whether that machine holds vehicle i's resource `modem`
+    queued(acoustic, i, j)     number of messages in the FIFO queue i -> j of channel `acoustic`
+    x in ('A', 'B')            membership (also `not in`)
+    implies(a, b)              not a or b
+    all(e for i in vehicles for j in neighbours(i) if c), any(...), sum(...)   bounded quantifiers
+    N                          the number of vehicles
+
+Machine and queue arguments may use only quantified names, N and integers, so every instance of
+an invariant reads a fixed set of state slots. `compile_invariants` splits an invariant into its
+conjuncts (top-level `and` and `all(...)` are split per binding) and compiles each into a truth
+table over the slots it reads; the checker looks each state up in these tables (one int32 array,
+`holds`), so checking costs a few array reads per state.
+"""
+
+from __future__ import annotations
+
+import ast
+import itertools
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from .errors import Collector, Location, did_you_mean
+from .expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker
+from .model import Channel, InvariantDecl, Template
+
+MAX_TABLE = 1 << 20  # entries of one conjunct's truth table
+_FUNCS = ("owns", "queued", "implies", "all", "any", "sum")
+
+
+@dataclass(frozen=True)
+class Context:
+    """What an invariant may name: templates (per, states, variable types), resources, FIFOs."""
+
+    templates: Mapping[str, tuple[str, tuple[str, ...], Mapping[str, Type]]]
+    resources: tuple[str, ...]
+    fifos: tuple[str, ...]
+
+    @staticmethod
+    def of(templates: Iterable[Template], resources: tuple[str, ...],
+           channels: Iterable[Channel]) -> Context:
+        return Context(
+            {t.name: (t.per, tuple(s.name for s in t.states), {d.name: d.type for d in t.variables})
+             for t in templates},
+            resources, tuple(c.name for c in channels if c.kind == "fifo"))
+
+
+class _Reader:
+    """The state seen by an invariant's evaluator; `reads` collects the slots it touched."""
+
+    def __init__(self, net, state: Mapping[int, int]) -> None:
+        self.net, self.state = net, state
+        self.reads: set[int] = set()
+
+    def machine(self, template: str, i: int, j: int | None) -> int:
+        m = self.net._machine_of.get((template, i, j))
+        if m is None:
+            where = f"({i})" if j is None else f"({i}, {j})"
+            raise ExprError(f"there is no machine {template}{where} on this topology")
+        return m
+
+    def slot(self, slot: int) -> int:
+        self.reads.add(slot)
+        return self.state.get(slot, 0)
+
+
+class _InvChecker(_Checker):
+    """The guard-language checker with state readers and quantifiers (see the module doc)."""
+
+    def __init__(self, scope: Mapping[str, Type], ctx: Context, bound: frozenset[str]) -> None:
+        super().__init__(scope)
+        self.ctx, self.bound = ctx, bound
+        for _, states, _ in ctx.templates.values():
+            self.enum_values |= set(states)
+
+    def child(self, extra: list[str]) -> _InvChecker:
+        scope = {**self.scope, **{n: INT for n in extra}}
+        return _InvChecker(scope, self.ctx, self.bound | set(extra))
+
+    # Eager boolean operators: every reader runs, so one evaluation finds all slots read.
+    def _BoolOp(self, node: ast.BoolOp) -> tuple[Type, Evaluator]:
+        parts = [self._expect(v, BOOL) for v in node.values]
+        if isinstance(node.op, ast.And):
+            return BOOL, lambda env: all([p(env) for p in parts])
+        return BOOL, lambda env: any([p(env) for p in parts])
+
+    def _IfExp(self, node: ast.IfExp) -> tuple[Type, Evaluator]:
+        typ, _ = super()._IfExp(node)
+        cond = self._expect(node.test, BOOL)
+        _, bf = self.visit(node.body)
+        _, of = self.visit(node.orelse)
+
+        def pick(env: Env) -> object:
+            c, b, o = cond(env), bf(env), of(env)
+            return b if c else o
+        return typ, pick
+
+    def _static(self, node: ast.expr, want: Type = INT) -> Evaluator:
+        """A vehicle-id argument or a quantifier's `if`: an expression over quantified names,
+        N and integers only, so that it does not depend on the state."""
+        plain = _Checker({n: INT for n in self.bound | {"N"}})
+        try:
+            typ, ev = plain.visit(node)
+        except ExprError as exc:
+            raise ExprError(f"{exc.message} (vehicle arguments and quantifier conditions may "
+                            "use only quantified names, N and integers)", exc.offset,
+                            exc.hint) from None
+        if typ.kind != want.kind:
+            what = "a vehicle id (int)" if want.kind == "int" else "a condition (bool)"
+            raise ExprError(f"'{ast.unparse(node)}' is {typ}, expected {what}", node.col_offset)
+        return ev
+
+    def _name_arg(self, node: ast.expr, known: tuple[str, ...], what: str) -> str:
+        if not isinstance(node, ast.Name) or node.id not in known:
+            text = ast.unparse(node)
+            raise ExprError(f"'{text}' is not {what}", node.col_offset,
+                            did_you_mean(text, known) or f"expected one of: {', '.join(known)}")
+        return node.id
+
+    def _machine(self, node: ast.Call) -> Evaluator:
+        """A call `template(i[, j])`: evaluates to the machine's index."""
+        name = node.func.id  # type: ignore[attr-defined]
+        per = self.ctx.templates[name][0]
+        want = 2 if per == "link" else 1
+        if len(node.args) != want or node.keywords:
+            shape = f"{name}(i, j) for a per-link template" if want == 2 else \
+                f"{name}(i) for a per-vehicle template"
+            raise ExprError(f"'{ast.unparse(node)}' needs {want} vehicle argument"
+                            f"{'s' if want > 1 else ''}", node.col_offset, f"write {shape}")
+        args = [self._static(a) for a in node.args]
+        if want == 2:
+            return lambda env: env["__r__"].machine(name, args[0](env), args[1](env))
+        return lambda env: env["__r__"].machine(name, args[0](env), None)
+
+    def _Call(self, node: ast.Call) -> tuple[Type, Evaluator]:
+        if not isinstance(node.func, ast.Name):
+            raise ExprError(f"'{ast.unparse(node.func)}' cannot be called", node.col_offset)
+        fname = node.func.id
+        if fname in self.ctx.templates:
+            mach = self._machine(node)
+            states = self.ctx.templates[fname][1]
+
+            def control(env: Env) -> str:
+                r: _Reader = env["__r__"]  # type: ignore[assignment]
+                m = mach(env)
+                mi = r.net._minfo[m]
+                return mi.controls[r.slot(m) // mi.valuations]
+            return Type("enum", states), control
+        if fname not in _FUNCS:
+            raise ExprError(f"unknown function '{fname}'", node.col_offset,
+                            did_you_mean(fname, list(self.ctx.templates) + list(_FUNCS))
+                            or "call a template, owns, queued, implies, all, any or sum")
+        if fname in ("all", "any", "sum"):
+            return self._quantifier(node, fname)
+        if fname == "implies":
+            if len(node.args) != 2:
+                raise ExprError("implies takes two arguments: implies(a, b)", node.col_offset)
+            a, b = (self._expect(x, BOOL) for x in node.args)
+            return BOOL, lambda env: (not a(env)) | b(env)  # eager: both readers run
+        if fname == "owns":
+            if len(node.args) != 2 or not _is_machine_call(node.args[0], self.ctx):
+                raise ExprError("owns takes a machine and a resource: owns(link(i, j), modem)",
+                                node.col_offset)
+            mach = self._machine(node.args[0])  # type: ignore[arg-type]
+            res = self._name_arg(node.args[1], self.ctx.resources, "a declared resource")
+
+            def owns(env: Env) -> bool:
+                r: _Reader = env["__r__"]  # type: ignore[assignment]
+                m = mach(env)
+                return r.slot(r.net._res_slot[(r.net.machines[m].vehicle, res)]) == m + 1
+            return BOOL, owns
+        # queued(channel, i, j)
+        if len(node.args) != 3:
+            raise ExprError("queued takes a FIFO channel and two vehicles: queued(acoustic, i, j)",
+                            node.col_offset)
+        chan = self._name_arg(node.args[0], self.ctx.fifos, "a FIFO channel")
+        src, dst = (self._static(a) for a in node.args[1:])
+
+        def queued(env: Env) -> int:
+            r: _Reader = env["__r__"]  # type: ignore[assignment]
+            i, j = src(env), dst(env)
+            slot = r.net._queue_slot.get((chan, i, j))
+            if slot is None:
+                raise ExprError(f"there is no queue {chan} {i} -> {j} on this topology")
+            return len(r.net._contents[r.net._chan_id[chan]][r.slot(slot)])
+        return INT, queued
+
+    def _Attribute(self, node: ast.Attribute) -> tuple[Type, Evaluator]:
+        if not _is_machine_call(node.value, self.ctx):
+            raise ExprError(f"'{ast.unparse(node)}': only a machine's variables can be read, "
+                            "as template(i, j).variable", node.col_offset)
+        tname = node.value.func.id  # type: ignore[attr-defined]
+        types = self.ctx.templates[tname][2]
+        if node.attr not in types:
+            raise ExprError(f"template '{tname}' has no variable '{node.attr}'", node.col_offset,
+                            did_you_mean(node.attr, types) or
+                            f"its variables: {', '.join(types) or 'none'}")
+        mach = self._machine(node.value)  # type: ignore[arg-type]
+        var = node.attr
+
+        def read(env: Env) -> object:
+            r: _Reader = env["__r__"]  # type: ignore[assignment]
+            m = mach(env)
+            mi = r.net._minfo[m]
+            return mi.valuation_list[r.slot(m) % mi.valuations][var]
+        return types[var], read
+
+    def _quantifier(self, node: ast.Call, fname: str) -> tuple[Type, Evaluator]:
+        gen = node.args[0] if len(node.args) == 1 else None
+        if not isinstance(gen, ast.GeneratorExp):
+            raise ExprError(f"{fname} takes one generator: {fname}(e for i in vehicles)",
+                            node.col_offset)
+        body, domains = self._generator(gen)
+        if fname == "sum":
+            typ, inner = body.visit(gen.elt)
+            if typ.kind not in ("int", "bool"):
+                raise ExprError(f"sum needs int or bool terms, got {typ}", gen.elt.col_offset)
+            return INT, lambda env: sum(int(inner(e)) for e in domains(env))  # type: ignore
+        inner = body._expect(gen.elt, BOOL)
+        if fname == "all":
+            return BOOL, lambda env: all([inner(e) for e in domains(env)])
+        return BOOL, lambda env: any([inner(e) for e in domains(env)])
+
+    def _generator(self, gen: ast.GeneratorExp):
+        """The checker for the body and a function listing the environments of the bindings."""
+        checker: _InvChecker = self
+        steps: list[tuple[str, Callable[[Env], list[int]], list[Evaluator]]] = []
+        for comp in gen.generators:
+            if not isinstance(comp.target, ast.Name) or comp.is_async:
+                raise ExprError("bind one name per 'for': for i in vehicles",
+                                comp.target.col_offset)
+            name = comp.target.id
+            if name in checker.scope:
+                raise ExprError(f"'{name}' is already bound", comp.target.col_offset)
+            it = comp.iter
+            if isinstance(it, ast.Name) and it.id == "vehicles":
+                def dom(env: Env) -> list[int]:
+                    return list(range(env["N"]))  # type: ignore[arg-type]
+            elif (isinstance(it, ast.Call) and isinstance(it.func, ast.Name)
+                  and it.func.id == "neighbours" and len(it.args) == 1):
+                of = checker._static(it.args[0])
+
+                def dom(env: Env, of=of) -> list[int]:
+                    return list(env["__r__"].net.neighbours.get(of(env), ()))  # type: ignore
+            else:
+                raise ExprError(f"'{ast.unparse(it)}': quantify over vehicles or neighbours(i)",
+                                it.col_offset)
+            checker = checker.child([name])
+            conds = [checker._static(c, BOOL) for c in comp.ifs]
+            steps.append((name, dom, conds))
+
+        def domains(env: Env) -> list[Env]:
+            envs = [dict(env)]
+            for name, dom, conds in steps:
+                envs = [{**e, name: v} for e in envs for v in dom(e)]
+                envs = [e for e in envs if all(c(e) for c in conds)]
+            return envs
+        return checker, domains
+
+    def _Compare(self, node: ast.Compare) -> tuple[Type, Evaluator]:
+        if len(node.ops) == 1 and isinstance(node.ops[0], ast.In | ast.NotIn):
+            lt, left = self.visit(node.left)
+            seq = node.comparators[0]
+            if not isinstance(seq, ast.Tuple | ast.List):
+                raise ExprError("'in' needs a list of values: x in ('A', 'B')",
+                                seq.col_offset)
+            items = [self.visit(e) for e in seq.elts]
+            for (t, _), e in zip(items, seq.elts, strict=True):
+                same = t.kind == lt.kind
+                if not (same and (t.kind != "enum" or set(t.values) <= set(lt.values))):
+                    raise ExprError(f"'{ast.unparse(e)}' is not a value of {lt}", e.col_offset,
+                                    f"allowed values: {', '.join(lt.values)}"
+                                    if lt.kind == "enum" else "")
+            evs = [f for _, f in items]
+            negate = isinstance(node.ops[0], ast.NotIn)
+            return BOOL, lambda env: (left(env) in [f(env) for f in evs]) != negate
+        return super()._Compare(node)
+
+
+def _is_machine_call(node: ast.expr, ctx: Context) -> bool:
+    return (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+            and node.func.id in ctx.templates)
+
+
+def check_text(text: str, ctx: Context) -> tuple[ast.expr, Evaluator]:
+    """Parse and type-check an invariant; raises ExprError with a column offset."""
+    src = str(text).strip()
+    if not src:
+        raise ExprError("empty invariant")
+    try:
+        tree = ast.parse(src, mode="eval").body
+    except SyntaxError as exc:
+        raise ExprError(f"syntax error: {exc.msg}", max((exc.offset or 1) - 1, 0)) from None
+    return tree, _InvChecker({"N": INT}, ctx, frozenset())._expect(tree, BOOL)
+
+
+# ---- compilation for one network ------------------------------------------------------------
+@dataclass(frozen=True)
+class Conjunct:
+    """One instance of (a part of) an invariant, with the slots it reads and its truth table."""
+
+    invariant: InvariantDecl
+    binding: tuple[tuple[str, int], ...]
+    slots: tuple[int, ...]
+
+    def describe(self) -> str:
+        where = ", ".join(f"{k} = {v}" for k, v in self.binding)
+        return f"invariant '{self.invariant.name}' is violated" + (f" ({where})" if where else "")
+
+
+def _split(tree: ast.expr, checker: _InvChecker, env: dict, binding: tuple,
+           out: list[tuple[ast.expr, _InvChecker, dict, tuple]]) -> None:
+    """Top-level `and` and `all(...)` become separate conjuncts, one per binding."""
+    if isinstance(tree, ast.BoolOp) and isinstance(tree.op, ast.And):
+        for v in tree.values:
+            _split(v, checker, env, binding, out)
+        return
+    if (isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id == "all"
+            and len(tree.args) == 1 and isinstance(tree.args[0], ast.GeneratorExp)):
+        gen = tree.args[0]
+        body, domains = checker._generator(gen)
+        names = [c.target.id for c in gen.generators]  # type: ignore[attr-defined]
+        for e in domains(env):
+            _split(gen.elt, body, e, binding + tuple((n, e[n]) for n in names), out)
+        return
+    out.append((tree, checker, env, binding))
+
+
+def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarray]:
+    """The conjuncts of the protocol's invariants on `net` and their int32 program for `holds`.
+
+    Program: [n, then per conjunct: table offset, slot count, (slot, multiplier)*], then the
+    tables (1 = holds). Topology-dependent errors (a machine that does not exist) go to `errors`.
+    """
+    p = net.protocol
+    ctx = Context.of(p.templates, p.resources, p.channels)
+    conjuncts: list[Conjunct] = []
+    tables: list[list[int]] = []
+    headers: list[list[int]] = []
+    for inv in p.invariants:
+        tree, _ = check_text(inv.expr, ctx)
+        parts: list[tuple[ast.expr, _InvChecker, dict, tuple]] = []
+        base = {"N": net.n, "__r__": _Reader(net, {})}
+        try:
+            _split(tree, _InvChecker({"N": INT}, ctx, frozenset()), base, (), parts)
+            for node, checker, env, binding in parts:
+                ev = checker._expect(node, BOOL)
+                probe = _Reader(net, {})
+                ev({**env, "__r__": probe})
+                slots = tuple(sorted(probe.reads))
+                sizes = [_slot_size(net, s) for s in slots]
+                if int(np.prod(sizes, dtype=np.int64)) > MAX_TABLE:
+                    raise ExprError(f"one instance reads {len(slots)} state slots "
+                                    f"({int(np.prod(sizes, dtype=np.float64)):.3g} combinations)",
+                                    hint="split it with all(... for i in vehicles) so each "
+                                         "instance reads fewer machines")
+                table = []
+                for combo in itertools.product(*(range(k) for k in sizes)):
+                    r = _Reader(net, dict(zip(slots, combo, strict=True)))
+                    try:
+                        table.append(int(bool(ev({**env, "__r__": r}))))
+                    except ZeroDivisionError:
+                        table.append(0)
+                mults = np.cumprod([1, *sizes[::-1]])[:-1][::-1] if sizes else []
+                headers.append([len(slots)] + [int(v) for s, m in zip(slots, mults, strict=True)
+                                               for v in (s, m)])
+                tables.append(table)
+                conjuncts.append(Conjunct(inv, binding, slots))
+        except ExprError as exc:
+            errors.error(inv.loc, f"invariants.{inv.name}",
+                         f"on this topology: {exc.message}", exc.hint)
+    head_len = 1 + sum(2 + len(h) - 1 for h in headers)
+    prog: list[int] = [len(conjuncts)]
+    offset = head_len
+    for h, t in zip(headers, tables, strict=True):
+        prog += [offset, *h]
+        offset += len(t)
+    for t in tables:
+        prog += t
+    return conjuncts, np.asarray(prog, dtype=np.int32)
+
+
+def _slot_size(net, slot: int) -> int:
+    nm = len(net.machines)
+    if slot < nm:
+        return net._minfo[slot].size
+    if slot < nm + len(net.queues):
+        chan = net._slot_chan[slot]
+        return len(net._contents[chan])
+    return nm + 1
+
+
+NO_INVARIANTS = np.zeros(1, dtype=np.int32)
+
+
+@njit(cache=True)
+def holds(state, inv) -> int:
+    """-1 when every conjunct holds in `state`, else the index of the first that fails."""
+    p = 1
+    for c in range(inv[0]):
+        off, ns = inv[p], inv[p + 1]
+        idx = 0
+        for k in range(ns):
+            idx += np.int64(state[inv[p + 2 + 2 * k]]) * inv[p + 3 + 2 * k]
+        if inv[off + idx] == 0:
+            return c
+        p += 2 + 2 * ns
+    return -1
+
+
+def location_in(inv: InvariantDecl, offset: int) -> Location | None:
+    """The file position of a column offset inside an invariant's expression."""
+    if inv.loc is None:
+        return None
+    return Location(inv.loc.file, inv.loc.line, inv.loc.column + offset)

@@ -1,0 +1,278 @@
+"""Invariants: random invariants on random protocols against a brute-force oracle, and the
+language's errors and CLI.
+
+The oracle draws an invariant as text together with a Python predicate written here over the
+network's public readers (`Network.local`, `queue`, `owner`), independent of the truth tables
+that `fsmspec.invariants` compiles. Every reachable state must get the same answer, and the
+checker's counterexample must be a shortest path to a violating state.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec.cli import main
+from tests.fsmspec.test_oracle import protocol_yaml, topologies
+
+EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
+
+
+# ---- random invariants with their meaning ---------------------------------------------------
+@st.composite
+def atom(draw, protocol, link_ok: bool):
+    """(text, fn(net, state, env)) of a boolean fact about machine T(i[, j])."""
+    templates = [t for t in protocol.templates if t.per == "vehicle" or link_ok]
+    choices = ["state", "in"]
+    if protocol.resources:
+        choices.append("owns")
+    fifos = [c.name for c in protocol.channels if c.kind == "fifo"]
+    if fifos and link_ok:
+        choices.append("queued")
+    if any(t.variables for t in templates):
+        choices.append("var")
+    kind = draw(st.sampled_from(choices))
+    if kind == "queued":
+        c, k = draw(st.sampled_from(fifos)), draw(st.integers(0, 2))
+        op = draw(st.sampled_from(["<", "<=", "=="]))
+        cmp = {"<": int.__lt__, "<=": int.__le__, "==": int.__eq__}[op]
+        return (f"queued({c}, i, j) {op} {k}",
+                lambda net, s, e: cmp(len(net.queue(s, c, e["i"], e["j"])), k))
+    if kind == "var":
+        templates = [t for t in templates if t.variables]
+    t = draw(st.sampled_from(templates))
+    ref = f"{t.name}(i, j)" if t.per == "link" else f"{t.name}(i)"
+
+    def machine(net, e):
+        return net._machine_of[(t.name, e["i"], e["j"] if t.per == "link" else None)]
+    names = [s.name for s in t.states]
+    if kind == "state":
+        s0, neg = draw(st.sampled_from(names)), draw(st.booleans())
+        return (f"{ref} {'!=' if neg else '=='} {s0}",
+                lambda net, s, e: (net.local(s, machine(net, e))[0] == s0) != neg)
+    if kind == "in":
+        group = draw(st.lists(st.sampled_from(names), min_size=1, max_size=3, unique=True))
+        neg = draw(st.booleans())
+        return (f"{ref} {'not in' if neg else 'in'} ({', '.join(group)},)",
+                lambda net, s, e: (net.local(s, machine(net, e))[0] in group) != neg)
+    if kind == "owns":
+        r = protocol.resources[0]
+        return (f"owns({ref}, {r})",
+                lambda net, s, e: net.owner(s, net.machines[machine(net, e)].vehicle, r)
+                == machine(net, e))
+    d = draw(st.sampled_from(t.variables))
+    v = draw(st.sampled_from(d.domain))
+    lit = ("true" if v else "false") if d.type.kind == "bool" else \
+        (f"'{v}'" if d.type.kind == "enum" else str(v))
+    return (f"{ref}.{d.name} == {lit}",
+            lambda net, s, e: net.local(s, machine(net, e))[1][d.name] == v)
+
+
+@st.composite
+def formula(draw, protocol, link_ok: bool, depth: int = 0):
+    if depth >= 2 or draw(st.integers(0, 2)) == 0:
+        return draw(atom(protocol, link_ok))
+    op = draw(st.sampled_from(["not", "and", "or", "implies"]))
+    a = draw(formula(protocol, link_ok, depth + 1))
+    if op == "not":
+        return f"not ({a[0]})", lambda net, s, e: not a[1](net, s, e)
+    b = draw(formula(protocol, link_ok, depth + 1))
+    if op == "and":
+        return f"({a[0]}) and ({b[0]})", lambda net, s, e: a[1](net, s, e) and b[1](net, s, e)
+    if op == "or":
+        return f"({a[0]}) or ({b[0]})", lambda net, s, e: a[1](net, s, e) or b[1](net, s, e)
+    return (f"implies({a[0]}, {b[0]})",
+            lambda net, s, e: (not a[1](net, s, e)) or b[1](net, s, e))
+
+
+@st.composite
+def invariant(draw, protocol):
+    """(text, fn(net, state) -> bool) of a quantified invariant."""
+    has_link = any(t.per == "link" for t in protocol.templates)
+    has_vehicle = any(t.per == "vehicle" for t in protocol.templates)
+    shapes = (["pairs", "count", "some"] if has_link else []) + (["each"] if has_vehicle else [])
+    shape = draw(st.sampled_from(shapes))
+    if shape == "each":
+        text, f = draw(formula(protocol, False))
+        return (f"all({text} for i in vehicles)",
+                lambda net, s: all(f(net, s, {"i": i}) for i in range(net.n)))
+    text, f = draw(formula(protocol, True))
+    if shape == "pairs":
+        return (f"all({text} for i in vehicles for j in neighbours(i) if i != j)",
+                lambda net, s: all(f(net, s, {"i": i, "j": j}) for i in range(net.n)
+                                   for j in net.neighbours[i]))
+    if shape == "some":
+        return (f"any({text} for i in vehicles for j in neighbours(i))",
+                lambda net, s: any(f(net, s, {"i": i, "j": j}) for i in range(net.n)
+                                   for j in net.neighbours[i]))
+    k = draw(st.integers(0, 2))
+    return (f"all(sum({text} for j in neighbours(i)) <= {k} for i in vehicles)",
+            lambda net, s: all(sum(f(net, s, {"i": i, "j": j}) for j in net.neighbours[i]) <= k
+                               for i in range(net.n)))
+
+
+def with_invariants(text: str, invs: list[str]) -> str:
+    return text + "invariants:\n" + "".join(
+        f"  inv{k}: {json.dumps(t)}\n" for k, t in enumerate(invs))
+
+
+def reachable(net, cap: int = 3000):
+    """BFS levels of the reachable states (None beyond `cap`)."""
+    depth = {net.initial_state: 0}
+    frontier = [net.initial_state]
+    while frontier:
+        nxt = []
+        for s in frontier:
+            for t in net.successor_states(s):
+                if t not in depth:
+                    depth[t] = depth[s] + 1
+                    nxt.append(t)
+        if len(depth) > cap:
+            return None
+        frontier = nxt
+    return depth
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_random_invariants_agree_with_the_oracle(data):
+    text = data.draw(protocol_yaml())
+    spec, n, _ = data.draw(topologies())
+    base, _ = parse_protocol_text(text, "gen.yaml")
+    invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
+    protocol, _ = parse_protocol_text(with_invariants(text, [t for t, _ in invs]), "gen.yaml")
+    try:
+        net = compile_network(protocol, build_topology(spec, n))
+    except SpecError:
+        return  # a vehicle id that is not a neighbour
+    depth = reachable(net)
+    if depth is None:
+        return
+    bad_depths = []
+    for s, d in depth.items():
+        expected = all(f(net, s) for _, f in invs)
+        assert (net.broken_invariant(s) is None) == expected, (text, [t for t, _ in invs])
+        if not expected and net.semantic_error(s) is None:
+            bad_depths.append(d)
+    for engine in ("compiled", "python"):
+        report = check(protocol, build_topology(spec, n), engine=engine,
+                       properties=("invariants",))
+        if report.kind == "violation":
+            continue  # a semantic error (out-of-range assignment) came first
+        assert (report.verdict == "violated") == bool(bad_depths)
+        if bad_depths:
+            assert report.kind == "invariant"
+            assert len(report.trace) == min(bad_depths)
+            assert net.broken_invariant(report.trace.states[-1]) is not None
+
+
+# ---- the language ---------------------------------------------------------------------------
+BASE = """\
+protocol: p
+signals: [req]
+resources: [modem]
+channels:
+  acoustic: {kind: fifo, capacity: 1}
+templates:
+  link:
+    per: link
+    variables: {n: {type: int, min: 0, max: 2, init: 0}}
+    states:
+      Idle: {initial: true, end: true}
+      Busy: {}
+    transitions:
+      - {from: Idle, to: Busy, do: [{acquire: modem}, {send: req, to: peer, via: acoustic}]}
+      - {from: Busy, to: Idle, do: [{release: modem}]}
+      - {from: [Idle, Busy], to: Idle, on: {receive: req, via: acoustic}}
+invariants:
+"""
+
+
+def run(tmp_path, body: str, *args: str, capsys=None) -> tuple[int, str, str]:
+    f = tmp_path / "p.yaml"
+    f.write_text(BASE + body)
+    code = main(["check", str(f), *args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("body,line,col,message", [
+    ('  a: "link(0) == Idle"\n', 18, 7, "'link(0)' needs 2 vehicle arguments"),
+    ('  a: "lnk(0, 1) == Idle"\n', 18, 7, "did you mean 'link'?"),
+    ('  a: "link(0, 1) == Idel"\n', 18, 21, "did you mean 'Idle'?"),
+    ('  a: "link(0, 1).m == 1"\n', 18, 7, "template 'link' has no variable 'm'"),
+    ('  a: "all(link(i, j) == Idle for i in vehicles)"\n', 18, 19, "unknown name 'j'"),
+    ('  a: "owns(link(0, 1), modm)"\n', 18, 24, "did you mean 'modem'?"),
+    ('  a: "queued(optical, 0, 1) == 0"\n', 18, 14, "'optical' is not a FIFO channel"),
+    ('  a: "link(0, 1) in (Idle, Wait)"\n', 18, 28, "unknown name 'Wait'"),
+    ('  a: "all(link(i, link(0, 1).n) == Idle for i in vehicles)"\n', 18, 19,
+     "vehicle arguments and quantifier conditions may use only quantified names"),
+    ('  a: {expr: "true", descr: x}\n', 18, 21, "unknown key 'descr'"),
+    ('  a: {description: x}\n', 18, 6, "missing key 'expr'"),
+    ('  a: "link(0, 1) + 1"\n', 18, 7, "is enum{Idle, Busy}, expected int"),
+])
+def test_invariant_errors_are_located(tmp_path, capsys, body, line, col, message):
+    code, _, err = run(tmp_path, body, "-n", "2", "-t", "line", capsys=capsys)
+    assert code == 2
+    assert f"p.yaml:{line}:{col}: error:" in err and message in err, err
+
+
+def test_a_machine_missing_on_the_topology_is_an_error(tmp_path, capsys):
+    code, _, err = run(tmp_path, '  a: "link(0, 2) == Idle"\n', "-n", "3", "-t", "line",
+                       capsys=capsys)
+    assert code == 2 and "p.yaml:18:7: error: on this topology: there is no machine link(0, 2)" \
+        in err, err
+
+
+def test_a_violated_invariant_is_reported_with_a_shortest_counterexample(tmp_path, capsys):
+    body = ('  busy-holds-modem:\n    expr: "all(implies(link(i, j) == Busy, owns(link(i, j), '
+            'modem)) for i in vehicles for j in neighbours(i))"\n'
+            '  never-both-busy: "all(not (link(i, j) == Busy and link(j, i) == Busy) '
+            'for i in vehicles for j in neighbours(i))"\n')
+    code, out, _ = run(tmp_path, body, "-n", "2", "-t", "line", capsys=capsys)
+    assert code == 1
+    assert "verdict: INVARIANT VIOLATED — invariant 'never-both-busy' is violated (i = 0, j = 1)" \
+        in out, out
+    assert "2 steps" in out
+    code, out, _ = run(tmp_path, body, "-n", "2", "-t", "line", "--property", "deadlock",
+                       capsys=capsys)
+    assert code == 0 and "HOLDS — no deadlock is reachable\n" in out, out
+    code, out, _ = run(tmp_path, body.split("  never")[0], "-n", "3", "-t", "ring",
+                       capsys=capsys)
+    assert code == 0
+    assert "HOLDS — no deadlock is reachable and the invariant holds in every reachable " \
+        "state" in out, out
+
+
+def test_properties_are_validated(tmp_path, capsys):
+    code, _, err = run(tmp_path, '  a: "true"\n', "-n", "2", "-p", "deadlock,invariant",
+                       capsys=capsys)
+    assert code == 2 and "unknown property 'invariant'" in err and "'invariants'" in err
+    code, _, err = run(tmp_path, '  a: "true"\n', "-n", "2", "-p", ",", capsys=capsys)
+    assert code == 2 and "no property named" in err
+    code = main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "2", "-p", "invariants"])
+    assert code == 2 and "declares no invariants" in capsys.readouterr().err
+
+
+def test_json_names_the_properties(tmp_path, capsys):
+    code, out, _ = run(tmp_path, '  a: "all(link(i, j).n == 0 for i in vehicles for j in '
+                                 'neighbours(i))"\n', "-n", "2", "--json", capsys=capsys)
+    d = json.loads(out)
+    assert code == 0 and d["properties"] == ["deadlock", "invariants"]
+    assert d["verdict"] == "holds"
+
+
+def test_promela_export_asserts_the_invariants(tmp_path, capsys):
+    f = tmp_path / "p.yaml"
+    f.write_text(BASE + '  a: "all(sum(link(i, j) == Busy for j in neighbours(i)) <= 1 '
+                        'for i in vehicles)"\n')
+    out = tmp_path / "p.pml"
+    assert main(["export", str(f), "--promela", str(out), "-n", "3", "-t", "ring"]) == 0
+    text = out.read_text()
+    assert "active proctype invariants()" in text and "assert(false)" in text
+    assert "((st_0 == 1)) -> 1 : 0" in text  # link(0, 1) == Busy, Busy being state 1

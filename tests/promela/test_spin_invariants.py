@@ -1,0 +1,67 @@
+"""Cross-check the export of invariants against SPIN: random invariants on random protocols.
+
+The export asserts the conjunction of the invariants in a monitor process that waits at an end
+label (fsmspec/promela.py), so SPIN's "assertion violated" must appear exactly when some reachable
+state breaks an invariant or has a semantic error, and when nothing is violated SPIN gives the
+same deadlock verdict and stores as many states as the checker reaches (the monitor's location
+never changes).
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
+from fsmspec.promela import export_promela
+from tests.fsmspec.test_invariants import invariant, with_invariants
+from tests.fsmspec.test_oracle import protocol_yaml, topologies
+from tests.promela.test_spin import JOBS, ours, pytestmark, spin, verdict
+
+__all__ = ["pytestmark"]
+BATCH = 20
+CHECKED: list[str] = []
+
+
+@settings(max_examples=6, deadline=None, derandomize=True, database=None,
+          phases=[Phase.generate],
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(st.data())
+def test_random_invariants_agree_with_spin(data):
+    models = []
+    for _ in range(BATCH):
+        text = data.draw(protocol_yaml())
+        spec, n, _ = data.draw(topologies())
+        base, _ = parse_protocol_text(text, "gen.yaml")
+        invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
+        full = with_invariants(text, [t for t, _ in invs])
+        protocol, _ = parse_protocol_text(full, "gen.yaml")
+        try:
+            net = compile_network(protocol, build_topology(spec, n))
+        except SpecError:
+            continue
+        mine = ours(net, cap=3000)
+        if mine is not None:
+            models.append((full, spec, n, mine, export_promela(net)))
+    with ThreadPoolExecutor(JOBS) as pool:
+        results = list(pool.map(lambda m: spin(m[4], "-O0"), models))
+    for (text, spec, n, mine, _), theirs in zip(models, results, strict=True):
+        where = f"{spec} N={n}\n{text}"
+        # after a failed assertion SPIN goes on from the monitor's next location, where a
+        # stuck state is an invalid end state: compare deadlocks only when nothing failed
+        assert ("violation" in theirs[0]) == ("violation" in mine[0]), f"differ: {where}"
+        if "violation" not in mine[0]:
+            assert verdict(theirs[0]) == verdict(mine[0]), f"verdicts differ: {where}"
+            assert theirs[1] == mine[1], f"SPIN {theirs[1]} vs fsmspec {mine[1]}: {where}"
+        CHECKED.append(verdict(mine[0]))
+
+
+def test_enough_invariants_were_cross_checked():
+    if not CHECKED:
+        import pytest
+        pytest.skip("the random cross-check did not run in this session")
+    assert len(CHECKED) >= 100, f"only {len(CHECKED)} random invariants cross-checked"
+    assert sum("violation" in v for v in CHECKED) >= 20, "too few violated invariants drawn"
+    assert sum("violation" not in v for v in CHECKED) >= 20, "too few holding invariants drawn"
