@@ -78,8 +78,9 @@ def lost_row(spec: RunSpec, why: str) -> dict[str, Any]:
 class Progress:
     """One line on stderr: done, failed, remaining and an ETA (redrawn in place on a TTY)."""
 
-    def __init__(self, total: int, skipped: int, stream: TextIO = sys.stderr) -> None:
-        self.total, self.skipped, self.stream = total, skipped, stream
+    def __init__(self, total: int, skipped: int, stream: TextIO | None = None) -> None:
+        self.total, self.skipped = total, skipped
+        self.stream = sys.stderr if stream is None else stream
         self.done = self.failed = 0
         self.t0 = time.monotonic()
         self.tty = stream.isatty()

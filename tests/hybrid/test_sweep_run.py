@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import os
 import signal
 import subprocess
@@ -16,7 +17,7 @@ from fsmspec.errors import SpecError
 from hybrid.cli import main
 from hybrid.results import TIMING
 from hybrid.sweep import load_sweep
-from hybrid.sweeprun import run_sweep
+from hybrid.sweeprun import Progress, run_sweep
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -148,3 +149,14 @@ def test_changed_sweep_does_not_mix_into_an_old_table(small: tuple[Path, Path], 
     assert f"{out / 'results.csv'}:1:1: error: 4 rows of this table are runs that the sweep " \
         "no longer has" in err
     assert run_sweep(load_sweep(f), out, jobs=1, progress=False).ran == 0
+
+
+def test_progress_line_counts_done_failed_remaining() -> None:
+    out = io.StringIO()
+    bar = Progress(total=5, skipped=2, stream=out)
+    bar.update()
+    for status in ("ok", "failed", "ok"):
+        bar.update(status)
+    first, *_, last = out.getvalue().splitlines()
+    assert first.endswith("2/5 done (2 before), 0 failed, 3 remaining, ETA --:--")
+    assert last.startswith("[" + "#" * 24 + "] 5/5 done (2 before), 1 failed, 0 remaining, ETA ")
