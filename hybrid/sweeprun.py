@@ -83,7 +83,7 @@ class Progress:
         self.stream = sys.stderr if stream is None else stream
         self.done = self.failed = 0
         self.t0 = time.monotonic()
-        self.tty = stream.isatty()
+        self.tty = self.stream.isatty()
         self.last = -1.0
 
     def update(self, status: str | None = None) -> None:

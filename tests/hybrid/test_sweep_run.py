@@ -124,8 +124,10 @@ def test_a_run_that_raises_is_recorded_failed_and_the_others_complete(
     f = tmp_path / "radius.yaml"  # lanes 5 m off the centre line collapse on a 3 m arc
     f.write_text("sweep: radius\nbase: example\nset: {duration: 20}\n"
                  "vary: {path.radius: [12, 3, 20], seed: [1, 2]}\n", encoding="utf-8")
-    assert main(["sweep", str(f), "--out", str(tmp_path), "--no-progress"]) == 1
-    assert "6 runs" in capsys.readouterr().out
+    assert main(["sweep", str(f), "--out", str(tmp_path)]) == 1
+    captured = capsys.readouterr()
+    assert "6 runs" in captured.out
+    assert "6/6 done (0 before), 2 failed, 0 remaining" in captured.err.splitlines()[-1]
     got = rows(tmp_path / "results.csv")
     status = {(r["vary.path.radius"], r["vary.seed"]): r["status"] for r in got}
     assert status == {(r, s): "failed" if r == "3" else "ok" for r in ("12", "3", "20")
