@@ -81,12 +81,13 @@ def groups(rows: list[dict[str, str]]) -> dict[tuple[str, float], list[dict[str,
 
 
 def eta_squared(rows: list[dict[str, str]], column: str, metric: str) -> float:
-    """Share of the variance of ``metric`` explained by the levels of ``column``."""
+    """Share of the variance of ``metric`` explained by the levels of ``column`` (nan when
+    there are fewer than two runs per level on average: a sampled float is not a split)."""
     y = values(rows, metric)
     keep = np.isfinite(y)
     y = y[keep]
     levels = np.array([r[column] for r in rows])[keep]
-    if y.size < 2 or np.var(y) == 0.0:
+    if y.size < 2 or np.var(y) == 0.0 or 2 * len(np.unique(levels)) > y.size:
         return float("nan")
     between = sum(np.sum(levels == lv) * (y[levels == lv].mean() - y.mean()) ** 2
                   for lv in np.unique(levels))
@@ -208,8 +209,10 @@ def below_threshold(g: dict[tuple[str, float], list[dict[str, str]]],
 def influence(rows: list[dict[str, str]], keys: list[str]) -> list[str]:
     """Which varied key explains most of the formation error, overall and per protocol."""
     err = "along_path_error_m.rms"
-    shares = {k: eta_squared(rows, k, err) for k in keys}
-    top = max(shares, key=lambda k: -1.0 if np.isnan(shares[k]) else shares[k])
+    shares = {k: v for k in keys if not np.isnan(v := eta_squared(rows, k, err))}
+    if not shares:
+        return []
+    top = max(shares, key=lambda k: shares[k])
     out = [f"- Over all runs the key that explains most of the formation error's variance is "
            f"`{top.removeprefix('vary.')}` (eta² {fmt(shares[top])}; the seed says th): "
            f"**{'agrees' if top == 'vary.th' else 'disagrees'}**."]
@@ -248,7 +251,7 @@ def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, ti
                      + " | ".join(stats(rs, m).text() for m, _ in SHOWN) + " |")
     if keys and ok:
         lines += ["", "Share of each metric's variance explained by each varied key (eta², one-"
-                  "way split over all ok runs):", "",
+                  "way split over all ok runs; n/a: fewer than two runs per value):", "",
                   "| key | " + " | ".join(t for _, t in SHOWN) + " |",
                   "|---|" + "---|" * len(SHOWN)]
         for k in keys:

@@ -128,3 +128,10 @@ def test_all_errors_of_a_file_at_once(tmp_path: Path) -> None:
         load_sweep(p)
     got = [(d.location.line, d.location.column) for d in exc.value.errors if d.location]
     assert got == [(3, 8), (3, 18), (4, 3)]
+
+
+@pytest.mark.parametrize("name,size", [("scs-vs-acs", 100), ("scs-vs-acs-gentle", 80),
+                                       ("design", 40)])
+def test_example_sweeps_load(name: str, size: int) -> None:
+    sw = load_sweep(ROOT / "examples" / "sweeps" / f"{name}.yaml")
+    assert sw.name == name and len(sw.runs) == size and len({r.key for r in sw.runs}) == size

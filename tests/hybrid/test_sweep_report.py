@@ -76,6 +76,8 @@ def test_eta_squared_is_the_explained_share() -> None:
     rows = [{"k": k, "m": str(v)} for k, v in (("a", 1.0), ("a", 3.0), ("b", 5.0), ("b", 7.0))]
     # group means 2 and 6 around 4: between 4 * 4 = 16; total 9 + 1 + 1 + 9 = 20
     assert eta_squared(rows, "k", "m") == pytest.approx(0.8)
+    unique = [{"k": str(v), "m": str(v)} for v in (1.0, 2.0, 4.0, 8.0)]
+    assert np.isnan(eta_squared(unique, "k", "m"))  # one run per value: not a split
 
 
 def test_report_of_something_else_is_a_located_error(tmp_path: Path, capsys) -> None:
