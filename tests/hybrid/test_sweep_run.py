@@ -162,3 +162,18 @@ def test_progress_line_counts_done_failed_remaining() -> None:
     first, *_, last = out.getvalue().splitlines()
     assert first.endswith("2/5 done (2 before), 0 failed, 3 remaining, ETA --:--")
     assert last.startswith("[" + "#" * 24 + "] 5/5 done (2 before), 1 failed, 0 remaining, ETA ")
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_redraws_one_line_on_a_terminal() -> None:
+    out = _Terminal()
+    bar = Progress(total=2, skipped=0, stream=out)
+    bar.update("ok")
+    bar.update("violation")
+    text = out.getvalue()
+    assert text.count("\r") == 2 and text.endswith("0 remaining, ETA 0:00\x1b[K\n")
+    assert "2/2 done (0 before), 1 failed" in text
