@@ -106,7 +106,7 @@ class ResultsTable:
         if stale:
             out.error(Location(str(self.path), 1, 1), "",
                       f"{stale} rows of this table are runs that the sweep no longer has "
-                      "(its values or its base scenario changed)",
+                      "(its values, its base scenario or a protocol file changed)",
                       "use another --out folder, or delete the table to start over")
             out.raise_if_errors()
 

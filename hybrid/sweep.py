@@ -3,7 +3,8 @@
 ``load_sweep`` expands the grid (or a random sample drawn with a fixed seed) into runs and
 validates every run's scenario up front through the scenario loader, so a bad value is a
 located error in the sweep file before anything runs. Each run gets a key, a hash of the base
-scenario's text and the run's settings, which lets a rerun skip what the results table holds.
+scenario's text, its protocol's text and the run's settings, which lets a rerun skip what the
+results table holds.
 """
 
 from __future__ import annotations
@@ -249,7 +250,7 @@ class _SweepLoader:
             if out.has_errors or sc is None or proto is None:
                 continue
             params = tuple((k, n.plain()) for k, n in combo)
-            key = hashlib.sha1(json.dumps([text, fixed_plain, [list(p) for p in params]],
+            key = hashlib.sha1(json.dumps([text, proto[1], fixed_plain, [list(p) for p in params]],
                                           sort_keys=True).encode()).hexdigest()[:12]
             runs.append(RunSpec(index, key, params, sc, proto[1], tos))
         return None if self.out.has_errors else tuple(runs)

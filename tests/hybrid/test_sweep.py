@@ -85,6 +85,19 @@ def test_rerun_key_depends_on_values_not_on_order_of_runs(tmp_path: Path) -> Non
     assert a.runs[0].key == b.runs[1].key and a.runs[1].key == b.runs[0].key
 
 
+def test_rerun_key_changes_with_the_protocol_file(tmp_path: Path) -> None:
+    (tmp_path / "p").mkdir()
+    proto = tmp_path / "p" / "acs.yaml"
+    proto.write_text((ROOT / "hybrid" / "data" / "acs.yaml").read_text(encoding="utf-8"),
+                     encoding="utf-8")
+    f = write(tmp_path, "base: example\nset: {protocol: p/acs.yaml}\nvary: {seed: [1]}\n")
+    before = load_sweep(f).runs[0]
+    assert before.scenario.protocol_file == str(proto) and before.scenario.strategy == "acs"
+    proto.write_text(proto.read_text(encoding="utf-8").replace("timeout: 10", "timeout: 11"),
+                     encoding="utf-8")
+    assert load_sweep(f).runs[0].key != before.key
+
+
 BAD = [
     ("base: example\nvray: {th: [0.01]}\n", "2:1", "unknown key 'vray'", "did you mean 'vary'"),
     ("base: example\nvary: {thh: [0.01]}\n", "2:8", "'thh' is not a scenario key",
