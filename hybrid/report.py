@@ -120,7 +120,8 @@ def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
         ax.set_xlabel("th")
         ax.set_title(title, fontsize=9)
         ax.grid(True, alpha=0.3)
-    axes[0].legend(title="protocol")
+    if protocols:
+        axes[0].legend(title="protocol")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
