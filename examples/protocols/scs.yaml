@@ -53,3 +53,16 @@ templates:
       # stale messages left by a cancel are discarded
       - {from: [Idle, Wait], to: Idle, on: {receive: cancel, via: acoustic}}
       - {from: Idle, to: Idle, on: {receive: ack, via: acoustic}}
+invariants:
+  modem-serves-one-link:
+    expr: "all(sum(link(i, j) in (Search, Listen, Sent, Got) for j in neighbours(i)) <= 1
+           for i in vehicles)"
+    description: a vehicle's optical modem serves at most one link at a time
+  modem-held-while-pointing:
+    expr: "all((link(i, j) in (Search, Listen, Sent, Got)) == owns(link(i, j), modem)
+           for i in vehicles for j in neighbours(i))"
+    description: a link machine holds its vehicle's modem exactly while it points or exchanges
+  no-crossed-search:
+    expr: "all(not (link(i, j) == Search and link(j, i) == Search)
+           for i in vehicles for j in neighbours(i) if i < j)"
+    description: two neighbours never both initiate the optical update of their link
