@@ -29,9 +29,8 @@ def canonical(key: str) -> str:
 def check_key(key: str, loc: Location, out: Collector, where: str) -> bool:
     """Whether ``key`` names a scenario key (its first part is checked here, the rest by the
     scenario loader when the override is applied)."""
-    path = canonical(key)
-    head = path.split(".")[0]
-    parts = path.split(".")
+    parts = canonical(key).split(".")
+    head = parts[0]
     if head == TIMEOUTS:
         if len(parts) != 2 or not parts[1]:
             out.error(loc, where, f"'{key}' is not a timeout key",
