@@ -58,6 +58,7 @@ def check_network(net: Network, limits: Limits | None = None,
 
 
 def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
-          progress: Callable[[Stats], None] | None = None, engine: str = "auto") -> CheckReport:
-    """Compile `protocol` on `graph` and check it."""
-    return check_network(compile_network(protocol, graph), limits, progress, engine)
+          progress: Callable[[Stats], None] | None = None, engine: str = "auto",
+          time: str = "untimed") -> CheckReport:
+    """Compile `protocol` on `graph` under `time` ("untimed" or "discrete") and check it."""
+    return check_network(compile_network(protocol, graph, time), limits, progress, engine)

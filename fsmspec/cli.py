@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from verify import Limits, Stats
 
 from .check import check
+from .clocks import TIMES, time_label
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError
 from .parse import load_protocol_with_warnings
@@ -57,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "with 'edges: [[0, 1], ...]'; several, comma-separated names sweep")
     c.add_argument("--max-states", type=int, default=None, help="stop after this many states")
     c.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
+    c.add_argument("--time", choices=TIMES, default="untimed",
+                   help="untimed (default): timeouts and inputs may happen whenever enabled; "
+                        "discrete: clocks count ticks of the protocol's 'time: {tick: ...}'")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     add_trace_out_option(c)
@@ -122,7 +126,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     reports = []
     for t, g in graphs:
         progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
-        report = check(protocol, g, limits, progress)
+        report = check(protocol, g, limits, progress, time=args.time)
         if show_progress:
             print(file=sys.stderr)
         reports.append((g.number_of_nodes(), t, report))
@@ -138,14 +142,15 @@ def cmd_check(args: argparse.Namespace) -> int:
 def _print_single(args, name: str, n: int, topo: str, report) -> None:
     if args.json:
         out = {"protocol": name, "file": args.file, "vehicles": n, "topology": topo,
-               **_result_dict(report)}
+               "time": args.time, **_result_dict(report)}
         if report.trace is not None:
             out["counterexample"] = trace_json(report.network, report.trace)
         print(json.dumps(out, indent=2))
         return
     count = len(report.network.machines)
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
-          f"{count} machine{'s' if count != 1 else ''}")
+          f"{count} machine{'s' if count != 1 else ''}, "
+          f"{time_label(report.network.protocol, args.time)}")
     if report.verdict == "holds":
         print("verdict: HOLDS — no deadlock is reachable")
     elif report.verdict == "inconclusive":
@@ -164,11 +169,12 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
 
 def _print_sweep(args, name: str, reports) -> None:
     if args.json:
-        print(json.dumps({"protocol": name, "file": args.file, "runs": [
+        print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
             {"vehicles": n, "topology": t, **_result_dict(r)} for n, t, r in reports]},
             indent=2))
         return
-    print(f"{args.file}: protocol '{name}'")
+    semantics = time_label(reports[0][2].network.protocol, args.time)
+    print(f"{args.file}: protocol '{name}', {semantics}")
     header = f"{'N':>3}  {'topology':<10} {'verdict':<13} {'states':>10} {'depth':>6} {'time':>8}"
     print(header)
     print("-" * len(header))

@@ -10,9 +10,10 @@ uint8 row, or an int32 row when the network's states are tuples) into `out[0:k]`
 descriptor per step into `desc[0:k]`, and returns k. `rows` picks the entries that start a step
 (0: the active ones, 1: the out-of-range assignments), `partners` the passive rendezvous receives
 that join one (0: the regular ones, 1: those with an out-of-range assignment), `loss` whether the
-loss steps of lossy queues come last. A descriptor is
+loss steps of lossy queues come last, followed (discrete time, with `rows` and `partners` 0) by
+the tick step when no urgent step was listed and the tick changes some clock. A descriptor is
     (step kind, machine, entry, partner machine, partner entry, loss slot)
-with step kind LOCAL, RV or LOSS and -1 in the fields a kind does not use; `entry` numbers the
+with step kind LOCAL, RV, LOSS or TICK and -1 in the fields a kind does not use; `entry` numbers the
 compiled transitions (`Flat.entries`). `out` has `bound + 2` rows: the last two are scratch.
 """
 
@@ -21,18 +22,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-LOCAL, RV, LOSS = 0, 1, 2
+LOCAL, RV, LOSS, TICK = 0, 1, 2, 3
 
 # Header of the flat program (positions of sizes and of the offsets of its tables).
 H_NM, H_W, H_LOCBASE, H_MVEH, H_END, H_MATPTR, H_MAT, H_ENT, H_OPS, H_LOSSY, H_NLOSSY, \
-    H_NSIG1, H_HAS_OVER, H_HAS_POVER, H_BOUND = range(15)
+    H_NSIG1, H_HAS_OVER, H_HAS_POVER, H_BOUND, H_TICK = range(16)
 H_PTR, H_IDS, HEADER = 16, 20, 24  # per row category: offset of its CSR ptr, its first entry
 # Row categories (ptr offset at H_PTR + category, first entry number at H_IDS + category).
 ACTIVE, OVERFLOW, PASSIVE, PASSIVE_OVERFLOW = 0, 1, 2, 3
 # Fields of an entry record.
 E_KIND, E_SIG, E_CHAN, E_SRC, E_QSLOT, E_HEAD, E_POP, E_DST, E_OP0, E_NOPS, E_RVCHAN, E_RVDST, \
-    E_RVSIG = range(13)
-ENT = 13
+    E_RVSIG, E_URGENT = range(14)
+ENT = 14
 OP = 4  # (code, slot, signal, offset of the push table)
 
 
@@ -79,7 +80,7 @@ class Flat:
             rv = e.rendezvous or (-1, -1, -1)
             records.extend((e.kind, e.signal, e.channel, e.source, e.qslot,
                             head_off.get(e.channel, 0), pop_off.get(e.channel, 0), e.dst_local,
-                            op0, len(e.ops), *rv))
+                            op0, len(e.ops), *rv, int(e.urgent)))
             return number[id(e)]
 
         cats = (net._active, net._overflow, net._passive, net._passive_overflow)
@@ -109,6 +110,8 @@ class Flat:
         header[H_MVEH] = put(m.vehicle for m in net.machines)
         header[H_END], header[H_MATPTR], header[H_MAT], header[H_ENT], header[H_OPS], \
             header[H_LOSSY], header[H_BOUND] = end, matptr, mat, ent, op_off, lossy, bound
+        # Discrete time: the local state after a tick, per machine and local state (0: untimed).
+        header[H_TICK] = put(v for t in net._tick for v in t) if net.timed else 0
         header[H_HAS_OVER] = int(any(e for t in net._overflow for row in t for e in row))
         header[H_HAS_POVER] = int(any(e for t in net._passive_overflow for row in t for e in row))
         header[H_PTR:H_PTR + 4] = ptrs
@@ -129,7 +132,7 @@ class Flat:
         starts = max(sum(longest[ACTIVE]), sum(longest[OVERFLOW]))
         joins = max(max(sum(longest[c][m] for m in net._machines_at[v]) for v in range(net.n))
                     for c in (PASSIVE, PASSIVE_OVERFLOW))
-        return starts * max(1, joins) + len(net._lossy_slots) + 1
+        return starts * max(1, joins) + len(net._lossy_slots) + 1 + int(net.timed)  # tick
 
     def buffers(self):
         return (np.zeros((self.bound + 2, self.width), dtype=self.dtype),
@@ -170,6 +173,7 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
     pptr, pids = prog[H_PTR + PASSIVE + partners], prog[H_IDS + PASSIVE + partners]
     scratch = out[out.shape[0] - 1]
     k = 0
+    urgent = False
     for m in range(nm):
         lb = prog[locbase + m] + np.int64(state[m])
         for p in range(prog[ptr + lb], prog[ptr + lb + 1]):
@@ -190,6 +194,7 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
                 d = desc[k]
                 d[0], d[1], d[2], d[3], d[4], d[5] = LOCAL, m, e, -1, -1, -1
                 k += 1
+                urgent = urgent or prog[eb + E_URGENT] != 0
                 continue
             for i in range(width):
                 scratch[i] = row[i]
@@ -210,6 +215,7 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
                             d = desc[k]
                             d[0], d[1], d[2], d[3], d[4], d[5] = RV, m, e, m2, e2, -1
                             k += 1
+                            urgent = urgent or prog[eb + E_URGENT] != 0
     if loss:
         lossy = prog[H_LOSSY]
         for i in range(prog[H_NLOSSY]):
@@ -223,6 +229,21 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
                 d = desc[k]
                 d[0], d[1], d[2], d[3], d[4], d[5] = LOSS, -1, -1, -1, -1, slot
                 k += 1
+    tick = prog[H_TICK]
+    if tick and loss and rows == ACTIVE and partners == 0 and not urgent:
+        row = out[k]
+        changed = False
+        for i in range(width):
+            row[i] = state[i]
+        for m in range(nm):
+            after = prog[tick + prog[locbase + m] + np.int64(state[m])]
+            if after != state[m]:
+                row[m] = after
+                changed = True
+        if changed:
+            d = desc[k]
+            d[0], d[1], d[2], d[3], d[4], d[5] = TICK, -1, -1, -1, -1, -1
+            k += 1
     return k
 
 

@@ -47,7 +47,7 @@ class StateDecl:
     initial: bool = False
     end: bool = False          # resting here is not a deadlock
     progress: bool = False     # entering it counts as progress
-    timeout: float | None = None  # seconds; the checker treats expiry as an event
+    timeout: float | None = None  # seconds; untimed checking treats expiry as an event
     description: str = ""
     loc: Location | None = None
 
@@ -170,6 +170,30 @@ class Channel:
 
 
 @dataclass(frozen=True)
+class TimeDecl:
+    """The `time:` section: the length of one tick of the discrete clocks, in seconds."""
+
+    tick: float
+    loc: Location | None = None
+
+    def ticks(self, seconds: float) -> int | None:
+        """`seconds` as a whole number of ticks, None when it is not a multiple of the tick."""
+        n = round(seconds / self.tick)
+        return n if abs(n * self.tick - seconds) <= 1e-9 * max(1.0, seconds) else None
+
+
+@dataclass(frozen=True)
+class InputDelay:
+    """Declared bounds of an input: it happens between `lo` and `hi` seconds after the waiting
+    machine entered its state (used by the discrete-time semantics only)."""
+
+    name: str
+    lo: float
+    hi: float
+    loc: Location | None = None
+
+
+@dataclass(frozen=True)
 class Protocol:
     """A whole protocol file."""
 
@@ -181,9 +205,15 @@ class Protocol:
     resources: tuple[str, ...]
     templates: tuple[Template, ...]
     file: str = ""
+    time: TimeDecl | None = None
+    delays: tuple[InputDelay, ...] = ()
 
     def channel(self, name: str) -> Channel:
         return next(c for c in self.channels if c.name == name)
 
     def template(self, name: str) -> Template:
         return next(t for t in self.templates if t.name == name)
+
+    def delay(self, name: str) -> InputDelay | None:
+        """The declared delay of input `name`, None when it may happen at any time."""
+        return next((d for d in self.delays if d.name == name), None)

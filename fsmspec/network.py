@@ -8,7 +8,9 @@ successor relation below in one numba kernel, which `Network._expand` and the co
 
 Global state: a tuple of small integers,
     (local state of each machine ..., content of each FIFO queue ..., owner of each resource ...)
-A machine's local state numbers one (control state, variable valuation) pair. A queue (one per
+A machine's local state numbers one (control state, variable valuation, clock) triple; the clock
+(`fsmspec.clocks`) has the single value 0 untimed, so that untimed it numbers (control state,
+variable valuation) pairs. A queue (one per
 FIFO channel and directed graph edge) is numbered through a per-channel table of its possible
 contents. A resource (one per vehicle and declared resource) holds 0 when free, else the index
 of the owning machine plus one.
@@ -21,7 +23,11 @@ Steps (interleaving semantics, as in SPIN):
 - a rendezvous step: a local step whose transition sends over a rendezvous channel, joined with one
   matching receive transition of a machine of the destination vehicle; the sender's effects are
   applied first, then the receiver's;
-- a loss step: the head message of a non-empty lossy FIFO queue is dropped.
+- a loss step: the head message of a non-empty lossy FIFO queue is dropped;
+- discrete time only, a tick step: every machine's clock advances by one (up to its cap), when no
+  urgent step is enabled and some clock changes. A timeout or delayed input is available only
+  once the clock allows it (`fsmspec.clocks`); a step that changes control state resets the
+  machine's clock, one that stays in its control state keeps it; other steps take no time.
 Assignments are applied in order; an assignment out of an int variable's range is not a step but
 a violation (reported by `violation`).
 """
@@ -36,6 +42,7 @@ import networkx as nx
 import numpy as np
 
 from . import kernel
+from .clocks import clock_plan, require_time
 from .errors import Collector
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send, Template
 
@@ -88,8 +95,8 @@ class Move:
 class Step:
     """A global step, as data: who moved, why, what was sent, received or lost."""
 
-    kind: str  # "local" | "rendezvous" | "loss"
-    cause: str  # "internal" | "input" | "timeout" | "receive" | "loss"
+    kind: str  # "local" | "rendezvous" | "loss" | "tick"
+    cause: str  # "internal" | "input" | "timeout" | "receive" | "loss" | "tick"
     input: str
     moves: tuple[Move, ...]
     sent: tuple[Message, ...]
@@ -118,13 +125,17 @@ class _Entry:
     ops: tuple[tuple, ...]  # (PUSH, slot, sig, push table) | (ACQ, slot) | (REL, slot)
     rendezvous: tuple[int, int, int] | None  # (channel, destination vehicle, signal)
     overflow: str
+    urgent: bool = True  # enabled, it keeps time from passing (discrete time)
 
 
 class Network:
     """Protocol × N vehicles × topology, with the successor relation."""
 
-    def __init__(self, protocol: Protocol, graph: nx.Graph) -> None:
+    def __init__(self, protocol: Protocol, graph: nx.Graph, time: str = "untimed") -> None:
+        require_time(protocol, time)
         self.protocol = protocol
+        self.time = time
+        self.timed = time == "discrete"
         self.graph = graph
         self.n = graph.number_of_nodes()
         if sorted(graph.nodes) != list(range(self.n)):
@@ -158,8 +169,9 @@ class Network:
         self._passive = part(lambda e: not e.overflow and passive(e))
         self._overflow = part(lambda e: bool(e.overflow) and not passive(e))
         self._passive_overflow = part(lambda e: bool(e.overflow) and passive(e))
-        self._end = [tuple(mi.controls[lo // mi.valuations] in mi.end_names
+        self._end = [tuple(mi.controls[mi.split(lo)[0]] in mi.end_names
                            for lo in range(mi.size)) for mi in self._minfo]
+        self._tick = [[mi.after_tick(lo) for lo in range(mi.size)] for mi in self._minfo]
         radix = max([mi.size for mi in self._minfo] + [len(c) for c in self._contents.values()]
                     + [len(self.machines) + 1])
         # States are bytes when every slot fits in one (compact and fast to hash), else tuples.
@@ -204,7 +216,8 @@ class Network:
                                for q in contents]
             self._pop[cid] = [where[q[1:]] if q else 0 for q in contents]
             self._head[cid] = [q[0] if q else 0 for q in contents]
-        self._minfo = [_MachineInfo(m) for m in self.machines]
+        self._minfo = [_MachineInfo(m, clock_plan(self.protocol, m.template, self.time))
+                       for m in self.machines]
 
     def _local_index(self, m: Machine, control: str, values: dict) -> int:
         return self._minfo[m.index].index(control, values)
@@ -227,6 +240,7 @@ class Network:
             chan = self._chan_id.get(trig.channel, -1)
             fifo_receive = chan >= 0 and self.channels[chan].kind == "fifo"
             ci = mi.controls.index(tr.src)
+            same = tr.src == tr.dst  # staying in the control state keeps the clock
             for src in sources:
                 ops, rendezvous = self._compile_actions(m, tr.actions, src, errors)
                 qslot = self._queue_slot[(trig.channel, src, m.vehicle)] if fifo_receive else -1
@@ -238,10 +252,15 @@ class Network:
                     if outcome is None:
                         continue
                     dst, overflow = outcome
-                    table[ci * mi.valuations + vi].append(_Entry(
-                        tr.index, _KIND[trig.kind], trig.name, self._sig_id.get(trig.name, 0),
-                        chan, src, qslot, self._head.get(chan, []), self._pop.get(chan, []),
-                        dst, ops, rendezvous, overflow))
+                    for c in range(mi.clocks):
+                        available, urgent = mi.plan.trigger(trig.kind, trig.name, ci, c)
+                        if not available:
+                            continue
+                        table[mi.local(ci, vi, c)].append(_Entry(
+                            tr.index, _KIND[trig.kind], trig.name,
+                            self._sig_id.get(trig.name, 0), chan, src, qslot,
+                            self._head.get(chan, []), self._pop.get(chan, []),
+                            dst + (c if same else 0), ops, rendezvous, overflow, urgent))
         return table
 
     @staticmethod
@@ -354,11 +373,15 @@ class Network:
                 result.append((("local", m, entries[e]), s))
             elif kind == kernel.RV:
                 result.append((("rv", m, entries[e], m2, entries[e2]), s))
+            elif kind == kernel.TICK:
+                result.append((("tick",), s))
             else:
                 result.append((("loss", slot, state[slot]), s))
         return result
 
     def _step(self, state: State, info: tuple) -> Step:
+        if info[0] == "tick":
+            return Step("tick", "tick", "", (), (), ())
         if info[0] == "loss":
             _, slot, content = info
             chan, i, j = self.queues[slot - len(self.machines)]
@@ -413,8 +436,17 @@ class Network:
     def local(self, state: State, machine: int) -> tuple[str, dict]:
         """(control state, variable values) of one machine."""
         mi = self._minfo[machine]
-        local = state[machine]
-        return mi.controls[local // mi.valuations], dict(mi.valuation_list[local % mi.valuations])
+        ci, vi, _ = mi.split(state[machine])
+        return mi.controls[ci], dict(mi.valuation_list[vi])
+
+    def clock(self, state: State, machine: int) -> int:
+        """Ticks since the machine entered its control state, up to the state's cap (0 untimed)."""
+        return self._minfo[machine].split(state[machine])[2]
+
+    def clock_matters(self, state: State, machine: int) -> bool:
+        """Whether the machine's current control state compares its clock (discrete time)."""
+        mi = self._minfo[machine]
+        return mi.plan.caps[mi.split(state[machine])[0]] > 0
 
     def queue(self, state: State, channel: str, src: int, dst: int) -> tuple[str, ...]:
         slot = self._queue_slot[(channel, src, dst)]
@@ -440,13 +472,16 @@ class Network:
             "resources": {f"v{v}.{r}": self.machines[o].name
                           for v, r in self.resource_slots
                           if (o := self.owner(state, v, r)) is not None},
+            **({"clocks": {m.full_name: self.clock(state, m.index) for m in self.machines
+                           if self.clock_matters(state, m.index)}} if self.timed else {}),
         }
 
 
 class _MachineInfo:
-    """Numbering of a machine's local states: control index × valuation index (mixed radix)."""
+    """Numbering of a machine's local states: control index × valuation index × clock value
+    (mixed radix; one clock value untimed)."""
 
-    def __init__(self, m: Machine) -> None:
+    def __init__(self, m: Machine, plan) -> None:
         t = m.template
         self.controls = tuple(s.name for s in t.states)
         self.decl = {d.name: d for d in t.variables}
@@ -455,20 +490,37 @@ class _MachineInfo:
                                for combo in itertools.product(*domains)]
         self.valuations = len(self.valuation_list)
         self._val_index = {tuple(v.values()): i for i, v in enumerate(self.valuation_list)}
-        self.size = len(self.controls) * self.valuations
+        self.plan = plan
+        self.clocks = plan.size
+        self.size = len(self.controls) * self.valuations * self.clocks
         self.end_names = frozenset(s.name for s in t.states if s.end)
 
     def index(self, control: str, values: dict) -> int:
+        """The local state (control, values) with clock 0."""
         key = tuple(values[k] for k in self.decl)
-        return self.controls.index(control) * self.valuations + self._val_index[key]
+        return self.local(self.controls.index(control), self._val_index[key], 0)
+
+    def local(self, control: int, valuation: int, clock: int) -> int:
+        return (control * self.valuations + valuation) * self.clocks + clock
+
+    def split(self, local: int) -> tuple[int, int, int]:
+        """(control index, valuation index, clock) of a local state."""
+        rest, clock = divmod(local, self.clocks)
+        control, valuation = divmod(rest, self.valuations)
+        return control, valuation, clock
+
+    def after_tick(self, local: int) -> int:
+        control, valuation, clock = self.split(local)
+        return self.local(control, valuation, self.plan.after_tick(control, clock))
 
 
-def compile_network(protocol: Protocol, graph: nx.Graph) -> Network:
-    """Instantiate `protocol` on `graph`; raises SpecError for topology-dependent errors.
+def compile_network(protocol: Protocol, graph: nx.Graph, time: str = "untimed") -> Network:
+    """Instantiate `protocol` on `graph` under `time` ("untimed" or "discrete", which needs the
+    protocol's `time:` section); raises SpecError for topology-dependent errors.
 
     The first expansion loads the compiled kernel (a few tenths of a second from numba's
     cache); doing it here keeps that out of the checker's exploration time and states/s.
     """
-    net = Network(protocol, graph)
+    net = Network(protocol, graph, time)
     net.successor_states(net.initial_state)
     return net

@@ -22,15 +22,18 @@ from .model import (
     Action,
     Assign,
     Channel,
+    InputDelay,
     Protocol,
     Release,
     Send,
     StateDecl,
     Template,
+    TimeDecl,
     Transition,
     Trigger,
     VarDecl,
 )
+from .parse_time import check_multiple, parse_inputs, parse_time
 from .yamlload import Node, load_yaml, read_yaml_file, unknown_keys
 
 _IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
@@ -39,7 +42,8 @@ RESERVED = set(BUILTINS) | {PEER, ANY, ALL, SENDER, "true", "false", "True", "Fa
                             "and", "or", "not", "if", "else", "timeout", "internal"}
 MAX_LOCAL_STATES = 200_000
 
-TOP_KEYS = ("protocol", "description", "signals", "channels", "inputs", "resources", "templates")
+TOP_KEYS = ("protocol", "description", "time", "signals", "channels", "inputs", "resources",
+            "templates")
 CHANNEL_KEYS = ("kind", "capacity", "lossy", "description")
 TEMPLATE_KEYS = ("per", "description", "variables", "states", "transitions")
 VAR_KEYS = ("type", "min", "max", "values", "init")
@@ -86,6 +90,8 @@ class _Parser:
         self.signals: tuple[str, ...] = ()
         self.channels: dict[str, Channel] = {}
         self.inputs: tuple[str, ...] = ()
+        self.delays: tuple[InputDelay, ...] = ()
+        self.time: TimeDecl | None = None
         self.resources: tuple[str, ...] = ()
 
     # ---- helpers -------------------------------------------------------------------------
@@ -166,7 +172,8 @@ class _Parser:
         if root.get("signals") is None:
             self.err(root, "signals", "missing key 'signals'", "expected a list of signal names")
         self.signals = self.name_list(root.get("signals"), "signals", "signal")
-        self.inputs = self.name_list(root.get("inputs"), "inputs", "input")
+        self.time = parse_time(self, root.get("time"))
+        self.inputs, self.delays = parse_inputs(self, root.get("inputs"), self.time)
         self.resources = self.name_list(root.get("resources"), "resources", "resource")
         self._unique_across()
         channels = self.mapping(root.get("channels"), "channels", "channel name → settings")
@@ -192,7 +199,8 @@ class _Parser:
                      "expected at least one machine template")
         self._usage_warnings(templates)
         return Protocol(name, description, self.signals, tuple(self.channels.values()),
-                        self.inputs, self.resources, tuple(templates), self.out.file)
+                        self.inputs, self.resources, tuple(templates), self.out.file,
+                        self.time, self.delays)
 
     def _unique_across(self) -> None:
         seen: dict[str, str] = {}
@@ -378,6 +386,7 @@ class _Parser:
                     timeout = 1.0  # keeps its timeout transitions from reporting twice
                 else:
                     timeout = float(tn.value)
+                    check_multiple(self, self.time, timeout, tn, spath + ".timeout", "timeout")
             states[sname] = StateDecl(
                 sname, self.flag(snode.get("initial"), spath + ".initial"),
                 self.flag(snode.get("end"), spath + ".end"),

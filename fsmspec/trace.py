@@ -2,7 +2,9 @@
 
 A trace from the checker is a sequence of global states; each consecutive pair is matched to the
 step of the network that connects them (the first in the network's deterministic order), so the
-rendering shows exactly what the successor relation did.
+rendering shows exactly what the successor relation did. Under discrete time a run of
+consecutive ticks is one row ("ticks 3-5"), and a machine whose state compares its clock shows
+it as `@ticks` (e.g. `link->1=Wait@4`).
 """
 
 from __future__ import annotations
@@ -60,9 +62,21 @@ def format_table(net: Network, trace: Trace, final_note: str = "") -> str:
     """The trace as a text table: one row per step, one column per vehicle."""
     headers = ["step"] + [f"vehicle {v}" for v in range(net.n)]
     rows = [["init"] + [_rest(net, trace.states[0], v) for v in range(net.n)]]
-    for k, step in enumerate(trace.steps, 1):
+    k = 0
+    while k < len(trace.steps):
+        step = trace.steps[k]
+        if step.kind == "tick":
+            last = k
+            while last + 1 < len(trace.steps) and trace.steps[last + 1].kind == "tick":
+                last += 1
+            label = f"tick {k + 1}" if last == k else f"ticks {k + 1}-{last + 1}"
+            rows.append([label] + [_clocks(net, trace.states[last + 1], v)
+                                   for v in range(net.n)])
+            k = last + 1
+            continue
         cells = vehicle_cells(net, step)
-        rows.append([str(k)] + [cells.get(v, "") for v in range(net.n)])
+        rows.append([str(k + 1)] + [cells.get(v, "") for v in range(net.n)])
+        k += 1
     rows.append(["final"] + [_rest(net, trace.states[-1], v) for v in range(net.n)])
     widths = [max(len(r[c]) for r in [headers, *rows]) for c in range(len(headers))]
     widths = [min(w, 48) for w in widths]
@@ -89,8 +103,20 @@ def _rest(net: Network, state: State, vehicle: int) -> str:
     for m in net.machines_of(vehicle):
         control, values = net.local(state, m)
         vals = ",".join(f"{k}={v}" for k, v in values.items())
-        parts.append(f"{net.machines[m].name}={control}" + (f"({vals})" if vals else ""))
+        parts.append(f"{net.machines[m].name}={control}" + (f"({vals})" if vals else "")
+                     + _at(net, state, m))
     return " ".join(parts)
+
+
+def _at(net: Network, state: State, m: int) -> str:
+    """`@ticks` for a machine whose control state compares its clock, else nothing."""
+    return f"@{net.clock(state, m)}" if net.clock_matters(state, m) else ""
+
+
+def _clocks(net: Network, state: State, vehicle: int) -> str:
+    """The clocks that matter on one vehicle after a run of ticks."""
+    return " ".join(f"{net.machines[m].name}{_at(net, state, m)}"
+                    for m in net.machines_of(vehicle) if net.clock_matters(state, m))
 
 
 def wrap_words(text: str, width: int) -> list[str]:
