@@ -7,6 +7,10 @@ reference explorer below interprets the *parsed model* directly — guards throu
 `expr.evaluate(env)` — on a readable global state, following the semantics written in the
 docstring of `fsmspec.network`; it shares no code with `fsmspec.network`.
 
+The same explorer also implements the discrete-time semantics of docs/language.md ("Time"):
+a clock per machine, read against timeouts and input delays, reset when the control state
+changes, and a tick step when no urgent step is enabled. The property runs under both.
+
 Both state spaces are explored completely and compared as sets of readable states, edge by
 edge; deadlock and violation states must agree; and the counterexample of `check` must replay
 through `net.successors` and be as short as the reference explorer's BFS distance.
@@ -86,7 +90,7 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
         if draw(st.integers(0, 3)) == 0:
             flags["progress"] = "true"
         if timeouts[i]:
-            flags["timeout"] = "5"
+            flags["timeout"] = str(draw(st.integers(1, 3)))
         lines.append(f"      S{i}: {_flow(flags)}")
     lines.append("    transitions:")
     ntrans = draw(st.integers(2, 5))
@@ -179,13 +183,18 @@ def protocol_yaml(draw) -> str:
         channels["rv"] = "rendezvous"
         chan_lines.append("  rv: {kind: rendezvous}")
     inputs = ["go"] if draw(st.booleans()) else []
+    delay = None
+    if inputs and draw(st.booleans()):
+        lo = draw(st.integers(0, 2))
+        delay = (lo, draw(st.integers(lo, 3)))
     resources = ["r"] if draw(st.booleans()) else []
     ids = draw(st.integers(0, 9)) == 0  # sometimes name vehicles by id (often not neighbours)
     templates = [draw(template_yaml(f"T{i}", signals, channels, inputs, resources, ids))
                  for i in range(draw(st.integers(1, 2)))]
-    text = ["protocol: gen", f"signals: [{', '.join(signals)}]"]
+    text = ["protocol: gen", "time: {tick: 1}", f"signals: [{', '.join(signals)}]"]
     if inputs:
-        text.append("inputs: [go]")
+        text.append("inputs: [go]" if delay is None else
+                    f"inputs: [{{name: go, delay: [{delay[0]}, {delay[1]}]}}]")
     if resources:
         text.append("resources: [r]")
     text += ["channels:", *chan_lines, "templates:", *templates]
@@ -218,7 +227,7 @@ def topologies(draw) -> tuple[str, int, frozenset[tuple[int, int]]]:
 # ---------------------------------------------------------------------------------------------
 
 # A readable global state:
-#   (((control, (var values in declaration order)) per machine key ...),
+#   (((control, (var values in declaration order), clock) per machine key ...),
 #    (queue content as a tuple of signal names per (channel, src, dst) ...),
 #    (owner machine key or None per (vehicle, resource) ...))
 # in the order of Oracle.keys, Oracle.queues and Oracle.slots.
@@ -238,8 +247,10 @@ class _World:
 
 
 class Oracle:
-    def __init__(self, protocol: Protocol, n: int, edges: frozenset[tuple[int, int]]) -> None:
+    def __init__(self, protocol: Protocol, n: int, edges: frozenset[tuple[int, int]],
+                 timed: bool = False) -> None:
         self.p = protocol
+        self.timed = timed
         self.n = n
         self.nb = {v: sorted({b for a, b in edges if a == v} | {a for a, b in edges if b == v})
                    for v in range(n)}
@@ -250,6 +261,48 @@ class Oracle:
         self.queues = [(c.name, i, j) for c in protocol.channels if c.kind == "fifo"
                        for i in range(n) for j in self.nb[i]]
         self.slots = [(v, r) for v in range(n) for r in protocol.resources]
+        self.urgent = False  # whether an urgent step was found while expanding a state
+
+    # -- clocks (discrete time) -----------------------------------------------------------
+    def ticks(self, seconds: float) -> int:
+        assert self.p.time is not None
+        n = seconds / self.p.time.tick
+        assert n == int(n)
+        return int(n)
+
+    def delay(self, name: str) -> tuple[int, int] | None:
+        for d in self.p.delays:
+            if d.name == name:
+                return self.ticks(d.lo), self.ticks(d.hi)
+        return None
+
+    def cap(self, tname: str, control: str) -> int:
+        """The largest constant compared with the clock in this control state."""
+        t = self.tmpl[tname]
+        timeout = t.state(control).timeout
+        consts = [0 if timeout is None else self.ticks(timeout)]
+        for tr in t.transitions:
+            if tr.src == control and tr.trigger.kind == "input":
+                consts += list(self.delay(tr.trigger.name) or ())
+        return max(consts)
+
+    def trigger_now(self, tname: str, tr, clock: int) -> tuple[bool, bool]:
+        """(may fire now, forbids a tick while it can)."""
+        kind = tr.trigger.kind
+        if not self.timed:
+            return True, False
+        if kind == "timeout":
+            return clock >= self.ticks(self.tmpl[tname].state(tr.src).timeout), True
+        if kind == "input":
+            d = self.delay(tr.trigger.name)
+            return (True, False) if d is None else (clock >= d[0], clock >= d[1])
+        return True, True
+
+    def tick(self, s):
+        """The state after one tick, None when no clock changes."""
+        locs = tuple((c, vals, min(clock + 1, self.cap(t, c)))
+                     for (_, t, _), (c, vals, clock) in zip(self.keys, s[0], strict=True))
+        return None if locs == s[0] else (locs, s[1], s[2])
 
     # -- static checks --------------------------------------------------------------------
     def bad_endpoints(self) -> bool:
@@ -272,7 +325,7 @@ class Oracle:
 
     # -- states ---------------------------------------------------------------------------
     def initial(self):
-        locs = tuple((self.tmpl[t].initial.name, tuple(d.init for d in self.tmpl[t].variables))
+        locs = tuple((self.tmpl[t].initial.name, tuple(d.init for d in self.tmpl[t].variables), 0)
                      for _, t, _ in self.keys)
         return (locs, tuple(() for _ in self.queues), tuple(None for _ in self.slots))
 
@@ -286,7 +339,7 @@ class Oracle:
 
     def all_end(self, s) -> bool:
         return all(self.tmpl[t].state(control).end
-                   for (_, t, _), (control, _) in zip(self.keys, s[0], strict=True))
+                   for (_, t, _), (control, _, _) in zip(self.keys, s[0], strict=True))
 
     def sources(self, key, source) -> list[int]:
         v, _, peer = key
@@ -301,12 +354,17 @@ class Oracle:
         """(successor states, whether an out-of-range assignment is enabled here)."""
         succ: set = set()
         flags = {"violation": False}
+        self.urgent = False
         for mi, key in enumerate(self.keys):
             v = key[0]
-            control, _ = s[0][mi]
+            control, _, clock = s[0][mi]
             for tr in self.tmpl[key[1]].transitions:
                 if tr.src != control:
                     continue
+                now, urgent = self.trigger_now(key[1], tr, clock)
+                if not now:
+                    continue
+                flags["urgent"] = urgent
                 trig = tr.trigger
                 if trig.kind != "receive":
                     self.fire(self.thaw(s), mi, tr, None, succ, flags)
@@ -327,6 +385,8 @@ class Oracle:
                 if w.queues[q]:
                     w.queues[q] = w.queues[q][1:]
                     succ.add(self.freeze(w))
+        if self.timed and not self.urgent and (after := self.tick(s)) is not None:
+            succ.add(after)
         return succ, flags["violation"]
 
     def fire(self, w: _World, mi: int, tr, sender, succ: set, flags: dict) -> None:
@@ -344,6 +404,7 @@ class Oracle:
                 flags["violation"] = True
             else:
                 succ.add(self.freeze(w))
+                self.urgent = self.urgent or flags["urgent"]
             return
         a = rv[0]
         dst = sender if a.to == SENDER else key[2] if a.to == PEER else a.to
@@ -367,6 +428,7 @@ class Oracle:
                     flags["violation"] = True
                 else:
                     succ.add(self.freeze(w2))
+                    self.urgent = self.urgent or flags["urgent"]
 
     def env(self, key, values) -> dict:
         """The names a guard or an assignment of machine `key` sees."""
@@ -420,7 +482,8 @@ class Oracle:
                 if w.owners[(v, a.resource)] != key:
                     raise Blocked
                 w.owners[(v, a.resource)] = None
-        w.locs[mi] = (tr.dst, tuple(env[d.name] for d in t.variables))
+        clock = w.locs[mi][2] if tr.dst == tr.src else 0  # a new control state restarts it
+        w.locs[mi] = (tr.dst, tuple(env[d.name] for d in t.variables), clock)
         return outcome
 
     # -- exploration ----------------------------------------------------------------------
@@ -465,7 +528,8 @@ def readable_of(net, oracle: Oracle):
         for k, m in zip(oracle.keys, order, strict=True):
             control, values = net.local(state, m)
             assert sorted(values) == sorted(decls[k[1]])
-            locs.append((control, tuple(values[name] for name in decls[k[1]])))
+            locs.append((control, tuple(values[name] for name in decls[k[1]]),
+                         net.clock(state, m)))
         queues = tuple(net.queue(state, c, i, j) for c, i, j in oracle.queues)
         owners = []
         for v, r in oracle.slots:
@@ -497,17 +561,17 @@ def explore_network(net, cap: int):
 
 
 def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
-            cap: int = MAX_STATES) -> str:
+            cap: int = MAX_STATES, time: str = "untimed") -> str:
     protocol, _ = parse_protocol_text(text, "gen.yaml")
     graph = build_topology(spec, n)
     assert sorted(graph.nodes) == list(range(n))
     assert {tuple(sorted(e)) for e in graph.edges} == set(edges)
-    oracle = Oracle(protocol, n, edges)
+    oracle = Oracle(protocol, n, edges, timed=time == "discrete")
     if oracle.bad_endpoints():
         with pytest.raises(SpecError, match="not a neighbour"):
-            compile_network(protocol, graph)
+            compile_network(protocol, graph, time)
         return "compile error"
-    net = compile_network(protocol, graph)
+    net = compile_network(protocol, graph, time)
     explored = oracle.explore(cap)
     if explored is None:
         assume(False)  # more than `cap` states: too big for a generated case
@@ -531,7 +595,7 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
 
     deadlocks = {r for r, succ in ograph.items() if not succ and not oracle.all_end(r)}
     bad = deadlocks | oviolating
-    report = check(protocol, graph)
+    report = check(protocol, graph, time=time)
     if not bad:
         assert report.verdict == "holds"
         assert report.trace is None
@@ -568,6 +632,15 @@ def test_network_agrees_with_reference_explorer(text, topo):
     spec, n, edges = topo
     outcome = compare(text, spec, n, edges)
     event(outcome)  # see the mix with --hypothesis-show-statistics
+
+
+@settings(max_examples=300, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(protocol_yaml(), topologies())
+def test_discrete_network_agrees_with_reference_explorer(text, topo):
+    spec, n, edges = topo
+    outcome = compare(text, spec, n, edges, time="discrete")
+    event(outcome)
 
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
