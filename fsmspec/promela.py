@@ -398,7 +398,12 @@ class _Exporter:
 
 
 def export_promela(net: Network) -> str:
-    """The Promela text of a compiled network (see the module docstring for the mapping)."""
+    """The Promela text of a compiled network (see the module docstring for the mapping).
+
+    Only the untimed semantics is exported: SPIN has no discrete clocks of this kind."""
+    if net.timed:
+        raise ValueError("the Promela export is untimed: compile the network with "
+                         "time='untimed' (SPIN would not see the clocks or the tick)")
     return _Exporter(net).export()
 
 

@@ -167,6 +167,18 @@ INVALID = {
                                     "missing key 'to'"),
     "sender without receive": (VEHICLE, "to: all", "to: sender",
                                "'sender' needs a transition triggered by receive"),
+    "time without tick": (LINK, "signals:", "time: {}\nsignals:", "missing key 'tick'"),
+    "tick zero": (LINK, "signals:", "time: {tick: 0}\nsignals:", "expected a positive number"),
+    "time key typo": (LINK, "signals:", "time: {tick: 1, unit: s}\nsignals:",
+                      "unknown key 'unit'"),
+    "input without name": (LINK, "inputs: [go]", "inputs: [{delay: [1, 2]}]",
+                           "missing key 'name'"),
+    "input key typo": (LINK, "inputs: [go]", "inputs: [{name: go, delays: [1, 2]}]",
+                       "unknown key 'delays'"),
+    "delay of one number": (LINK, "inputs: [go]", "inputs: [{name: go, delay: [1]}]",
+                            "expected [MIN, MAX] in seconds"),
+    "negative delay": (LINK, "inputs: [go]", "inputs: [{name: go, delay: [-1, 2]}]",
+                       "expected 0 <= MIN <= MAX"),
 }
 
 
@@ -179,6 +191,16 @@ def test_malformed_files_are_rejected_by_both_the_schema_and_the_parser(case):
     with pytest.raises(SpecError) as info:
         parse_protocol_text(text)
     assert fragment in str(info.value)
+
+
+def test_timed_inputs_are_accepted_by_both():
+    text = LINK.replace("signals:", "time: {tick: 0.5}\nsignals:").replace(
+        "inputs: [go]", "inputs: [{name: go, delay: [0.5, 2]}, {name: stop}]")
+    assert schema_errors(text) == []
+    protocol, _ = parse_protocol_text(text)
+    assert protocol.time is not None and protocol.time.tick == 0.5
+    assert protocol.inputs == ("go", "stop")
+    assert [(d.name, d.lo, d.hi) for d in protocol.delays] == [("go", 0.5, 2.0)]
 
 
 def test_the_bases_of_the_invalid_cases_are_valid():
