@@ -18,7 +18,7 @@ def _file(name: str) -> str:
     return str(EXAMPLES / f"{name}.yaml")
 
 
-@pytest.mark.parametrize("name", ["acs", "scs", "acs_naive", "scs_naive"])
+@pytest.mark.parametrize("name", ["acs", "scs", "acs_naive", "scs_naive", "ranging"])
 def test_examples_validate(name: str, capsys) -> None:
     assert main(["validate", _file(name)]) == 0
     out = capsys.readouterr()

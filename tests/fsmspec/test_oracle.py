@@ -644,13 +644,17 @@ def test_discrete_network_agrees_with_reference_explorer(text, topo):
 
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
+# Every example untimed, and discrete too where it declares a tick.
+RUNS = [(p, "untimed") for p in EXAMPLES] + [
+    (p, "discrete") for p in EXAMPLES
+    if parse_protocol_text(p.read_text(encoding="utf-8"))[0].time is not None]
 
 
-@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+@pytest.mark.parametrize("path,time", RUNS, ids=lambda r: getattr(r, "stem", r))
 @pytest.mark.parametrize("spec,n,edges", [
     ("line", 2, frozenset({(0, 1)})),
     ("star", 3, frozenset({(0, 1), (0, 2)})),
 ])
-def test_examples_agree_with_reference_explorer(path, spec, n, edges):
-    explored = compare(path.read_text(encoding="utf-8"), spec, n, edges, cap=20_000)
+def test_examples_agree_with_reference_explorer(path, time, spec, n, edges):
+    explored = compare(path.read_text(encoding="utf-8"), spec, n, edges, cap=20_000, time=time)
     assert explored.split(",")[0] in ("holds", "deadlock", "violation")
