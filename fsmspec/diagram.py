@@ -249,7 +249,7 @@ class Note:
     step: int
     over: tuple[int, ...]
     text: str
-    role: str  # "move" | "loss" | "final" | "verdict"
+    role: str  # "move" | "loss" | "time" | "final" | "verdict"
 
 
 @dataclass(frozen=True)
@@ -283,11 +283,21 @@ def sequence_chart(net: Network, trace: Trace, title: str = "",
 
     A FIFO message is drawn when it is sent (what the receiver does with it is its note later);
     a loss is a note over the receiving vehicle; a rendezvous is one arrow; a message sent into
-    a full lossy queue is a crossed arrow. The chart ends with
+    a full lossy queue is a crossed arrow; a run of discrete-time ticks is one note over every
+    lifeline. The chart ends with
     each vehicle's final control states and, when given, the verdict over every lifeline.
     """
     events: list[Arrow | Note] = []
     for k, step in enumerate(trace.steps, 1):
+        if step.kind == "tick":
+            if k < len(trace.steps) and trace.steps[k].kind == "tick":
+                continue  # the run of ticks is noted at its last tick
+            first = k
+            while first > 1 and trace.steps[first - 2].kind == "tick":
+                first -= 1
+            what = f"{k}. tick" if first == k else f"{first}-{k}. {k - first + 1} ticks"
+            events.append(Note(k, tuple(range(net.n)), what, "time"))
+            continue
         for v, lines in sorted(_move_text(net, step, k).items()):
             for line in lines:
                 events.append(Note(k, (v,), line, "move"))

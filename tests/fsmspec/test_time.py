@@ -223,3 +223,14 @@ def test_bad_times_are_located_errors(tmp_path, capsys, old, new, where, fragmen
     assert f"{f}:{where}: error: {fragment}" in err, err
     with pytest.raises(SpecError):
         parse_protocol_text(TIMER.replace(old, new))
+
+
+def test_the_trace_chart_notes_a_run_of_ticks_over_every_vehicle(tmp_path, capsys):
+    short = tmp_path / "short.yaml"
+    short.write_text(Path(RANGING).read_text().replace("timeout: 10", "timeout: 5"))
+    out = tmp_path / "trace.mmd"
+    assert main(["check", str(short), "-n", "2", "-t", "line", "--time", "discrete",
+                 "--trace-out", str(out)]) == 1
+    capsys.readouterr()
+    notes = [line.strip() for line in out.read_text().splitlines() if "tick" in line]
+    assert notes == ["Note over v0,v1: 4-8. 5 ticks"]
