@@ -10,9 +10,8 @@ Global state: a tuple of small integers,
     (local state of each machine ..., content of each FIFO queue ..., owner of each resource ...)
 A machine's local state numbers one (control state, variable valuation, clock) triple; the clock
 (`fsmspec.clocks`) has the single value 0 untimed, so that untimed it numbers (control state,
-variable valuation) pairs. A queue (one per
-FIFO channel and directed graph edge) is numbered through a per-channel table of its possible
-contents. A resource (one per vehicle and declared resource) holds 0 when free, else the index
+variable valuation) pairs. A queue (one per FIFO channel and directed graph edge) is numbered
+through a per-channel table of its possible contents. A resource (one per vehicle and declared resource) holds 0 when free, else the index
 of the owning machine plus one.
 
 Steps (interleaving semantics, as in SPIN):
