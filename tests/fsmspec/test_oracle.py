@@ -62,8 +62,9 @@ def _q(expr: str) -> str:
 
 @st.composite
 def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
-                  ids: bool) -> str:
-    """The YAML text of one template (explicit vehicle ids as endpoints only when `ids`)."""
+                  ids: bool, timed: bool = False) -> str:
+    """The YAML text of one template (explicit vehicle ids as endpoints only when `ids`;
+    timeouts of 1 to 3 ticks when `timed`, else 5 s)."""
     per = draw(st.sampled_from(["vehicle", "link"]))
     var = draw(st.sampled_from([None, "bool", "int", "enum"]))
     lines = [f"  {name}:", f"    per: {per}"]
@@ -90,7 +91,7 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
         if draw(st.integers(0, 3)) == 0:
             flags["progress"] = "true"
         if timeouts[i]:
-            flags["timeout"] = str(draw(st.integers(1, 3)))
+            flags["timeout"] = str(draw(st.integers(1, 3))) if timed else "5"
         lines.append(f"      S{i}: {_flow(flags)}")
     lines.append("    transitions:")
     ntrans = draw(st.integers(2, 5))
@@ -171,7 +172,9 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
 
 
 @st.composite
-def protocol_yaml(draw) -> str:
+def protocol_yaml(draw, timed: bool = False) -> str:
+    """A random protocol; `timed` adds `time: {tick: 1}`, and sometimes a delay to the input
+    (without it, the draws and hence the protocols are those of the untimed tests before)."""
     signals = ["a", "b"][: draw(st.integers(1, 2))]
     channels: dict[str, str] = {}
     chan_lines = []
@@ -184,14 +187,15 @@ def protocol_yaml(draw) -> str:
         chan_lines.append("  rv: {kind: rendezvous}")
     inputs = ["go"] if draw(st.booleans()) else []
     delay = None
-    if inputs and draw(st.booleans()):
+    if timed and inputs and draw(st.booleans()):
         lo = draw(st.integers(0, 2))
         delay = (lo, draw(st.integers(lo, 3)))
     resources = ["r"] if draw(st.booleans()) else []
     ids = draw(st.integers(0, 9)) == 0  # sometimes name vehicles by id (often not neighbours)
-    templates = [draw(template_yaml(f"T{i}", signals, channels, inputs, resources, ids))
+    templates = [draw(template_yaml(f"T{i}", signals, channels, inputs, resources, ids, timed))
                  for i in range(draw(st.integers(1, 2)))]
-    text = ["protocol: gen", "time: {tick: 1}", f"signals: [{', '.join(signals)}]"]
+    text = ["protocol: gen"] + (["time: {tick: 1}"] if timed else []) + \
+        [f"signals: [{', '.join(signals)}]"]
     if inputs:
         text.append("inputs: [go]" if delay is None else
                     f"inputs: [{{name: go, delay: [{delay[0]}, {delay[1]}]}}]")
@@ -636,7 +640,7 @@ def test_network_agrees_with_reference_explorer(text, topo):
 
 @settings(max_examples=300, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
-@given(protocol_yaml(), topologies())
+@given(protocol_yaml(timed=True), topologies())
 def test_discrete_network_agrees_with_reference_explorer(text, topo):
     spec, n, edges = topo
     outcome = compare(text, spec, n, edges, time="discrete")
