@@ -91,6 +91,19 @@ def require_time(protocol: Protocol, time: str) -> None:
             "error", Location(protocol.file or "<string>", 1, 1), "time",
             "missing key 'time': --time discrete needs the length of a clock tick",
             "add a top-level 'time: {tick: SECONDS}' whose tick divides every timeout")])
+    if time == "discrete":
+        from .parse import MAX_LOCAL_STATES
+
+        for t in protocol.templates:
+            size = len(t.states) * clock_plan(protocol, t, time).size
+            for v in t.variables:
+                size *= len(v.domain)
+            if size > MAX_LOCAL_STATES:
+                raise SpecError([Diagnostic(
+                    "error", protocol.time.loc, "time.tick",  # type: ignore[union-attr]
+                    f"with this tick, template '{t.name}' has {size} local states (control "
+                    f"states × variable values × clock values), more than {MAX_LOCAL_STATES}",
+                    "use a larger tick")])
 
 
 def time_label(protocol: Protocol, time: str) -> str:

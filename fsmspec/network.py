@@ -11,8 +11,8 @@ Global state: a tuple of small integers,
 A machine's local state numbers one (control state, variable valuation, clock) triple; the clock
 (`fsmspec.clocks`) has the single value 0 untimed, so that untimed it numbers (control state,
 variable valuation) pairs. A queue (one per FIFO channel and directed graph edge) is numbered
-through a per-channel table of its possible contents. A resource (one per vehicle and declared resource) holds 0 when free, else the index
-of the owning machine plus one.
+through a per-channel table of its possible contents. A resource (one per vehicle and declared
+resource) holds 0 when free, else the index of the owning machine plus one.
 
 Steps (interleaving semantics, as in SPIN):
 - a local step: one machine takes one transition whose trigger is available — internal, an input

@@ -234,3 +234,14 @@ def test_the_trace_chart_notes_a_run_of_ticks_over_every_vehicle(tmp_path, capsy
     capsys.readouterr()
     notes = [line.strip() for line in out.read_text().splitlines() if "tick" in line]
     assert notes == ["Note over v0,v1: 4-8. 5 ticks"]
+
+
+def test_a_tick_too_small_for_the_timeouts_is_a_located_error(tmp_path, capsys):
+    f = tmp_path / "p.yaml"
+    f.write_text(TIMER.replace("time: {tick: 1}", "time: {tick: 0.0001}"))
+    assert main(["check", str(f), "-n", "1", "-t", "line"]) == 0
+    capsys.readouterr()
+    assert main(["check", str(f), "-n", "1", "-t", "line", "--time", "discrete"]) == 2
+    err = capsys.readouterr().err
+    assert f"{f}:1:7: error: with this tick, template 'm' has 240008 local states" in err
+    assert "use a larger tick" in err
