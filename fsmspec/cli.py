@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from verify import Limits, Stats
 
 from .check import PROPERTIES, check, default_properties
+from .clocks import TIMES, time_label
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
 from .parse import load_protocol_with_warnings
@@ -61,6 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--property", "-p", default=None,
                    help="comma-separated properties to check: deadlock, invariants "
                         "(default: all that the file declares)")
+    c.add_argument("--time", choices=TIMES, default="untimed",
+                   help="untimed (default): timeouts and inputs may happen whenever enabled; "
+                        "discrete: clocks count ticks of the protocol's 'time: {tick: ...}'")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     add_trace_out_option(c)
@@ -130,7 +134,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     reports = []
     for t, g in graphs:
         progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
-        report = check(protocol, g, limits, progress, properties=args.properties)
+        report = check(protocol, g, limits, progress, properties=args.properties,
+                       time=args.time)
         if show_progress:
             print(file=sys.stderr)
         reports.append((g.number_of_nodes(), t, report))
@@ -146,14 +151,15 @@ def cmd_check(args: argparse.Namespace) -> int:
 def _print_single(args, name: str, n: int, topo: str, report) -> None:
     if args.json:
         out = {"protocol": name, "file": args.file, "vehicles": n, "topology": topo,
-               **_result_dict(report)}
+               "time": args.time, **_result_dict(report)}
         if report.trace is not None:
             out["counterexample"] = trace_json(report.network, report.trace)
         print(json.dumps(out, indent=2))
         return
     count = len(report.network.machines)
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
-          f"{count} machine{'s' if count != 1 else ''}")
+          f"{count} machine{'s' if count != 1 else ''}, "
+          f"{time_label(report.network.protocol, args.time)}")
     claims = _claims(args.properties, report.network)
     if report.verdict == "holds":
         print(f"verdict: HOLDS — {' and '.join(claims)}")
@@ -211,11 +217,12 @@ def _claims(properties: tuple[str, ...], net) -> list[str]:
 
 def _print_sweep(args, name: str, reports) -> None:
     if args.json:
-        print(json.dumps({"protocol": name, "file": args.file, "runs": [
+        print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
             {"vehicles": n, "topology": t, **_result_dict(r)} for n, t, r in reports]},
             indent=2))
         return
-    print(f"{args.file}: protocol '{name}'")
+    semantics = time_label(reports[0][2].network.protocol, args.time)
+    print(f"{args.file}: protocol '{name}', {semantics}")
     header = f"{'N':>3}  {'topology':<10} {'verdict':<13} {'states':>10} {'depth':>6} {'time':>8}"
     print(header)
     print("-" * len(header))

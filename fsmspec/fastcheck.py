@@ -13,6 +13,7 @@ import numpy as np
 from numba import njit
 
 from verify import Limits, Result, Stats
+from verify import fastbfs as _fastbfs
 from verify.fastbfs import (
     BUDGET,
     CURSOR,
@@ -34,10 +35,14 @@ from verify.fastbfs import (
     touch,
     unpack,
 )
+from verify.jitcache import refresh
 
+from . import invariants as _invariants
 from . import kernel
 from .invariants import NO_INVARIANTS, holds
 from .network import Network
+
+refresh(__file__, kernel.__file__, _invariants.__file__, _fastbfs.__file__)
 
 
 @njit(cache=True, inline="always")

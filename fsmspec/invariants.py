@@ -154,7 +154,7 @@ class _InvChecker(_Checker):
                 r: _Reader = env["__r__"]  # type: ignore[assignment]
                 m = mach(env)
                 mi = r.net._minfo[m]
-                return mi.controls[r.slot(m) // mi.valuations]
+                return mi.controls[mi.split(r.slot(m))[0]]
             return Type("enum", states), control
         if fname not in _FUNCS:
             raise ExprError(f"unknown function '{fname}'", node.col_offset,
@@ -212,7 +212,7 @@ class _InvChecker(_Checker):
             r: _Reader = env["__r__"]  # type: ignore[assignment]
             m = mach(env)
             mi = r.net._minfo[m]
-            return mi.valuation_list[r.slot(m) % mi.valuations][var]
+            return mi.valuation_list[mi.split(r.slot(m))[1]][var]
         return types[var], read
 
     def _quantifier(self, node: ast.Call, fname: str) -> tuple[Type, Evaluator]:

@@ -11,10 +11,14 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
+
+from verify.jitcache import refresh
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -33,6 +37,13 @@ except ImportError:  # pragma: no cover - exercised only without numba
     JIT_ENABLED = False
 
 
+# The modules whose compiled functions call each other (and whose constants they freeze): a
+# cached kernel is dropped when any of them changes (verify.jitcache explains why).
+KERNEL_MODULES = ("numerics", "presets", "dynamics", "control", "guidance", "paths",
+                  "estimators", "consensus", "channels", "formation")
+_refreshed: set[str] = set()
+
+
 def jit(func: F) -> F:
     """Compile ``func`` with ``numba.njit`` (no fastmath, cached) when available.
 
@@ -40,6 +51,11 @@ def jit(func: F) -> F:
     """
     if _numba is None:
         return func
+    module = sys.modules[func.__module__].__file__
+    if module and module not in _refreshed:
+        _refreshed.add(module)
+        here = Path(__file__).parent
+        refresh(module, *(str(here / f"{m}.py") for m in KERNEL_MODULES))
     return _numba.njit(cache=True, fastmath=False, nogil=True)(func)  # type: ignore[no-any-return]
 
 

@@ -276,3 +276,19 @@ def test_promela_export_asserts_the_invariants(tmp_path, capsys):
     text = out.read_text()
     assert "active proctype invariants()" in text and "assert(false)" in text
     assert "((st_0 == 1)) -> 1 : 0" in text  # link(0, 1) == Busy, Busy being state 1
+
+
+def test_invariants_read_machines_under_discrete_time(tmp_path, capsys):
+    """With clocks in the local states, invariants still read control states and variables."""
+    text = (EXAMPLES / "ranging.yaml").read_text()
+    f = tmp_path / "ranging_inv.yaml"
+    f.write_text(text + 'invariants:\n  answered-before-sent: "all(implies(link(i, j) == Sent, '
+                 'link(j, i) in (Answered, Done)) for i in vehicles for j in neighbours(i))"\n'
+                 '  never-gave-up: "all(link(i, j) != GaveUp for i in vehicles for j in '
+                 'neighbours(i))"\n')
+    assert main(["check", str(f), "-n", "2", "-t", "line", "--time", "discrete",
+                 "-p", "invariants"]) == 0
+    assert "the 2 invariants hold" in capsys.readouterr().out
+    assert main(["check", str(f), "-n", "2", "-t", "line", "-p", "invariants"]) == 1
+    out = capsys.readouterr().out
+    assert "invariant 'never-gave-up' is violated (i = 0, j = 1)" in out, out
