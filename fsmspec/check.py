@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import networkx as nx
 
@@ -13,6 +14,9 @@ from .fastcheck import explore_network
 from .model import Protocol
 from .network import Network, compile_network
 from .trace import Trace, label_trace
+
+if TYPE_CHECKING:
+    from .symcheck import SymmetryReport
 
 PROPERTIES = ("deadlock",)
 ENGINES = ("auto", "compiled", "python")
@@ -29,6 +33,7 @@ class CheckReport:
     trace: Trace | None
     stats: Stats
     limit: str
+    symmetry: SymmetryReport | None = None  # with symmetry reduction (fsmspec.symcheck)
 
     @property
     def exit_code(self) -> int:
@@ -37,15 +42,21 @@ class CheckReport:
 
 def check_network(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
-                  engine: str = "auto") -> CheckReport:
+                  engine: str = "auto", symmetry: bool = False) -> CheckReport:
     """Explore `net` exhaustively for deadlocks and semantic violations.
 
     engine: "compiled" (`fsmspec.fastcheck`, needs states that are bytes), "python"
     (`verify.explore` over `Network.successor_states`), or "auto": compiled when it can be.
     Both explore the same states in the same order and give the same report.
+    symmetry: explore one state per orbit of the vehicle permutations that preserve `net`
+    (`fsmspec.symcheck.check_reduced`).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
+    if symmetry:
+        from .symcheck import check_reduced  # it builds on this module
+
+        return check_reduced(net, limits, progress, engine)
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
         result = explore_network(net, limits or Limits(), progress)
     else:
@@ -58,6 +69,7 @@ def check_network(net: Network, limits: Limits | None = None,
 
 
 def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
-          progress: Callable[[Stats], None] | None = None, engine: str = "auto") -> CheckReport:
+          progress: Callable[[Stats], None] | None = None, engine: str = "auto",
+          symmetry: bool = False) -> CheckReport:
     """Compile `protocol` on `graph` and check it."""
-    return check_network(compile_network(protocol, graph), limits, progress, engine)
+    return check_network(compile_network(protocol, graph), limits, progress, engine, symmetry)

@@ -3,6 +3,10 @@
 It explores exactly what `verify.explore` explores with `Network.successor_states`,
 `Network.violation` and "not every machine at an end state" as the deadlock predicate (same
 order, counts, depth, verdict and counterexample); it needs states that are bytes.
+
+With a `Symmetry` (fsmspec.symmetry) every successor is replaced by its canonical representative
+before it is looked up, so one state per orbit is stored, and the orbit sizes of the stored
+states are summed: the unreduced count (`explore_network`'s `full` argument).
 """
 
 from __future__ import annotations
@@ -37,17 +41,24 @@ from verify.fastbfs import (
 
 from . import kernel
 from .network import Network
+from .symmetry import Symmetry, canonical
 
 
 @njit(cache=True, inline="always")
-def _prepare(store, table, bits, prog, checks, c, state, out, desc, packed, hashes) -> int:
-    """Expand store[c]: its successors packed and hashed, their first probes prefetched;
-    returns their number, or -1 when the state is a violation (then it is not expanded)."""
+def _prepare(store, table, bits, prog, checks, c, state, out, desc, packed, hashes,
+             sym, stabs) -> int:
+    """Expand store[c]: its successors canonicalised (when the group `sym` is not trivial),
+    packed and hashed, their first probes prefetched; returns their number, or -1 when the
+    state is a violation (then it is not expanded)."""
     unpack(store[c], bits, state)
     if checks and kernel.violates(state, prog, out, desc):
         return -1
     k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
+    src, owner, res_base, cbuf = sym
     for i in range(k):
+        if src.shape[0] > 1:
+            stabs[i] = canonical(out[i], src, owner, res_base, cbuf[0], cbuf[1])
+            out[i, :] = cbuf[0]
         hashes[i] = pack(out[i], bits, packed[i])
         prefetch(table, hashes[i])
     return k
@@ -55,10 +66,11 @@ def _prepare(store, table, bits, prog, checks, c, state, out, desc, packed, hash
 
 @njit(cache=True)
 def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, outs, descs,
-           hashes, packed, states) -> int:
+           hashes, packed, states, sym, stabs, full) -> int:
     """Expand up to `budget` states (see verify.fastbfs). Software-pipelined by one state: the
     next state is expanded while the probes of this one's successors are being fetched; it has
-    no effect on the store until its turn, so the search order is exactly BFS order."""
+    no effect on the store until its turn, so the search order is exactly BFS order.
+    full[0] accumulates the orbit sizes |G| / |Stab| of the states stored."""
     n, cursor, level_end = counters[STATES], counters[CURSOR], counters[LEVEL_END]
     depth, transitions = counters[DEPTH], counters[TRANSITIONS]
     checks = prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER]
@@ -78,7 +90,7 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
             level_end = n
         if not ready:
             ks[x] = _prepare(store, table, bits, prog, checks, cursor, states[x], outs[x],
-                             descs[x], packed[x], hashes[x])
+                             descs[x], packed[x], hashes[x], sym, stabs[x])
         k = ks[x]
         if k < 0:
             code = VIOLATION
@@ -91,14 +103,16 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         ready = cursor + 1 < n
         if ready:
             ks[y] = _prepare(store, table, bits, prog, checks, cursor + 1, states[y], outs[y],
-                             descs[y], packed[y], hashes[y])
-        hx, px = hashes[x], packed[x]
+                             descs[y], packed[y], hashes[y], sym, stabs[y])
+        hx, px, sx = hashes[x], packed[x], stabs[x]
+        group = sym[0].shape[0]
         for i in range(k):  # probe all, then insert: the memory reads overlap
             hx[k] ^= touch(store, table, hx[i])
         for i in range(k):
             if insert(store, table, n, px[i], hx[i]) == n:
                 parent[n] = cursor
                 n += 1
+                full[0] += group // sx[i] if group > 1 else 1
         cursor += 1
         done += 1
         x = y
@@ -111,8 +125,14 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
 
 
 def explore_network(net: Network, limits: Limits | None = None,
-                    progress: Callable[[Stats], None] | None = None, **kw) -> Result:
-    """Check `net` (whose states must be bytes) for deadlocks and violations, compiled."""
+                    progress: Callable[[Stats], None] | None = None,
+                    symmetry: Symmetry | None = None, full: np.ndarray | None = None,
+                    **kw) -> Result:
+    """Check `net` (whose states must be bytes) for deadlocks and violations, compiled.
+
+    With `symmetry`, the search is over canonical representatives (the trace is one of
+    representatives too, starting at the canonical initial state), and `full[0]`, when given,
+    receives the sum of the orbit sizes of the states stored."""
     if not isinstance(net.initial_state, bytes):
         raise TypeError("the compiled checker needs a network whose states are bytes")
     flat = net._flat
@@ -122,7 +142,21 @@ def explore_network(net: Network, limits: Limits | None = None,
     hashes = np.zeros((2, flat.bound + 1), np.uint64)
     packed = np.zeros((2, flat.bound, (int(bits.sum()) + 7) // 8 or 1), np.uint8)
     states = np.zeros((2, flat.width), np.uint8)
-    return explore_rows(net.initial_state, bits, _chunk,
-                        (flat.prog, outs, descs, hashes, packed, states), flat.bound,
+    initial = net.initial_state
+    if symmetry is not None and not symmetry.trivial:
+        initial, stab = symmetry.canon_and_stabiliser(initial)
+        sym = (symmetry.src, symmetry.owner, symmetry.res_base,
+               np.zeros((2, flat.width), np.uint8))
+        first = symmetry.size // stab
+    else:
+        sym = (np.zeros((1, 1), np.int64), np.zeros((1, 1), np.int64), 0,
+               np.zeros((2, flat.width), np.uint8))
+        first = 1
+    stabs = np.ones((2, flat.bound + 1), np.int64)
+    full = np.zeros(1, np.int64) if full is None else full
+    full[0] = first
+    return explore_rows(initial, bits, _chunk,
+                        (flat.prog, outs, descs, hashes, packed, states, sym, stabs, full),
+                        flat.bound,
                         reason=lambda s: net.violation(s) or "", limits=limits,
                         progress=progress, **kw)

@@ -97,21 +97,30 @@ def explore(
     progress: Callable[[Stats], None] | None = None,
     progress_every: float = 0.5,
     clock: Callable[[], float] = time.perf_counter,
+    canon: Callable[[S], S] | None = None,
+    visit: Callable[[S], None] | None = None,
 ) -> Result:
     """Explore every reachable state.
 
     is_deadlock(s) is asked of states without successors (None: every such state is one);
     violation(s) returns a reason when `s` is bad. Stops at the first deadlock or violation.
+    canon(s), when given, replaces every initial state and successor before it is looked up
+    (a canonical representative of its symmetry class: the search then stores one state per
+    class, and the trace is one of representatives); visit(s) is told of every state stored.
     """
     start = clock()
     index: dict[S, int] = {}
     order: list[S] = []
     parent = array("q")
     for s in initial:
+        if canon is not None:
+            s = canon(s)
         if s not in index:
             index[s] = len(order)
             order.append(s)
             parent.append(-1)
+            if visit is not None:
+                visit(s)
     transitions = 0
     depth = 0
     level_end = len(order)
@@ -140,10 +149,14 @@ def explore(
             for succ in successors(state):
                 has_successor = True
                 transitions += 1
+                if canon is not None:
+                    succ = canon(succ)
                 if succ not in index:
                     index[succ] = len(order)
                     order.append(succ)
                     parent.append(cursor)
+                    if visit is not None:
+                        visit(succ)
             if not has_successor and (is_deadlock is None or is_deadlock(state)):
                 return Result("violated", "deadlock", "no step is enabled",
                               path_to(cursor), stats())

@@ -1,0 +1,81 @@
+"""The check with symmetry reduction: search one representative per orbit, count the orbits'
+states, and turn the counterexample back into a trace of the unreduced network.
+
+Both engines take the canonicalisation of `fsmspec.symmetry`: the compiled one
+(`fsmspec.fastcheck`) inside its kernel, the pure one (`verify.explore`) as its `canon`
+function. The reduced search reaches a deadlock or a violation exactly when the unreduced one
+does (the group maps the successor relation, the end states and the violations onto
+themselves), at the same depth, so the verdicts agree and the concrete trace is a shortest one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from verify import Limits, Stats, explore
+
+from .check import CheckReport, check_network
+from .fastcheck import explore_network
+from .network import Network, State
+from .symmetry import Symmetry, symmetry_group
+from .trace import label_trace
+
+
+@dataclass(frozen=True)
+class SymmetryReport:
+    """What the reduction did: the group used and the unreduced count of the states stored."""
+
+    group: Symmetry
+    states_full: int
+
+    @property
+    def group_size(self) -> int:
+        return self.group.size
+
+    def as_dict(self, states_reduced: int) -> dict:
+        return {"group_size": self.group.size, "graph_automorphisms": self.group.graph_size,
+                "symmetry_reason": self.group.reason or None,
+                "states_reduced": states_reduced, "states_full": self.states_full}
+
+
+def check_reduced(net: Network, limits: Limits | None = None,
+                  progress: Callable[[Stats], None] | None = None,
+                  engine: str = "auto") -> CheckReport:
+    """`check_network` over the orbits of the valid symmetry group of `net`.
+
+    When the group is trivial the check runs unreduced (the report says why, through
+    `report.symmetry.group.reason`). The report's trace is a concrete trace of `net`; its
+    statistics count representatives, and `report.symmetry.states_full` the states they stand
+    for (for a complete search: every reachable state).
+    """
+    group = symmetry_group(net)
+    if group.trivial:
+        report = check_network(net, limits, progress, engine)
+        return replace(report, symmetry=SymmetryReport(group, report.stats.states))
+    limits = limits or Limits()
+    if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
+        full = np.zeros(1, np.int64)
+        result = explore_network(net, limits, progress, symmetry=group, full=full)
+        states_full = int(full[0])
+    else:
+        total = [0]
+
+        def visit(state: State) -> None:
+            total[0] += group.orbit_size(state)
+
+        result = explore([net.initial_state], net.successor_states,
+                         is_deadlock=lambda s: not net.is_valid_end(s),
+                         violation=net.violation, limits=limits, progress=progress,
+                         canon=group.canon, visit=visit)
+        states_full = total[0]
+    trace, reason = None, result.reason
+    if result.trace:
+        states = group.concretize(net, result.trace)
+        trace = label_trace(net, states)
+        if result.kind == "violation":
+            reason = net.violation(states[-1]) or reason
+    return CheckReport(net, result.verdict, result.kind, reason, trace, result.stats,
+                       result.limit, SymmetryReport(group, states_full))
