@@ -21,6 +21,7 @@ from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_o
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError
 from .parse import load_protocol_with_warnings
 from .promela import add_export_parser
+from .symcheck import symmetry_stats_line
 from .topology import build_topology
 from .trace import format_table, trace_json
 
@@ -59,6 +60,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    c.add_argument("--symmetry", action="store_true",
+                   help="symmetry reduction: explore one state per orbit of the vehicle "
+                        "permutations (graph automorphisms) that preserve the protocol")
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
     add_diagram_parser(sub, EXIT_CODES)
@@ -122,7 +126,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     reports = []
     for t, g in graphs:
         progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
-        report = check(protocol, g, limits, progress)
+        report = check(protocol, g, limits, progress, symmetry=args.symmetry)
         if show_progress:
             print(file=sys.stderr)
         reports.append((g.number_of_nodes(), t, report))
@@ -159,6 +163,10 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
         stuck = [net.machines[m].full_name for m in net.not_at_end(report.trace.states[-1])]
         note = f"not in a valid end state: {', '.join(stuck)}" if report.kind == "deadlock" else ""
         print(format_table(report.network, report.trace, note))
+    if report.symmetry is not None:
+        print(report.symmetry.group.describe())
+        print(symmetry_stats_line(report.symmetry, _stats_line(report.stats)))
+        return
     print(_stats_line(report.stats))
 
 
@@ -174,8 +182,10 @@ def _print_sweep(args, name: str, reports) -> None:
     print("-" * len(header))
     for n, t, r in reports:
         verdict = r.kind if r.verdict == "violated" else r.verdict
+        full = f"  (unreduced {r.symmetry.states_full:,}, group {r.symmetry.group_size})" \
+            if r.symmetry is not None else ""
         print(f"{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} {r.stats.depth:>6} "
-              f"{r.stats.elapsed:>7.2f}s")
+              f"{r.stats.elapsed:>7.2f}s{full}")
 
 
 def _result_dict(report) -> dict:
@@ -184,6 +194,8 @@ def _result_dict(report) -> dict:
          "statistics": report.stats.as_dict()}
     if report.trace is not None:
         d["counterexample_length"] = len(report.trace)
+    if report.symmetry is not None:
+        d.update(report.symmetry.as_dict(report.stats.states))
     return d
 
 

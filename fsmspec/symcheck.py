@@ -41,6 +41,15 @@ class SymmetryReport:
                 "states_reduced": states_reduced, "states_full": self.states_full}
 
 
+def symmetry_stats_line(report: SymmetryReport, stats_line: str) -> str:
+    """The statistics line of the command line with both counts: "states: 1,234 (reduced;
+    7,890 unreduced)  transitions: ...". """
+    head, sep, tail = stats_line.partition("  ")
+    if report.group.trivial:
+        return f"{head} (no reduction){sep}{tail}"
+    return f"{head} (reduced; {report.states_full:,} unreduced){sep}{tail}"
+
+
 def check_reduced(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
                   engine: str = "auto") -> CheckReport:

@@ -228,6 +228,23 @@ def _entry_matrix(net: Network) -> tuple[np.ndarray, np.ndarray]:
     return np.array(rows, dtype=np.int64).reshape(len(rows), len(roles)), np.array(roles)
 
 
+_OPS = 14  # the first op column of the entry matrix
+
+
+def _normalised(a: np.ndarray) -> np.ndarray:
+    """Rows with their effects stably sorted by slot: effects on different slots commute (each
+    touches its own slot, and a step is blocked when any one is), those on one slot do not."""
+    nops = (a.shape[1] - _OPS) // 3
+    if nops < 2:
+        return a
+    ops = a[:, _OPS:].reshape(len(a), nops, 3)
+    key = np.where(ops[:, :, 1] >= 0, ops[:, :, 1], np.iinfo(np.int64).max)
+    order = np.argsort(key, axis=1, kind="stable")
+    out = a.copy()
+    out[:, _OPS:] = np.take_along_axis(ops, order[:, :, None], axis=1).reshape(len(a), -1)
+    return out
+
+
 def _sorted_rows(a: np.ndarray) -> np.ndarray:
     return a[np.lexsort(a.T[::-1])] if len(a) else a
 
@@ -272,7 +289,7 @@ def symmetry_group(net: Network, limit: int = MAX_GROUP) -> Symmetry:
                         len(autos), f"the graph has more than {limit} automorphisms; "
                         "not enumerated", dtype)
     rows, roles = _entry_matrix(net)
-    original = _sorted_rows(rows)
+    original = _sorted_rows(_normalised(rows))
     initial = np.array(list(net.initial_state), dtype=np.int64)
     valid, srcs, owners, reasons = [], [], [], []
     for p in autos:
@@ -289,9 +306,10 @@ def symmetry_group(net: Network, limit: int = MAX_GROUP) -> Symmetry:
         owner = np.concatenate([[0], mperm + 1]).astype(np.int64)
         image = initial[src]
         image[layout.res_base:] = owner[image[layout.res_base:]]
+        moved = _normalised(moved)
         if not np.array_equal(_sorted_rows(moved), original):
             if len(reasons) < 8:
-                reasons.append(_why(net, rows, moved))
+                reasons.append(_why(net, _normalised(rows), moved))
             continue
         if not np.array_equal(image, initial):
             reasons.append("the initial state is not symmetric")
