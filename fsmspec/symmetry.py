@@ -32,7 +32,9 @@ from numba import njit
 from .model import Assign, Send
 from .network import Network, State
 
-MAX_GROUP = 400_000  # more candidate automorphisms than this: not enumerated (see symmetry_group)
+# More candidate automorphisms than this (complete graphs of 9 or more) are not enumerated: the
+# canonical form costs one pass over the group per successor (see symmetry_group).
+MAX_GROUP = 50_000
 _ID_NAMES = frozenset({"self", "peer", "sender"})
 
 
@@ -81,7 +83,7 @@ class Symmetry:
     res_base: int
     graph_size: int
     reason: str
-    dtype: type
+    enumerated: bool = True
 
     @property
     def size(self) -> int:
@@ -139,6 +141,8 @@ class Symmetry:
 
     def describe(self) -> str:
         """One line for the command line."""
+        if not self.enumerated:
+            return f"symmetry: not used ({self.reason})"
         if self.trivial:
             why = f" ({self.reason})" if self.reason else ""
             return ("symmetry: no non-trivial automorphism preserves this protocol on this "
@@ -279,15 +283,14 @@ def symmetry_group(net: Network, limit: int = MAX_GROUP) -> Symmetry:
     result is trivial, with that reason.
     """
     autos = graph_automorphisms(net.graph, limit)
-    dtype = np.uint8 if isinstance(net.initial_state, bytes) else np.int32
     layout = _Layout(net)
     width = len(net.initial_state)
     if len(autos) > limit:
         ident = np.arange(width, dtype=np.int64)[None, :]
         return Symmetry(np.arange(net.n)[None, :], ident,
                         np.arange(layout.nm + 1, dtype=np.int64)[None, :], layout.res_base,
-                        len(autos), f"the graph has more than {limit} automorphisms; "
-                        "not enumerated", dtype)
+                        len(autos), f"the graph has more than {limit:,} automorphisms, too "
+                        "many to enumerate", enumerated=False)
     rows, roles = _entry_matrix(net)
     original = _sorted_rows(_normalised(rows))
     initial = np.array(list(net.initial_state), dtype=np.int64)
@@ -319,4 +322,4 @@ def symmetry_group(net: Network, limit: int = MAX_GROUP) -> Symmetry:
         owners.append(owner)
     reason = "; ".join(dict.fromkeys(reasons))
     return Symmetry(np.array(valid), np.array(srcs), np.array(owners), layout.res_base,
-                    len(autos), reason, dtype)
+                    len(autos), reason)

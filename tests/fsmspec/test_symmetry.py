@@ -154,6 +154,13 @@ def test_id_priority_keeps_the_leaf_permutations_of_a_star():
     assert reduced.symmetry.states_full == plain.stats.states > reduced.stats.states
 
 
+def test_groups_too_large_to_enumerate_are_not_used():
+    net = example("acs_naive", "complete", 4)
+    group = symmetry_group(net, limit=10)
+    assert group.trivial and not group.enumerated and "more than 10 automorphisms" in group.reason
+    assert group.describe().startswith("symmetry: not used")
+
+
 STORES_ID = """\
 signals: [a]
 channels:

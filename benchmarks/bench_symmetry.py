@@ -1,0 +1,103 @@
+"""Symmetry reduction: the largest N checked within a time and memory budget, rings and complete
+graphs, with `check_network(..., symmetry=True)`; each check in a fresh process.
+
+    PYTHONPATH=. python benchmarks/bench_symmetry.py [--budget 600] [--memory-gib 8]
+        [--protocols examples/protocols/acs_symmetric.yaml,examples/protocols/acs_naive.yaml]
+        [--topologies ring,complete] [--max-n 10] [--unreduced]
+
+For each protocol and topology N grows from 2 until a check does not finish within the budget
+(seconds per check) or its peak RSS passes the memory budget. The table gives the valid group
+size, the states stored (one per orbit), the unreduced count they stand for (for a complete
+search: every reachable state; for a deadlock, the orbits of the states stored until it was
+found), time (group construction included), peak RSS and the verdict. --unreduced also runs
+each N without reduction (same budgets), for comparison.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+
+CHILD = r"""
+import json, sys, time
+from fsmspec import load_protocol, build_topology, compile_network, check_network
+from verify import Limits
+path, topo, n, budget, memory, sym = sys.argv[1:7]
+n, budget, memory, sym = int(n), float(budget), float(memory), sym == "1"
+class OverMemory(Exception):
+    pass
+def watch(s):
+    if s.peak_rss > memory:
+        raise OverMemory
+check_network(compile_network(load_protocol(path), build_topology("ring", 3)), symmetry=True)
+start = time.perf_counter()
+net = compile_network(load_protocol(path), build_topology(topo, n))
+try:
+    r = check_network(net, Limits(time_limit=budget), watch, symmetry=sym)
+except OverMemory:
+    print(json.dumps({"verdict": "memory budget", "elapsed": time.perf_counter() - start}))
+    sys.exit(0)
+s = r.stats
+out = {"verdict": r.kind if r.verdict == "violated" else r.verdict, "states": s.states,
+       "elapsed": time.perf_counter() - start, "rss": s.peak_rss,
+       "group": r.symmetry.group_size if r.symmetry else 1,
+       "full": r.symmetry.states_full if r.symmetry else s.states}
+print(json.dumps(out))
+"""
+
+
+def run(protocol: str, topo: str, n: int, budget: float, memory: float, sym: bool) -> dict:
+    out = subprocess.run([sys.executable, "-c", CHILD, protocol, topo, str(n), str(budget),
+                          str(memory), "1" if sym else "0"], capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(f"{topo} N={n} failed:\n{out.stderr}")
+    return json.loads(out.stdout)
+
+
+def row(protocol: str, topo: str, n: int, sym: bool, r: dict) -> str:
+    name = os.path.basename(protocol).removesuffix(".yaml")
+    if "states" not in r:
+        return (f"| {name} | {topo} | {n} | {'on' if sym else 'off'} | | | | "
+                f"{r['elapsed']:.1f} | > budget | {r['verdict']} |")
+    return (f"| {name} | {topo} | {n} | {'on' if sym else 'off'} | {r['group']:,} | "
+            f"{r['states']:,} | {r['full']:,} | {r['elapsed']:.1f} | {r['rss'] / 2**20:,.0f} | "
+            f"{r['verdict']} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--protocols", default="examples/protocols/acs_symmetric.yaml,"
+                                           "examples/protocols/acs_naive.yaml")
+    ap.add_argument("--budget", type=float, default=60.0, help="seconds per check")
+    ap.add_argument("--memory-gib", type=float, default=8.0, help="peak RSS per check")
+    ap.add_argument("--topologies", default="ring,complete")
+    ap.add_argument("--max-n", type=int, default=10)
+    ap.add_argument("--unreduced", action="store_true", help="also run without reduction")
+    args = ap.parse_args()
+    memory = args.memory_gib * 2**30
+    print(f"# budget {args.budget:g} s and {args.memory_gib:g} GiB per check")
+    print(f"# machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, load average {os.getloadavg()[0]:.1f}")
+    print("| protocol | topology | N | symmetry | group | states stored | unreduced states | "
+          "time [s] | peak RSS [MiB] | verdict |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for protocol in args.protocols.split(","):
+        for topo in args.topologies.split(","):
+            for sym in (True, False) if args.unreduced else (True,):
+                largest = None
+                for n in range(2, args.max_n + 1):
+                    r = run(protocol, topo, n, args.budget, memory, sym)
+                    print(row(protocol, topo, n, sym, r), flush=True)
+                    if r["verdict"] in ("inconclusive", "memory budget"):
+                        break
+                    largest = n
+                print(f"| largest N: **{largest}** | {topo} | | {'on' if sym else 'off'} "
+                      "| | | | | | |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
