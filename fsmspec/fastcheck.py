@@ -54,10 +54,10 @@ def _prepare(store, table, bits, prog, checks, c, state, out, desc, packed, hash
     if checks and kernel.violates(state, prog, out, desc):
         return -1
     k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
-    src, owner, res_base, cbuf = sym
+    src, skip, owner, res_base, cbuf = sym
     for i in range(k):
         if src.shape[0] > 1:
-            stabs[i] = canonical(out[i], src, owner, res_base, cbuf[0], cbuf[1])
+            stabs[i] = canonical(out[i], src, skip, owner, res_base, cbuf[0], cbuf[1])
             out[i, :] = cbuf[0]
         hashes[i] = pack(out[i], bits, packed[i])
         prefetch(table, hashes[i])
@@ -145,12 +145,12 @@ def explore_network(net: Network, limits: Limits | None = None,
     initial = net.initial_state
     if symmetry is not None and not symmetry.trivial:
         initial, stab = symmetry.canon_and_stabiliser(initial)
-        sym = (symmetry.src, symmetry.owner, symmetry.res_base,
+        sym = (symmetry.src, symmetry.skip, symmetry.owner, symmetry.res_base,
                np.zeros((2, flat.width), np.uint8))
         first = symmetry.size // stab
     else:
-        sym = (np.zeros((1, 1), np.int64), np.zeros((1, 1), np.int64), 0,
-               np.zeros((2, flat.width), np.uint8))
+        sym = (np.zeros((1, 1), np.int64), np.zeros((1, 1), np.int64),
+               np.zeros((1, 1), np.int64), 0, np.zeros((2, flat.width), np.uint8))
         first = 1
     stabs = np.ones((2, flat.bound + 1), np.int64)
     full = np.zeros(1, np.int64) if full is None else full

@@ -39,15 +39,22 @@ _ID_NAMES = frozenset({"self", "peer", "sender"})
 
 
 @njit(cache=True)
-def canonical(state, src, owner, res_base, best, cand) -> int:
+def canonical(state, src, skip, owner, res_base, best, cand) -> int:
     """best := min over g of g(state), where g(state)[j] = state[src[g, j]] (relabelled through
-    owner[g] for j >= res_base); src[0] must be the identity. Returns #{g : g(state) = best}."""
+    owner[g] for j >= res_base); returns #{g : g(state) = best}.
+
+    The rows of src are sorted, src[0] being the identity, and skip[g, j] is the next row whose
+    first j + 1 entries differ from row g's: when g's image exceeds best at slot j < res_base,
+    so do the images of the rows up to skip[g, j] (same prefix, same values), which are passed.
+    """
     ngroup, width = src.shape
     for j in range(width):
         best[j] = state[j]
     count = 1
-    for g in range(1, ngroup):
+    g = 1
+    while g < ngroup:
         cmp = 0
+        nxt = g + 1
         for j in range(width):
             x = np.int64(state[src[g, j]])
             if j >= res_base:
@@ -55,6 +62,8 @@ def canonical(state, src, owner, res_base, best, cand) -> int:
             if cmp == 0:
                 if x > best[j]:
                     cmp = 1
+                    if j < res_base:
+                        nxt = skip[g, j]
                     break
                 if x < best[j]:
                     cmp = -1
@@ -65,7 +74,25 @@ def canonical(state, src, owner, res_base, best, cand) -> int:
             count = 1
         elif cmp == 0:
             count += 1
+        g = nxt
     return count
+
+
+@njit(cache=True)
+def _skips(src):
+    """skip[g, j]: the first row after g (rows sorted) whose first j + 1 entries differ."""
+    ngroup, width = src.shape
+    skip = np.empty((ngroup, width), np.int64)
+    nxt = np.full(width, ngroup, np.int64)
+    for g in range(ngroup - 1, -1, -1):
+        skip[g, :] = nxt
+        first = 0
+        if g > 0:
+            while first < width and src[g, first] == src[g - 1, first]:
+                first += 1
+        for j in range(first, width):
+            nxt[j] = g
+    return skip
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,12 +100,14 @@ class Symmetry:
     """The valid group of a network: vehicle permutations and their tables over state slots.
 
     perms[g] maps vehicle v to perms[g][v] (perms[0] is the identity); src[g, j] is the slot of
-    a state whose value g moves to slot j; owner[g] relabels a resource-owner value.
+    a state whose value g moves to slot j (rows sorted); skip: see `canonical`; owner[g]
+    relabels a resource-owner value.
     graph_size counts the graph's automorphisms; reason says why the others were dropped.
     """
 
     perms: np.ndarray
     src: np.ndarray
+    skip: np.ndarray
     owner: np.ndarray
     res_base: int
     graph_size: int
@@ -104,7 +133,7 @@ class Symmetry:
         """(the canonical representative of state's orbit, |Stab(state)|)."""
         row = self._row(state)
         best, cand = np.empty_like(row), np.empty_like(row)
-        count = canonical(row, self.src, self.owner, self.res_base, best, cand)
+        count = canonical(row, self.src, self.skip, self.owner, self.res_base, best, cand)
         return self._pack(best, state), int(count)
 
     def canon(self, state: State) -> State:
@@ -287,7 +316,7 @@ def symmetry_group(net: Network, limit: int = MAX_GROUP) -> Symmetry:
     width = len(net.initial_state)
     if len(autos) > limit:
         ident = np.arange(width, dtype=np.int64)[None, :]
-        return Symmetry(np.arange(net.n)[None, :], ident,
+        return Symmetry(np.arange(net.n)[None, :], ident, _skips(ident),
                         np.arange(layout.nm + 1, dtype=np.int64)[None, :], layout.res_base,
                         len(autos), f"the graph has more than {limit:,} automorphisms, too "
                         "many to enumerate", enumerated=False)
@@ -321,5 +350,9 @@ def symmetry_group(net: Network, limit: int = MAX_GROUP) -> Symmetry:
         srcs.append(src)
         owners.append(owner)
     reason = "; ".join(dict.fromkeys(reasons))
-    return Symmetry(np.array(valid), np.array(srcs), np.array(owners), layout.res_base,
+    srcs_a = np.array(srcs)
+    order = np.lexsort(srcs_a.T[::-1])  # the identity (0, 1, 2, ...) stays first
+    srcs_a = np.ascontiguousarray(srcs_a[order])
+    return Symmetry(np.array(valid)[order], srcs_a, _skips(srcs_a),
+                    np.ascontiguousarray(np.array(owners)[order]), layout.res_base,
                     len(autos), reason)

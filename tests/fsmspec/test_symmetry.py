@@ -35,7 +35,8 @@ def example(name: str, topology: str, n: int):
     return compile_network(protocol, build_topology(topology, n))
 
 
-def reachable(net, cap: int) -> list | None:
+def reachable(net, cap: int, partial: bool = False) -> list | None:
+    """The reachable states in BFS order; beyond `cap`: None, or the first `cap` if partial."""
     seen = {net.initial_state}
     order = [net.initial_state]
     todo = deque(order)
@@ -43,7 +44,7 @@ def reachable(net, cap: int) -> list | None:
         for t in net.successor_states(todo.popleft()):
             if t not in seen:
                 if len(seen) >= cap:
-                    return None
+                    return order if partial else None
                 seen.add(t)
                 order.append(t)
                 todo.append(t)
@@ -100,6 +101,8 @@ def test_reduced_check_agrees_with_unreduced(text, topo):
         assert group.size == group.graph_size, group.reason
     # The group is a symmetry of the transition system, state by state.
     for s in states[:200]:
+        images = [group.apply(g, s) for g in range(group.size)]
+        assert group.canon_and_stabiliser(s) == (min(images), images.count(s))
         succ = sorted(net.successor_states(s))
         for g in range(group.size):
             gs = group.apply(g, s)
@@ -152,6 +155,19 @@ def test_id_priority_keeps_the_leaf_permutations_of_a_star():
     plain, reduced = check_network(net), check_network(net, symmetry=True)
     assert plain.verdict == reduced.verdict == "holds"
     assert reduced.symmetry.states_full == plain.stats.states > reduced.stats.states
+
+
+@pytest.mark.parametrize("topology,n", [("complete", 5), ("ring", 6)])
+def test_canonical_form_is_the_least_image(topology, n):
+    """The pruned minimum over the group (skip tables) equals the plain one on large groups."""
+    net = example("acs_naive", topology, n)
+    group = symmetry_group(net)
+    states = reachable(net, 400, partial=True)
+    assert len(states) == 400
+    for s in states:
+        images = {group.apply(g, s) for g in range(group.size)}
+        stab = sum(group.apply(g, s) == s for g in range(group.size))
+        assert group.canon_and_stabiliser(s) == (min(images), stab)
 
 
 def test_groups_too_large_to_enumerate_are_not_used():
