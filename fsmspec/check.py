@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import networkx as nx
 
@@ -13,6 +14,9 @@ from .fastcheck import explore_network
 from .model import Protocol
 from .network import Network, compile_network
 from .trace import Trace, label_trace
+
+if TYPE_CHECKING:
+    from .symcheck import SymmetryReport
 
 PROPERTIES = ("deadlock", "invariants")
 SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first search
@@ -31,6 +35,7 @@ class CheckReport:
     stats: Stats
     limit: str
     properties: tuple[str, ...] = SAFETY
+    symmetry: SymmetryReport | None = None  # with symmetry reduction (fsmspec.symcheck)
 
     @property
     def exit_code(self) -> int:
@@ -45,7 +50,7 @@ def default_properties(protocol: Protocol) -> tuple[str, ...]:
 def check_network(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
                   engine: str = "auto",
-                  properties: tuple[str, ...] = SAFETY) -> CheckReport:
+                  properties: tuple[str, ...] = SAFETY, symmetry: bool = False) -> CheckReport:
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
@@ -53,6 +58,8 @@ def check_network(net: Network, limits: Limits | None = None,
     needs states that are bytes), "python" (`verify.explore` over `Network.successor_states`),
     or "auto": compiled when it can be. Both explore the same states in the same order and
     give the same report. kind of a violation: "deadlock", "invariant" or "violation".
+    symmetry: explore one state per orbit of the vehicle permutations that preserve `net` and
+    its invariants (`fsmspec.symcheck.check_reduced`).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
@@ -60,6 +67,10 @@ def check_network(net: Network, limits: Limits | None = None,
     if unknown:
         raise ValueError(f"check_network checks {SAFETY}, not {sorted(unknown)}")
     deadlocks, invariants = "deadlock" in properties, "invariants" in properties
+    if symmetry:
+        from .symcheck import check_reduced  # it builds on this module
+
+        return check_reduced(net, limits, progress, engine, properties)
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
                                  invariants=invariants)
@@ -79,7 +90,8 @@ def check_network(net: Network, limits: Limits | None = None,
 
 def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None, engine: str = "auto",
-          properties: tuple[str, ...] = SAFETY, time: str = "untimed") -> CheckReport:
+          properties: tuple[str, ...] = SAFETY, time: str = "untimed",
+          symmetry: bool = False) -> CheckReport:
     """Compile `protocol` on `graph` under `time` ("untimed" or "discrete") and check it."""
     return check_network(compile_network(protocol, graph, time), limits, progress, engine,
-                         properties)
+                         properties, symmetry)

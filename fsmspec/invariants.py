@@ -403,6 +403,18 @@ def _slot_size(net, slot: int) -> int:
 NO_INVARIANTS = np.zeros(1, dtype=np.int32)
 
 
+def conjunct_tables(net) -> list[tuple[tuple[int, ...], np.ndarray]]:
+    """Each invariant instance of `net` as (slots read, truth table shaped by slot domains)."""
+    prog, out, p = net.invariant_program, [], 1
+    for c in net.conjuncts:
+        off, ns = int(prog[p]), int(prog[p + 1])
+        sizes = tuple(_slot_size(net, s) for s in c.slots)
+        n = int(np.prod(sizes, dtype=np.int64)) if sizes else 1
+        out.append((c.slots, np.asarray(prog[off:off + n]).reshape(sizes)))
+        p += 2 + 2 * ns
+    return out
+
+
 @njit(cache=True)
 def holds(state, inv) -> int:
     """-1 when every conjunct holds in `state`, else the index of the first that fails."""

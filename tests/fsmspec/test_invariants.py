@@ -292,3 +292,31 @@ def test_invariants_read_machines_under_discrete_time(tmp_path, capsys):
     assert main(["check", str(f), "-n", "2", "-t", "line", "-p", "invariants"]) == 1
     out = capsys.readouterr().out
     assert "invariant 'never-gave-up' is violated (i = 0, j = 1)" in out, out
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_symmetry_reduction_keeps_invariant_verdicts(data):
+    """Reduction uses only permutations that also preserve the invariants: same verdicts, and
+    a reduced counterexample is concrete and ends in a violating state."""
+    text = data.draw(protocol_yaml())
+    spec, n, _ = data.draw(topologies())
+    base, _ = parse_protocol_text(text, "gen.yaml")
+    invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
+    per_vehicle = [t for t in base.templates if t.per == "vehicle"]
+    if per_vehicle and data.draw(st.booleans()):  # an invariant about one particular vehicle
+        t = per_vehicle[0]
+        invs.append((f"{t.name}(0) != {t.states[-1].name}", None))
+    protocol, _ = parse_protocol_text(with_invariants(text, [t for t, _ in invs]), "gen.yaml")
+    try:
+        graph = build_topology(spec, n)
+        plain = check(protocol, graph, properties=("invariants",))
+    except SpecError:
+        return
+    if plain.stats.states > 3000:
+        return
+    reduced = check(protocol, graph, properties=("invariants",), symmetry=True)
+    assert (reduced.verdict, reduced.kind) == (plain.verdict, plain.kind)
+    if reduced.trace is not None:
+        assert len(reduced.trace) == len(plain.trace)
+        assert plain.network.violation(reduced.trace.states[-1]) is not None
