@@ -29,6 +29,8 @@ class CheckReport:
     trace: Trace | None
     stats: Stats
     limit: str
+    cycle_start: int | None = None  # livelock: the trace state where the cycle begins
+    components: int | None = None  # livelock: strongly connected components examined
 
     @property
     def exit_code(self) -> int:

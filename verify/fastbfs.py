@@ -226,9 +226,13 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                  reason: Callable[[bytes], str], deadlock_reason: str = "no step is enabled",
                  limits: Limits | None = None, progress: Callable[[Stats], None] | None = None,
                  progress_every: float = 0.5,
-                 clock: Callable[[], float] = time.perf_counter) -> Result:
+                 clock: Callable[[], float] = time.perf_counter,
+                 on_chunk: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None,
+                 ) -> Result:
     """Explore from one initial row (slot i in bits[i] bits in the store); `reason(state)`
-    explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`."""
+    explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`.
+    `on_chunk(store, parent, counters)`, when given, is called after every chunk (e.g. to
+    collect what the chunk recorded besides states, or to keep the final store)."""
     start = clock()
     width = (int(bits.sum()) + 7) // 8 or 1
     limits = limits or Limits()
@@ -265,6 +269,8 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
     try:
         while True:
             code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
+            if on_chunk is not None:
+                on_chunk(store, parent, counters)
             if code == GROW:
                 n = int(counters[STATES])
                 if n + margin > MAX_ROWS:

@@ -1,0 +1,285 @@
+"""Livelock checking: weakly fair non-progress cycles of a compiled network, with a lasso.
+
+Semantics (docs/language.md, "Valid end states and deadlock"): a global state is a progress
+state when some machine is in a control state flagged `progress: true`. The agents of weak
+fairness are the machines plus one *loss agent*, which moves on loss steps (enabled when some
+lossy queue is non-empty). A step involves the machines that move in it (sender and receiver
+of a rendezvous) or the loss agent; an agent is enabled in a state when it takes part in some
+step enabled there. A livelock is a reachable cycle through no progress state and no loss step
+on which every agent enabled in all of its states moves somewhere (weak fairness).
+
+The whole reachable graph is built — by the compiled kernel over packed rows
+(`verify.fastbfs.explore_rows` with a chunk that also records every edge and who moves on it)
+when states are bytes, else through `Network._expand` — and handed to `verify.liveness`, which
+knows nothing of fsmspec. States are numbered in BFS order, so the lasso's stem is a shortest
+path to the first-discovered state of a fair component.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from verify import Limits, Stats
+from verify.bfs import Watch, _peak_rss
+from verify.fastbfs import (
+    BUDGET,
+    CURSOR,
+    DEPTH,
+    DONE,
+    GROW,
+    LEVEL_END,
+    MAX_STATES,
+    STATES,
+    TRANSITIONS,
+    explore_rows,
+    insert,
+    must_grow,
+    pack,
+    slot_bits,
+    unpack,
+)
+from verify.liveness import fair_cycles
+
+from . import kernel
+from .check import CheckReport
+from .network import Network, State, Step
+from .trace import Trace
+
+EDGE_BLOCK = 1 << 20  # edges buffered by the compiled chunk before Python collects them
+
+
+@dataclass(frozen=True)
+class Graph:
+    """The reachable graph: states in BFS order, edges with their movers (-1: none; the loss
+    agent is number len(net.machines)) and whether they are loss steps."""
+
+    states: int
+    src: np.ndarray
+    dst: np.ndarray
+    movers: np.ndarray  # (edges, 2)
+    loss: np.ndarray
+    progress: np.ndarray  # per state
+    parent: np.ndarray
+    depth: int
+    decode: Callable[[int], State]  # a state index -> the network's state
+
+
+def progress_table(net: Network) -> list[tuple[bool, ...]]:
+    """Per machine, per local state: whether its control state is flagged `progress`."""
+    out = []
+    for m, mi in zip(net.machines, net._minfo, strict=True):
+        flags = {s.name: s.progress for s in m.template.states}
+        out.append(tuple(flags[mi.controls[lo // mi.valuations]] for lo in range(mi.size)))
+    return out
+
+
+@njit(cache=True)
+def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, out, desc,
+           packed, state, esrc, edst, emov, ecount) -> int:
+    """Expand up to `budget` states in BFS order (as `fsmspec.fastcheck`, without stopping at
+    deadlocks or violations), appending every edge to esrc/edst/emov; pauses (BUDGET) when the
+    edge buffer might overflow, so that Python collects it."""
+    n, cursor, level_end = counters[STATES], counters[CURSOR], counters[LEVEL_END]
+    depth, transitions = counters[DEPTH], counters[TRANSITIONS]
+    loss_agent = prog[kernel.H_NM]
+    code = DONE
+    done = 0
+    while cursor < n:
+        if done == budget or ecount[0] + margin > esrc.shape[0]:
+            code = BUDGET
+            break
+        if must_grow(n, margin, store, table):
+            code = GROW
+            break
+        if cursor == level_end:
+            depth += 1
+            level_end = n
+        unpack(store[cursor], bits, state)
+        k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
+        transitions += k
+        e = ecount[0]
+        for i in range(k):
+            h = pack(out[i], bits, packed)
+            j = insert(store, table, n, packed, h)
+            if j == n:
+                parent[n] = cursor
+                n += 1
+            esrc[e], edst[e] = cursor, j
+            if desc[i, 0] == kernel.LOSS:
+                emov[e, 0], emov[e, 1] = loss_agent, -1
+            else:
+                emov[e, 0], emov[e, 1] = desc[i, 1], desc[i, 3]
+            e += 1
+        ecount[0] = e
+        cursor += 1
+        done += 1
+        if 0 <= max_states < n:
+            code = MAX_STATES
+            break
+    counters[STATES], counters[CURSOR], counters[LEVEL_END] = n, cursor, level_end
+    counters[DEPTH], counters[TRANSITIONS] = depth, transitions
+    return code
+
+
+@njit(cache=True)
+def _progress_flags(store, n, bits, width, ptab, locbase, nm) -> np.ndarray:
+    flags = np.zeros(n, np.bool_)
+    row = np.zeros(width, np.uint8)
+    for s in range(n):
+        unpack(store[s], bits, row)
+        for m in range(nm):
+            if ptab[locbase[m] + row[m]]:
+                flags[s] = True
+                break
+    return flags
+
+
+def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | None, object]:
+    flat = net._flat
+    bits = slot_bits(flat.radix)
+    out, desc = flat.buffers()
+    width = (int(bits.sum()) + 7) // 8 or 1
+    size = max(EDGE_BLOCK, 4 * flat.bound)
+    esrc, edst = np.zeros(size, np.int32), np.zeros(size, np.int32)
+    emov, ecount = np.zeros((size, 2), np.int32), np.zeros(1, np.int64)
+    blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    last: dict = {}
+
+    def collect(store, parent, counters) -> None:
+        k = int(ecount[0])
+        if k:
+            blocks.append((esrc[:k].copy(), edst[:k].copy(), emov[:k].copy()))
+        ecount[0] = 0
+        last.update(store=store, parent=parent, n=int(counters[STATES]),
+                    depth=int(counters[DEPTH]))
+
+    result = explore_rows(net.initial_state, bits, _chunk,
+                          (flat.prog, out, desc, np.zeros(width, np.uint8),
+                           np.zeros(flat.width, np.uint8), esrc, edst, emov, ecount),
+                          flat.bound, reason=lambda s: "", limits=limits, progress=progress,
+                          on_chunk=collect)
+    if result.verdict == "inconclusive":
+        return None, result
+    tab = progress_table(net)
+    locbase = np.concatenate([[0], np.cumsum([len(t) for t in tab])]).astype(np.int64)
+    ptab = np.array([f for t in tab for f in t] or [False], np.bool_)
+    store, n = last["store"], last["n"]
+    src = np.concatenate([b[0] for b in blocks]) if blocks else np.zeros(0, np.int32)
+    dst = np.concatenate([b[1] for b in blocks]) if blocks else np.zeros(0, np.int32)
+    mov = np.concatenate([b[2] for b in blocks]) if blocks else np.zeros((0, 2), np.int32)
+    row = np.zeros(flat.width, np.uint8)
+
+    def decode(k: int) -> bytes:
+        unpack(store[k], bits, row)
+        return row.tobytes()
+
+    flags = _progress_flags(store, n, bits, flat.width, ptab, locbase, len(net.machines))
+    graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), flags,
+                  last["parent"][:n].copy(), last["depth"], decode)
+    return graph, result
+
+
+def _graph_python(net: Network, limits: Limits, progress) -> tuple[Graph | None, object]:
+    """The same graph through `Network._expand` (any states, e.g. tuples)."""
+    start = time.perf_counter()
+    index: dict[State, int] = {net.initial_state: 0}
+    order: list[State] = [net.initial_state]
+    parent, src, dst, m1, m2 = [-1], [], [], [], []
+    loss_agent = len(net.machines)
+    tab = progress_table(net)
+    depth, level_end, cursor = 0, 1, 0
+    watch = Watch(limits, progress, 0.5, time.perf_counter, start)
+
+    def stats() -> Stats:
+        return Stats(len(order), len(src), depth, time.perf_counter() - start, _peak_rss())
+
+    while cursor < len(order):
+        if cursor == level_end:
+            depth += 1
+            level_end = len(order)
+        for info, succ in net._expand(order[cursor]):
+            j = index.setdefault(succ, len(order))
+            if j == len(order):
+                order.append(succ)
+                parent.append(cursor)
+            src.append(cursor)
+            dst.append(j)
+            m1.append(loss_agent if info[0] == "loss" else info[1])
+            m2.append(info[3] if info[0] == "rv" else -1)
+        cursor += 1
+        if limits.max_states is not None and len(order) > limits.max_states:
+            return None, _Stop(f"max states {limits.max_states}", stats())
+        if (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
+            return None, stop
+    mov = np.array([m1, m2], np.int32).T.reshape(-1, 2)
+    flags = np.array([any(tab[m][s[m]] for m in range(loss_agent)) for s in order], bool)
+    return Graph(len(order), np.array(src, np.int64), np.array(dst, np.int64), mov,
+                 mov[:, 0] == loss_agent, flags, np.array(parent, np.int64), depth,
+                 order.__getitem__), None
+
+
+@dataclass(frozen=True)
+class _Stop:
+    limit: str
+    stats: Stats
+
+
+def build_graph(net: Network, limits: Limits | None = None,
+                progress: Callable[[Stats], None] | None = None,
+                engine: str = "auto") -> tuple[Graph | None, object]:
+    """The reachable graph of `net` (None and the stopping result when a limit was hit)."""
+    limits = limits or Limits()
+    if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
+        return _graph_compiled(net, limits, progress)
+    return _graph_python(net, limits, progress)
+
+
+def step_movers(net: Network, step: Step) -> frozenset[int]:
+    """The agents taking part in a step (the loss agent is len(net.machines))."""
+    if step.kind == "loss":
+        return frozenset({len(net.machines)})
+    return frozenset(mv.machine for mv in step.moves)
+
+
+def agent_name(net: Network, agent: int) -> str:
+    return "the loss of messages" if agent == len(net.machines) else net.machines[agent].full_name
+
+
+def check_livelock(net: Network, limits: Limits | None = None,
+                   progress: Callable[[Stats], None] | None = None,
+                   engine: str = "auto") -> CheckReport:
+    """Search `net` for a weakly fair non-progress cycle (see the module docstring).
+
+    The verdict is "violated" with a lasso as the trace (`cycle_start`: the index of the state
+    where the cycle begins; the last state equals it), "holds", or "inconclusive" when a limit
+    stopped the exploration (the search for cycles itself is not interrupted).
+    """
+    t0 = time.perf_counter()
+    graph, stop = build_graph(net, limits, progress, engine)
+    if graph is None:
+        return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats, stop.limit)
+    found = fair_cycles(graph.states, graph.src, graph.dst, graph.movers, len(net.machines) + 1,
+                        graph.progress, graph.loss, graph.parent)
+    stats = Stats(graph.states, len(graph.src), graph.depth, time.perf_counter() - t0,
+                  _peak_rss())
+    if found.lasso is None:
+        return CheckReport(net, "holds", "livelock", "", None, stats, "",
+                           components=found.components)
+    lasso = found.lasso
+    states = tuple(graph.decode(k) for k in lasso.states)
+    steps = []
+    for a, b, e in zip(states, states[1:], lasso.edges, strict=False):
+        want = None if e < 0 else frozenset(int(x) for x in graph.movers[e] if x >= 0)
+        steps.append(next(st for st, t in net.successors(a)
+                          if t == b and (want is None or step_movers(net, st) == want)))
+    cycling = sorted(set().union(*(step_movers(net, s) for s in steps[lasso.cycle_start:])))
+    reason = ("a weakly fair cycle without progress: " +
+              ", ".join(agent_name(net, a) for a in cycling) + " move forever, no machine "
+              "reaches a progress state and no message is lost")
+    return CheckReport(net, "violated", "livelock", reason, Trace(states, tuple(steps)), stats,
+                       "", cycle_start=lasso.cycle_start, components=found.components)
