@@ -14,7 +14,7 @@ from .model import Protocol
 from .network import Network, compile_network
 from .trace import Trace, label_trace
 
-PROPERTIES = ("deadlock",)
+PROPERTIES = ("deadlock", "livelock")
 ENGINES = ("auto", "compiled", "python")
 
 

@@ -16,9 +16,11 @@ from collections.abc import Sequence
 
 from verify import Limits, Stats
 
-from .check import check
+from .check import PROPERTIES, check
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
-from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError
+from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
+from .liveness import check_livelock
+from .network import compile_network
 from .parse import load_protocol_with_warnings
 from .promela import add_export_parser
 from .topology import build_topology
@@ -59,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    c.add_argument("--property", "-p", default="deadlock", metavar="P[,P2...]",
+                   help=f"what to check: {', '.join(PROPERTIES)} (comma-separated for several; "
+                        f"default deadlock)")
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
     add_diagram_parser(sub, EXIT_CODES)
@@ -115,17 +120,22 @@ def cmd_check(args: argparse.Namespace) -> int:
     topologies = [t.strip() for t in args.topology.split(",")] \
         if "-" not in args.topology else [args.topology]
     limits = Limits(args.max_states, args.time_limit)
+    properties = _properties(args.property)
     runs = [(n, t) for t in topologies for n in counts]
-    check_trace_out(args, runs)
+    check_trace_out(args, runs * len(properties))
     graphs = [(t, build_topology(t, n)) for n, t in runs]
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
     for t, g in graphs:
-        progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
-        report = check(protocol, g, limits, progress)
-        if show_progress:
-            print(file=sys.stderr)
-        reports.append((g.number_of_nodes(), t, report))
+        for prop in properties:
+            progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress \
+                else None
+            report = _check_property(prop, protocol, g, limits, progress)
+            if show_progress:
+                print(file=sys.stderr)
+            reports.append((g.number_of_nodes(), t, report))
+    if len(properties) > 1:
+        return _print_properties(args, protocol.name, reports)
     if len(reports) == 1:
         n, t, report = reports[0]
         _print_single(args, protocol.name, n, t, report)
@@ -135,13 +145,66 @@ def cmd_check(args: argparse.Namespace) -> int:
     return max(r.exit_code for _, _, r in reports)
 
 
+def _properties(text: str) -> list[str]:
+    """The names of --property, checked (a located usage error names an unknown one)."""
+    names = [p.strip() for p in text.split(",") if p.strip()]
+    for p in names:
+        if p not in PROPERTIES:
+            raise SpecError([Diagnostic("error", None, "--property", f"unknown property {p!r}",
+                                        did_you_mean(p, PROPERTIES) or
+                                        f"known: {', '.join(PROPERTIES)}")])
+    return list(dict.fromkeys(names)) or ["deadlock"]
+
+
+def _check_property(prop: str, protocol, graph, limits: Limits, progress):
+    if prop == "livelock":
+        return check_livelock(compile_network(protocol, graph), limits, progress)
+    return check(protocol, graph, limits, progress)
+
+
+def worst_exit_code(codes) -> int:
+    """1 if any check is violated, else 3 if any is inconclusive, else 0."""
+    codes = set(codes)
+    return 1 if 1 in codes else 3 if 3 in codes else 0
+
+
+def _print_properties(args, name: str, reports) -> int:
+    """Several properties: each run's report in turn (JSON: a list of them)."""
+    if args.json:
+        print(json.dumps({"protocol": name, "file": args.file, "runs": [
+            {"vehicles": n, "topology": t, **_result_dict(r),
+             **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
+             **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
+            for n, t, r in reports]}, indent=2))
+    elif len({(n, t) for n, t, _ in reports}) == 1:
+        for n, t, r in reports:
+            _print_single(args, name, n, t, r)
+        write_trace_out(args, name, reports[0][0], reports[0][1],
+                        next((r for _, _, r in reports if r.trace), reports[0][2]))
+    else:
+        print(f"{args.file}: protocol '{name}'")
+        header = f"{'N':>3}  {'topology':<10} {'property':<9} {'verdict':<13} {'states':>10} " \
+                 f"{'time':>8}"
+        print(header)
+        print("-" * len(header))
+        for n, t, r in reports:
+            print(f"{n:>3}  {t:<10} {r.kind or 'deadlock':<9} {r.verdict:<13} {r.stats.states:>10} "
+                  f"{r.stats.elapsed:>7.2f}s")
+    return worst_exit_code(r.exit_code for _, _, r in reports)
+
+
 def _print_single(args, name: str, n: int, topo: str, report) -> None:
     if args.json:
         out = {"protocol": name, "file": args.file, "vehicles": n, "topology": topo,
                **_result_dict(report)}
         if report.trace is not None:
             out["counterexample"] = trace_json(report.network, report.trace)
+        if report.cycle_start is not None:
+            out["cycle_start"] = report.cycle_start
         print(json.dumps(out, indent=2))
+        return
+    if report.kind == "livelock":
+        _print_livelock(args, name, n, topo, report)
         return
     count = len(report.network.machines)
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
@@ -160,6 +223,26 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
         note = f"not in a valid end state: {', '.join(stuck)}" if report.kind == "deadlock" else ""
         print(format_table(report.network, report.trace, note))
     print(_stats_line(report.stats))
+
+
+def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
+    count = len(report.network.machines)
+    print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
+          f"{count} machine{'s' if count != 1 else ''}")
+    if report.verdict == "holds":
+        print("verdict: HOLDS — no weakly fair cycle without progress is reachable")
+    elif report.verdict == "inconclusive":
+        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; the state graph is "
+              f"incomplete, so no cycle is reported")
+    else:
+        k = report.cycle_start
+        print(f"verdict: LIVELOCK — {report.reason}; counterexample, {k} step"
+              f"{'s' if k != 1 else ''} to the cycle, then a cycle of {len(report.trace) - k}:")
+        print(format_table(report.network, report.trace, cycle_start=k))
+    line = _stats_line(report.stats)
+    if report.components is not None:
+        line = line.replace("  time:", f"  components: {report.components:,}  time:")
+    print(line)
 
 
 def _print_sweep(args, name: str, reports) -> None:

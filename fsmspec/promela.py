@@ -32,6 +32,14 @@ The mapping (also in docs/promela.md):
 - Violations. An assignment out of an int variable's range is a separate option, with the same
   condition except that the range fails, doing `assert(false)` and staying put; so a violation is
   SPIN's "assertion violated", and the option, a self-loop, adds no state.
+- Livelocks (`export_promela(net, livelock=True)`, `fsmspec export --livelock`). A `progress`
+  state's location carries a `progress_<state>` label, so SPIN's progress states (some process
+  at a progress label) are exactly fsmspec's; the `lossy` daemon goes through a location
+  `progress_loss` after each loss, since a loss counts as progress (`fsmspec.liveness`). That
+  location adds states, so the safety export leaves it out. `gcc -DNP -DNFAIR=<processes + 3>`
+  and `./pan -l -f` (weak fairness, process by process: SPIN's processes are fsmspec's agents,
+  the daemon being the loss agent) report a non-progress cycle exactly when
+  `check_livelock` reports a livelock (tests/promela/test_spin_livelock.py).
 - Deadlocks. Every process rests at a location; SPIN's "invalid end state" is a state where no
   option is executable and some process is not at an `end` label — exactly a deadlock here. The
   `lossy` daemon sits at an `end` label.
@@ -123,8 +131,9 @@ def _conj(parts: list[str]) -> str:
 
 
 class _Exporter:
-    def __init__(self, net: Network) -> None:
+    def __init__(self, net: Network, livelock: bool = False) -> None:
         self.net = net
+        self.livelock = livelock
         self.p = net.protocol
         enum_values: list[str] = []
         for t in self.p.templates:
@@ -319,8 +328,12 @@ class _Exporter:
         if lossy:
             out += ["", "active proctype lossy() {  /* a lossy FIFO may drop its head */",
                     "end_lossy:", "  do"]
-            out += [f"  :: {self.queue(c, i, j)}?_" for c, i, j in lossy]
-            out += ["  od", "}"]
+            if self.livelock:  # a loss counts as progress (see fsmspec.liveness)
+                out += [f"  :: {self.queue(c, i, j)}?_; goto progress_loss" for c, i, j in lossy]
+                out += ["  od;", "progress_loss:", "  goto end_lossy", "}"]
+            else:
+                out += [f"  :: {self.queue(c, i, j)}?_" for c, i, j in lossy]
+                out += ["  od", "}"]
         return "\n".join(out) + "\n"
 
     def proctype(self, k: int) -> list[str]:
@@ -397,14 +410,16 @@ class _Exporter:
         return opts
 
 
-def export_promela(net: Network) -> str:
-    """The Promela text of a compiled network (see the module docstring for the mapping)."""
-    return _Exporter(net).export()
+def export_promela(net: Network, livelock: bool = False) -> str:
+    """The Promela text of a compiled network (see the module docstring for the mapping);
+    `livelock`: for SPIN's non-progress search, a loss step passes a `progress` label."""
+    return _Exporter(net, livelock).export()
 
 
-def write_promela(net: Network, path: str, opener: Callable = open) -> None:
+def write_promela(net: Network, path: str, opener: Callable = open,
+                  livelock: bool = False) -> None:
     with opener(path, "w", encoding="utf-8") as f:
-        f.write(export_promela(net))
+        f.write(export_promela(net, livelock))
 
 
 # ---- the `fsmspec export` subcommand (hooked into fsmspec.cli) -----------------------------
@@ -417,6 +432,8 @@ def add_export_parser(sub, epilog: str) -> None:
     e.add_argument("--vehicles", "-n", type=int, default=None, help="number of vehicles N")
     e.add_argument("--topology", "-t", default="ring",
                    help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file")
+    e.add_argument("--livelock", action="store_true",
+                   help="for SPIN's non-progress-cycle search: a loss passes a progress label")
     e.set_defaults(func=cmd_export)
 
 
@@ -431,8 +448,10 @@ def cmd_export(args) -> int:
     for w in warnings:
         print(w, file=sys.stderr)
     net = compile_network(protocol, build_topology(args.topology, args.vehicles))
-    write_promela(net, args.promela)
+    write_promela(net, args.promela, livelock=args.livelock)
+    build = f"-DNP -DNFAIR={len(net.machines) + 3}" if args.livelock else "-DSAFETY"
+    search = "-l -f " if args.livelock else ""
     print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
           f"{len(net.machines)} machine processes; verify with: spin -o2 -a {args.promela} && "
-          f"gcc -O2 -DNOREDUCE -DSAFETY -o pan pan.c && ./pan -m100000")
+          f"gcc -O2 -DNOREDUCE {build} -o pan pan.c && ./pan {search}-m100000")
     return EXIT_HOLDS

@@ -56,14 +56,23 @@ def vehicle_cells(net: Network, step: Step) -> dict[int, str]:
     return {v: "; ".join(parts) for v, parts in cells.items()}
 
 
-def format_table(net: Network, trace: Trace, final_note: str = "") -> str:
-    """The trace as a text table: one row per step, one column per vehicle."""
+def format_table(net: Network, trace: Trace, final_note: str = "",
+                 cycle_start: int | None = None) -> str:
+    """The trace as a text table: one row per step, one column per vehicle. With
+    `cycle_start` (a lasso), a row `cycle:` shows the state after that step, where the
+    cycle begins, and the last row says that the final state is that one again."""
     headers = ["step"] + [f"vehicle {v}" for v in range(net.n)]
     rows = [["init"] + [_rest(net, trace.states[0], v) for v in range(net.n)]]
     for k, step in enumerate(trace.steps, 1):
+        if cycle_start is not None and k == cycle_start + 1:
+            rows.append(["cycle:"] + [_rest(net, trace.states[k - 1], v) for v in range(net.n)])
         cells = vehicle_cells(net, step)
         rows.append([str(k)] + [cells.get(v, "") for v in range(net.n)])
-    rows.append(["final"] + [_rest(net, trace.states[-1], v) for v in range(net.n)])
+    if cycle_start is not None:
+        rows.append(["↺"] + [f"back to cycle: (steps {cycle_start + 1}..{len(trace)} repeat)"]
+                    + [""] * (net.n - 1))
+    else:
+        rows.append(["final"] + [_rest(net, trace.states[-1], v) for v in range(net.n)])
     widths = [max(len(r[c]) for r in [headers, *rows]) for c in range(len(headers))]
     widths = [min(w, 48) for w in widths]
     lines = []

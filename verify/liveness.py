@@ -51,7 +51,8 @@ def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_
                 progress: np.ndarray, excluded: np.ndarray, parent: np.ndarray) -> FairCycles:
     """Find the weakly fair cycles without progress states or excluded edges (see the module)."""
     src, dst = np.asarray(src, np.int64), np.asarray(dst, np.int64)
-    movers = np.asarray(movers, np.int64).reshape(len(src), -1)
+    movers = np.asarray(movers, np.int64).reshape(len(src), -1) if len(src) else \
+        np.zeros((0, 1), np.int64)
     progress, excluded = np.asarray(progress, bool), np.asarray(excluded, bool)
     keep = ~excluded & ~progress[src] & ~progress[dst]
     ks, kd = src[keep], dst[keep]
@@ -81,14 +82,15 @@ def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_
     c = label[start]
     need = [int(k % a) for k in always[always // a == c]]
     return FairCycles(int(count), nfair,
-                      _lasso(start, inner[label[src[inner]] == c], src, dst, movers, need,
+                      _lasso(start, inner[label[src[inner]] == c], src, dst, movers, n_agents, need,
                              parent))
 
 
-def _lasso(start: int, edges: np.ndarray, src, dst, movers, need: list[int],
+def _lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need: list[int],
            parent) -> Lasso:
-    """The BFS-tree path to `start`, then a cycle in its component through an edge moving each
-    agent of `need`, the nearest such edge next, and back by a shortest path."""
+    """The BFS-tree path to `start`, then a weakly fair cycle in its component (`edges`): from
+    `start`, repeatedly to the nearest edge that serves an agent not yet served (it moves there,
+    or is disabled in the edge's source state), and back by a shortest path."""
     prefix = [start]
     while parent[prefix[-1]] >= 0:
         prefix.append(int(parent[prefix[-1]]))
@@ -114,18 +116,26 @@ def _lasso(start: int, edges: np.ndarray, src, dst, movers, need: list[int],
             v = p
         return out[::-1]
 
+    # enabled[u, a]: agent a moves on some edge (of the whole graph) leaving local state u
+    enabled = np.zeros((len(nodes), n_agents), bool)
+    out = np.isin(src, nodes)
+    for col in movers[out].T:
+        ok = col >= 0
+        enabled[np.searchsorted(nodes, src[out][ok]), col[ok]] = True
+    # every agent is served by the cycle: it moves on it, or is disabled in one of its states
+    todo = np.flatnonzero(enabled[home])
     cycle: list[int] = []  # local edge numbers
-    todo = np.array(sorted(set(need)), np.int64)
     here = home
     while len(todo):
         dist, pred = reach(here)
-        serves = np.isin(movers[edges], todo).any(axis=1)
+        serves = np.isin(movers[edges], todo).any(axis=1) | ~enabled[ls][:, todo].all(axis=1)
         d = np.where(serves, dist[ls], np.inf)
         i = int(np.argmin(d))
         assert np.isfinite(d[i]), "an agent enabled throughout the component never moves in it"
         cycle += path(pred, here, int(ls[i])) + [i]
         here = int(ld[i])
         todo = todo[~np.isin(todo, movers[edges[cycle]])]
+        todo = todo[enabled[ls[cycle]][:, todo].all(axis=0)]
     dist, pred = reach(here)
     if cycle:
         cycle += path(pred, here, home)

@@ -1,0 +1,268 @@
+"""Livelock checking (`fsmspec.liveness.check_livelock`, `fsmspec check --property livelock`).
+
+The differential test compares the checker with a brute-force oracle written here from the
+definition: every reachable state through `Network.successors`, the simple cycles of the graph
+without progress states and loss steps (networkx), and every connected union of them (a closed
+walk can go round each cycle of a union, through every parallel step); a union is fair when each
+agent enabled in all of its states moves on one of its steps. The lasso of every violation is
+replayed step by step against the definition.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+from pathlib import Path
+
+import networkx as nx
+import pytest
+from hypothesis import HealthCheck, event, example, given, settings
+
+from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
+from fsmspec.cli import main
+from fsmspec.liveness import check_livelock, step_movers
+from tests.fsmspec.test_oracle import protocol_yaml, topologies
+from verify import Limits
+
+ROOT = Path(__file__).parents[2]
+RETRY = str(ROOT / "docs" / "examples" / "retry.yaml")
+MAX_CYCLES = 12
+
+
+def is_progress(net, state) -> bool:
+    for m in range(len(net.machines)):
+        control = net.local(state, m)[0]
+        if next(s for s in net.machines[m].template.states if s.name == control).progress:
+            return True
+    return False
+
+
+def enabled_agents(net, state) -> frozenset[int]:
+    return frozenset().union(*(step_movers(net, st) for st, _ in net.successors(state)))
+
+
+def brute_force(net, cap: int = 400):
+    """Whether a weakly fair non-progress cycle is reachable (None: too big to enumerate)."""
+    seen, todo = {net.initial_state}, [net.initial_state]
+    graph = nx.DiGraph()
+    movers: dict[tuple, set[int]] = {}
+    while todo:
+        s = todo.pop()
+        for step, t in net.successors(s):
+            if t not in seen:
+                seen.add(t)
+                todo.append(t)
+                if len(seen) > cap:
+                    return None
+            if step.kind != "loss" and not is_progress(net, s) and not is_progress(net, t):
+                graph.add_edge(s, t)
+                movers.setdefault((s, t), set()).update(step_movers(net, step))
+    cycles = list(itertools.islice(nx.simple_cycles(graph), MAX_CYCLES + 1))
+    if len(cycles) > MAX_CYCLES:
+        return None
+    enabled = {s: enabled_agents(net, s) for s in graph.nodes}
+    for r in range(1, len(cycles) + 1):
+        for combo in itertools.combinations(cycles, r):
+            states = set().union(*combo)
+            if not nx.is_connected(nx.Graph([(a, b) for c in combo for a, b in
+                                             zip(c, c[1:] + c[:1], strict=True)] +
+                                            [(s, s) for s in states])):
+                continue
+            moved = set().union(*(movers[(a, b)] for c in combo
+                                  for a, b in zip(c, c[1:] + c[:1], strict=True)))
+            always = frozenset.intersection(*(enabled[s] for s in states))
+            if always <= moved:
+                return True
+    return False
+
+
+def assert_lasso(net, report) -> None:
+    """The lasso follows the successor relation, returns to its start, makes no progress, loses
+    nothing, and is weakly fair; its stem is a shortest path."""
+    trace, k = report.trace, report.cycle_start
+    assert 0 <= k < len(trace.states) - 1
+    for a, step, b in zip(trace.states[:-1], trace.steps, trace.states[1:], strict=True):
+        assert (step, b) in net.successors(a)
+    assert trace.states[-1] == trace.states[k]
+    cycle = trace.states[k:-1]
+    assert not any(is_progress(net, s) for s in cycle)
+    assert all(st.kind != "loss" for st in trace.steps[k:])
+    always = frozenset.intersection(*(enabled_agents(net, s) for s in cycle))
+    moved = set().union(*(step_movers(net, st) for st in trace.steps[k:]))
+    assert always <= moved, f"unfair: {always - moved} never move"
+    dist = nx.single_source_shortest_path_length(
+        nx.DiGraph([(s, t) for s in _reachable(net) for t in net.successor_states(s)]),
+        net.initial_state)
+    assert dist.get(trace.states[k], 0) == k
+
+
+def _reachable(net):
+    seen, todo = {net.initial_state}, [net.initial_state]
+    while todo:
+        for t in net.successor_states(todo.pop()):
+            if t not in seen:
+                seen.add(t)
+                todo.append(t)
+    return seen
+
+
+@settings(max_examples=200, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(protocol_yaml(), topologies())
+@example(  # a fair cycle must pass where the chattering neighbours are blocked (full queues)
+    "protocol: gen\nsignals: [a]\nchannels:\n  f: {kind: fifo, capacity: 1, lossy: true}\n"
+    "templates:\n  T0:\n    per: link\n    states:\n      S0: {initial: true}\n"
+    "      S1: {progress: true}\n    transitions:\n"
+    "      - {from: S0, to: S0, guard: \"true\", do: [{send: a, to: all}]}\n"
+    "      - {from: S0, to: S0, on: {receive: a}}\n",
+    ("ring", 3, frozenset({(0, 1), (0, 2), (1, 2)})))
+def test_livelock_agrees_with_brute_force(text, topo) -> None:
+    spec, n, _ = topo
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    try:
+        net = compile_network(protocol, build_topology(spec, n))
+    except SpecError:
+        return  # a vehicle id that is not a neighbour
+    report = check_livelock(net, Limits(max_states=5000))
+    python = check_livelock(net, Limits(max_states=5000), engine="python")
+    assert (python.verdict, python.stats.states, python.stats.transitions, python.cycle_start) \
+        == (report.verdict, report.stats.states, report.stats.transitions, report.cycle_start)
+    assert python.trace == report.trace
+    if report.verdict == "inconclusive":
+        return
+    if report.verdict == "violated":
+        assert_lasso(net, report)
+    expected = brute_force(net)
+    event(f"verdict {report.verdict}, oracle {'ran' if expected is not None else 'skipped'}")
+    if expected is not None:
+        assert (report.verdict == "violated") == expected
+
+
+def _net(text: str, topology: str = "line", n: int = 2):
+    protocol, _ = parse_protocol_text(text, "t.yaml")
+    return compile_network(protocol, build_topology(topology, n))
+
+
+RETRY_TEXT = Path(RETRY).read_text(encoding="utf-8")
+
+
+def test_both_time_out_and_retry_is_a_livelock() -> None:
+    net = _net(RETRY_TEXT)
+    report = check_livelock(net)
+    assert (report.verdict, report.kind) == ("violated", "livelock")
+    assert "v0.link->1" in report.reason and "v1.link->0" in report.reason
+    assert_lasso(net, report)
+    assert report.components is not None and report.components >= 2
+
+
+def test_a_cycle_through_a_progress_state_is_not_a_livelock() -> None:
+    text = RETRY_TEXT.replace("Asking: {timeout: 5,", "Asking: {timeout: 5, progress: true,")
+    assert "progress: true," in text
+    assert check_livelock(_net(text)).verdict == "holds"
+
+
+UNFAIR = """\
+protocol: unfair
+signals: []
+templates:
+  spinner:
+    states:
+      Spin: {initial: true, end: true}
+    transitions:
+      - {from: Spin, to: Spin}
+  worker:
+    states:
+      Busy: {initial: true}
+      Done: {end: true, progress: true}
+    transitions:
+      - {from: Busy, to: Done}
+"""
+
+
+def test_an_unfair_cycle_is_not_a_livelock() -> None:
+    # the spinner cycles alone while the worker, always enabled, never moves: unfair
+    assert check_livelock(_net(UNFAIR, "ring", 1)).verdict == "holds"
+    # without the worker's progress flag, the cycle where both move is a livelock
+    report = check_livelock(_net(UNFAIR.replace(", progress: true", ""), "ring", 1))
+    assert report.verdict == "violated"
+
+
+CHATTER = """\
+protocol: chatter
+signals: [x]
+channels:
+  acoustic: {kind: fifo, capacity: 1, lossy: LOSSY}
+templates:
+  link:
+    per: link
+    states:
+      Talk: {initial: true, end: true}
+    transitions:
+      - {from: Talk, to: Talk, do: [{send: x}]}
+"""
+
+
+def test_a_cycle_that_needs_a_loss_is_not_a_livelock() -> None:
+    lossy = _net(CHATTER.replace("LOSSY", "true"))
+    assert check_livelock(lossy).verdict == "holds"
+    # the same chatter, drained by the receiver instead of by losses, is a livelock
+    drained = CHATTER.replace("LOSSY", "false") + \
+        "      - {from: Talk, to: Talk, on: {receive: x}}\n"
+    report = check_livelock(_net(drained))
+    assert report.verdict == "violated"
+    assert_lasso(_net(drained), report)
+
+
+def test_limits_make_the_livelock_check_inconclusive() -> None:
+    net = compile_network(load_protocol(ROOT / "examples/protocols/acs.yaml"),
+                          build_topology("ring", 3))
+    for engine in ("compiled", "python"):
+        report = check_livelock(net, Limits(max_states=200), engine=engine)
+        assert (report.verdict, report.exit_code) == ("inconclusive", 3)
+        assert report.limit == "max states 200"
+
+
+def test_cli_livelock_counterexample(capsys) -> None:
+    code = main(["check", RETRY, "-n", "2", "-t", "line", "--property", "livelock"])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "verdict: LIVELOCK" in out and "cycle:" in out and "↺" in out
+    code = main(["check", RETRY, "-n", "2", "-t", "line", "-p", "livelock", "--json"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 1 and data["property"] == "livelock"
+    assert data["cycle_start"] == 0 and len(data["counterexample"]) == 5
+
+
+def test_cli_several_properties_exit_with_the_worst(capsys) -> None:
+    assert main(["check", RETRY, "-n", "2", "-t", "line", "-p", "deadlock"]) == 0
+    capsys.readouterr()
+    assert main(["check", RETRY, "-n", "2", "-t", "line", "-p", "deadlock,livelock"]) == 1
+    out = capsys.readouterr().out
+    assert "no deadlock is reachable" in out and "LIVELOCK" in out
+    naive = str(ROOT / "examples/protocols/acs_naive.yaml")
+    assert main(["check", naive, "-n", "2", "-t", "line", "-p", "livelock"]) == 0
+    assert "HOLDS" in capsys.readouterr().out
+    acs = str(ROOT / "examples/protocols/acs.yaml")
+    assert main(["check", acs, "-n", "3", "-t", "ring", "-p", "livelock,deadlock",
+                 "--max-states", "100"]) == 3
+    capsys.readouterr()
+    assert main(["check", naive, "-n", "2..3", "-t", "line", "-p", "deadlock,livelock",
+                 "--json"]) == 1
+    runs = json.loads(capsys.readouterr().out)["runs"]
+    assert [(r["vehicles"], r["verdict"]) for r in runs] == \
+        [(2, "violated"), (2, "holds"), (3, "violated"), (3, "holds")]
+
+
+def test_cli_unknown_property_is_a_usage_error(capsys) -> None:
+    assert main(["check", RETRY, "-p", "deadlock,livlock"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown property 'livlock'" in err and "did you mean 'livelock'?" in err
+
+
+@pytest.mark.parametrize("name", ["acs", "scs"])
+def test_shipped_protocols_livelock_on_a_line_of_two(name: str) -> None:
+    net = compile_network(load_protocol(ROOT / f"examples/protocols/{name}.yaml"),
+                          build_topology("line", 2))
+    report = check_livelock(net)
+    assert report.verdict == "violated"
+    assert_lasso(net, report)
