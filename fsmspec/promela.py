@@ -36,7 +36,9 @@ The mapping (also in docs/promela.md):
   state's location carries a `progress_<state>` label, so SPIN's progress states (some process
   at a progress label) are exactly fsmspec's; the `lossy` daemon goes through a location
   `progress_loss` after each loss, since a loss counts as progress (`fsmspec.liveness`). That
-  location adds states, so the safety export leaves it out. `gcc -DNP -DNFAIR=<processes + 3>`
+  location adds states, so the safety export leaves it out. The `assert(false)` options of
+  out-of-range assignments are left out too: with `-A` they would be self-loops, while an
+  out-of-range assignment is no step (violations are the deadlock check's business). `gcc -DNP -DNFAIR=<processes + 3>`
   and `./pan -l -f` (weak fairness, process by process: SPIN's processes are fsmspec's agents,
   the daemon being the loss agent) report a non-progress cycle exactly when
   `check_livelock` reports a livelock (tests/promela/test_spin_livelock.py).
@@ -388,7 +390,7 @@ class _Exporter:
             effects = "; ".join([*pt["effects"], st_set])
             opts = [f":: d_step {{ {_conj([pt['cond'], pt['range']])} -> {effects} }}; {there}"
                     f"  /* {label} */"]
-            if pt["range"] != "true":
+            if pt["range"] != "true" and not self.livelock:
                 opts.append(f":: d_step {{ {_conj([pt['cond'], '!(' + pt['range'] + ')'])} -> "
                             f"assert(false) }}; {here}  /* out of range: {label} */")
             return opts
@@ -404,7 +406,7 @@ class _Exporter:
             ok = _conj([pt["range"], p2["range"]])
             opts.append(f":: atomic {{ {_conj([ready, ok])} -> {effects} }}; {there}"
                         f"  /* {label} with {self.net.machines[m2].full_name} */")
-            if ok != "true":
+            if ok != "true" and not self.livelock:
                 opts.append(f":: d_step {{ {_conj([ready, '!(' + ok + ')'])} -> assert(false) }}; "
                             f"{here}  /* out of range: {label} */")
         return opts

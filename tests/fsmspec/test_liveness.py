@@ -17,6 +17,7 @@ from pathlib import Path
 import networkx as nx
 import pytest
 from hypothesis import HealthCheck, event, example, given, settings
+from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
 from fsmspec.cli import main
@@ -27,6 +28,22 @@ from verify import Limits
 ROOT = Path(__file__).parents[2]
 RETRY = str(ROOT / "docs" / "examples" / "retry.yaml")
 MAX_CYCLES = 12
+
+
+@st.composite
+def livelock_protocol_yaml(draw) -> str:
+    """A random protocol (tests.fsmspec.test_oracle) where, half of the time, every template
+    also goes back from S1 to S0 (more cycles), and half of the time only S0 of the first
+    template may be a progress state (a global state is a progress state when *some* machine
+    is in one, so with several machines most are): both verdicts are then common."""
+    text = draw(protocol_yaml())
+    if draw(st.booleans()):
+        text = text.replace("    transitions:\n", "    transitions:\n      - {from: S1, to: S0}\n")
+    if draw(st.booleans()):
+        head, sep, tail = text.partition("      S1:")
+        text = head + sep + tail.replace(", progress: true", "").replace(
+            "progress: true, ", "").replace("{progress: true}", "{}")
+    return text
 
 
 def is_progress(net, state) -> bool:
@@ -108,7 +125,7 @@ def _reachable(net):
 
 @settings(max_examples=200, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(protocol_yaml(), topologies())
+@given(livelock_protocol_yaml(), topologies())
 @example(  # a fair cycle must pass where the chattering neighbours are blocked (full queues)
     "protocol: gen\nsignals: [a]\nchannels:\n  f: {kind: fifo, capacity: 1, lossy: true}\n"
     "templates:\n  T0:\n    per: link\n    states:\n      S0: {initial: true}\n"
