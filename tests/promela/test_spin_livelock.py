@@ -1,0 +1,99 @@
+"""Cross-check the livelock verdict against SPIN's weakly fair non-progress search.
+
+Each model is exported with `export_promela(net, livelock=True)` (a loss passes a `progress`
+label), compiled with `gcc -DNP -DNOREDUCE -DNFAIR=...` and searched with `./pan -l -f`
+(non-progress cycles, weak fairness). SPIN reports a non-progress cycle exactly when
+`check_livelock` finds a livelock, on the shipped examples and on random protocols.
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
+
+from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
+from fsmspec.liveness import check_livelock
+from fsmspec.promela import export_promela
+from tests.fsmspec.test_liveness import livelock_protocol_yaml
+from tests.fsmspec.test_oracle import topologies
+from tests.promela.test_spin import EXAMPLES, JOBS, pytestmark  # noqa: F401  (skip without SPIN)
+from verify import Limits
+
+
+def spin_livelock(text: str, opt: str = "-O0") -> bool:
+    """Whether SPIN finds a weakly fair non-progress cycle in a Promela model."""
+    procs = text.count("active proctype")
+    with tempfile.TemporaryDirectory() as d:
+        Path(d, "model.pml").write_text(text, encoding="utf-8")
+        run = lambda *cmd: subprocess.run(cmd, cwd=d, capture_output=True, text=True,  # noqa: E731
+                                          check=True, timeout=120).stdout
+        run("spin", "-o2", "-a", "model.pml")
+        run("gcc", opt, "-DNP", "-DNOREDUCE", f"-DNFAIR={procs + 3}", "-o", "pan", "pan.c")
+        out = run("./pan", "-m1000000", "-l", "-f")
+    assert "max search depth too small" not in out and "too many processes" not in out, out
+    errors = int(re.search(r"errors: (\d+)", out).group(1))
+    assert errors == bool(re.search(r"^pan:\d+: non-progress cycle", out, re.M)), out
+    return errors > 0
+
+
+def test_livelock_export_differs_only_for_loss():
+    net = compile_network(load_protocol(EXAMPLES[0]), build_topology("line", 2))
+    assert export_promela(net, livelock=True) != export_promela(net)
+    assert "progress_loss" in export_promela(net, livelock=True)
+    assert "progress_loss" not in export_promela(net)
+
+
+CASES = [(p, t, n) for p in EXAMPLES for t, n in (("line", 2), ("line", 3), ("ring", 3))]
+
+
+def test_examples_agree_with_spin():
+    nets = [compile_network(load_protocol(p), build_topology(t, n)) for p, t, n in CASES]
+    with ThreadPoolExecutor(JOBS) as pool:
+        theirs = list(pool.map(lambda net: spin_livelock(export_promela(net, livelock=True),
+                                                         "-O1" if net.n > 2 else "-O0"), nets))
+    for (p, t, n), net, spin in zip(CASES, nets, theirs, strict=True):
+        assert (check_livelock(net).verdict == "violated") == spin, f"{p.stem} {t} N={n}"
+
+
+BATCH = 25
+VERDICTS: list[str] = []
+
+
+@settings(max_examples=10, deadline=None, derandomize=True, database=None,
+          phases=[Phase.generate],
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(st.lists(st.tuples(livelock_protocol_yaml(), topologies()), min_size=BATCH, max_size=BATCH))
+def test_random_protocols_agree_with_spin(cases):
+    models = []
+    for text, (spec, n, _) in cases:
+        protocol, _ = parse_protocol_text(text, "gen.yaml")
+        try:
+            net = compile_network(protocol, build_topology(spec, n))
+        except SpecError:
+            continue
+        report = check_livelock(net, Limits(max_states=3000))
+        if report.verdict != "inconclusive":
+            models.append((f"{spec} N={n}\n{text}", report.verdict,
+                           export_promela(net, livelock=True)))
+    with ThreadPoolExecutor(JOBS) as pool:
+        theirs = list(pool.map(lambda m: spin_livelock(m[2]), models))
+    for (where, verdict, _), spin in zip(models, theirs, strict=True):
+        assert (verdict == "violated") == spin, f"SPIN {'finds' if spin else 'finds no'} " \
+            f"non-progress cycle: {where}"
+        VERDICTS.append(verdict)
+
+
+def test_enough_random_protocols_of_both_verdicts():
+    if not VERDICTS:
+        pytest.skip("the random cross-check did not run in this session")
+    assert len(VERDICTS) >= 200, f"only {len(VERDICTS)} random protocols cross-checked"
+    share = VERDICTS.count("violated") / len(VERDICTS)
+    print(f"livelock in {share:.0%} of {len(VERDICTS)} random protocols")
+    assert 0.15 <= share <= 0.85, f"livelock in {share:.0%} of the random protocols"
