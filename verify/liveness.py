@@ -50,8 +50,8 @@ class FairCycles:
 def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_agents: int,
                 progress: np.ndarray, excluded: np.ndarray, parent: np.ndarray) -> FairCycles:
     """Find the weakly fair cycles without progress states or excluded edges (see the module)."""
-    src, dst = np.asarray(src, np.int64), np.asarray(dst, np.int64)
-    movers = np.asarray(movers, np.int64).reshape(len(src), -1) if len(src) else \
+    src, dst = np.asarray(src), np.asarray(dst)  # int32 stays int32: edges dominate memory
+    movers = np.asarray(movers).reshape(len(src), -1) if len(src) else \
         np.zeros((0, 1), np.int64)
     progress, excluded = np.asarray(progress, bool), np.asarray(excluded, bool)
     keep = ~excluded & ~progress[src] & ~progress[dst]
