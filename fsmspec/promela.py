@@ -38,10 +38,11 @@ The mapping (also in docs/promela.md):
   `progress_loss` after each loss, since a loss counts as progress (`fsmspec.liveness`). That
   location adds states, so the safety export leaves it out. The `assert(false)` options of
   out-of-range assignments are left out too: with `-A` they would be self-loops, while an
-  out-of-range assignment is no step (violations are the deadlock check's business). `gcc -DNP -DNFAIR=<processes + 3>`
-  and `./pan -l -f` (weak fairness, process by process: SPIN's processes are fsmspec's agents,
-  the daemon being the loss agent) report a non-progress cycle exactly when
-  `check_livelock` reports a livelock (tests/promela/test_spin_livelock.py).
+  out-of-range assignment is no step (violations are the deadlock check's business).
+  `gcc -DNP -DNFAIR=<processes + 3>` and `./pan -l -f` (weak fairness, process by process:
+  SPIN's processes are fsmspec's agents, the daemon being the loss agent) report a
+  non-progress cycle exactly when `check_livelock` reports a livelock
+  (tests/promela/test_spin_livelock.py).
 - Deadlocks. Every process rests at a location; SPIN's "invalid end state" is a state where no
   option is executable and some process is not at an `end` label — exactly a deadlock here. The
   `lossy` daemon sits at an `end` label.
