@@ -194,6 +194,8 @@ def trace_verdict(report: CheckReport) -> str:
         last = report.trace.states[-1]
         stuck = ", ".join(net.machines[m].full_name for m in net.not_at_end(last))
         return f"DEADLOCK: {report.reason}; not in a valid end state: {stuck}"
+    if report.kind == "livelock":
+        return f"LIVELOCK: {report.reason}; the cycle starts after step {report.cycle_start}"
     return f"VIOLATION: {report.reason}"
 
 

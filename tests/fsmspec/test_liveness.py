@@ -283,3 +283,11 @@ def test_shipped_protocols_livelock_on_a_line_of_two(name: str) -> None:
     report = check_livelock(net)
     assert report.verdict == "violated"
     assert_lasso(net, report)
+
+
+def test_cli_livelock_trace_out(tmp_path, capsys) -> None:
+    out = tmp_path / "lasso.md"
+    assert main(["check", RETRY, "-n", "2", "-t", "line", "-p", "livelock", "--trace-out",
+                 str(out)]) == 1
+    text = out.read_text(encoding="utf-8")
+    assert "LIVELOCK" in text and "the cycle starts after step 0" in text
