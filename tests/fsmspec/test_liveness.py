@@ -291,3 +291,28 @@ def test_cli_livelock_trace_out(tmp_path, capsys) -> None:
                  str(out)]) == 1
     text = out.read_text(encoding="utf-8")
     assert "LIVELOCK" in text and "the cycle starts after step 0" in text
+
+
+WIDE = """\
+protocol: wide
+signals: []
+templates:
+  counter:
+    variables:
+      x: {type: int, min: 0, max: 299}
+    states:
+      Count: {initial: true, PROGRESS}
+    transitions:
+      - {from: Count, to: Count, guard: "x < 299", do: [{set: {x: x + 1}}]}
+      - {from: Count, to: Count, guard: "x == 299", do: [{set: {x: 0}}]}
+"""
+
+
+def test_networks_with_tuple_states_are_checked_too() -> None:
+    net = _net(WIDE.replace(", PROGRESS", ""), "ring", 1)
+    assert isinstance(net.initial_state, tuple)  # 300 local states: more than a byte
+    report = check_livelock(net)
+    assert report.verdict == "violated" and len(report.trace) == 300
+    assert_lasso(net, report)
+    assert check_livelock(_net(WIDE.replace("PROGRESS", "progress: true"), "ring", 1)).verdict \
+        == "holds"
