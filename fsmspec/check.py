@@ -18,7 +18,7 @@ from .trace import Trace, label_trace
 if TYPE_CHECKING:
     from .symcheck import SymmetryReport
 
-PROPERTIES = ("deadlock", "invariants")
+PROPERTIES = ("deadlock", "invariants", "livelock")
 SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first search
 ENGINES = ("auto", "compiled", "python")
 
@@ -36,6 +36,8 @@ class CheckReport:
     limit: str
     properties: tuple[str, ...] = SAFETY
     symmetry: SymmetryReport | None = None  # with symmetry reduction (fsmspec.symcheck)
+    cycle_start: int | None = None  # livelock: the trace state where the cycle begins
+    components: int | None = None  # livelock: strongly connected components examined
 
     @property
     def exit_code(self) -> int:
@@ -43,7 +45,9 @@ class CheckReport:
 
 
 def default_properties(protocol: Protocol) -> tuple[str, ...]:
-    """What `fsmspec check` verifies when no --property is given: all the file declares."""
+    """What `fsmspec check` verifies when no --property is given: deadlocks and the file's
+    invariants. The livelock check is asked for (`--property livelock`): it keeps the whole
+    reachable graph, about 25 times the memory of the safety search."""
     return ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
 
 

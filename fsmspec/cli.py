@@ -17,10 +17,12 @@ from collections.abc import Sequence
 
 from verify import Limits, Stats
 
-from .check import PROPERTIES, check, default_properties
+from .check import PROPERTIES, SAFETY, check, default_properties
 from .clocks import TIMES, time_label
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
+from .liveness import check_livelock
+from .network import compile_network
 from .parse import load_protocol_with_warnings
 from .promela import add_export_parser
 from .symcheck import symmetry_stats_line
@@ -132,24 +134,72 @@ def cmd_check(args: argparse.Namespace) -> int:
     limits = Limits(args.max_states, args.time_limit)
     args.properties = _properties(args.property, protocol)
     runs = [(n, t) for t in topologies for n in counts]
-    check_trace_out(args, runs)
+    check_trace_out(args, runs)  # several properties: the first counterexample is written
     graphs = [(t, build_topology(t, n)) for n, t in runs]
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
     for t, g in graphs:
         progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
-        report = check(protocol, g, limits, progress, properties=args.properties,
-                       time=args.time, symmetry=args.symmetry)
-        if show_progress:
-            print(file=sys.stderr)
-        reports.append((g.number_of_nodes(), t, report))
+        for report in _run_checks(args, protocol, g, limits, progress):
+            if show_progress:
+                print(file=sys.stderr)
+            reports.append((g.number_of_nodes(), t, report))
+    if len(reports) > len(graphs):
+        return _print_properties(args, protocol.name, reports)
     if len(reports) == 1:
         n, t, report = reports[0]
         _print_single(args, protocol.name, n, t, report)
         write_trace_out(args, protocol.name, n, t, report)
         return report.exit_code
     _print_sweep(args, protocol.name, reports)
-    return max(r.exit_code for _, _, r in reports)
+    return worst_exit_code(r.exit_code for _, _, r in reports)
+
+
+def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
+    """One report for the safety properties (deadlock, invariants: one search) and one for
+    livelock, as asked."""
+    safety = tuple(p for p in args.properties if p in SAFETY)
+    reports = []
+    if safety:
+        reports.append(check(protocol, graph, limits, progress, properties=safety,
+                             time=args.time, symmetry=args.symmetry))
+    if "livelock" in args.properties:
+        reports.append(check_livelock(compile_network(protocol, graph, args.time), limits,
+                                      progress))
+    return reports
+
+
+def worst_exit_code(codes) -> int:
+    """1 if any check is violated, else 3 if any is inconclusive, else 0."""
+    codes = set(codes)
+    return 1 if 1 in codes else 3 if 3 in codes else 0
+
+
+def _print_properties(args, name: str, reports) -> int:
+    """Several properties: each run's report in turn (JSON: a list of them)."""
+    if args.json:
+        print(json.dumps({"protocol": name, "file": args.file, "runs": [
+            {"vehicles": n, "topology": t, **_result_dict(r),
+             **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
+             **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
+            for n, t, r in reports]}, indent=2))
+    elif len({(n, t) for n, t, _ in reports}) == 1:
+        for n, t, r in reports:
+            _print_single(args, name, n, t, r)
+        write_trace_out(args, name, reports[0][0], reports[0][1],
+                        next((r for _, _, r in reports if r.trace), reports[0][2]))
+    else:
+        print(f"{args.file}: protocol '{name}'")
+        header = f"{'N':>3}  {'topology':<10} {'property':<19} {'verdict':<13} " \
+                 f"{'states':>10} {'time':>8}"
+        print(header)
+        print("-" * len(header))
+        for n, t, r in reports:
+            prop = "/".join(r.properties)
+            verdict = r.kind if r.verdict == "violated" else r.verdict
+            print(f"{n:>3}  {t:<10} {prop:<19} {verdict:<13} {r.stats.states:>10} "
+                  f"{r.stats.elapsed:>7.2f}s")
+    return worst_exit_code(r.exit_code for _, _, r in reports)
 
 
 def _print_single(args, name: str, n: int, topo: str, report) -> None:
@@ -158,18 +208,23 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
                "time": args.time, **_result_dict(report)}
         if report.trace is not None:
             out["counterexample"] = trace_json(report.network, report.trace)
+        if report.cycle_start is not None:
+            out["cycle_start"] = report.cycle_start
         print(json.dumps(out, indent=2))
+        return
+    if report.kind == "livelock":
+        _print_livelock(args, name, n, topo, report)
         return
     count = len(report.network.machines)
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
           f"{count} machine{'s' if count != 1 else ''}, "
           f"{time_label(report.network.protocol, args.time)}")
-    claims = _claims(args.properties, report.network)
+    claims = _claims(report.properties, report.network)
     if report.verdict == "holds":
         print(f"verdict: HOLDS — {' and '.join(claims)}")
     elif report.verdict == "inconclusive":
         found = [w for p, w in (("deadlock", "deadlock"), ("invariants", "invariant violation"))
-                 if p in args.properties] or ["semantic error"]
+                 if p in report.properties] or ["semantic error"]
         print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no "
               f"{' or '.join(found)} among the states explored")
     else:
@@ -221,6 +276,27 @@ def _claims(properties: tuple[str, ...], net) -> list[str]:
         claims.append(f"the {k} invariants hold in every reachable state" if k != 1
                       else "the invariant holds in every reachable state")
     return claims or ["no semantic error is reachable"]
+
+
+def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
+    count = len(report.network.machines)
+    print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
+          f"{count} machine{'s' if count != 1 else ''}, "
+          f"{time_label(report.network.protocol, args.time)}")
+    if report.verdict == "holds":
+        print("verdict: HOLDS — no weakly fair cycle without progress is reachable")
+    elif report.verdict == "inconclusive":
+        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; the state graph is "
+              f"incomplete, so no cycle is reported")
+    else:
+        k = report.cycle_start
+        print(f"verdict: LIVELOCK — {report.reason}; counterexample, {k} step"
+              f"{'s' if k != 1 else ''} to the cycle, then a cycle of {len(report.trace) - k}:")
+        print(format_table(report.network, report.trace, cycle_start=k))
+    line = _stats_line(report.stats)
+    if report.components is not None:
+        line = line.replace("  time:", f"  components: {report.components:,}  time:")
+    print(line)
 
 
 def _print_sweep(args, name: str, reports) -> None:

@@ -339,8 +339,10 @@ def _split(tree: ast.expr, checker: _InvChecker, env: dict, binding: tuple,
 def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarray]:
     """The conjuncts of the protocol's invariants on `net` and their int32 program for `holds`.
 
-    Program: [n, then per conjunct: table offset, slot count, (slot, multiplier)*], then the
-    tables (1 = holds). Topology-dependent errors (a machine that does not exist) go to `errors`.
+    Program: [n, then per conjunct: table offset, slot count, (slot, multiplier, divisor)*],
+    then the tables (1 = holds); a slot's value is divided by its divisor (a machine's clock
+    count) before it is multiplied. Topology-dependent errors (a machine that does not exist)
+    go to `errors`.
     """
     p = net.protocol
     ctx = Context.of(p.templates, p.resources, p.channels)
@@ -359,6 +361,7 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
                 ev({**env, "__r__": probe})
                 slots = tuple(sorted(probe.reads))
                 sizes = [_slot_size(net, s) for s in slots]
+                divs = [_slot_div(net, s) for s in slots]
                 if int(np.prod(sizes, dtype=np.int64)) > MAX_TABLE:
                     raise ExprError(f"one instance reads {len(slots)} state slots "
                                     f"({int(np.prod(sizes, dtype=np.float64)):.3g} combinations)",
@@ -366,20 +369,22 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
                                          "instance reads fewer machines")
                 table = []
                 for combo in itertools.product(*(range(k) for k in sizes)):
-                    r = _Reader(net, dict(zip(slots, combo, strict=True)))
+                    r = _Reader(net, {s: v * d for s, v, d in zip(slots, combo, divs,
+                                                                   strict=True)})
                     try:
                         table.append(int(bool(ev({**env, "__r__": r}))))
                     except ZeroDivisionError:
                         table.append(0)
                 mults = np.cumprod([1, *sizes[::-1]])[:-1][::-1] if sizes else []
-                headers.append([len(slots)] + [int(v) for s, m in zip(slots, mults, strict=True)
-                                               for v in (s, m)])
+                headers.append([len(slots)] + [int(v) for s, m, d in zip(slots, mults, divs,
+                                                                         strict=True)
+                                               for v in (s, m, d)])
                 tables.append(table)
                 conjuncts.append(Conjunct(inv, binding, slots))
         except ExprError as exc:
             errors.error(inv.loc, f"invariants.{inv.name}",
                          f"on this topology: {exc.message}", exc.hint)
-    head_len = 1 + sum(2 + len(h) - 1 for h in headers)
+    head_len = 1 + sum(1 + len(h) for h in headers)
     prog: list[int] = [len(conjuncts)]
     offset = head_len
     for h, t in zip(headers, tables, strict=True):
@@ -390,10 +395,16 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
     return conjuncts, np.asarray(prog, dtype=np.int32)
 
 
+def _slot_div(net, slot: int) -> int:
+    """Invariants do not read clocks: a machine's local state is seen as local // clocks
+    (control × valuation), which keeps the tables of timed networks small."""
+    return net._minfo[slot].clocks if slot < len(net.machines) else 1
+
+
 def _slot_size(net, slot: int) -> int:
     nm = len(net.machines)
     if slot < nm:
-        return net._minfo[slot].size
+        return net._minfo[slot].size // net._minfo[slot].clocks
     if slot < nm + len(net.queues):
         chan = net._slot_chan[slot]
         return len(net._contents[chan])
@@ -411,7 +422,7 @@ def conjunct_tables(net) -> list[tuple[tuple[int, ...], np.ndarray]]:
         sizes = tuple(_slot_size(net, s) for s in c.slots)
         n = int(np.prod(sizes, dtype=np.int64)) if sizes else 1
         out.append((c.slots, np.asarray(prog[off:off + n]).reshape(sizes)))
-        p += 2 + 2 * ns
+        p += 2 + 3 * ns
     return out
 
 
@@ -423,10 +434,11 @@ def holds(state, inv) -> int:
         off, ns = inv[p], inv[p + 1]
         idx = 0
         for k in range(ns):
-            idx += np.int64(state[inv[p + 2 + 2 * k]]) * inv[p + 3 + 2 * k]
+            q = p + 2 + 3 * k
+            idx += (np.int64(state[inv[q]]) // inv[q + 2]) * inv[q + 1]
         if inv[off + idx] == 0:
             return c
-        p += 2 + 2 * ns
+        p += 2 + 3 * ns
     return -1
 
 

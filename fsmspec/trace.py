@@ -58,16 +58,22 @@ def vehicle_cells(net: Network, step: Step) -> dict[int, str]:
     return {v: "; ".join(parts) for v, parts in cells.items()}
 
 
-def format_table(net: Network, trace: Trace, final_note: str = "") -> str:
-    """The trace as a text table: one row per step, one column per vehicle."""
+def format_table(net: Network, trace: Trace, final_note: str = "",
+                 cycle_start: int | None = None) -> str:
+    """The trace as a text table: one row per step, one column per vehicle. With
+    `cycle_start` (a lasso), a row `cycle:` shows the state after that step, where the
+    cycle begins, and the last row says that the final state is that one again."""
     headers = ["step"] + [f"vehicle {v}" for v in range(net.n)]
     rows = [["init"] + [_rest(net, trace.states[0], v) for v in range(net.n)]]
     k = 0
     while k < len(trace.steps):
+        if cycle_start is not None and k == cycle_start:
+            rows.append(["cycle:"] + [_rest(net, trace.states[k], v) for v in range(net.n)])
         step = trace.steps[k]
         if step.kind == "tick":
             last = k
-            while last + 1 < len(trace.steps) and trace.steps[last + 1].kind == "tick":
+            while (last + 1 < len(trace.steps) and trace.steps[last + 1].kind == "tick"
+                   and last + 1 != cycle_start):
                 last += 1
             label = f"tick {k + 1}" if last == k else f"ticks {k + 1}-{last + 1}"
             rows.append([label] + [_clocks(net, trace.states[last + 1], v)
@@ -77,7 +83,11 @@ def format_table(net: Network, trace: Trace, final_note: str = "") -> str:
         cells = vehicle_cells(net, step)
         rows.append([str(k + 1)] + [cells.get(v, "") for v in range(net.n)])
         k += 1
-    rows.append(["final"] + [_rest(net, trace.states[-1], v) for v in range(net.n)])
+    if cycle_start is not None:
+        rows.append(["↺"] + [f"back to cycle: (steps {cycle_start + 1}..{len(trace)} repeat)"]
+                    + [""] * (net.n - 1))
+    else:
+        rows.append(["final"] + [_rest(net, trace.states[-1], v) for v in range(net.n)])
     widths = [max(len(r[c]) for r in [headers, *rows]) for c in range(len(headers))]
     widths = [min(w, 48) for w in widths]
     lines = []

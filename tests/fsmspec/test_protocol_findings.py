@@ -1,0 +1,39 @@
+"""What the livelock check found in the shipped ACS and SCS, and that the fixed designs hold.
+
+acs.yaml / scs.yaml with a `time:` section livelock under discrete time (a stale cancel makes a
+waiting vehicle drop its own request; a request made while the modem is busy lets the peer's
+Serve timer expire first); acs_timed.yaml / scs_timed.yaml fix both (README, "Invariants,
+livelocks, time and symmetry").
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from fsmspec import build_topology, check, parse_protocol_text
+from fsmspec.liveness import check_livelock
+from fsmspec.network import compile_network
+
+EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
+TIMED = "time: {tick: 5}\ninputs: [threshold, {name: aligned, delay: [5, 15]}]"
+
+
+@pytest.mark.parametrize("name", ["acs", "scs"])
+def test_the_shipped_designs_livelock_under_discrete_time(name):
+    text = (EXAMPLES / f"{name}.yaml").read_text().replace("inputs: [threshold, aligned]", TIMED)
+    protocol, _ = parse_protocol_text(text, f"{name}.yaml")
+    graph = build_topology("line", 2)
+    assert check(protocol, graph, time="discrete").verdict == "holds"  # deadlock, invariants
+    report = check_livelock(compile_network(protocol, graph, "discrete"))
+    assert report.verdict == "violated" and report.kind == "livelock"
+
+
+@pytest.mark.parametrize("name", ["acs_timed", "scs_timed"])
+@pytest.mark.parametrize("topo,n", [("line", 2), ("line", 3)])
+def test_the_fixed_designs_hold_everything_under_discrete_time(name, topo, n):
+    protocol, _ = parse_protocol_text((EXAMPLES / f"{name}.yaml").read_text(), f"{name}.yaml")
+    graph = build_topology(topo, n)
+    assert check(protocol, graph, time="discrete").verdict == "holds"
+    assert check_livelock(compile_network(protocol, graph, "discrete")).verdict == "holds"
