@@ -5,11 +5,18 @@
 # answer, points and searches with the optical modem (one per vehicle: resource `modem`),
 # exchanges path parameters in both directions over the optical link, and returns.
 # Every Wait and Search state has a timeout that cancels (the seed's fix), and crossing requests
-# are resolved by vehicle id: the higher id yields and answers the lower id's request.
+# are resolved by vehicle id: the higher id yields and answers the lower id's request. Two more
+# rules, found by the livelock check under discrete time: the initiator reserves its modem when
+# it asks (a request made while the modem serves another link could otherwise let the peer's
+# Serve timer run out before the search starts, forever), and a cancel that arrives while
+# waiting is stale (it belongs to an earlier, lost round) and is dropped, not obeyed.
+# `time:` and the delay of `aligned` (the optical search takes 5 to 15 s) are read by
+# `fsmspec check --time discrete`; the simulator uses its own channel and search models.
 protocol: acs
-description: Asynchronous strategy, per-link handshake with timeouts, cancel and id priority.
+description: Asynchronous strategy, per-link handshake with timeouts, cancel, id priority and a modem reserved at the request.
 signals: [req, ack, cancel, data]
-inputs: [threshold, aligned]
+time: {tick: 5}
+inputs: [threshold, {name: aligned, delay: [5, 15]}]
 resources: [modem]
 channels:
   acoustic: {kind: fifo, capacity: 1, lossy: true}
@@ -26,9 +33,10 @@ templates:
     transitions:
       # initiator
       - {from: Idle, to: Wait, on: {input: threshold},
-         do: [{send: req, to: peer, via: acoustic}]}
-      - {from: Wait, to: Search, on: {receive: ack, via: acoustic}, do: [{acquire: modem}]}
-      - {from: Wait, to: Idle, on: timeout, do: [{send: cancel, to: peer, via: acoustic}]}
+         do: [{acquire: modem}, {send: req, to: peer, via: acoustic}]}
+      - {from: Wait, to: Search, on: {receive: ack, via: acoustic}}
+      - {from: Wait, to: Idle, on: timeout,
+         do: [{release: modem}, {send: cancel, to: peer, via: acoustic}]}
       - {from: Search, to: Comm, on: {input: aligned}, do: [{send: data, to: peer, via: optical}]}
       - {from: Search, to: Idle, on: timeout,
          do: [{release: modem}, {send: cancel, to: peer, via: acoustic}]}
@@ -42,19 +50,20 @@ templates:
       - {from: Serve, to: Idle, on: {receive: cancel, via: acoustic}, do: [{release: modem}]}
       # crossing requests: the higher id yields and serves; the lower id drops the peer's request
       - {from: Wait, to: Serve, on: {receive: req, via: acoustic}, guard: self > peer,
-         do: [{acquire: modem}, {send: ack, to: peer, via: acoustic}]}
+         do: [{send: ack, to: peer, via: acoustic}]}
       - {from: Wait, to: Wait, on: {receive: req, via: acoustic}, guard: self < peer}
       # stale messages left by a cancel are discarded
-      - {from: [Idle, Wait], to: Idle, on: {receive: cancel, via: acoustic}}
+      - {from: Idle, to: Idle, on: {receive: cancel, via: acoustic}}
+      - {from: Wait, to: Wait, on: {receive: cancel, via: acoustic}}
       - {from: Idle, to: Idle, on: {receive: ack, via: acoustic}}
       - {from: Comm, to: Idle, do: [{release: modem}]}
 invariants:
   modem-serves-one-link:
-    expr: "all(sum(link(i, j) in (Search, Serve, Comm) for j in neighbours(i)) <= 1
+    expr: "all(sum(link(i, j) in (Wait, Search, Serve, Comm) for j in neighbours(i)) <= 1
            for i in vehicles)"
     description: a vehicle's optical modem serves at most one link at a time
   modem-held-while-pointing:
-    expr: "all((link(i, j) in (Search, Serve, Comm)) == owns(link(i, j), modem)
+    expr: "all((link(i, j) in (Wait, Search, Serve, Comm)) == owns(link(i, j), modem)
            for i in vehicles for j in neighbours(i))"
     description: a link machine holds its vehicle's modem exactly while it points or exchanges
   no-crossed-search:

@@ -7,11 +7,15 @@
 # update flows one way: the initiator's path parameter goes to the neighbour over the optical
 # link; the neighbour only answers the handshake. One optical modem per vehicle (`modem`), so a
 # vehicle updates its neighbours one after another. Timeouts cancel (the seed's fix) and
-# crossing requests are resolved by vehicle id: the higher id serves first.
+# crossing requests are resolved by vehicle id: the higher id serves first. As in acs.yaml the
+# initiator reserves its modem when it asks and drops a stale cancel while it waits (both found
+# by the livelock check under discrete time); `time:` and the delay of `aligned` are read by
+# `fsmspec check --time discrete`.
 protocol: scs
-description: Synchronous strategy, one-way updates per link with timeouts, cancel and id priority.
+description: Synchronous strategy, one-way updates per link with timeouts, cancel, id priority and a modem reserved at the request.
 signals: [req, ack, cancel, update]
-inputs: [threshold, aligned]
+time: {tick: 5}
+inputs: [threshold, {name: aligned, delay: [5, 15]}]
 resources: [modem]
 channels:
   acoustic: {kind: fifo, capacity: 1, lossy: true}
@@ -29,9 +33,10 @@ templates:
     transitions:
       # initiator: announce, wait, point, send the update one way
       - {from: Idle, to: Wait, on: {input: threshold},
-         do: [{send: req, to: peer, via: acoustic}]}
-      - {from: Wait, to: Search, on: {receive: ack, via: acoustic}, do: [{acquire: modem}]}
-      - {from: Wait, to: Idle, on: timeout, do: [{send: cancel, to: peer, via: acoustic}]}
+         do: [{acquire: modem}, {send: req, to: peer, via: acoustic}]}
+      - {from: Wait, to: Search, on: {receive: ack, via: acoustic}}
+      - {from: Wait, to: Idle, on: timeout,
+         do: [{release: modem}, {send: cancel, to: peer, via: acoustic}]}
       - {from: Search, to: Sent, on: {input: aligned},
          do: [{send: update, to: peer, via: optical}]}
       - {from: Search, to: Idle, on: timeout,
@@ -48,18 +53,19 @@ templates:
       - {from: Got, to: Idle, do: [{release: modem}]}
       # crossing announcements: the higher id listens first, the lower id drops the request
       - {from: Wait, to: Listen, on: {receive: req, via: acoustic}, guard: self > peer,
-         do: [{acquire: modem}, {send: ack, to: peer, via: acoustic}]}
+         do: [{send: ack, to: peer, via: acoustic}]}
       - {from: Wait, to: Wait, on: {receive: req, via: acoustic}, guard: self < peer}
       # stale messages left by a cancel are discarded
-      - {from: [Idle, Wait], to: Idle, on: {receive: cancel, via: acoustic}}
+      - {from: Idle, to: Idle, on: {receive: cancel, via: acoustic}}
+      - {from: Wait, to: Wait, on: {receive: cancel, via: acoustic}}
       - {from: Idle, to: Idle, on: {receive: ack, via: acoustic}}
 invariants:
   modem-serves-one-link:
-    expr: "all(sum(link(i, j) in (Search, Listen, Sent, Got) for j in neighbours(i)) <= 1
+    expr: "all(sum(link(i, j) in (Wait, Search, Listen, Sent, Got) for j in neighbours(i)) <= 1
            for i in vehicles)"
     description: a vehicle's optical modem serves at most one link at a time
   modem-held-while-pointing:
-    expr: "all((link(i, j) in (Search, Listen, Sent, Got)) == owns(link(i, j), modem)
+    expr: "all((link(i, j) in (Wait, Search, Listen, Sent, Got)) == owns(link(i, j), modem)
            for i in vehicles for j in neighbours(i))"
     description: a link machine holds its vehicle's modem exactly while it points or exchanges
   no-crossed-search:

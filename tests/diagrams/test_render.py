@@ -71,7 +71,8 @@ def test_template_graph_shows_flags_and_labels() -> None:
     assert notes["Wait"] == ("timeout 10 s",)
     assert notes["Comm"] == ("progress",)
     labels = [e.label for e in g.edges]
-    assert "?req<-peer [self > peer] / acquire modem; !ack->peer" in labels
+    assert "?req<-peer [self > peer] / !ack->peer" in labels
+    assert "threshold / acquire modem; !req->peer" in labels
     assert labels == [t.label() for t in p.template("link").transitions]
 
 

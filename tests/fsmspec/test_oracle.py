@@ -660,5 +660,5 @@ RUNS = [(p, "untimed") for p in EXAMPLES] + [
     ("star", 3, frozenset({(0, 1), (0, 2)})),
 ])
 def test_examples_agree_with_reference_explorer(path, time, spec, n, edges):
-    explored = compare(path.read_text(encoding="utf-8"), spec, n, edges, cap=20_000, time=time)
+    explored = compare(path.read_text(encoding="utf-8"), spec, n, edges, cap=40_000, time=time)
     assert explored.split(",")[0] in ("holds", "deadlock", "violation")

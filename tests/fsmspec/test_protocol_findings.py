@@ -1,9 +1,9 @@
 """What the livelock check found in the shipped ACS and SCS, and that the fixed designs hold.
 
-acs.yaml / scs.yaml with a `time:` section livelock under discrete time (a stale cancel makes a
-waiting vehicle drop its own request; a request made while the modem is busy lets the peer's
-Serve timer expire first); acs_timed.yaml / scs_timed.yaml fix both (README, "Invariants,
-livelocks, time and symmetry").
+acs_v1.yaml / scs_v1.yaml (the previous designs) with a `time:` section livelock under discrete
+time (a stale cancel makes a waiting vehicle drop its own request; a request made while the modem
+is busy lets the peer's Serve timer expire first); acs.yaml / scs.yaml fix both (README,
+"Invariants, livelocks, time and symmetry").
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
 TIMED = "time: {tick: 5}\ninputs: [threshold, {name: aligned, delay: [5, 15]}]"
 
 
-@pytest.mark.parametrize("name", ["acs", "scs"])
-def test_the_shipped_designs_livelock_under_discrete_time(name):
+@pytest.mark.parametrize("name", ["acs_v1", "scs_v1"])
+def test_the_previous_designs_livelock_under_discrete_time(name):
     text = (EXAMPLES / f"{name}.yaml").read_text().replace("inputs: [threshold, aligned]", TIMED)
     protocol, _ = parse_protocol_text(text, f"{name}.yaml")
     graph = build_topology("line", 2)
@@ -30,7 +30,7 @@ def test_the_shipped_designs_livelock_under_discrete_time(name):
     assert report.verdict == "violated" and report.kind == "livelock"
 
 
-@pytest.mark.parametrize("name", ["acs_timed", "scs_timed"])
+@pytest.mark.parametrize("name", ["acs", "scs"])
 @pytest.mark.parametrize("topo,n", [("line", 2), ("line", 3)])
 def test_the_fixed_designs_hold_everything_under_discrete_time(name, topo, n):
     protocol, _ = parse_protocol_text((EXAMPLES / f"{name}.yaml").read_text(), f"{name}.yaml")

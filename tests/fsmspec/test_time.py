@@ -145,9 +145,9 @@ def test_both_engines_agree_under_discrete_time(topology, n):
 
 
 def test_declaring_time_leaves_the_untimed_network_unchanged():
-    plain = ACS.read_text(encoding="utf-8")
-    timed = plain.replace("inputs: [threshold, aligned]",
-                          "time: {tick: 5}\ninputs: [threshold, {name: aligned, delay: [5, 10]}]")
+    timed = ACS.read_text(encoding="utf-8")
+    plain = timed.replace("time: {tick: 5}\n", "").replace(
+        "inputs: [threshold, {name: aligned, delay: [5, 15]}]", "inputs: [threshold, aligned]")
     assert timed != plain
     a, b = _net(plain, "untimed", "ring", 2), _net(timed, "untimed", "ring", 2)
     assert np.array_equal(a._flat.prog, b._flat.prog)

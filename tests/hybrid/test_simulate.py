@@ -17,7 +17,7 @@ from hybrid.outputs import metrics, timeseries_columns, write_run
 from hybrid.scenario import Scenario, load_scenario
 from hybrid.simulate import SimResult, simulate
 
-HOLDING = {"Search", "Serve", "Comm", "Listen", "Sent", "Got"}  # modem-holding states
+HOLDING = {"Wait", "Search", "Serve", "Comm", "Listen", "Sent", "Got"}  # modem-holding states
 
 
 def variant(strategy: str = "acs", **kw: object) -> Scenario:
@@ -42,7 +42,10 @@ def test_no_vehicle_searches_or_communicates_on_two_links_at_once(strategy: str)
         for v in range(net.n):
             states = [net.local(a.after, m)[0] for m in net.machines_of(v)]
             worst = max(worst, sum(s in HOLDING for s in states))
-            overlaps_tried += sum(s in HOLDING for s in states) == 1 and "Wait" in states
+            # a neighbour's request waits on another link while one link holds the modem
+            overlaps_tried += sum(s in HOLDING for s in states) == 1 and any(
+                "req" in net.queue(a.after, "acoustic", net.machines[m].peer, v)
+                for m, s in zip(net.machines_of(v), states, strict=True) if s not in HOLDING)
     assert worst == 1  # links were used, never two at once
     assert overlaps_tried > 0  # a second link was pending while one held the modem
     assert res.optical_sent.sum() >= 3
@@ -61,7 +64,7 @@ def test_timeouts_expire_in_simulated_time_and_packets_take_their_airtime() -> N
     res = full_run("acs")
     entered: dict[int, float] = {}
     timeouts, on_time = 0, 0
-    sent_at: dict[tuple, float] = {}
+    sent_at: dict[tuple, list[float]] = {}
     for a in res.applied:
         st = a.step
         for k, mv in enumerate(st.moves):
@@ -73,11 +76,14 @@ def test_timeouts_expire_in_simulated_time_and_packets_take_their_airtime() -> N
                 on_time += a.time <= deadline + 0.0101
             if mv.src != mv.dst:
                 entered[mv.machine] = a.time
-        for m in st.received:
+        for m in st.received:  # FIFO per link: the head was the oldest message sent
             if m.channel == "acoustic":
-                assert a.time - sent_at[(m.src, m.dst)] >= 512 / 640.0
+                assert a.time - sent_at[(m.src, m.dst)].pop(0) >= 512 / 640.0
+        if st.lost is not None:
+            sent_at[(st.lost.src, st.lost.dst)].pop(0)
         for m in st.sent:
-            sent_at[(m.src, m.dst)] = a.time
+            if m.channel == "acoustic":
+                sent_at.setdefault((m.src, m.dst), []).append(a.time)
     assert timeouts > 0 and on_time >= 0.8 * timeouts
 
 

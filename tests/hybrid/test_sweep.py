@@ -93,7 +93,7 @@ def test_rerun_key_changes_with_the_protocol_file(tmp_path: Path) -> None:
     f = write(tmp_path, "base: example\nset: {protocol: p/acs.yaml}\nvary: {seed: [1]}\n")
     before = load_sweep(f).runs[0]
     assert before.scenario.protocol_file == str(proto) and before.scenario.strategy == "acs"
-    proto.write_text(proto.read_text(encoding="utf-8").replace("timeout: 10", "timeout: 11"),
+    proto.write_text(proto.read_text(encoding="utf-8").replace("timeout: 10", "timeout: 15"),
                      encoding="utf-8")
     assert load_sweep(f).runs[0].key != before.key
 
