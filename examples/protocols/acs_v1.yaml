@@ -11,7 +11,8 @@
 protocol: acs_v1
 description: The previous ACS design (modem taken after the answer, stale cancels obeyed); it livelocks under discrete time.
 signals: [req, ack, cancel, data]
-inputs: [threshold, aligned]
+time: {tick: 5}
+inputs: [threshold, {name: aligned, delay: [5, 15]}]
 resources: [modem]
 channels:
   acoustic: {kind: fifo, capacity: 1, lossy: true}

@@ -13,7 +13,8 @@
 protocol: scs_v1
 description: The previous SCS design (modem taken after the answer, stale cancels obeyed); it livelocks under discrete time.
 signals: [req, ack, cancel, update]
-inputs: [threshold, aligned]
+time: {tick: 5}
+inputs: [threshold, {name: aligned, delay: [5, 15]}]
 resources: [modem]
 channels:
   acoustic: {kind: fifo, capacity: 1, lossy: true}

@@ -654,11 +654,16 @@ RUNS = [(p, "untimed") for p in EXAMPLES] + [
     if parse_protocol_text(p.read_text(encoding="utf-8"))[0].time is not None]
 
 
-@pytest.mark.parametrize("path,time", RUNS, ids=lambda r: getattr(r, "stem", r))
-@pytest.mark.parametrize("spec,n,edges", [
-    ("line", 2, frozenset({(0, 1)})),
-    ("star", 3, frozenset({(0, 1), (0, 2)})),
-])
+TOPOS = [("line", 2, frozenset({(0, 1)})), ("star", 3, frozenset({(0, 1), (0, 2)}))]
+# The previous designs (acs_v1, scs_v1) have ~96 k discrete-time states on the star of 3, beyond
+# the reference explorer's budget: under discrete time they are compared on the line of 2.
+CASES = [(p, t, *topo) for p, t in RUNS for topo in TOPOS
+         if not (t == "discrete" and p.stem.endswith("_v1") and topo[0] == "star")]
+
+
+@pytest.mark.parametrize("path,time,spec,n,edges", CASES,
+                         ids=lambda r: getattr(r, "stem", r) if not isinstance(r, frozenset)
+                         else "")
 def test_examples_agree_with_reference_explorer(path, time, spec, n, edges):
     explored = compare(path.read_text(encoding="utf-8"), spec, n, edges, cap=40_000, time=time)
     assert explored.split(",")[0] in ("holds", "deadlock", "violation")

@@ -1,6 +1,6 @@
 """What the livelock check found in the shipped ACS and SCS, and that the fixed designs hold.
 
-acs_v1.yaml / scs_v1.yaml (the previous designs) with a `time:` section livelock under discrete
+acs_v1.yaml / scs_v1.yaml (the previous designs) livelock under discrete
 time (a stale cancel makes a waiting vehicle drop its own request; a request made while the modem
 is busy lets the peer's Serve timer expire first); acs.yaml / scs.yaml fix both (README,
 "Invariants, livelocks, time and symmetry").
@@ -17,13 +17,11 @@ from fsmspec.liveness import check_livelock
 from fsmspec.network import compile_network
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
-TIMED = "time: {tick: 5}\ninputs: [threshold, {name: aligned, delay: [5, 15]}]"
 
 
 @pytest.mark.parametrize("name", ["acs_v1", "scs_v1"])
 def test_the_previous_designs_livelock_under_discrete_time(name):
-    text = (EXAMPLES / f"{name}.yaml").read_text().replace("inputs: [threshold, aligned]", TIMED)
-    protocol, _ = parse_protocol_text(text, f"{name}.yaml")
+    protocol, _ = parse_protocol_text((EXAMPLES / f"{name}.yaml").read_text(), f"{name}.yaml")
     graph = build_topology("line", 2)
     assert check(protocol, graph, time="discrete").verdict == "holds"  # deadlock, invariants
     report = check_livelock(compile_network(protocol, graph, "discrete"))
