@@ -85,11 +85,16 @@ def check_network(net: Network, limits: Limits | None = None,
                          violation=lambda s: net.violation(s, invariants),
                          limits=limits or Limits(), progress=progress)
     trace = label_trace(net, result.trace) if result.trace else None
-    kind = result.kind
-    if kind == "violation" and net.semantic_error(result.trace[-1]) is None:
-        kind = "invariant"
+    kind = violation_kind(net, result.kind, result.trace)
     return CheckReport(net, result.verdict, kind, result.reason, trace, result.stats,
                        result.limit, tuple(p for p in SAFETY if p in properties))
+
+
+def violation_kind(net: Network, kind: str, trace) -> str:
+    """A "violation" whose final state has no semantic error is a broken invariant."""
+    if kind == "violation" and net.semantic_error(trace[-1]) is None:
+        return "invariant"
+    return kind
 
 
 def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .errors import Collector, Location, did_you_mean
+from .errors import Collector, did_you_mean
 from .expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker
 from .model import Channel, InvariantDecl, Template
 
@@ -440,10 +440,3 @@ def holds(state, inv) -> int:
             return c
         p += 2 + 3 * ns
     return -1
-
-
-def location_in(inv: InvariantDecl, offset: int) -> Location | None:
-    """The file position of a column offset inside an invariant's expression."""
-    if inv.loc is None:
-        return None
-    return Location(inv.loc.file, inv.loc.line, inv.loc.column + offset)

@@ -17,7 +17,7 @@ import numpy as np
 
 from verify import Limits, Stats, explore
 
-from .check import SAFETY, CheckReport, check_network
+from .check import SAFETY, CheckReport, check_network, violation_kind
 from .fastcheck import explore_network
 from .network import Network, State
 from .symmetry import Symmetry, symmetry_group
@@ -90,9 +90,7 @@ def check_reduced(net: Network, limits: Limits | None = None,
         trace = label_trace(net, states)
         if result.kind == "violation":
             reason = net.violation(states[-1], invariants) or reason
-    kind = result.kind
-    if kind == "violation" and net.semantic_error(trace.states[-1]) is None:  # type: ignore
-        kind = "invariant"
+    kind = violation_kind(net, result.kind, trace.states if trace is not None else ())
     return CheckReport(net, result.verdict, kind, reason, trace, result.stats,
                        result.limit, tuple(p for p in SAFETY if p in properties),
                        SymmetryReport(group, states_full))
