@@ -1,10 +1,17 @@
 """Time to verdict: fsmspec (compiled engine) against SPIN on the exported Promela model.
 
-    python benchmarks/bench_vs_spin.py [--max-n 4] [--limit 300] [--topologies ring,complete]
+    PYTHONPATH=. python benchmarks/bench_vs_spin.py [--examples acs,scs,...] [--max-n 6]
+        [--limit 300] [--ours-limit 60] [--topologies ring,complete]
 
-SPIN's time includes `fsmspec export --promela`, `spin -o2 -a`, `gcc -O2 -DNOREDUCE -DSAFETY`
-and `./pan` (exact state storage, stop at the first error). fsmspec's time includes loading the
-protocol and compiling the network. Each example grows in N until SPIN needs over --limit s.
+For each example (default: every examples/protocols/*.yaml, untimed semantics) and topology,
+N grows from 2 until SPIN needs over --limit s (that row is printed, then the next topology)
+or N passes --max-n. SPIN runs first; its time includes `fsmspec export --promela`,
+`spin -o2 -a`, `gcc -O2 -DNOREDUCE -DSAFETY` and `./pan` (exact state storage, stop at the
+first error), killed after --limit s. fsmspec then runs with `Limits(time_limit=T)`: T = --limit
+where SPIN finished, and the shorter --ours-limit where SPIN timed out (that row only has to
+show SPIN > --limit); it reports "inconclusive" with the states stored when it hits T. fsmspec's
+time includes loading the protocol and compiling the network (the numba kernels are loaded by a
+warm-up check first). The last column is SPIN time / fsmspec time where both finished.
 """
 
 from __future__ import annotations
@@ -22,8 +29,11 @@ from pathlib import Path
 
 from fsmspec import build_topology, check_network, compile_network, load_protocol
 from fsmspec.promela import export_promela
+from verify import Limits
 
-EXAMPLES = ("acs", "scs", "acs_naive", "scs_naive")
+ROOT = Path(__file__).resolve().parents[1] / "examples" / "protocols"
+EXAMPLES = ("acs", "scs", "acs_naive", "scs_naive", "acs_v1", "scs_v1", "acs_symmetric",
+            "ranging")
 
 
 def spin_verdict(net, limit: float) -> tuple[str, int, float]:
@@ -34,52 +44,74 @@ def spin_verdict(net, limit: float) -> tuple[str, int, float]:
                        capture_output=True)
         subprocess.run(["gcc", "-O2", "-DNOREDUCE", "-DSAFETY", "-DMEMLIM=16000", "-o", "pan",
                         "pan.c"], cwd=tmp, check=True, capture_output=True)
+        left = limit - (time.perf_counter() - start)
         try:
             out = subprocess.run(["./pan", "-m10000000"], cwd=tmp, capture_output=True,
-                                 text=True, timeout=limit).stdout
+                                 text=True, timeout=max(left, 0.01)).stdout
         except subprocess.TimeoutExpired:
             return "timeout", 0, time.perf_counter() - start
     elapsed = time.perf_counter() - start
-    states = int(re.search(r"([\d.e+]+) states, stored", out).group(1).split(".")[0])
+    m = re.search(r"([\d.e+]+) states, stored", out)
+    states = int(float(m.group(1))) if m else 0
     if re.search(r"^pan:\d+: invalid end state", out, re.M):
         return "deadlock", states, elapsed
     if re.search(r"^pan:\d+: assertion violated", out, re.M):
         return "violation", states, elapsed
+    if "reached -DMEMLIM bound" in out or "out of memory" in out:
+        return "out of memory", states, elapsed
+    if "max search depth too small" in out:
+        return "depth limit", states, elapsed
+    if not m:
+        return "error", 0, elapsed
     return "holds", states, elapsed
 
 
-def ours(path: str, topo: str, n: int) -> tuple[str, int, float]:
+def ours(path: str, topo: str, n: int, limit: float) -> tuple[str, int, float]:
     start = time.perf_counter()
     net = compile_network(load_protocol(path), build_topology(topo, n))
-    r = check_network(net)
+    r = check_network(net, Limits(time_limit=limit))
     verdict = r.kind if r.verdict == "violated" else r.verdict
     return verdict, r.stats.states, time.perf_counter() - start
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--max-n", type=int, default=4)
+    ap.add_argument("--examples", default=",".join(EXAMPLES),
+                    help="names of examples/protocols/*.yaml")
+    ap.add_argument("--max-n", type=int, default=6)
     ap.add_argument("--limit", type=float, default=300.0, help="SPIN seconds per check")
+    ap.add_argument("--ours-limit", type=float, default=60.0,
+                    help="fsmspec seconds per check where SPIN timed out")
     ap.add_argument("--topologies", default="ring,complete")
     args = ap.parse_args()
     if shutil.which("spin") is None:
         sys.exit("spin is not installed (apt-get install spin)")
     print(f"# machine: {platform.machine()}, {os.cpu_count()} cores, Python "
-          f"{platform.python_version()}; SPIN limit {args.limit:g} s")
+          f"{platform.python_version()}; SPIN limit {args.limit:g} s, fsmspec limit "
+          f"{args.limit:g} s ({args.ours_limit:g} s where SPIN timed out); load average "
+          f"{os.getloadavg()[0]:.2f}")
     print("| protocol | topology | N | fsmspec verdict | fsmspec states | fsmspec [s] | "
-          "SPIN verdict | SPIN states | SPIN [s] |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    root = Path(__file__).resolve().parents[1] / "examples" / "protocols"
-    for name in EXAMPLES:
+          "SPIN verdict | SPIN states | SPIN [s] | SPIN / fsmspec |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    check_network(compile_network(load_protocol(str(ROOT / "acs.yaml")),
+                                  build_topology("ring", 2)))  # load the kernels
+    for name in args.examples.split(","):
+        path = str(ROOT / f"{name}.yaml")
         for topo in args.topologies.split(","):
             for n in range(2, args.max_n + 1):
-                path = str(root / f"{name}.yaml")
-                v, st, t = ours(path, topo, n)
                 net = compile_network(load_protocol(path), build_topology(topo, n))
                 sv, sst, stime = spin_verdict(net, args.limit)
-                print(f"| {name} | {topo} | {n} | {v} | {st:,} | {t:.2f} | {sv} | {sst:,} | "
-                      f"{stime:.2f} |", flush=True)
-                if sv == "timeout":
+                del net
+                spin_done = sv != "timeout"
+                v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit)
+                if v == "inconclusive":
+                    v = f"inconclusive ({t:.0f} s)"
+                ratio = f"{stime / t:.1f}" if spin_done and "inconclusive" not in v else ""
+                spin_states = f"{sst:,}" if spin_done else ""
+                spin_v = f"> {args.limit:g} s" if not spin_done else sv
+                print(f"| {name} | {topo} | {n} | {v} | {st:,} | {t:.2f} | {spin_v} | "
+                      f"{spin_states} | {stime:.2f} | {ratio} |", flush=True)
+                if not spin_done:
                     break
 
 
