@@ -16,6 +16,7 @@ from .network import Network, compile_network
 from .trace import Trace, label_trace
 
 if TYPE_CHECKING:
+    from .compose import CompositionReport
     from .symcheck import SymmetryReport
 
 PROPERTIES = ("deadlock", "invariants", "livelock")
@@ -38,6 +39,7 @@ class CheckReport:
     symmetry: SymmetryReport | None = None  # with symmetry reduction (fsmspec.symcheck)
     cycle_start: int | None = None  # livelock: the trace state where the cycle begins
     components: int | None = None  # livelock: strongly connected components examined
+    composition: CompositionReport | None = None  # link by link (fsmspec.compose)
 
     @property
     def exit_code(self) -> int:
@@ -54,7 +56,8 @@ def default_properties(protocol: Protocol) -> tuple[str, ...]:
 def check_network(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
                   engine: str = "auto",
-                  properties: tuple[str, ...] = SAFETY, symmetry: bool = False) -> CheckReport:
+                  properties: tuple[str, ...] = SAFETY, symmetry: bool = False,
+                  compositional: bool = False) -> CheckReport:
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
@@ -63,7 +66,9 @@ def check_network(net: Network, limits: Limits | None = None,
     or "auto": compiled when it can be. Both explore the same states in the same order and
     give the same report. kind of a violation: "deadlock", "invariant" or "violation".
     symmetry: explore one state per orbit of the vehicle permutations that preserve `net` and
-    its invariants (`fsmspec.symcheck.check_reduced`).
+    its invariants (`fsmspec.symcheck.check_reduced`). compositional: prove the properties
+    link by link (`fsmspec.compose`; holds or inconclusive, or violated when a link's own path
+    is a counterexample).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
@@ -71,6 +76,12 @@ def check_network(net: Network, limits: Limits | None = None,
     if unknown:
         raise ValueError(f"check_network checks {SAFETY}, not {sorted(unknown)}")
     deadlocks, invariants = "deadlock" in properties, "invariants" in properties
+    if compositional:
+        if symmetry:
+            raise ValueError("choose symmetry or compositional, not both")
+        from .compose import check_compositional
+
+        return check_compositional(net, properties, limits, progress)
     if symmetry:
         from .symcheck import check_reduced  # it builds on this module
 
@@ -100,7 +111,7 @@ def violation_kind(net: Network, kind: str, trace) -> str:
 def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None, engine: str = "auto",
           properties: tuple[str, ...] = SAFETY, time: str = "untimed",
-          symmetry: bool = False) -> CheckReport:
+          symmetry: bool = False, compositional: bool = False) -> CheckReport:
     """Compile `protocol` on `graph` under `time` ("untimed" or "discrete") and check it."""
     return check_network(compile_network(protocol, graph, time), limits, progress, engine,
-                         properties, symmetry)
+                         properties, symmetry, compositional)

@@ -73,6 +73,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--symmetry", action="store_true",
                    help="symmetry reduction: explore one state per orbit of the vehicle "
                         "permutations (graph automorphisms) that preserve the protocol")
+    c.add_argument("--compositional", action="store_true",
+                   help="prove deadlock freedom and invariants link by link, with stand-ins "
+                        "for each vehicle's other links (per-link protocols whose links meet "
+                        "only through resources; any N): holds, or inconclusive")
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
     add_diagram_parser(sub, EXIT_CODES)
@@ -133,6 +137,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         if "-" not in args.topology else [args.topology]
     limits = Limits(args.max_states, args.time_limit)
     args.properties = _properties(args.property, protocol)
+    if args.compositional:
+        _compositional_usage(args, protocol)
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     graphs = [(t, build_topology(t, n)) for n, t in runs]
@@ -162,11 +168,31 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
     reports = []
     if safety:
         reports.append(check(protocol, graph, limits, progress, properties=safety,
-                             time=args.time, symmetry=args.symmetry))
+                             time=args.time, symmetry=args.symmetry,
+                             compositional=args.compositional))
     if "livelock" in args.properties:
         reports.append(check_livelock(compile_network(protocol, graph, args.time), limits,
                                       progress))
     return reports
+
+
+def _compositional_usage(args, protocol) -> None:
+    """--compositional covers the safety properties of protocols made of links."""
+    from .compose import applicability
+
+    errors = []
+    if "livelock" in args.properties:
+        errors.append(Diagnostic("error", None, "--property",
+                                 "--compositional proves deadlock freedom and invariants; a "
+                                 "livelock needs the whole product",
+                                 "drop livelock from --property, or drop --compositional"))
+    if args.symmetry:
+        errors.append(Diagnostic("error", None, "--symmetry",
+                                 "--symmetry and --compositional are two ways to check; "
+                                 "choose one"))
+    errors += applicability(protocol)
+    if errors:
+        raise SpecError(errors)
 
 
 def worst_exit_code(codes) -> int:
@@ -220,8 +246,18 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
           f"{count} machine{'s' if count != 1 else ''}, "
           f"{time_label(report.network.protocol, args.time)}")
     claims = _claims(report.properties, report.network)
+    comp = report.composition
     if report.verdict == "holds":
         print(f"verdict: HOLDS — {' and '.join(claims)}")
+    elif comp is not None and comp.failure and report.verdict == "inconclusive":
+        print(f"verdict: INCONCLUSIVE — the compositional check cannot conclude {comp.failure}")
+        if comp.trace is not None and comp.link is not None:
+            i, j = comp.link.link
+            print(f"path in the network of link v{i}-v{j}"
+                  + (" (others:R stands for the vehicle's other links holding resource R)"
+                     if comp.link.stand_ins else "") + ":")
+            print(format_table(comp.link.net, comp.trace))
+        print("the full check decides: run without --compositional")
     elif report.verdict == "inconclusive":
         found = [w for p, w in (("deadlock", "deadlock"), ("invariants", "invariant violation"))
                  if p in report.properties] or ["semantic error"]
@@ -239,6 +275,10 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     if report.symmetry is not None:
         print(report.symmetry.group.describe())
         print(symmetry_stats_line(report.symmetry, _stats_line(report.stats)))
+        return
+    if comp is not None:
+        print(comp.line())
+        print("link networks, summed: " + _stats_line(report.stats))
         return
     print(_stats_line(report.stats))
 
@@ -314,6 +354,9 @@ def _print_sweep(args, name: str, reports) -> None:
         verdict = r.kind if r.verdict == "violated" else r.verdict
         full = f"  (unreduced {r.symmetry.states_full:,}, group {r.symmetry.group_size})" \
             if r.symmetry is not None else ""
+        if r.composition is not None:
+            full = f"  (compositional: {r.composition.links} links, largest " \
+                   f"{r.composition.largest:,} states)"
         print(f"{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} {r.stats.depth:>6} "
               f"{r.stats.elapsed:>7.2f}s{full}")
 
@@ -327,6 +370,8 @@ def _result_dict(report) -> dict:
         d["counterexample_length"] = len(report.trace)
     if report.symmetry is not None:
         d.update(report.symmetry.as_dict(report.stats.states))
+    if report.composition is not None:
+        d["compositional"] = report.composition.as_dict()
     return d
 
 

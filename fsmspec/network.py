@@ -34,7 +34,7 @@ a violation (reported by `violation`).
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import networkx as nx
@@ -131,7 +131,10 @@ class _Entry:
 class Network:
     """Protocol × N vehicles × topology, with the successor relation."""
 
-    def __init__(self, protocol: Protocol, graph: nx.Graph, time: str = "untimed") -> None:
+    def __init__(self, protocol: Protocol, graph: nx.Graph, time: str = "untimed",
+                 keep: Callable[[Machine], bool] | None = None) -> None:
+        """`keep`: instantiate only the machines it accepts (the link networks of
+        `fsmspec.compose`); the state keeps every queue and resource of the graph."""
         require_time(protocol, time)
         self.protocol = protocol
         self.time = time
@@ -151,8 +154,10 @@ class Network:
             for t in protocol.templates:
                 peers = self.neighbours[v] if t.per == "link" else (None,)
                 for p in peers:
-                    machines.append(Machine(len(machines), v, t, p))
-                    self._machines_at[v].append(len(machines) - 1)
+                    m = Machine(len(machines), v, t, p)
+                    if keep is None or keep(m):
+                        machines.append(m)
+                        self._machines_at[v].append(m.index)
         self.machines: tuple[Machine, ...] = tuple(machines)
         self._machine_of = {(m.template.name, m.vehicle, m.peer): m.index for m in machines}
         self._layout()

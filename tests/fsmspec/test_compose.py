@@ -1,0 +1,307 @@
+"""The compositional check (`fsmspec check --compositional`, fsmspec/compose.py).
+
+Soundness against the full product on random per-link protocols whose links meet only through
+a resource: whenever the check says "holds" the full search must find no deadlock, broken
+invariant or semantic error, and whenever it says "violated" its counterexample must replay on
+the full network and end in a bad state. The lemma it rests on — every reachable state of the
+full network projects onto a reachable state of each link network — is tested directly with a
+projection written here. And the shipped protocols: ACS and SCS hold for N = 2..6 on rings and
+complete graphs under both semantics, the naive ones are not passed.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec.cli import main
+from fsmspec.compose import applicability, link_network
+from tests.fsmspec.test_invariants import invariant, with_invariants
+from tests.fsmspec.test_oracle import topologies
+from verify import Limits
+
+EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
+FULL_CAP = 30_000
+
+
+@st.composite
+def link_template(draw, name: str, channels: dict, timed: bool) -> str:
+    """A per-link template that talks to its peer only and may take the vehicle's resource."""
+    nstates = draw(st.integers(2, 4))
+    timeouts = [draw(st.booleans()) for _ in range(nstates)]
+    lines = [f"  {name}:", "    per: link"]
+    var = draw(st.booleans())
+    if var:
+        lines += ["    variables:", "      x: {type: int, min: 0, max: 1, init: 0}"]
+    lines.append("    states:")
+    for i in range(nstates):
+        flags = {"initial": "true"} if i == 0 else {}
+        if draw(st.booleans()):
+            flags["end"] = "true"
+        if timeouts[i]:
+            flags["timeout"] = str(draw(st.integers(1, 3))) if timed else "5"
+        lines.append(f"      S{i}: {{{', '.join(f'{k}: {v}' for k, v in flags.items())}}}")
+    lines.append("    transitions:")
+    for _ in range(draw(st.integers(2, 6))):
+        src, dst = draw(st.integers(0, nstates - 1)), draw(st.integers(0, nstates - 1))
+        kinds = ["internal", "input", "receive", "receive"] + (["timeout"] if timeouts[src] else [])
+        kind = draw(st.sampled_from(kinds))
+        tr = [f"from: S{src}", f"to: S{dst}"]
+        trig_rv = False
+        if kind == "input":
+            tr.append("on: {input: go}")
+        elif kind == "timeout":
+            tr.append("on: timeout")
+        elif kind == "receive":
+            chan = draw(st.sampled_from(sorted(channels)))
+            trig_rv = channels[chan] == "rendezvous"
+            src_txt = draw(st.sampled_from(["", ", from: peer"]))
+            tr.append(f"on: {{receive: {draw(st.sampled_from(['a', 'b']))}, via: {chan}{src_txt}}}")
+        if draw(st.integers(0, 3)) == 0:
+            guards = ['"self < peer"', '"self > peer"', '"degree > 1"']
+            guards += ['"x == 0"'] if var else []
+            tr.append("guard: " + draw(st.sampled_from(guards)))
+        actions = []
+        for _ in range(draw(st.integers(0, 3))):
+            what = draw(st.sampled_from(["send", "send", "acquire", "release"]
+                                        + (["set"] if var else [])))
+            if what == "send":
+                chan = draw(st.sampled_from(sorted(channels)))
+                if channels[chan] == "rendezvous" and (trig_rv or any("rv" in a for a in actions)):
+                    continue
+                to = draw(st.sampled_from(["peer", "sender"] if kind == "receive" else ["peer"]))
+                actions.append(f"{{send: {draw(st.sampled_from(['a', 'b']))}, to: {to}, "
+                               f"via: {chan}}}")
+            elif what == "set":
+                actions.append('{set: {x: "x + 1"}}')
+            else:
+                actions.append(f"{{{what}: r}}")
+        if actions:
+            tr.append(f"do: [{', '.join(actions)}]")
+        lines.append(f"      - {{{', '.join(tr)}}}")
+    return "\n".join(lines)
+
+
+@st.composite
+def link_protocol(draw, timed: bool = False) -> str:
+    channels = {"f": "fifo"}
+    chan_lines = [f"  f: {{kind: fifo, capacity: {draw(st.integers(1, 2))}, "
+                  f"lossy: {draw(st.sampled_from(['true', 'false']))}}}"]
+    if draw(st.booleans()):
+        channels["rv"] = "rendezvous"
+        chan_lines.append("  rv: {kind: rendezvous}")
+    templates = [draw(link_template(f"T{i}", channels, timed))
+                 for i in range(draw(st.sampled_from([1, 1, 2])))]
+    return "\n".join(["protocol: gen"] + (["time: {tick: 1}"] if timed else [])
+                     + ["signals: [a, b]", "inputs: [go]", "resources: [r]", "channels:",
+                        *chan_lines, "templates:", *templates]) + "\n"
+
+
+def _full_check(protocol, graph, time):
+    return check(protocol, graph, Limits(max_states=FULL_CAP),
+                 properties=("deadlock", "invariants") if protocol.invariants else ("deadlock",),
+                 time=time)
+
+
+def _sound(text: str, spec: str, n: int, time: str) -> None:
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    assert applicability(protocol) == []
+    graph = build_topology(spec, n)
+    props = ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
+    try:
+        comp = check(protocol, graph, properties=props, time=time, compositional=True)
+    except SpecError:
+        return  # an invariant instance too large for its truth table on this topology
+    full = _full_check(protocol, graph, time)
+    event(f"compositional {comp.verdict}, full {full.verdict}")
+    if comp.verdict == "holds":
+        assert full.verdict != "violated", (text, spec, n, full.kind, full.reason)
+    if comp.verdict == "violated":
+        net = compile_network(protocol, graph, time)
+        states = comp.trace.states
+        assert states[0] == net.initial_state
+        for a, b in zip(states, states[1:], strict=False):
+            assert b in net.successor_states(a)
+        last = states[-1]
+        assert (net.violation(last) is not None
+                or (not net.successor_states(last) and not net.is_valid_end(last)))
+        if full.verdict != "inconclusive":
+            assert full.verdict == "violated"
+            assert len(full.trace) <= len(comp.trace)
+
+
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_holds_implies_the_full_check_holds(data):
+    text = data.draw(link_protocol())
+    spec, n, _ = data.draw(topologies())
+    base, _ = parse_protocol_text(text, "gen.yaml")
+    if data.draw(st.booleans()):
+        invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
+        text = with_invariants(text, [t for t, _ in invs])
+    _sound(text, spec, n, "untimed")
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_holds_implies_the_full_check_holds_under_discrete_time(data):
+    text = data.draw(link_protocol(timed=True))
+    spec, n, _ = data.draw(topologies())
+    base, _ = parse_protocol_text(text, "gen.yaml")
+    if data.draw(st.booleans()):
+        invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
+        text = with_invariants(text, [t for t, _ in invs])
+    _sound(text, spec, n, "discrete")
+
+
+def _project(full, ln, state):
+    """The link network's view of a full state, written from the definitions: the link's
+    machines and queues, and each resource of its two vehicles owned by a link machine, by
+    nobody, or (the stand-in) by another machine of its vehicle; the slots of other links are
+    left as they start."""
+    net = ln.net
+    out = []
+    owner_of = {}
+    for k, m in enumerate(net.machines):
+        if k in ln.stand_ins:
+            r = m.template.name.split(":", 1)[1]
+            o = full.owner(state, m.vehicle, r)
+            held = o is not None and o not in ln.full_index
+            out.append(net._local_index(m, "held" if held else "free", {}))
+            owner_of[(m.vehicle, r)] = k
+        else:
+            out.append(state[ln.full_index[k]])
+    link = set(ln.link)
+    for c, i, j in full.queues:  # the other links' queues stay empty there
+        out.append(state[full._queue_slot[(c, i, j)]] if {i, j} == link else 0)
+    for v, r in full.resource_slots:
+        o = full.owner(state, v, r)
+        if o is None or v not in link:
+            out.append(0)
+        elif o in ln.full_index:
+            out.append(ln.full_index.index(o) + 1)
+        else:
+            out.append(owner_of[(v, r)] + 1)
+    return net._pack(out)
+
+
+def _reachable(net, cap: int):
+    seen, frontier = {net.initial_state}, [net.initial_state]
+    while frontier:
+        nxt = [t for s in frontier for t in net.successor_states(s) if t not in seen]
+        for t in nxt:
+            seen.add(t)
+        frontier = list(dict.fromkeys(nxt))
+        if len(seen) > cap:
+            return None
+    return seen
+
+
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_every_full_state_projects_onto_a_reachable_link_state(data):
+    timed = data.draw(st.booleans())
+    protocol, _ = parse_protocol_text(data.draw(link_protocol(timed)), "gen.yaml")
+    spec, n, _ = data.draw(topologies())
+    full = compile_network(protocol, build_topology(spec, n), "discrete" if timed else "untimed")
+    states = _reachable(full, 5000)
+    if states is None:
+        return
+    for i, j in full.graph.edges:
+        ln = link_network(full, min(i, j), max(i, j))
+        link_states = _reachable(ln.net, 50_000)
+        assert link_states is not None
+        for s in states:
+            assert _project(full, ln, s) in link_states
+
+
+# ---- the shipped protocols, through the command line ----------------------------------------
+def _run(capsys, *args: str) -> tuple[int, str, str]:
+    code = main(["check", *args])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("name", ["acs", "scs"])
+@pytest.mark.parametrize("time", ["untimed", "discrete"])
+def test_acs_and_scs_hold_for_n_up_to_6(capsys, name, time):
+    code, out, _ = _run(capsys, str(EXAMPLES / f"{name}.yaml"), "-n", "2..6",
+                        "-t", "ring,complete", "--time", time, "--compositional", "--json")
+    assert code == 0
+    runs = json.loads(out)["runs"]
+    assert [(r["vehicles"], r["topology"]) for r in runs] == \
+        [(n, t) for t in ("ring", "complete") for n in range(2, 7)]
+    assert {r["verdict"] for r in runs} == {"holds"}
+    assert runs[-1]["compositional"]["link_networks"] == 15
+
+
+def test_link_network_of_two_vehicles_is_the_full_network(capsys):
+    # no other links, so no stand-ins: the link network's states are the full state space
+    comp = check(parse_protocol_text((EXAMPLES / "acs.yaml").read_text(), "acs.yaml")[0],
+                 build_topology("line", 2), properties=("deadlock", "invariants"),
+                 time="discrete", compositional=True)
+    full = check(parse_protocol_text((EXAMPLES / "acs.yaml").read_text(), "acs.yaml")[0],
+                 build_topology("line", 2), properties=("deadlock", "invariants"),
+                 time="discrete")
+    assert comp.verdict == full.verdict == "holds"
+    assert comp.stats.states == full.stats.states == 322
+
+
+def test_naive_protocol_is_not_passed_and_the_path_is_shown(capsys):
+    code, out, _ = _run(capsys, str(EXAMPLES / "acs_naive.yaml"), "-n", "3",
+                        "--compositional")
+    assert code == 3
+    assert "INCONCLUSIVE — the compositional check cannot conclude on link v0-v1" in out
+    assert "v1.link->0 holds a resource" in out
+    assert "path in the network of link v0-v1" in out
+    assert "others:modem=free" in out
+    assert "run without --compositional" in out
+
+
+def test_a_link_path_without_stand_ins_is_a_real_counterexample(capsys):
+    code, out, _ = _run(capsys, str(EXAMPLES / "acs_naive.yaml"), "-n", "2",
+                        "--compositional")
+    assert code == 1
+    assert "verdict: DEADLOCK — no step is enabled; shortest counterexample, 3 steps" in out
+
+
+def test_ranging_needs_discrete_time_link_by_link_too(capsys):
+    path = str(EXAMPLES / "ranging.yaml")
+    assert _run(capsys, path, "-n", "5", "-t", "complete", "--compositional")[0] == 3
+    assert _run(capsys, path, "-n", "5", "-t", "complete", "--compositional",
+                "--time", "discrete")[0] == 0
+
+
+PER_VEHICLE = """\
+protocol: p
+signals: [a]
+channels: {f: {kind: fifo, capacity: 1}}
+templates:
+  ctrl:
+    per: vehicle
+    states: {S: {initial: true, end: true}}
+    transitions:
+      - {from: S, to: S, on: {receive: a, from: any}}
+"""
+
+
+def test_protocols_that_are_not_made_of_links_are_refused(tmp_path, capsys):
+    f = tmp_path / "p.yaml"
+    f.write_text(PER_VEHICLE)
+    code, _, err = _run(capsys, str(f), "-n", "3", "--compositional")
+    assert code == 2
+    assert f"{f}:5:3: error: --compositional needs per-link templates; 'ctrl' is per vehicle" \
+        in err
+
+
+def test_livelock_and_symmetry_do_not_combine_with_it(capsys):
+    path = str(EXAMPLES / "acs.yaml")
+    code, _, err = _run(capsys, path, "-n", "3", "-p", "livelock", "--compositional")
+    assert code == 2 and "a livelock needs the whole product" in err
+    code, _, err = _run(capsys, path, "-n", "3", "--symmetry", "--compositional")
+    assert code == 2 and "choose one" in err
