@@ -9,7 +9,8 @@ or N passes --max-n. SPIN runs first; its time includes `fsmspec export --promel
 `spin -o2 -a`, `gcc -O2 -DNOREDUCE -DSAFETY` and `./pan` (exact state storage, stop at the
 first error), killed after --limit s. fsmspec then runs with `Limits(time_limit=T)`: T = --limit
 where SPIN finished, and the shorter --ours-limit where SPIN timed out (that row only has to
-show SPIN > --limit); it reports "inconclusive" with the states stored when it hits T. fsmspec's
+show SPIN > --limit); it reports "inconclusive" with the states stored and the limit it hit
+(T, or the state store full at 2^27 - 2 states, verify/fastbfs.py MAX_ROWS). fsmspec's
 time includes loading the protocol and compiling the network (the numba kernels are loaded by a
 warm-up check first). The last column is SPIN time / fsmspec time where both finished.
 """
@@ -71,6 +72,8 @@ def ours(path: str, topo: str, n: int, limit: float) -> tuple[str, int, float]:
     net = compile_network(load_protocol(path), build_topology(topo, n))
     r = check_network(net, Limits(time_limit=limit))
     verdict = r.kind if r.verdict == "violated" else r.verdict
+    if r.verdict == "inconclusive":  # which limit: the time limit, or the state store full
+        verdict = f"inconclusive ({r.limit})"
     return verdict, r.stats.states, time.perf_counter() - start
 
 
@@ -104,8 +107,6 @@ def main() -> None:
                 del net
                 spin_done = sv != "timeout"
                 v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit)
-                if v == "inconclusive":
-                    v = f"inconclusive ({t:.0f} s)"
                 ratio = f"{stime / t:.1f}" if spin_done and "inconclusive" not in v else ""
                 spin_states = f"{sst:,}" if spin_done else ""
                 spin_v = f"> {args.limit:g} s" if not spin_done else sv
