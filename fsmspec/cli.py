@@ -19,6 +19,7 @@ from verify import Limits, Stats
 
 from .check import PROPERTIES, SAFETY, check, default_properties
 from .clocks import TIMES, time_label
+from .compose import check_compositional_livelock
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
 from .liveness import check_livelock
@@ -171,8 +172,9 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
                              time=args.time, symmetry=args.symmetry,
                              compositional=args.compositional))
     if "livelock" in args.properties:
-        reports.append(check_livelock(compile_network(protocol, graph, args.time), limits,
-                                      progress))
+        net = compile_network(protocol, graph, args.time)
+        reports.append(check_compositional_livelock(net, limits, progress)
+                       if args.compositional else check_livelock(net, limits, progress))
     return reports
 
 
@@ -181,11 +183,6 @@ def _compositional_usage(args, protocol) -> None:
     from .compose import applicability
 
     errors = []
-    if "livelock" in args.properties:
-        errors.append(Diagnostic("error", None, "--property",
-                                 "--compositional proves deadlock freedom and invariants; a "
-                                 "livelock needs the whole product",
-                                 "drop livelock from --property, or drop --compositional"))
     if args.symmetry:
         errors.append(Diagnostic("error", None, "--symmetry",
                                  "--symmetry and --compositional are two ways to check; "
@@ -323,8 +320,19 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
           f"{count} machine{'s' if count != 1 else ''}, "
           f"{time_label(report.network.protocol, args.time)}")
+    comp = report.composition
     if report.verdict == "holds":
         print("verdict: HOLDS — no weakly fair cycle without progress is reachable")
+    elif comp is not None and comp.failure and report.verdict == "inconclusive":
+        print(f"verdict: INCONCLUSIVE — the compositional check cannot conclude {comp.failure}")
+        if comp.trace is not None and comp.link is not None:
+            i, j = comp.link.link
+            k = comp.cycle_start
+            print(f"lasso in the network of link v{i}-v{j} (others:R stands for the vehicle's "
+                  f"other links holding resource R), {k} step{'s' if k != 1 else ''} to the "
+                  f"cycle, then a cycle of {len(comp.trace) - k}:")
+            print(format_table(comp.link.net, comp.trace, cycle_start=k))
+        print("the full check decides: run without --compositional")
     elif report.verdict == "inconclusive":
         print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; the state graph is "
               f"incomplete, so no cycle is reported")
@@ -334,6 +342,9 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
               f"{'s' if k != 1 else ''} to the cycle, then a cycle of {len(report.trace) - k}:")
         print(format_table(report.network, report.trace, cycle_start=k))
     line = _stats_line(report.stats)
+    if comp is not None:
+        print(comp.line())
+        line = "link networks, summed: " + line
     if report.components is not None:
         line = line.replace("  time:", f"  components: {report.components:,}  time:")
     print(line)

@@ -28,9 +28,14 @@ tick or no step. Hence:
 
 The method is sound, not complete: when a condition fails the verdict is inconclusive and the
 report names the link and shows the path in its link network (the full check decides). When
-that path uses no stand-in it is a path of the full network too, and the verdict is "violated"
-with it as the (shortest) counterexample. Livelock is not covered: a stand-in may hold a
-resource forever, which real links do not.
+that path, with every other machine resting in its initial state, is a path of the full network
+too (no stand-in moves in it, and its ticks are ticks there), the verdict is "violated" with it
+as the counterexample.
+
+Livelock (`check_compositional_livelock`): no link network may have a weakly fair cycle without
+progress that takes a step of the link's own machines. It is sound for the same reason, and
+weaker: a stand-in may hold a resource forever, which real links need not do, so a cycle found
+there is reported (inconclusive), not claimed.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ import numpy as np
 
 from verify import Limits, Stats, explore
 from verify.bfs import _peak_rss
+from verify.liveness import fair_cycles
 
 from .errors import Diagnostic, SpecError
 from .invariants import conjunct_tables
@@ -160,6 +166,7 @@ class CompositionReport:
     failure: str = ""
     link: LinkNetwork | None = None
     trace: Trace | None = None
+    cycle_start: int | None = None  # a lasso (livelock)
 
     def as_dict(self) -> dict:
         return {"method": "compositional", "link_networks": self.links,
@@ -315,6 +322,68 @@ def check_compositional(net: Network, properties: tuple[str, ...],
             failure = f"{c.describe()} on a combination of link states: {why}"
             comp = CompositionReport(len(seen), largest[0], largest[1], failure)
             return report("inconclusive", reason=failure, comp=comp)
+    return report("holds")
+
+
+def check_compositional_livelock(net: Network, limits: Limits | None = None,
+                                 progress: Callable[[Stats], None] | None = None):
+    """Search every link network for a weakly fair cycle without progress that takes a step
+    of the link's own machines (stand-ins are not held to fairness, and their steps alone do
+    not count). A livelock of the full network projects onto such a cycle of some link: its
+    steps are machine steps (ticks alone cannot repeat, losses are progress), a machine
+    belongs to one link, and a link machine's enabledness is the same in the projection. So
+    when no link network has one, no livelock exists; when one has, the verdict is
+    inconclusive (a stand-in may hold a resource forever), except on a graph of one link,
+    where the link network is the network."""
+    from .check import CheckReport
+    from .liveness import build_graph, lasso_trace
+
+    problems = applicability(net.protocol)
+    if problems:
+        raise SpecError(problems)
+    limits = limits or Limits()
+    start = time.perf_counter()
+    totals = [0, 0, 0]
+    links = [tuple(sorted(e)) for e in sorted(net.graph.edges, key=sorted)]
+    largest, done = (0, links[0] if links else (0, 0)), 0
+
+    def report(verdict: str, reason: str = "", trace=None, cycle: int | None = None,
+               limit: str = "", comp: CompositionReport | None = None) -> CheckReport:
+        stats = Stats(totals[0], totals[1], totals[2], time.perf_counter() - start,
+                      _peak_rss())
+        return CheckReport(net, verdict, "livelock", reason, trace, stats, limit,
+                           ("livelock",), cycle_start=cycle,
+                           composition=comp or CompositionReport(done, *largest))
+
+    for i, j in links:
+        ln = link_network(net, i, j)
+        left = None if limits.max_states is None else limits.max_states - totals[0]
+        budget = None if limits.time_limit is None else \
+            limits.time_limit - (time.perf_counter() - start)
+        graph, stop = build_graph(ln.net, Limits(left, budget), progress)
+        if graph is None:
+            totals[0] += stop.stats.states
+            return report("inconclusive", limit=stop.limit)
+        done += 1
+        totals[0] += graph.states
+        totals[1] += len(graph.src)
+        totals[2] = max(totals[2], graph.depth)
+        if graph.states > largest[0]:
+            largest = (graph.states, (i, j))
+        movers = graph.movers.copy()
+        movers[np.isin(movers, list(ln.stand_ins))] = -1
+        nm = len(ln.net.machines)
+        own = ((movers >= 0) & (movers < nm)).any(axis=1)
+        found = fair_cycles(graph.states, graph.src, graph.dst, movers, nm + 1,
+                            graph.progress, graph.loss, graph.parent, own)
+        if found.lasso is None:
+            continue
+        trace, reason = lasso_trace(ln.net, graph, found.lasso)
+        if len(links) == 1 and not ln.stand_ins:
+            return report("violated", reason, trace, found.lasso.cycle_start)
+        comp = CompositionReport(done, *largest, f"on link v{i}-v{j}: {reason}", ln, trace,
+                                 found.lasso.cycle_start)
+        return report("inconclusive", comp.failure, comp=comp)
     return report("holds")
 
 

@@ -287,7 +287,14 @@ def check_livelock(net: Network, limits: Limits | None = None,
     if found.lasso is None:
         return CheckReport(net, "holds", "livelock", "", None, stats, "", ("livelock",),
                            components=found.components)
-    lasso = found.lasso
+    trace, reason = lasso_trace(net, graph, found.lasso)
+    return CheckReport(net, "violated", "livelock", reason, trace, stats, "", ("livelock",),
+                       cycle_start=found.lasso.cycle_start, components=found.components)
+
+
+def lasso_trace(net: Network, graph: Graph, lasso) -> tuple[Trace, str]:
+    """The lasso as a trace of `net` (each edge matched to its step, movers included), and
+    the reason a report gives."""
     states = tuple(graph.decode(k) for k in lasso.states)
     steps = []
     for a, b, e in zip(states, states[1:], lasso.edges, strict=False):
@@ -298,6 +305,4 @@ def check_livelock(net: Network, limits: Limits | None = None,
     reason = ("a weakly fair cycle without progress: " +
               ", ".join(agent_name(net, a) for a in cycling) + " move forever, no machine "
               "reaches a progress state and no message is lost")
-    return CheckReport(net, "violated", "livelock", reason, Trace(states, tuple(steps)), stats,
-                       "", ("livelock",), cycle_start=lasso.cycle_start,
-                       components=found.components)
+    return Trace(states, tuple(steps)), reason

@@ -48,8 +48,11 @@ class FairCycles:
 
 
 def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_agents: int,
-                progress: np.ndarray, excluded: np.ndarray, parent: np.ndarray) -> FairCycles:
-    """Find the weakly fair cycles without progress states or excluded edges (see the module)."""
+                progress: np.ndarray, excluded: np.ndarray, parent: np.ndarray,
+                required: np.ndarray | None = None) -> FairCycles:
+    """Find the weakly fair cycles without progress states or excluded edges (see the module).
+    With `required` (an edge mask), only cycles that take at least one required edge count:
+    a component needs a required edge inside it, and the lasso takes one."""
     src, dst = np.asarray(src), np.asarray(dst)  # int32 stays int32: edges dominate memory
     movers = np.asarray(movers).reshape(len(src), -1) if len(src) else \
         np.zeros((0, 1), np.int64)
@@ -60,7 +63,8 @@ def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_
     count, label = connected_components(graph, directed=True, connection="strong")
     inner = np.flatnonzero(keep)[label[ks] == label[kd]]  # edge ids inside a component
     candidate = np.zeros(count, bool)
-    candidate[label[src[inner]]] = True
+    must = inner if required is None else inner[np.asarray(required, bool)[inner]]
+    candidate[label[src[must]]] = True
     size = np.bincount(label, minlength=count)
     # (component, agent) keys: enabled in every state of it, and moving inside it.
     a = np.int64(n_agents)
@@ -81,16 +85,18 @@ def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_
     start = int(np.flatnonzero(fair[label])[0])  # the first-discovered state of a fair SCC
     c = label[start]
     need = [int(k % a) for k in always[always // a == c]]
+    edges = inner[label[src[inner]] == c]
+    wanted = None if required is None else np.asarray(required, bool)[edges]
     return FairCycles(int(count), nfair,
-                      _lasso(start, inner[label[src[inner]] == c], src, dst, movers, n_agents, need,
-                             parent))
+                      _lasso(start, edges, src, dst, movers, n_agents, need, parent, wanted))
 
 
 def _lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need: list[int],
-           parent) -> Lasso:
+           parent, wanted: np.ndarray | None = None) -> Lasso:
     """The BFS-tree path to `start`, then a weakly fair cycle in its component (`edges`): from
     `start`, repeatedly to the nearest edge that serves an agent not yet served (it moves there,
-    or is disabled in the edge's source state), and back by a shortest path."""
+    or is disabled in the edge's source state) or, while none is taken yet, to the nearest
+    `wanted` edge; and back by a shortest path."""
     prefix = [start]
     while parent[prefix[-1]] >= 0:
         prefix.append(int(parent[prefix[-1]]))
@@ -126,9 +132,12 @@ def _lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need:
     todo = np.flatnonzero(enabled[home])
     cycle: list[int] = []  # local edge numbers
     here = home
-    while len(todo):
+    lacking = wanted is not None
+    while len(todo) or lacking:
         dist, pred = reach(here)
         serves = np.isin(movers[edges], todo).any(axis=1) | ~enabled[ls][:, todo].all(axis=1)
+        if lacking:
+            serves = serves | wanted
         d = np.where(serves, dist[ls], np.inf)
         i = int(np.argmin(d))
         assert np.isfinite(d[i]), "an agent enabled throughout the component never moves in it"
@@ -136,6 +145,7 @@ def _lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need:
         here = int(ld[i])
         todo = todo[~np.isin(todo, movers[edges[cycle]])]
         todo = todo[enabled[ls[cycle]][:, todo].all(axis=0)]
+        lacking = lacking and not wanted[cycle].any()
     dist, pred = reach(here)
     if cycle:
         cycle += path(pred, here, home)

@@ -20,7 +20,8 @@ from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.cli import main
-from fsmspec.compose import applicability, link_network
+from fsmspec.compose import applicability, check_compositional_livelock, link_network
+from fsmspec.liveness import check_livelock
 from tests.fsmspec.test_invariants import invariant, with_invariants
 from tests.fsmspec.test_oracle import topologies
 from verify import Limits
@@ -114,7 +115,8 @@ def _sound(text: str, spec: str, n: int, time: str) -> None:
     graph = build_topology(spec, n)
     props = ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
     try:
-        comp = check(protocol, graph, properties=props, time=time, compositional=True)
+        comp = check(protocol, graph, Limits(max_states=FULL_CAP), properties=props, time=time,
+                     compositional=True)
     except SpecError:
         return  # an invariant instance too large for its truth table on this topology
     full = _full_check(protocol, graph, time)
@@ -157,6 +159,26 @@ def test_holds_implies_the_full_check_holds_under_discrete_time(data):
         invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
         text = with_invariants(text, [t for t, _ in invs])
     _sound(text, spec, n, "discrete")
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_livelock_holds_implies_the_full_check_holds(data):
+    timed = data.draw(st.booleans())
+    text = data.draw(link_protocol(timed))
+    if data.draw(st.booleans()):  # some progress states (else every cycle is one)
+        text = text.replace("S1: {", "S1: {progress: true, ", 1)
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    spec, n, _ = data.draw(topologies())
+    full_net = compile_network(protocol, build_topology(spec, n),
+                               "discrete" if timed else "untimed")
+    comp = check_compositional_livelock(full_net, Limits(max_states=FULL_CAP))
+    full = check_livelock(full_net, Limits(max_states=FULL_CAP))
+    event(f"compositional {comp.verdict}, full {full.verdict}")
+    if comp.verdict == "holds":
+        assert full.verdict != "violated", (text, spec, n)
+    if comp.verdict == "violated":  # a graph of one link: the same network
+        assert full.verdict == "violated" and len(full.trace) == len(comp.trace)
 
 
 def _project(full, ln, state):
@@ -299,9 +321,22 @@ def test_protocols_that_are_not_made_of_links_are_refused(tmp_path, capsys):
         in err
 
 
-def test_livelock_and_symmetry_do_not_combine_with_it(capsys):
+def test_symmetry_does_not_combine_with_it(capsys):
     path = str(EXAMPLES / "acs.yaml")
-    code, _, err = _run(capsys, path, "-n", "3", "-p", "livelock", "--compositional")
-    assert code == 2 and "a livelock needs the whole product" in err
     code, _, err = _run(capsys, path, "-n", "3", "--symmetry", "--compositional")
     assert code == 2 and "choose one" in err
+
+
+def test_livelock_link_by_link_shows_why_it_cannot_conclude_for_acs(capsys):
+    # another link may hold the peer's modem exactly until the request times out, forever:
+    # the stand-in does, so the compositional livelock check stays inconclusive (the full
+    # check proves ACS free of livelock on the ring of 3)
+    path = str(EXAMPLES / "acs.yaml")
+    code, out, _ = _run(capsys, path, "-n", "3", "--time", "discrete", "-p", "livelock",
+                        "--compositional")
+    assert code == 3
+    assert "cannot conclude on link v0-v1: a weakly fair cycle without progress" in out
+    assert "v1.others:modem" in out and "back to cycle:" in out
+    code, out, _ = _run(capsys, path, "-n", "2", "--time", "discrete", "-p", "livelock",
+                        "--compositional")
+    assert code == 0 and "HOLDS — no weakly fair cycle without progress" in out
