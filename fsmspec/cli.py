@@ -366,7 +366,8 @@ def _print_sweep(args, name: str, reports) -> None:
         full = f"  (unreduced {r.symmetry.states_full:,}, group {r.symmetry.group_size})" \
             if r.symmetry is not None else ""
         if r.composition is not None:
-            full = f"  (compositional: {r.composition.links} links, largest " \
+            k = r.composition.links
+            full = f"  (compositional: {k} link{'s' if k != 1 else ''}, largest " \
                    f"{r.composition.largest:,} states)"
         print(f"{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} {r.stats.depth:>6} "
               f"{r.stats.elapsed:>7.2f}s{full}")
