@@ -57,7 +57,7 @@ def check_network(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
                   engine: str = "auto",
                   properties: tuple[str, ...] = SAFETY, symmetry: bool = False,
-                  compositional: bool = False) -> CheckReport:
+                  compositional: bool = False, search: str = "bfs") -> CheckReport:
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
@@ -68,7 +68,8 @@ def check_network(net: Network, limits: Limits | None = None,
     symmetry: explore one state per orbit of the vehicle permutations that preserve `net` and
     its invariants (`fsmspec.symcheck.check_reduced`). compositional: prove the properties
     link by link (`fsmspec.compose`; holds or inconclusive, or violated when a link's own path
-    is a counterexample).
+    is a counterexample). search: "bfs" (shortest counterexamples) or "dfs" (depth-first, as
+    SPIN; compiled engine, no symmetry; the counterexample need not be shortest).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
@@ -82,6 +83,15 @@ def check_network(net: Network, limits: Limits | None = None,
         from .compose import check_compositional
 
         return check_compositional(net, properties, limits, progress)
+    if search == "dfs":
+        if symmetry or engine == "python" or not isinstance(net.initial_state, bytes):
+            raise ValueError("the depth-first search runs on the compiled engine, unreduced")
+        result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
+                                 invariants=invariants, search="dfs")
+        trace = label_trace(net, result.trace) if result.trace else None
+        return CheckReport(net, result.verdict, violation_kind(net, result.kind, result.trace),
+                           result.reason, trace, result.stats, result.limit,
+                           tuple(p for p in SAFETY if p in properties))
     if symmetry:
         from .symcheck import check_reduced  # it builds on this module
 
@@ -111,7 +121,8 @@ def violation_kind(net: Network, kind: str, trace) -> str:
 def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None, engine: str = "auto",
           properties: tuple[str, ...] = SAFETY, time: str = "untimed",
-          symmetry: bool = False, compositional: bool = False) -> CheckReport:
+          symmetry: bool = False, compositional: bool = False,
+          search: str = "bfs") -> CheckReport:
     """Compile `protocol` on `graph` under `time` ("untimed" or "discrete") and check it."""
     return check_network(compile_network(protocol, graph, time), limits, progress, engine,
-                         properties, symmetry, compositional)
+                         properties, symmetry, compositional, search)

@@ -78,6 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="prove deadlock freedom and invariants link by link, with stand-ins "
                         "for each vehicle's other links (per-link protocols whose links meet "
                         "only through resources; any N): holds, or inconclusive")
+    c.add_argument("--search", choices=("bfs", "dfs"), default="bfs",
+                   help="bfs (default): breadth-first, shortest counterexamples; dfs: "
+                        "depth-first, as SPIN, often far fewer states to a deep deadlock, "
+                        "a counterexample that need not be shortest")
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
     add_diagram_parser(sub, EXIT_CODES)
@@ -140,6 +144,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     args.properties = _properties(args.property, protocol)
     if args.compositional:
         _compositional_usage(args, protocol)
+    if args.search == "dfs" and args.symmetry:
+        raise SpecError([Diagnostic("error", None, "--search",
+                                    "--search dfs runs unreduced", "drop --symmetry")])
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     graphs = [(t, build_topology(t, n)) for n, t in runs]
@@ -170,7 +177,7 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
     if safety:
         reports.append(check(protocol, graph, limits, progress, properties=safety,
                              time=args.time, symmetry=args.symmetry,
-                             compositional=args.compositional))
+                             compositional=args.compositional, search=args.search))
     if "livelock" in args.properties:
         net = compile_network(protocol, graph, args.time)
         reports.append(check_compositional_livelock(net, limits, progress)
@@ -263,7 +270,9 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     else:
         what = {"deadlock": "DEADLOCK", "invariant": "INVARIANT VIOLATED"}.get(report.kind,
                                                                               "VIOLATION")
-        print(f"verdict: {what} — {report.reason}; shortest counterexample, "
+        shortest = "shortest " if getattr(args, "search", "bfs") == "bfs" else \
+            "depth-first "
+        print(f"verdict: {what} — {report.reason}; {shortest}counterexample, "
               f"{len(report.trace)} steps:")
         net = report.network
         stuck = [net.machines[m].full_name for m in net.not_at_end(report.trace.states[-1])]

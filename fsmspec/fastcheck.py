@@ -26,6 +26,7 @@ from verify.fastbfs import (
     DONE,
     GROW,
     LEVEL_END,
+    MAX_ROWS,
     MAX_STATES,
     STATES,
     TRANSITIONS,
@@ -133,17 +134,68 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
     return code
 
 
+@njit(cache=True)
+def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
+               descs, hashes, packed, states, inv, deadlocks, sym, stabs, full, stack,
+               top) -> int:
+    """The depth-first order (as SPIN searches): expand the newest state on `stack` (top[0]
+    entries), push its new successors; counters[DEPTH] is the highest the stack has been,
+    counters[CURSOR] the bad state when one is found."""
+    n, depth, transitions = counters[STATES], counters[DEPTH], counters[TRANSITIONS]
+    checks = prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER]
+    code = DONE
+    done = 0
+    group = sym[0].shape[0]
+    while top[0] > 0:
+        if done == budget:
+            code = BUDGET
+            break
+        if must_grow(n, margin, store, table):
+            code = GROW
+            break
+        c = stack[top[0] - 1]
+        k = _prepare(store, table, bits, prog, checks, inv, c, states[0], outs[0], descs[0],
+                     packed[0], hashes[0], sym, stabs[0])
+        if k < 0 or (k == 0 and deadlocks and not kernel.all_end(states[0], prog)):
+            counters[CURSOR] = c
+            code = VIOLATION if k < 0 else DEADLOCK
+            break
+        top[0] -= 1
+        transitions += k
+        for i in range(k - 1, -1, -1):  # the first successor is expanded first
+            if insert(store, table, n, packed[0][i], hashes[0][i]) == n:
+                parent[n] = c
+                stack[top[0]] = n
+                top[0] += 1
+                n += 1
+                full[0] += group // stabs[0][i] if group > 1 else 1
+        depth = max(depth, top[0])
+        done += 1
+        if 0 <= max_states < n:
+            code = MAX_STATES
+            break
+    counters[STATES], counters[DEPTH], counters[TRANSITIONS] = n, depth, transitions
+    return code
+
+
+SEARCHES = ("bfs", "dfs")
+
+
 def explore_network(net: Network, limits: Limits | None = None,
                     progress: Callable[[Stats], None] | None = None, *,
                     deadlocks: bool = True, invariants: bool = True,
                     symmetry: Symmetry | None = None, full: np.ndarray | None = None,
-                    **kw) -> Result:
+                    search: str = "bfs", **kw) -> Result:
     """Check `net` (whose states must be bytes) for deadlocks (if `deadlocks`), semantic
     errors and (if `invariants`) the declared invariants, compiled.
 
     With `symmetry`, the search is over canonical representatives (the trace is one of
     representatives too, starting at the canonical initial state), and `full[0]`, when given,
-    receives the sum of the orbit sizes of the states stored."""
+    receives the sum of the orbit sizes of the states stored. search: "bfs" (shortest
+    counterexamples) or "dfs" (depth-first, as SPIN: often far fewer states to a deep
+    deadlock, a counterexample that need not be shortest; depth is the stack's height)."""
+    if search not in SEARCHES:
+        raise ValueError(f"search must be one of {SEARCHES}")
     if not isinstance(net.initial_state, bytes):
         raise TypeError("the compiled checker needs a network whose states are bytes")
     flat = net._flat
@@ -166,10 +218,16 @@ def explore_network(net: Network, limits: Limits | None = None,
     stabs = np.ones((2, flat.bound + 1), np.int64)
     full = np.zeros(1, np.int64) if full is None else full
     full[0] = first
-    return explore_rows(initial, bits, _chunk,
-                        (flat.prog, outs, descs, hashes, packed, states,
-                         net.invariant_program if invariants else NO_INVARIANTS, deadlocks,
-                         sym, stabs, full),
+    args = (flat.prog, outs, descs, hashes, packed, states,
+            net.invariant_program if invariants else NO_INVARIANTS, deadlocks, sym, stabs, full)
+    chunk = _chunk
+    if search == "dfs":
+        cap = MAX_ROWS + 1 if limits is None or limits.max_states is None else \
+            min(MAX_ROWS + 1, limits.max_states + flat.bound + 2)
+        stack = np.empty(cap, np.int32)  # pages are touched only as deep as the stack goes
+        stack[0] = 0
+        chunk, args = _chunk_dfs, (*args, stack, np.ones(1, np.int64))
+    return explore_rows(initial, bits, chunk, args,
                         flat.bound, reason=lambda s: net.violation(s, invariants) or "",
                         limits=limits,
                         progress=progress, **kw)
