@@ -17,13 +17,14 @@ import re
 import sys
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from verify import Limits
 
 from . import render_mermaid
 from .check import check, check_network
+from .compose import applicability
 from .diagram import ProductTooLarge, product_graph, sequence_chart, template_graph
 from .diagram_cli import trace_verdict
 from .model import Protocol
@@ -51,12 +52,29 @@ class Row:
     states: int
     depth: int
     steps: int | None  # counterexample length
+    compositional: str = ""  # the `--compositional` verdicts ("—": not applicable)
 
     def cells(self, max_states: int) -> list[str]:
         verdict = f"inconclusive (max states {max_states:,})" \
             if self.verdict == "inconclusive" else self.verdict
         steps = f"{self.steps} steps" if self.steps is not None else "—"
-        return [str(self.n), self.topology, verdict, f"{self.states:,}", str(self.depth), steps]
+        return [str(self.n), self.topology, verdict, f"{self.states:,}", str(self.depth), steps,
+                self.compositional]
+
+
+def compositional_cell(path: str, n: int, topology: str) -> str:
+    """The `--compositional` verdict (deadlock and invariants), untimed and, when the
+    protocol declares `time:`, under discrete time; "—" when it does not apply."""
+    protocol = load_protocol(path)
+    if applicability(protocol):
+        return "—"
+    out = []
+    for time in ("untimed", "discrete") if protocol.time is not None else ("untimed",):
+        r = check(protocol, build_topology(topology, n), time=time, compositional=True)
+        out.append(f"{time}: {r.kind if r.verdict == 'violated' else r.verdict}")
+        if protocol.time is None:
+            out[-1] = out[-1].split(": ", 1)[1]
+    return ", ".join(out)
 
 
 def check_row(path: str, n: int, topology: str, max_states: int = MAX_STATES) -> Row:
@@ -64,7 +82,8 @@ def check_row(path: str, n: int, topology: str, max_states: int = MAX_STATES) ->
     report = check(load_protocol(path), build_topology(topology, n), Limits(max_states, None))
     verdict = report.kind if report.verdict == "violated" else report.verdict
     return Row(n, topology, verdict, report.stats.states, report.stats.depth,
-               len(report.trace) if report.trace is not None else None)
+               len(report.trace) if report.trace is not None else None,
+               compositional_cell(path, n, topology))
 
 
 def compute_rows(path: Path, max_states: int = MAX_STATES, jobs: int = 1) -> list[Row]:
@@ -75,7 +94,8 @@ def compute_rows(path: Path, max_states: int = MAX_STATES, jobs: int = 1) -> lis
         return list(pool.map(check_row, *zip(*grid, strict=True)))
 
 
-_ROW_RE = re.compile(r"^\| (\d+) \| (\w+) \| ([^|]+?) \| ([\d,]+) \| (\d+) \| ([^|]+?) \|$")
+_ROW_RE = re.compile(r"^\| (\d+) \| (\w+) \| ([^|]+?) \| ([\d,]+) \| (\d+) \| ([^|]+?) \|"
+                     r"(?: ([^|]+?) \|)?$")
 
 
 def parse_rows(page: str) -> list[Row]:
@@ -84,9 +104,10 @@ def parse_rows(page: str) -> list[Row]:
     for line in page.splitlines():
         m = _ROW_RE.match(line)
         if m:
-            n, topo, verdict, states, depth, steps = m.groups()
+            n, topo, verdict, states, depth, steps, comp = m.groups()
             rows.append(Row(int(n), topo, verdict.split(" ", 1)[0], int(states.replace(",", "")),
-                            int(depth), None if steps == "—" else int(steps.split()[0])))
+                            int(depth), None if steps == "—" else int(steps.split()[0]),
+                            comp or ""))
     return rows
 
 
@@ -146,8 +167,13 @@ def _verdicts(rows: Sequence[Row], max_states: int) -> str:
             "explored. A state limit rather than a time limit keeps the table reproducible; "
             "timings are left out for the same reason. For N = 2 a ring is a single link and "
             "for N = 3 it is the complete graph. *states* counts the states explored, *depth* "
-            "the breadth-first levels reached; a counterexample is a shortest one.\n\n")
-    return text + _table(["N", "topology", "verdict", "states", "depth", "counterexample"],
+            "the breadth-first levels reached; a counterexample is a shortest one. "
+            "*compositional* is the verdict of `fsmspec check --compositional` (deadlock and "
+            "the declared invariants, proved link by link for any N; untimed and, when the file "
+            "declares `time:`, discrete; `—` where the protocol is not made of links that meet "
+            "only through resources; docs/language.md, \"Compositional check\").\n\n")
+    return text + _table(["N", "topology", "verdict", "states", "depth", "counterexample",
+                          "compositional"],
                          [r.cells(max_states) for r in rows])
 
 
@@ -218,6 +244,9 @@ def generate(out_dir: Path = DOCS, max_states: int = MAX_STATES, jobs: int = 1,
         rows = parse_rows(page.read_text(encoding="utf-8")) if reuse and page.is_file() else []
         if len(rows) != len(VEHICLES) * len(TOPOLOGIES):
             rows = compute_rows(path, max_states, jobs)
+        rows = [r if r.compositional else
+                replace(r, compositional=compositional_cell(str(path), r.n, r.topology))
+                for r in rows]
         pages[out_dir / f"{path.stem}.md"] = render_page(path, rows, max_states)
         done.append((path, rows))
     pages[out_dir / "README.md"] = render_index(done, max_states)

@@ -50,9 +50,10 @@ def test_page_is_generated(path) -> None:
 
 
 def test_rows_round_trip_through_the_table() -> None:
-    rows = [docgen.Row(2, "ring", "deadlock", 16, 3, 3),
-            docgen.Row(5, "complete", "inconclusive", 750_004, 6, None),
-            docgen.Row(3, "ring", "holds", 692_608, 34, None)]
+    rows = [docgen.Row(2, "ring", "deadlock", 16, 3, 3, "deadlock"),
+            docgen.Row(5, "complete", "inconclusive", 750_004, 6, None, "—"),
+            docgen.Row(3, "ring", "holds", 692_608, 34, None,
+                       "untimed: holds, discrete: holds")]
     page = docgen._verdicts(rows, docgen.MAX_STATES)
     assert docgen.parse_rows(page) == rows
     header = next(line for line in page.splitlines() if line.startswith("| N |"))
