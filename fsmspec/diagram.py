@@ -114,6 +114,8 @@ def template_graph(template: Template, protocol_name: str = "") -> Graph:
 # ---- the reachable product ------------------------------------------------------------------
 def step_label(net: Network, step: Step) -> str:
     """One global step in a line: who moved (and why), what was sent, received or lost."""
+    if step.kind == "tick":
+        return "tick"
     parts = []
     for mv in step.moves:
         m = net.machines[mv.machine]
@@ -136,7 +138,8 @@ def state_lines(net: Network, state: State) -> tuple[str, ...]:
         for m in net.machines_of(v):
             control, values = net.local(state, m)
             vals = ",".join(f"{k}={val}" for k, val in values.items())
-            parts.append(f"{net.machines[m].name}={control}" + (f"({vals})" if vals else ""))
+            at = f"@{net.clock(state, m)}" if net.clock_matters(state, m) else ""
+            parts.append(f"{net.machines[m].name}={control}" + (f"({vals})" if vals else "") + at)
         lines.append(f"v{v} " + " ".join(parts))
     for chan, i, j in net.queues:
         content = net.queue(state, chan, i, j)

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from .check import CheckReport, check_network
+from .clocks import TIMES, time_label
 from .diagram import (
     PRODUCT_LIMIT,
     Graph,
@@ -59,6 +60,9 @@ def add_diagram_parser(sub, epilog: str) -> argparse.ArgumentParser:
                    help="draw the reachable product of --vehicles N on --topology T")
     d.add_argument("--vehicles", "-n", type=int, default=None, help="N, with --product")
     d.add_argument("--topology", "-t", default="ring", help="with --product (default ring)")
+    d.add_argument("--time", choices=TIMES, default="untimed",
+                   help="with --product: untimed (default) or discrete (clocks as in "
+                        "'fsmspec check --time discrete'; states show @ticks, steps 'tick')")
     d.add_argument("--max-states", type=int, default=PRODUCT_LIMIT,
                    help=f"refuse a product with more states (default {PRODUCT_LIMIT})")
     d.set_defaults(func=cmd_diagram)
@@ -142,8 +146,9 @@ def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
     if args.template is not None:
         raise _usage("--template", "--product draws every machine; --template does not apply")
     graph = build_topology(args.topology, args.vehicles)
-    net = compile_network(protocol, graph)
-    where = f"'{protocol.name}' on {args.topology}, N={net.n}"
+    net = compile_network(protocol, graph, args.time)
+    semantics = "" if args.time == "untimed" else f", {time_label(protocol, args.time)}"
+    where = f"'{protocol.name}' on {args.topology}, N={net.n}{semantics}"
     try:
         # Explore first: it refuses a large product before the checker would search it.
         product_graph(net, None, args.max_states)
@@ -155,7 +160,8 @@ def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
                      "draw a smaller N, or use 'fsmspec check' for this one") from None
     report = check_network(net)
     g = product_graph(net, report.trace, args.max_states,
-                      title=f"{protocol.name} on {args.topology}, N={net.n}: reachable product")
+                      title=f"{protocol.name} on {args.topology}, N={net.n}{semantics}: "
+                            "reachable product")
     return dataclasses.replace(g, notes=g.notes + (_verdict_line(report),))
 
 

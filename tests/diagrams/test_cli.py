@@ -119,3 +119,19 @@ def test_trace_out_usage_errors(capsys, tmp_path) -> None:
     assert code == 2 and ".md, .mmd, .svg or .json" in err
     code, _, err = run_cli(capsys, "check", NAIVE, "-n", "2..3", "--trace-out", tmp_path / "t.md")
     assert code == 2 and "one counterexample" in err
+
+
+def test_product_diagram_under_discrete_time(capsys) -> None:
+    # ranging deadlocks untimed and holds with clocks: the product shows which, with ticks
+    ranging = ACS.with_name("ranging.yaml")
+    code, out, _ = run_cli(capsys, "diagram", ranging, "--product", "-n", "2")
+    assert code == 0 and "verdict: deadlock" in out
+    code, out, _ = run_cli(capsys, "diagram", ranging, "--product", "-n", "2", "--time",
+                           "discrete")
+    assert code == 0
+    parsed = lint_state_diagram(out)
+    assert len(parsed["states"]) == 19  # as `fsmspec check --time discrete` counts them
+    assert "discrete time, tick 1 s: reachable product" in out
+    assert "verdict: holds" in out and "DEADLOCK" not in out
+    assert any(label == "tick" for _, _, label in parsed["edges"])
+    assert "link->1=Wait@" in out
