@@ -201,7 +201,6 @@ class _Instance:
             self.kinds.append(key)
             if key[0] == "link" and key[1] not in self.links:
                 self.links.append(key[1])  # type: ignore[arg-type]
-        self.divs = [full._minfo[s].clocks if s < nf else 1 for s in slots]
 
     def within(self, link: frozenset[int]) -> bool:
         return self.links == [link] and all(k[0] == "link" or k[1] in link for k in self.kinds)
@@ -304,7 +303,7 @@ def check_compositional(net: Network, properties: tuple[str, ...],
             return report("inconclusive", limit=result.limit)
         if result.verdict == "violated":
             path = result.trace
-            concrete = _concretise(net, ln, path, result.reason)
+            concrete = _concretise(net, ln, path)
             abstract = label_trace(ln.net, path)
             comp = CompositionReport(len(seen), largest[0], largest[1],
                                      f"on link v{i}-v{j}: {result.reason}", ln, abstract)
@@ -319,7 +318,9 @@ def check_compositional(net: Network, properties: tuple[str, ...],
         why = _join(net, inst, seen)
         if why:
             c = net.conjuncts[inst.k]
-            failure = f"{c.describe()} on a combination of link states: {why}"
+            where = ", ".join(f"{k} = {v}" for k, v in c.binding)
+            failure = (f"invariant '{c.invariant.name}'" + (f" ({where})" if where else "")
+                       + f": the link networks reach states that together break it: {why}")
             comp = CompositionReport(len(seen), largest[0], largest[1], failure)
             return report("inconclusive", reason=failure, comp=comp)
     return report("holds")
@@ -440,7 +441,7 @@ class _LinkPredicate:
         return None
 
 
-def _concretise(full: Network, ln: LinkNetwork, path, reason: str):
+def _concretise(full: Network, ln: LinkNetwork, path):
     """(kind, full trace, reason) when the link network's path, with every other machine left
     in its initial state, is a path of the full network (it uses no stand-in, and its ticks
     are ticks there too) whose last state is bad; else None."""

@@ -340,3 +340,34 @@ def test_livelock_link_by_link_shows_why_it_cannot_conclude_for_acs(capsys):
     code, out, _ = _run(capsys, path, "-n", "2", "--time", "discrete", "-p", "livelock",
                         "--compositional")
     assert code == 0 and "HOLDS — no weakly fair cycle without progress" in out
+
+
+TWO_BUSY = """\
+protocol: p
+signals: [a]
+resources: [r]
+channels: {f: {kind: fifo, capacity: 1}}
+templates:
+  T:
+    per: link
+    states: {S: {initial: true, end: true}, H: {end: true}}
+    transitions:
+      - {from: S, to: H, do: [ACQUIRE]}
+      - {from: H, to: S, do: [RELEASE]}
+invariants:
+  one-busy: "all(sum(T(i, j) == H for j in neighbours(i)) <= 1 for i in vehicles)"
+"""
+
+
+def test_an_invariant_over_several_links_is_proved_only_through_the_shared_resource(
+        tmp_path, capsys):
+    # without the resource nothing ties two links of a vehicle: the combination breaking the
+    # invariant is named (and is real); with it, the owner of v0's resource rules it out
+    f = tmp_path / "p.yaml"
+    f.write_text(TWO_BUSY.replace("ACQUIRE", "").replace("RELEASE", ""))
+    code, out, _ = _run(capsys, str(f), "-n", "3", "--compositional")
+    assert code == 3
+    assert ("cannot conclude invariant 'one-busy' (i = 0): the link networks reach states "
+            "that together break it: v0.T->1=H, v0.T->2=H") in out
+    f.write_text(TWO_BUSY.replace("ACQUIRE", "{acquire: r}").replace("RELEASE", "{release: r}"))
+    assert _run(capsys, str(f), "-n", "5", "-t", "complete", "--compositional")[0] == 0
