@@ -67,10 +67,11 @@ def spin_verdict(net, limit: float) -> tuple[str, int, float]:
     return "holds", states, elapsed
 
 
-def ours(path: str, topo: str, n: int, limit: float) -> tuple[str, int, float]:
+def ours(path: str, topo: str, n: int, limit: float,
+         search: str = "bfs") -> tuple[str, int, float]:
     start = time.perf_counter()
     net = compile_network(load_protocol(path), build_topology(topo, n))
-    r = check_network(net, Limits(time_limit=limit))
+    r = check_network(net, Limits(time_limit=limit), search=search)
     verdict = r.kind if r.verdict == "violated" else r.verdict
     if r.verdict == "inconclusive":  # which limit: the time limit, or the state store full
         verdict = f"inconclusive ({r.limit})"
@@ -86,12 +87,15 @@ def main() -> None:
     ap.add_argument("--ours-limit", type=float, default=60.0,
                     help="fsmspec seconds per check where SPIN timed out")
     ap.add_argument("--topologies", default="ring,complete")
+    ap.add_argument("--search", choices=("bfs", "dfs"), default="bfs",
+                    help="fsmspec's search order (SPIN's pan searches depth-first)")
     args = ap.parse_args()
     if shutil.which("spin") is None:
         sys.exit("spin is not installed (apt-get install spin)")
     print(f"# machine: {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}; SPIN limit {args.limit:g} s, fsmspec limit "
-          f"{args.limit:g} s ({args.ours_limit:g} s where SPIN timed out); load average "
+          f"{args.limit:g} s ({args.ours_limit:g} s where SPIN timed out); fsmspec search "
+          f"{args.search}; load average "
           f"{os.getloadavg()[0]:.2f}")
     print("| protocol | topology | N | fsmspec verdict | fsmspec states | fsmspec [s] | "
           "SPIN verdict | SPIN states | SPIN [s] | SPIN / fsmspec |")
@@ -106,7 +110,8 @@ def main() -> None:
                 sv, sst, stime = spin_verdict(net, args.limit)
                 del net
                 spin_done = sv != "timeout"
-                v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit)
+                v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit,
+                                args.search)
                 ratio = f"{stime / t:.1f}" if spin_done and "inconclusive" not in v else ""
                 spin_states = f"{sst:,}" if spin_done else ""
                 spin_v = f"> {args.limit:g} s" if not spin_done else sv
