@@ -42,7 +42,10 @@ except OverMemory:
     print(json.dumps({"verdict": "memory budget", "elapsed": time.perf_counter() - start}))
     sys.exit(0)
 s = r.stats
-out = {"verdict": r.kind if r.verdict == "violated" else r.verdict, "states": s.states,
+verdict = r.kind if r.verdict == "violated" else r.verdict
+if r.verdict == "inconclusive":  # which limit: the time budget, or the state store full
+    verdict = f"inconclusive ({r.limit})"
+out = {"verdict": verdict, "states": s.states,
        "elapsed": time.perf_counter() - start, "rss": s.peak_rss,
        "group": r.symmetry.group_size if r.symmetry else 1,
        "full": r.symmetry.states_full if r.symmetry else s.states}
@@ -92,7 +95,7 @@ def main() -> None:
                 for n in range(2, args.max_n + 1):
                     r = run(protocol, topo, n, args.budget, memory, sym)
                     print(row(protocol, topo, n, sym, r), flush=True)
-                    if r["verdict"] in ("inconclusive", "memory budget"):
+                    if r["verdict"].startswith("inconclusive") or r["verdict"] == "memory budget":
                         break
                     largest = n
                 print(f"| largest N: **{largest}** | {topo} | | {'on' if sym else 'off'} "
