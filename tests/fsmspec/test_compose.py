@@ -371,3 +371,61 @@ def test_an_invariant_over_several_links_is_proved_only_through_the_shared_resou
             "that together break it: v0.T->1=H, v0.T->2=H") in out
     f.write_text(TWO_BUSY.replace("ACQUIRE", "{acquire: r}").replace("RELEASE", "{release: r}"))
     assert _run(capsys, str(f), "-n", "5", "-t", "complete", "--compositional")[0] == 0
+
+
+# ---- regressions found by the soundness properties while the check was built ------------------
+ANY_OWNS = """\
+protocol: gen
+signals: [a]
+resources: [r]
+channels: {f: {kind: fifo, capacity: 1}}
+templates:
+  T1:
+    per: link
+    variables: {x: {type: int, min: 0, max: 1, init: 0}}
+    states: {S0: {initial: true, end: true}, S1: {end: true}}
+    transitions:
+      - {from: S0, to: S1, do: [{acquire: r}]}
+invariants:
+  inv0: "any(not (T1(i, j).x == 0 or owns(T1(i, j), r)) for i in vehicles for j in neighbours(i))"
+"""
+
+
+def test_an_instance_reading_a_resource_nobody_else_can_hold_is_still_checked(tmp_path, capsys):
+    # N = 2: no other links, so no stand-in; the instance (false in the initial state) was
+    # once skipped because the resource column had no other owner to try
+    f = tmp_path / "p.yaml"
+    f.write_text(ANY_OWNS)
+    code, out, _ = _run(capsys, str(f), "-n", "2", "--compositional")
+    assert code == 1 and "INVARIANT VIOLATED — invariant 'inv0' is violated" in out
+
+
+URGENT_NEIGHBOUR = """\
+protocol: gen
+time: {tick: 1}
+signals: [a]
+resources: [r]
+channels: {f: {kind: fifo, capacity: 1, lossy: true}}
+templates:
+  T0:
+    per: link
+    states: {S0: {initial: true}, S1: {timeout: 1}, S2: {}}
+    transitions:
+      - {from: S0, to: S1, guard: "self < peer"}
+      - {from: S1, to: S2, on: timeout}
+invariants:
+  never-s2: "all(T0(i, j) != S2 for i in vehicles for j in neighbours(i))"
+"""
+
+
+def test_a_link_path_with_ticks_is_not_claimed_when_other_links_forbid_them(tmp_path, capsys):
+    # the link network's path ticks while v0's other link sits in S0 with an urgent internal
+    # step, so it is no path of the full network: inconclusive, with the link's path (once it
+    # crashed turning that path into a full-network trace)
+    f = tmp_path / "p.yaml"
+    f.write_text(URGENT_NEIGHBOUR)
+    code, out, _ = _run(capsys, str(f), "-n", "3", "--time", "discrete", "--compositional")
+    assert code == 3
+    assert "cannot conclude on link v0-v1: invariant 'never-s2' is violated" in out
+    assert "tick 2" in out
+    assert _run(capsys, str(f), "-n", "3", "--time", "discrete")[0] == 1  # the full check
