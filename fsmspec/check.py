@@ -83,22 +83,16 @@ def check_network(net: Network, limits: Limits | None = None,
         from .compose import check_compositional
 
         return check_compositional(net, properties, limits, progress)
-    if search == "dfs":
-        if symmetry or engine == "python" or not isinstance(net.initial_state, bytes):
-            raise ValueError("the depth-first search runs on the compiled engine, unreduced")
-        result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
-                                 invariants=invariants, search="dfs")
-        trace = label_trace(net, result.trace) if result.trace else None
-        return CheckReport(net, result.verdict, violation_kind(net, result.kind, result.trace),
-                           result.reason, trace, result.stats, result.limit,
-                           tuple(p for p in SAFETY if p in properties))
+    compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
+    if search == "dfs" and (symmetry or not compiled):
+        raise ValueError("the depth-first search runs on the compiled engine, unreduced")
     if symmetry:
         from .symcheck import check_reduced  # it builds on this module
 
         return check_reduced(net, limits, progress, engine, properties)
-    if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
+    if compiled:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
-                                 invariants=invariants)
+                                 invariants=invariants, search=search)
     else:
         result = explore([net.initial_state], net.successor_states,
                          is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks

@@ -74,6 +74,23 @@ def _prepare(store, table, bits, prog, checks, inv, c, state, out, desc, packed,
     return k
 
 
+@njit(cache=True, inline="always")
+def _bad(k, deadlocks, state, prog) -> int:
+    """VIOLATION when the expansion said so (k < 0), DEADLOCK for a state without successors
+    that is not a valid end (when deadlocks count), else DONE."""
+    if k < 0:
+        return VIOLATION
+    if k == 0 and deadlocks and not kernel.all_end(state, prog):
+        return DEADLOCK
+    return DONE
+
+
+@njit(cache=True, inline="always")
+def _orbit(group, stab) -> int:
+    """The number of states a stored representative stands for: |G| / |Stab|."""
+    return group // stab if group > 1 else 1
+
+
 @njit(cache=True)
 def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, outs, descs,
            hashes, packed, states, inv, deadlocks, sym, stabs, full) -> int:
@@ -102,13 +119,11 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
             ks[x] = _prepare(store, table, bits, prog, checks, inv, cursor, states[x], outs[x],
                              descs[x], packed[x], hashes[x], sym, stabs[x])
         k = ks[x]
-        if k < 0:
-            code = VIOLATION
+        bad = _bad(k, deadlocks, states[x], prog)
+        if bad != DONE:
+            code = bad
             break
         transitions += k
-        if k == 0 and deadlocks and not kernel.all_end(states[x], prog):
-            code = DEADLOCK
-            break
         y = 1 - x
         ready = cursor + 1 < n
         if ready:
@@ -122,7 +137,7 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
             if insert(store, table, n, px[i], hx[i]) == n:
                 parent[n] = cursor
                 n += 1
-                full[0] += group // sx[i] if group > 1 else 1
+                full[0] += _orbit(group, sx[i])
         cursor += 1
         done += 1
         x = y
@@ -156,9 +171,10 @@ def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits,
         c = stack[top[0] - 1]
         k = _prepare(store, table, bits, prog, checks, inv, c, states[0], outs[0], descs[0],
                      packed[0], hashes[0], sym, stabs[0])
-        if k < 0 or (k == 0 and deadlocks and not kernel.all_end(states[0], prog)):
+        bad = _bad(k, deadlocks, states[0], prog)
+        if bad != DONE:
             counters[CURSOR] = c
-            code = VIOLATION if k < 0 else DEADLOCK
+            code = bad
             break
         top[0] -= 1
         transitions += k
@@ -168,7 +184,7 @@ def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits,
                 stack[top[0]] = n
                 top[0] += 1
                 n += 1
-                full[0] += group // stabs[0][i] if group > 1 else 1
+                full[0] += _orbit(group, stabs[0][i])
         depth = max(depth, top[0])
         done += 1
         if 0 <= max_states < n:

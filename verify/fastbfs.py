@@ -1,4 +1,5 @@
-"""Compiled breadth-first search over fixed-width uint8 state rows.
+"""Compiled search over fixed-width uint8 state rows: breadth-first, or in the order of the
+caller's chunk (`fsmspec.fastcheck` also has a depth-first one).
 
 The same search as `verify.bfs.explore` (same discovery order, counts, depth, verdicts and
 shortest counterexamples), with the visited set as an open-addressing hash table (uint32 slots,
