@@ -254,14 +254,7 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     if report.verdict == "holds":
         print(f"verdict: HOLDS — {' and '.join(claims)}")
     elif comp is not None and comp.failure and report.verdict == "inconclusive":
-        print(f"verdict: INCONCLUSIVE — the compositional check cannot conclude {comp.failure}")
-        if comp.trace is not None and comp.link is not None:
-            i, j = comp.link.link
-            print(f"path in the network of link v{i}-v{j}"
-                  + (" (others:R stands for the vehicle's other links holding resource R)"
-                     if comp.link.stand_ins else "") + ":")
-            print(format_table(comp.link.net, comp.trace))
-        print("the full check decides: run without --compositional")
+        _print_composition_failure(comp)
     elif report.verdict == "inconclusive":
         found = [w for p, w in (("deadlock", "deadlock"), ("invariants", "invariant violation"))
                  if p in report.properties] or ["semantic error"]
@@ -324,6 +317,22 @@ def _claims(properties: tuple[str, ...], net) -> list[str]:
     return claims or ["no semantic error is reachable"]
 
 
+def _print_composition_failure(comp) -> None:
+    """Why the compositional check could not conclude, with the path (or lasso) in the link
+    network where it could not."""
+    print(f"verdict: INCONCLUSIVE — the compositional check cannot conclude {comp.failure}")
+    if comp.trace is not None and comp.link is not None:
+        i, j = comp.link.link
+        k = comp.cycle_start
+        note = " (others:R stands for the vehicle's other links holding resource R)" \
+            if comp.link.stand_ins else ""
+        tail = "" if k is None else \
+            f", {k} step{'s' if k != 1 else ''} to the cycle, then a cycle of {len(comp.trace) - k}"
+        print(f"{'path' if k is None else 'lasso'} in the network of link v{i}-v{j}{note}{tail}:")
+        print(format_table(comp.link.net, comp.trace, cycle_start=k))
+    print("the full check decides: run without --compositional")
+
+
 def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
     count = len(report.network.machines)
     print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
@@ -333,15 +342,7 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
     if report.verdict == "holds":
         print("verdict: HOLDS — no weakly fair cycle without progress is reachable")
     elif comp is not None and comp.failure and report.verdict == "inconclusive":
-        print(f"verdict: INCONCLUSIVE — the compositional check cannot conclude {comp.failure}")
-        if comp.trace is not None and comp.link is not None:
-            i, j = comp.link.link
-            k = comp.cycle_start
-            print(f"lasso in the network of link v{i}-v{j} (others:R stands for the vehicle's "
-                  f"other links holding resource R), {k} step{'s' if k != 1 else ''} to the "
-                  f"cycle, then a cycle of {len(comp.trace) - k}:")
-            print(format_table(comp.link.net, comp.trace, cycle_start=k))
-        print("the full check decides: run without --compositional")
+        _print_composition_failure(comp)
     elif report.verdict == "inconclusive":
         print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; the state graph is "
               f"incomplete, so no cycle is reported")

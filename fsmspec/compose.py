@@ -133,11 +133,26 @@ class LinkNetwork:
         return full._pack(out)
 
 
+def _acquires(template: Template, resource: str) -> bool:
+    return any(isinstance(a, Acquire) and a.resource == resource
+               for tr in template.transitions for a in tr.actions)
+
+
+def _links(net: Network) -> list[tuple[int, int]]:
+    """The graph's edges (i < j), in order."""
+    return [tuple(sorted(e)) for e in sorted(net.graph.edges, key=sorted)]  # type: ignore[misc]
+
+
+def _left(limits: Limits, states: int, start: float) -> Limits:
+    """What remains of `limits` after `states` states and the time since `start`."""
+    return Limits(None if limits.max_states is None else limits.max_states - states,
+                  None if limits.time_limit is None else
+                  limits.time_limit - (time.perf_counter() - start))
+
+
 def link_network(full: Network, i: int, j: int) -> LinkNetwork:
     p = full.protocol
-    taken = [r for r in p.resources
-             if any(isinstance(a, Acquire) and a.resource == r
-                    for t in p.templates for tr in t.transitions for a in tr.actions)]
+    taken = [r for r in p.resources if any(_acquires(t, r) for t in p.templates)]
     stand_ins = tuple(_stand_in(r) for r in taken)
     names = {t.name for t in stand_ins}
 
@@ -211,9 +226,7 @@ def _candidates(full: Network, slot: int) -> list[int]:
     vehicle whose template acquires the resource."""
     nf, nq = len(full.machines), len(full.queues)
     v, r = full.resource_slots[slot - nf - nq]
-    return [0] + [m + 1 for m in full.machines_of(v)
-                  if any(isinstance(a, Acquire) and a.resource == r
-                         for tr in full.machines[m].template.transitions for a in tr.actions)]
+    return [0] + [m + 1 for m in full.machines_of(v) if _acquires(full.machines[m].template, r)]
 
 
 def _values(full: Network, ln: LinkNetwork, slot: int, column: np.ndarray) -> np.ndarray:
@@ -226,18 +239,24 @@ def _values(full: Network, ln: LinkNetwork, slot: int, column: np.ndarray) -> np
     return ln.owner_map()[column]
 
 
-def _fails_somewhere(full: Network, ln: LinkNetwork, inst: _Instance,
-                     rows: np.ndarray) -> np.ndarray:
-    """Per row of full-network slot values (ENV allowed for resources): whether some owner
-    that ENV may stand for (a machine of another link) breaks the instance."""
-    bad = np.zeros(len(rows), bool)
+def _env_choices(full: Network, ln: LinkNetwork, inst: _Instance) -> list[tuple[int, list[int]]]:
+    """Per resource column of the instance, the owners ENV may stand for in this link network
+    (machines of the vehicle's other links); columns without any are left out (no ENV there)."""
     choices = []
     for c, s in enumerate(inst.slots):
         if inst.kinds[c][0] != "resource":
             continue
         others = [v for v in _candidates(full, s) if v > 0 and v - 1 not in ln.full_index]
-        if others:  # (without other machines there is no ENV to replace)
+        if others:
             choices.append((c, others))
+    return choices
+
+
+def _fails_somewhere(inst: _Instance, choices: list[tuple[int, list[int]]],
+                     rows: np.ndarray) -> np.ndarray:
+    """Per row of full-network slot values (ENV allowed for resources): whether some owner
+    that ENV may stand for (`_env_choices`) breaks the instance."""
+    bad = np.zeros(len(rows), bool)
     for combo in itertools.product(*(vals for _, vals in choices)) if choices else [()]:
         idx = rows.copy()
         for (c, _), v in zip(choices, combo, strict=True):
@@ -267,8 +286,10 @@ def check_compositional(net: Network, properties: tuple[str, ...],
     instances = [_Instance(net, k, slots, table)
                  for k, (slots, table) in enumerate(conjunct_tables(net))] if invariants else []
     totals = [0, 0, 0]  # states, transitions, depth
-    links = [tuple(sorted(e)) for e in sorted(net.graph.edges, key=sorted)]
-    seen: dict[frozenset[int], tuple[LinkNetwork, np.ndarray]] = {}
+    links = _links(net)
+    joined = [inst for inst in instances
+              if not (len(inst.links) == 1 and inst.within(inst.links[0]))]
+    seen: dict[frozenset[int], tuple[LinkNetwork, np.ndarray]] = {}  # states kept for joins
     largest = (0, links[0] if links else (0, 0))
     props = tuple(p for p in ("deadlock", "invariants") if p in properties)
 
@@ -287,12 +308,9 @@ def check_compositional(net: Network, properties: tuple[str, ...],
         local = [inst for inst in instances if inst.within(key)]
         predicate = _LinkPredicate(net, ln, local, deadlocks)
         states: list[State] = []
-        left = None if limits.max_states is None else limits.max_states - totals[0]
-        budget = None if limits.time_limit is None else \
-            limits.time_limit - (time.perf_counter() - start)
         result = explore([ln.net.initial_state], predicate.successors, is_deadlock=lambda s: False,
-                         violation=predicate, limits=Limits(left, budget), visit=states.append,
-                         progress=progress)
+                         violation=predicate, limits=_left(limits, totals[0], start),
+                         visit=states.append if joined else None, progress=progress)
         totals[0] += result.stats.states
         totals[1] += result.stats.transitions
         totals[2] = max(totals[2], result.stats.depth)
@@ -312,9 +330,7 @@ def check_compositional(net: Network, properties: tuple[str, ...],
                 return report("violated", kind, concrete[2], label_trace(net, concrete[1]),
                               comp=comp)
             return report("inconclusive", reason=comp.failure, comp=comp)
-    for inst in instances:
-        if len(inst.links) == 1 and inst.within(inst.links[0]):
-            continue  # checked in its link network
+    for inst in joined:  # the others were checked in their link networks
         why = _join(net, inst, seen)
         if why:
             c = net.conjuncts[inst.k]
@@ -345,7 +361,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     limits = limits or Limits()
     start = time.perf_counter()
     totals = [0, 0, 0]
-    links = [tuple(sorted(e)) for e in sorted(net.graph.edges, key=sorted)]
+    links = _links(net)
     largest, done = (0, links[0] if links else (0, 0)), 0
 
     def report(verdict: str, reason: str = "", trace=None, cycle: int | None = None,
@@ -358,10 +374,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
 
     for i, j in links:
         ln = link_network(net, i, j)
-        left = None if limits.max_states is None else limits.max_states - totals[0]
-        budget = None if limits.time_limit is None else \
-            limits.time_limit - (time.perf_counter() - start)
-        graph, stop = build_graph(ln.net, Limits(left, budget), progress)
+        graph, stop = build_graph(ln.net, _left(limits, totals[0], start), progress)
         if graph is None:
             totals[0] += stop.stats.states
             return report("inconclusive", limit=stop.limit)
@@ -402,6 +415,7 @@ class _LinkPredicate:
         self.res = range(nl + len(ln.net.queues), nl + len(ln.net.queues)
                          + len(ln.net.resource_slots))
         self.cols = [[ln.column(full, s) for s in inst.slots] for inst in local]
+        self.choices = [_env_choices(full, ln, inst) for inst in local]
         self.semantic = any(any(row) for t in ln.net._overflow for row in t) or \
             any(any(row) for t in ln.net._passive_overflow for row in t)
 
@@ -417,10 +431,10 @@ class _LinkPredicate:
         net, ln = self.net, self.ln
         if self.semantic and (err := net.semantic_error(s)):
             return err
-        for inst, cols in zip(self.local, self.cols, strict=True):
+        for inst, cols, choices in zip(self.local, self.cols, self.choices, strict=True):
             row = np.array([[_values(self.full, ln, f, np.array([s[c]]))[0]
                              for f, c in zip(inst.slots, cols, strict=True)]], np.int64)
-            if _fails_somewhere(self.full, ln, inst, row)[0]:
+            if _fails_somewhere(inst, choices, row)[0]:
                 return self.full.conjuncts[inst.k].describe()
         if not self.deadlocks:
             return None

@@ -68,13 +68,12 @@ def compositional_cell(path: str, n: int, topology: str) -> str:
     protocol = load_protocol(path)
     if applicability(protocol):
         return "—"
-    out = []
-    for time in ("untimed", "discrete") if protocol.time is not None else ("untimed",):
+    def verdict(time: str) -> str:
         r = check(protocol, build_topology(topology, n), time=time, compositional=True)
-        out.append(f"{time}: {r.kind if r.verdict == 'violated' else r.verdict}")
-        if protocol.time is None:
-            out[-1] = out[-1].split(": ", 1)[1]
-    return ", ".join(out)
+        return r.kind if r.verdict == "violated" else r.verdict
+    if protocol.time is None:
+        return verdict("untimed")
+    return ", ".join(f"{time}: {verdict(time)}" for time in ("untimed", "discrete"))
 
 
 def check_row(path: str, n: int, topology: str, max_states: int = MAX_STATES) -> Row:

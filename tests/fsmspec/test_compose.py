@@ -137,28 +137,27 @@ def _sound(text: str, spec: str, n: int, time: str) -> None:
             assert len(full.trace) <= len(comp.trace)
 
 
-@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.data())
-def test_holds_implies_the_full_check_holds(data):
-    text = data.draw(link_protocol())
+def _sound_on_a_random_case(data, timed: bool) -> None:
+    """A random link protocol, with random invariants half the time, on a random topology."""
+    text = data.draw(link_protocol(timed=timed))
     spec, n, _ = data.draw(topologies())
     base, _ = parse_protocol_text(text, "gen.yaml")
     if data.draw(st.booleans()):
         invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
         text = with_invariants(text, [t for t, _ in invs])
-    _sound(text, spec, n, "untimed")
+    _sound(text, spec, n, "discrete" if timed else "untimed")
+
+
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_holds_implies_the_full_check_holds(data):
+    _sound_on_a_random_case(data, timed=False)
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_holds_implies_the_full_check_holds_under_discrete_time(data):
-    text = data.draw(link_protocol(timed=True))
-    spec, n, _ = data.draw(topologies())
-    base, _ = parse_protocol_text(text, "gen.yaml")
-    if data.draw(st.booleans()):
-        invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
-        text = with_invariants(text, [t for t, _ in invs])
-    _sound(text, spec, n, "discrete")
+    _sound_on_a_random_case(data, timed=True)
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
