@@ -414,7 +414,11 @@ class _LinkPredicate:
         nl = len(ln.net.machines)
         self.res = range(nl + len(ln.net.queues), nl + len(ln.net.queues)
                          + len(ln.net.resource_slots))
-        self.cols = [[ln.column(full, s) for s in inst.slots] for inst in local]
+        # per instance and slot: (column here, clock divisor, whether it is a resource owner)
+        nf, nq = len(full.machines), len(full.queues)
+        self.cols = [[(ln.column(full, f), full._minfo[f].clocks if f < nf else 1, f >= nf + nq)
+                      for f in inst.slots] for inst in local]
+        self.owner = ln.owner_map()
         self.choices = [_env_choices(full, ln, inst) for inst in local]
         self.semantic = any(any(row) for t in ln.net._overflow for row in t) or \
             any(any(row) for t in ln.net._passive_overflow for row in t)
@@ -432,8 +436,8 @@ class _LinkPredicate:
         if self.semantic and (err := net.semantic_error(s)):
             return err
         for inst, cols, choices in zip(self.local, self.cols, self.choices, strict=True):
-            row = np.array([[_values(self.full, ln, f, np.array([s[c]]))[0]
-                             for f, c in zip(inst.slots, cols, strict=True)]], np.int64)
+            row = np.array([[self.owner[s[c]] if owner else s[c] // div
+                             for c, div, owner in cols]], np.int64)  # as `_values` reads them
             if _fails_somewhere(inst, choices, row)[0]:
                 return self.full.conjuncts[inst.k].describe()
         if not self.deadlocks:

@@ -22,7 +22,7 @@ from fsmspec import SpecError, build_topology, check, compile_network, parse_pro
 from fsmspec.cli import main
 from fsmspec.compose import applicability, check_compositional_livelock, link_network
 from fsmspec.liveness import check_livelock
-from tests.fsmspec.test_invariants import invariant, with_invariants
+from tests.fsmspec.test_invariants import invariant, reachable, with_invariants
 from tests.fsmspec.test_oracle import topologies
 from verify import Limits
 
@@ -211,18 +211,6 @@ def _project(full, ln, state):
     return net._pack(out)
 
 
-def _reachable(net, cap: int):
-    seen, frontier = {net.initial_state}, [net.initial_state]
-    while frontier:
-        nxt = [t for s in frontier for t in net.successor_states(s) if t not in seen]
-        for t in nxt:
-            seen.add(t)
-        frontier = list(dict.fromkeys(nxt))
-        if len(seen) > cap:
-            return None
-    return seen
-
-
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_every_full_state_projects_onto_a_reachable_link_state(data):
@@ -230,12 +218,12 @@ def test_every_full_state_projects_onto_a_reachable_link_state(data):
     protocol, _ = parse_protocol_text(data.draw(link_protocol(timed)), "gen.yaml")
     spec, n, _ = data.draw(topologies())
     full = compile_network(protocol, build_topology(spec, n), "discrete" if timed else "untimed")
-    states = _reachable(full, 5000)
+    states = reachable(full, 5000)
     if states is None:
         return
     for i, j in full.graph.edges:
         ln = link_network(full, min(i, j), max(i, j))
-        link_states = _reachable(ln.net, 50_000)
+        link_states = reachable(ln.net, 50_000)
         assert link_states is not None
         for s in states:
             assert _project(full, ln, s) in link_states
