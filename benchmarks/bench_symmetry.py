@@ -3,7 +3,7 @@ graphs, with `check_network(..., symmetry=True)`; each check in a fresh process.
 
     PYTHONPATH=. python benchmarks/bench_symmetry.py [--budget 600] [--memory-gib 8]
         [--protocols examples/protocols/acs_symmetric.yaml,examples/protocols/acs_naive.yaml]
-        [--topologies ring,complete] [--max-n 10] [--unreduced]
+        [--topologies ring,complete] [--min-n 2] [--max-n 10] [--unreduced]
 
 For each protocol and topology N grows from 2 until a check does not finish within the budget
 (seconds per check) or its peak RSS passes the memory budget. The table gives the valid group
@@ -78,6 +78,7 @@ def main() -> None:
     ap.add_argument("--budget", type=float, default=60.0, help="seconds per check")
     ap.add_argument("--memory-gib", type=float, default=8.0, help="peak RSS per check")
     ap.add_argument("--topologies", default="ring,complete")
+    ap.add_argument("--min-n", type=int, default=2, help="first N (a rerun of the largest)")
     ap.add_argument("--max-n", type=int, default=10)
     ap.add_argument("--unreduced", action="store_true", help="also run without reduction")
     args = ap.parse_args()
@@ -92,7 +93,7 @@ def main() -> None:
         for topo in args.topologies.split(","):
             for sym in (True, False) if args.unreduced else (True,):
                 largest = None
-                for n in range(2, args.max_n + 1):
+                for n in range(args.min_n, args.max_n + 1):
                     r = run(protocol, topo, n, args.budget, memory, sym)
                     print(row(protocol, topo, n, sym, r), flush=True)
                     if r["verdict"].startswith("inconclusive") or r["verdict"] == "memory budget":

@@ -10,7 +10,7 @@ or N passes --max-n. SPIN runs first; its time includes `fsmspec export --promel
 first error), killed after --limit s. fsmspec then runs with `Limits(time_limit=T)`: T = --limit
 where SPIN finished, and the shorter --ours-limit where SPIN timed out (that row only has to
 show SPIN > --limit); it reports "inconclusive" with the states stored and the limit it hit
-(T, or the state store full at 2^27 - 2 states, verify/fastbfs.py MAX_ROWS). fsmspec's
+(T, or the state store full at 2^31 - 2 states, verify/fastbfs.py MAX_ROWS). fsmspec's
 time includes loading the protocol and compiling the network (the numba kernels are loaded by a
 warm-up check first). The last column is SPIN time / fsmspec time where both finished.
 """

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from verify import Limits, Stats
+from verify import fastbfs as _fastbfs
 from verify.bfs import Watch, _peak_rss
 from verify.fastbfs import (
     BUDGET,
@@ -44,12 +45,15 @@ from verify.fastbfs import (
     slot_bits,
     unpack,
 )
+from verify.jitcache import refresh
 from verify.liveness import fair_cycles
 
 from . import kernel
 from .check import CheckReport
 from .network import Network, State, Step
 from .trace import Trace
+
+refresh(__file__, kernel.__file__, _fastbfs.__file__)
 
 EDGE_BLOCK = 1 << 20  # edges buffered by the compiled chunk before Python collects them
 

@@ -29,9 +29,14 @@ import numpy as np
 from networkx.algorithms.isomorphism import GraphMatcher
 from numba import njit
 
+from verify.jitcache import refresh
+
+from . import invariants as _invariants
 from .invariants import conjunct_tables
 from .model import Assign, Send
 from .network import Network, State
+
+refresh(__file__, _invariants.__file__)  # conservative: its kernels call nothing there yet
 
 # More candidate automorphisms than this (complete graphs of 9 or more) are not enumerated: the
 # canonical form costs one pass over the group per successor (see symmetry_group).

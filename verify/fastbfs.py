@@ -3,8 +3,9 @@ caller's chunk (`fsmspec.fastcheck` also has a depth-first one).
 
 The same search as `verify.bfs.explore` (same discovery order, counts, depth, verdicts and
 shortest counterexamples), with the visited set as an open-addressing hash table (uint32 slots,
-linear probing, filled to 70 % at most) over a packed store of rows (uint8, one row per state),
-parents in an int32 array, and the discovery order doubling as the BFS queue.
+linear probing, filled to 70 % at most and to 47 % after it grows) over a packed store of rows
+(uint8, one row per state), parents in an int32 array, and the discovery order doubling as the
+BFS queue.
 
 The system is not passed in as a compiled function (numba's first-class functions): a search
 taking one is specialised per function passed, we did not verify that numba's on-disk cache
@@ -14,11 +15,10 @@ with `pack`, `insert` and `unpack` below and returns one of the codes below. Thi
 it: it grows the store and the table between chunks, checks the time limit and reports progress
 every chunk, and builds the same `Result` and `Stats` as `verify.explore`.
 
-Rows are stored bit-packed (`pack`, `unpack`: slot i in bits[i] bits), and a table slot holds
-5 bits of the row's hash as a tag besides the index, so that a probe rarely reads a stored row
-that differs; at most MAX_ROWS (2^27 - 2) states are stored, beyond that the result is
-inconclusive. The store and parent arrays are reserved for half the RAM up front: pages that are
-never written cost nothing, so they grow without copies.
+Rows are stored bit-packed (`pack`, `unpack`: slot i in bits[i] bits); at most MAX_ROWS
+(2^31 - 2, the int32 parents) states are stored, beyond that the result is inconclusive. The
+store and parent arrays are reserved for half the RAM up front: pages that are never written
+cost nothing, so they grow without copies.
 
 Chunk convention:
     chunk(store, parent, table, counters, budget, max_states, margin, bits, *args)
@@ -49,15 +49,14 @@ STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
 CHUNK = 8192  # expansions between two returns to Python
 
 
-_MIX = np.random.default_rng(20261213).integers(1, 2**63, size=256, dtype=np.uint64) | 1
-_MIX.setflags(write=False)
-
-
 @njit(cache=True, inline="always")
-def _finish(h) -> np.uint64:
-    h ^= h >> np.uint64(31)
-    h *= np.uint64(0xBF58476D1CE4E5B9)
-    return h ^ (h >> np.uint64(29))
+def _mix(x) -> np.uint64:
+    """splitmix64's finaliser: a bijection of the 64-bit words that scatters every input bit."""
+    x ^= x >> np.uint64(30)
+    x *= np.uint64(0xBF58476D1CE4E5B9)
+    x ^= x >> np.uint64(27)
+    x *= np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
 
 
 _SEED = np.uint64(0x9E3779B97F4A7C15)
@@ -65,21 +64,32 @@ _SEED = np.uint64(0x9E3779B97F4A7C15)
 
 @njit(cache=True, inline="always")
 def row_hash(row) -> np.uint64:
-    """A multilinear hash of a packed row (independent products, then a 64-bit finaliser)."""
+    """The hash of a packed row: its little-endian 8-byte words chained through `_mix`. For a
+    row of at most 8 bytes it is a bijection of the row."""
     h = _SEED
-    for i in range(row.shape[0]):
-        h += np.uint64(row[i] + 1) * _MIX[i & 255]
-    return _finish(h)
+    w = np.uint64(0)
+    for j in range(row.shape[0]):
+        w |= np.uint64(row[j]) << np.uint64(8 * (j & 7))
+        if j & 7 == 7:
+            h = _mix(h ^ w)
+            w = np.uint64(0)
+    if row.shape[0] & 7:
+        h = _mix(h ^ w)
+    return h
 
 
-INDEX_BITS = 27  # a table slot: 5 bits of the hash (a tag), then the row index + 1 (0: empty)
-MAX_ROWS = (1 << INDEX_BITS) - 2
-_INDEX = np.uint32((1 << INDEX_BITS) - 1)
+# A table has size + 1 uint32 entries: slots 0 .. size - 1 (linear probing from `_home`, at most
+# FILL_TENTHS / 10 full, 47 % after it grows) and, last, ib = size.bit_length(). A slot holds the
+# row index + 1 in its low ib bits (0: empty) and the bits of the hash above them as a tag, so
+# that a probe rarely reads a stored row that differs.
+MAX_ROWS = (1 << 31) - 2  # parents are int32
+FILL_TENTHS = 7
 
 
 @njit(cache=True, inline="always")
-def _tag(h) -> np.uint32:
-    return np.uint32(h >> np.uint64(64 - 32 + INDEX_BITS)) << np.uint32(INDEX_BITS)
+def _home(h, size) -> np.uint64:
+    """The slot probing starts at: the high 32 bits of h scaled to 0 .. size - 1 (size < 2^32)."""
+    return ((h >> np.uint64(32)) * np.uint64(size)) >> np.uint64(32)
 
 
 @intrinsic
@@ -100,34 +110,37 @@ def _prefetch_item(typingctx, arr, idx):
 @njit(cache=True, inline="always")
 def prefetch(table, h) -> None:
     """Start fetching the first slot `h` probes."""
-    _prefetch_item(table, np.intp(h & np.uint64(table.shape[0] - 1)))
+    _prefetch_item(table, np.intp(_home(h, table.shape[0] - 1)))
 
 
 @njit(cache=True, inline="always")
-def touch(store, table, h) -> int:
+def touch(store, table, h) -> np.uint64:
     """Read the first slot and row `h` probes (lets a batch of probes overlap in memory)."""
-    k = table[h & np.uint64(table.shape[0] - 1)]
-    if k == 0 or (k & ~_INDEX) != _tag(h):
-        return 0
-    return np.int64(store[np.int64(k & _INDEX) - 1, 0])
+    size = table.shape[0] - 1
+    index = (np.uint64(1) << np.uint64(table[size])) - np.uint64(1)
+    k = np.uint64(table[_home(h, size)])
+    if k == 0 or (k ^ h) & ~index & np.uint64(0xFFFFFFFF):
+        return np.uint64(0)
+    return np.uint64(store[np.int64(k & index) - 1, 0])
 
 
 @njit(cache=True, inline="always")
 def insert(store, table, n, row, h) -> int:
     """The index of packed `row` (hash h) in the store; a new one is appended at index n."""
-    mask = np.uint64(table.shape[0] - 1)
+    size = table.shape[0] - 1
+    index = (np.uint64(1) << np.uint64(table[size])) - np.uint64(1)
+    tag = h & ~index & np.uint64(0xFFFFFFFF)
     width = store.shape[1]
-    tag = _tag(h)
-    i = h & mask
+    i = _home(h, size)
     while True:
-        k = table[i]
+        k = np.uint64(table[i])
         if k == 0:
             for j in range(width):
                 store[n, j] = row[j]
-            table[i] = tag | np.uint32(n + 1)
+            table[i] = np.uint32(tag | np.uint64(n + 1))
             return n
-        if (k & ~_INDEX) == tag:
-            r = np.int64(k & _INDEX) - 1
+        if (k & ~index) == tag:
+            r = np.int64(k & index) - 1
             same = True
             for j in range(width):
                 if store[r, j] != row[j]:
@@ -135,7 +148,9 @@ def insert(store, table, n, row, h) -> int:
                     break
             if same:
                 return r
-        i = (i + np.uint64(1)) & mask
+        i += np.uint64(1)
+        if i == size:
+            i = np.uint64(0)
 
 
 @njit(cache=True)
@@ -144,10 +159,20 @@ def add(store, table, n, row) -> int:
     return insert(store, table, n, row, row_hash(row))
 
 
+def new_table(states: int) -> np.ndarray:
+    """An empty table for `states` rows, at two thirds of the fill limit."""
+    size = max(1 << 12, -(-states * 15 // FILL_TENTHS))
+    if size >= 1 << 32:
+        raise MemoryError("a hash table of 2^32 slots or more")
+    table = np.zeros(size + 1, dtype=np.uint32)
+    table[size] = size.bit_length()
+    return table
+
+
 @njit(cache=True)
 def _rehash(store, n, table) -> None:
-    """Enter rows 0 .. n-1 into an empty table, 64 at a time: hash, prefetch, then place."""
-    mask = np.uint64(table.shape[0] - 1)
+    """Enter rows 0 .. n-1 (all different) into an empty table, 64 at a time: hash,
+    prefetch, then place."""
     hs = np.empty(64, np.uint64)
     for base in range(0, n, 64):
         m = min(64, n - base)
@@ -155,24 +180,36 @@ def _rehash(store, n, table) -> None:
             hs[j] = row_hash(store[base + j])
             prefetch(table, hs[j])
         for j in range(m):
-            i = hs[j] & mask
+            size = table.shape[0] - 1
+            i = _home(hs[j], size)
             while table[i] != 0:
-                i = (i + np.uint64(1)) & mask
-            table[i] = _tag(hs[j]) | np.uint32(base + j + 1)
+                i = i + np.uint64(1) if i + np.uint64(1) < size else np.uint64(0)
+            index = (np.uint64(1) << np.uint64(table[size])) - np.uint64(1)
+            table[i] = np.uint32(hs[j] & ~index & np.uint64(0xFFFFFFFF) | np.uint64(base + j + 1))
 
 
 @njit(cache=True, inline="always")
 def must_grow(n, margin, store, table) -> bool:
     """Whether `margin` more states might not fit the store or the table's fill limit."""
-    return n + margin > store.shape[0] or (n + margin) * 10 > table.shape[0] * 7
+    return n + margin > store.shape[0] or (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS
 
 
 @njit(cache=True, inline="always")
 def pack(row, bits, out) -> np.uint64:
     """Pack a row of small integers, slot i in bits[i] bits, little-endian, into bytes `out`;
     returns `row_hash(out)`."""
+    if out.shape[0] <= 8:  # one word: no byte boundaries to track
+        w = np.uint64(0)
+        fill = np.uint64(0)
+        for i in range(row.shape[0]):
+            w |= np.uint64(row[i]) << (fill & np.uint64(63))  # a 0-bit slot at bit 64 is 0
+            fill += np.uint64(bits[i])
+        for j in range(out.shape[0]):
+            out[j] = (w >> np.uint64(8 * j)) & np.uint64(255)
+        return _mix(_SEED ^ w)
     acc = np.uint64(0)
     h = _SEED
+    w = np.uint64(0)
     fill = 0
     j = 0
     for i in range(row.shape[0]):
@@ -181,15 +218,24 @@ def pack(row, bits, out) -> np.uint64:
         if fill >= 8:  # bits[i] <= 8: one byte at most is complete
             byte = acc & np.uint64(255)
             out[j] = byte
-            h += (byte + np.uint64(1)) * _MIX[j & 255]
+            w |= byte << np.uint64(8 * (j & 7))
+            if j & 7 == 7:
+                h = _mix(h ^ w)
+                w = np.uint64(0)
             acc >>= np.uint64(8)
             fill -= 8
             j += 1
     if j < out.shape[0]:
         byte = acc & np.uint64(255)
         out[j] = byte
-        h += (byte + np.uint64(1)) * _MIX[j & 255]
-    return _finish(h)
+        w |= byte << np.uint64(8 * (j & 7))
+        if j & 7 == 7:
+            h = _mix(h ^ w)
+            w = np.uint64(0)
+        j += 1
+    if j & 7:
+        h = _mix(h ^ w)
+    return h
 
 
 @njit(cache=True, inline="always")
@@ -243,10 +289,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
         cap = min(cap, max_states + 2 * margin + 1)
     store = np.empty((cap, width), dtype=np.uint8)
     parent = np.empty(cap, dtype=np.int32)
-    size = 1 << 12
-    while size * 7 < (4 * margin) * 10:
-        size <<= 1
-    table = np.zeros(size, dtype=np.uint32)
+    table = new_table(4 * margin)
     row = np.zeros(width, dtype=np.uint8)
     pack(np.frombuffer(initial, dtype=np.uint8).copy(), bits, row)
     add(store, table, 0, row)
@@ -281,12 +324,9 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                     cap = min(max(2 * store.shape[0], n + margin), MAX_ROWS + 1)
                     store = _grown(store, n, cap)
                     parent = _grown(parent, n, cap)
-                if (n + margin) * 10 > table.shape[0] * 7:
-                    size = table.shape[0]
-                    while (n + margin) * 10 > size * 7:
-                        size *= 2
-                    del table
-                    table = np.zeros(size, dtype=np.uint32)
+                if (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS:
+                    del table  # before the new one is allocated: the rows are in the store
+                    table = new_table(n + margin)
                     _rehash(store, n, table)
                 continue
             if code == DONE:
