@@ -101,7 +101,7 @@ def main() -> None:
           "SPIN verdict | SPIN states | SPIN [s] | SPIN / fsmspec |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     check_network(compile_network(load_protocol(str(ROOT / "acs.yaml")),
-                                  build_topology("ring", 2)))  # load the kernels
+                                  build_topology("ring", 2)), search=args.search)  # warm-up
     for name in args.examples.split(","):
         path = str(ROOT / f"{name}.yaml")
         for topo in args.topologies.split(","):

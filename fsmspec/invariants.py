@@ -435,7 +435,8 @@ def holds(state, inv) -> int:
         idx = 0
         for k in range(ns):
             q = p + 2 + 3 * k
-            idx += (np.int64(state[inv[q]]) // inv[q + 2]) * inv[q + 1]
+            v, d = np.int64(state[inv[q]]), inv[q + 2]
+            idx += (v if d == 1 else v // d) * inv[q + 1]  # d: a clock's projection
         if inv[off + idx] == 0:
             return c
         p += 2 + 3 * ns
