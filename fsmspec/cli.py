@@ -19,7 +19,7 @@ from verify import Limits, Stats
 
 from .check import PROPERTIES, SAFETY, check, default_properties
 from .clocks import TIMES, time_label
-from .compose import check_compositional_livelock
+from .compose import applicability, check_compositional_livelock
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
 from .liveness import check_livelock
@@ -185,6 +185,17 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
     return reports
 
 
+def _next_tries(args, report) -> list[str]:
+    """What else may decide a safety check that stopped at a limit."""
+    tries = []
+    if getattr(args, "search", "bfs") == "bfs" and not getattr(args, "symmetry", False):
+        tries.append("--search dfs reaches a deep deadlock or violation after far fewer states")
+    if not getattr(args, "compositional", False) \
+            and not applicability(report.network.protocol):
+        tries.append("--compositional proves the safety properties link by link, for any N")
+    return tries
+
+
 def _compositional_usage(args, protocol) -> None:
     """--compositional covers the safety properties of protocols made of links."""
     from .compose import applicability
@@ -260,6 +271,8 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
                  if p in report.properties] or ["semantic error"]
         print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no "
               f"{' or '.join(found)} among the states explored")
+        if tries := _next_tries(args, report):
+            print(f"to go further: {'; '.join(tries)}")
     else:
         what = {"deadlock": "DEADLOCK", "invariant": "INVARIANT VIOLATED"}.get(report.kind,
                                                                               "VIOLATION")

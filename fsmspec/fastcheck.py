@@ -36,6 +36,7 @@ from verify.fastbfs import (
     must_grow,
     pack,
     prefetch,
+    ram_bytes,
     slot_bits,
     touch,
     unpack,
@@ -238,8 +239,10 @@ def explore_network(net: Network, limits: Limits | None = None,
             net.invariant_program if invariants else NO_INVARIANTS, deadlocks, sym, stabs, full)
     chunk = _chunk
     if search == "dfs":
-        cap = MAX_ROWS + 1 if limits is None or limits.max_states is None else \
-            min(MAX_ROWS + 1, limits.max_states + flat.bound + 2)
+        # At most one entry per state stored, and a state costs more than 8 bytes of memory.
+        cap = min(MAX_ROWS + 1, ram_bytes() // 8)
+        if limits is not None and limits.max_states is not None:
+            cap = min(cap, limits.max_states + flat.bound + 2)
         stack = np.empty(cap, np.int32)  # pages are touched only as deep as the stack goes
         stack[0] = 0
         chunk, args = _chunk_dfs, (*args, stack, np.ones(1, np.int64))

@@ -260,13 +260,17 @@ def slot_bits(radix) -> np.ndarray:
     return np.array([max(0, int(r - 1).bit_length()) for r in radix], dtype=np.int64)
 
 
+def ram_bytes() -> int:
+    """This machine's physical memory (4 GiB when it cannot be read)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError):
+        return 1 << 32
+
+
 def _reserve(rows: int, width: int) -> int:
     """Rows to reserve: untouched pages cost no memory, so reserve for half the RAM."""
-    try:
-        ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError):
-        ram = 1 << 32
-    return max(rows, min(MAX_ROWS, ram // (2 * (width + 4))))
+    return max(rows, min(MAX_ROWS, ram_bytes() // (2 * (width + 4))))
 
 
 def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: int, *,

@@ -73,6 +73,13 @@ def test_limits_give_inconclusive_exit_3(capsys) -> None:
     out = capsys.readouterr().out
     assert code == 3
     assert "INCONCLUSIVE" in out and "max states 500" in out
+    assert "to go further: --search dfs" in out and "--compositional proves" in out
+    main(["check", _file("acs"), "-n", "3", "--max-states", "500", "--search", "dfs"])
+    out = capsys.readouterr().out
+    assert "--search dfs" not in out and "--compositional proves" in out
+    main(["check", _file("ranging"), "-n", "3", "--max-states", "500", "--symmetry"])
+    out = capsys.readouterr().out
+    assert "INCONCLUSIVE" in out and "--search dfs" not in out
     report = check(load_protocol(_file("acs")), build_topology("ring", 3),
                    Limits(time_limit=0.0))
     assert report.verdict == "inconclusive" and report.limit.startswith("time limit")
