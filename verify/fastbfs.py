@@ -161,9 +161,8 @@ def add(store, table, n, row) -> int:
 
 def new_table(states: int) -> np.ndarray:
     """An empty table for `states` rows, at two thirds of the fill limit."""
-    size = max(1 << 12, -(-states * 15 // FILL_TENTHS))
-    if size >= 1 << 32:
-        raise MemoryError("a hash table of 2^32 slots or more")
+    # Slots are found from 32 bits of the hash (`_home`); 2^32 - 1 of them take MAX_ROWS.
+    size = min(max(1 << 12, -(-states * 15 // FILL_TENTHS)), (1 << 32) - 1)
     table = np.zeros(size + 1, dtype=np.uint32)
     table[size] = size.bit_length()
     return table
