@@ -87,23 +87,6 @@ def _bad(k, deadlocks, state, prog) -> int:
 
 
 @njit(cache=True, inline="always")
-def _repeat(packed, hashes, i, lo, hi) -> bool:
-    """Whether successor i equals successor lo, ..., or hi - 1 of the same state, inserted just
-    before it (a fifth of the successors in ACS repeat a sibling): the table need not be probed
-    again, and the search is the same."""
-    for j in range(lo, hi):
-        if hashes[j] == hashes[i]:
-            same = True
-            for b in range(packed.shape[1]):
-                if packed[j, b] != packed[i, b]:
-                    same = False
-                    break
-            if same:
-                return True
-    return False
-
-
-@njit(cache=True, inline="always")
 def _orbit(group, stab) -> int:
     """The number of states a stored representative stands for: |G| / |Stab|."""
     return group // stab if group > 1 else 1
@@ -152,7 +135,7 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         for i in range(k):  # probe all, then insert: the memory reads overlap
             hx[k] ^= touch(store, table, hx[i])
         for i in range(k):
-            if not _repeat(px, hx, i, 0, i) and insert(store, table, n, px[i], hx[i]) == n:
+            if insert(store, table, n, px[i], hx[i]) == n:
                 parent[n] = cursor
                 n += 1
                 full[0] += _orbit(group, sx[i])
@@ -197,8 +180,7 @@ def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits,
         top[0] -= 1
         transitions += k
         for i in range(k - 1, -1, -1):  # the first successor is expanded first
-            if not _repeat(packed[0], hashes[0], i, i + 1, k) and \
-                    insert(store, table, n, packed[0][i], hashes[0][i]) == n:
+            if insert(store, table, n, packed[0][i], hashes[0][i]) == n:
                 parent[n] = c
                 stack[top[0]] = n
                 top[0] += 1
