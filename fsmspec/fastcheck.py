@@ -24,6 +24,7 @@ from verify.fastbfs import (
     DEADLOCK,
     DEPTH,
     DONE,
+    FULL,
     GROW,
     LEVEL_END,
     MAX_ROWS,
@@ -169,6 +170,9 @@ def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits,
         if must_grow(n, margin, store, table):
             code = GROW
             break
+        if n + margin > stack.shape[0]:  # each state is pushed once: the stack could overflow
+            code = FULL
+            break
         c = stack[top[0] - 1]
         k = _prepare(store, table, bits, prog, checks, inv, c, states[0], outs[0], descs[0],
                      packed[0], hashes[0], sym, stabs[0])
@@ -239,7 +243,7 @@ def explore_network(net: Network, limits: Limits | None = None,
             net.invariant_program if invariants else NO_INVARIANTS, deadlocks, sym, stabs, full)
     chunk = _chunk
     if search == "dfs":
-        # At most one entry per state stored, and a state costs more than 8 bytes of memory.
+        # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).
         cap = min(MAX_ROWS + 1, ram_bytes() // 8)
         if limits is not None and limits.max_states is not None:
             cap = min(cap, limits.max_states + flat.bound + 2)

@@ -26,7 +26,8 @@ Chunk convention:
     unpacks store[cursor] to expand it and packs each successor before `insert`;
     return GROW before expanding a state when `must_grow(...)`; DEADLOCK or VIOLATION with
     counters[CURSOR] at the bad state; MAX_STATES after the expansion that exceeded max_states
-    (max_states < 0: none); BUDGET after `budget` expansions; DONE when the queue is empty.
+    (max_states < 0: none); BUDGET after `budget` expansions; DONE when the queue is empty;
+    FULL before expanding a state when storage of the chunk's own (a stack) might overflow.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ from numba.extending import intrinsic
 
 from .bfs import Limits, Result, Stats, Watch, _peak_rss
 
-DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES = range(6)
+DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES, FULL = range(7)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
 
 CHUNK = 8192  # expansions between two returns to Python
@@ -343,6 +344,9 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
             if code == MAX_STATES:
                 return Result("inconclusive", limit=f"max states {limits.max_states}",
                               stats=stats())
+            if code == FULL:
+                return Result("inconclusive", limit=f"state store full "
+                              f"({int(counters[STATES])} states)", stats=stats())
             if (stop := watch.poll(stats)) is not None:
                 return stop
     except KeyboardInterrupt:
