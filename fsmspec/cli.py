@@ -198,7 +198,6 @@ def _next_tries(args, report) -> list[str]:
 
 def _compositional_usage(args, protocol) -> None:
     """--compositional covers the safety properties of protocols made of links."""
-    from .compose import applicability
 
     errors = []
     if args.symmetry:

@@ -115,12 +115,30 @@ def prefetch(table, h) -> None:
 
 
 @njit(cache=True, inline="always")
+def _index_mask(table) -> np.uint64:
+    """The low bits of a slot that hold the row index + 1 (their number is the last entry)."""
+    return (np.uint64(1) << np.uint64(table[table.shape[0] - 1])) - np.uint64(1)
+
+
+@njit(cache=True, inline="always")
+def _tag(h, index) -> np.uint64:
+    """The bits of hash h that a slot keeps above the index."""
+    return h & ~index & np.uint64(0xFFFFFFFF)
+
+
+@njit(cache=True, inline="always")
+def _next(i, size) -> np.uint64:
+    """The slot linear probing looks at after slot i."""
+    i += np.uint64(1)
+    return i if i < size else np.uint64(0)
+
+
+@njit(cache=True, inline="always")
 def touch(store, table, h) -> np.uint64:
     """Read the first slot and row `h` probes (lets a batch of probes overlap in memory)."""
-    size = table.shape[0] - 1
-    index = (np.uint64(1) << np.uint64(table[size])) - np.uint64(1)
-    k = np.uint64(table[_home(h, size)])
-    if k == 0 or (k ^ h) & ~index & np.uint64(0xFFFFFFFF):
+    index = _index_mask(table)
+    k = np.uint64(table[_home(h, table.shape[0] - 1)])
+    if k == 0 or (k & ~index) != _tag(h, index):
         return np.uint64(0)
     return np.uint64(store[np.int64(k & index) - 1, 0])
 
@@ -129,8 +147,8 @@ def touch(store, table, h) -> np.uint64:
 def insert(store, table, n, row, h) -> int:
     """The index of packed `row` (hash h) in the store; a new one is appended at index n."""
     size = table.shape[0] - 1
-    index = (np.uint64(1) << np.uint64(table[size])) - np.uint64(1)
-    tag = h & ~index & np.uint64(0xFFFFFFFF)
+    index = _index_mask(table)
+    tag = _tag(h, index)
     width = store.shape[1]
     i = _home(h, size)
     while True:
@@ -149,9 +167,7 @@ def insert(store, table, n, row, h) -> int:
                     break
             if same:
                 return r
-        i += np.uint64(1)
-        if i == size:
-            i = np.uint64(0)
+        i = _next(i, size)
 
 
 @njit(cache=True)
@@ -173,19 +189,19 @@ def new_table(states: int) -> np.ndarray:
 def _rehash(store, n, table) -> None:
     """Enter rows 0 .. n-1 (all different) into an empty table, 64 at a time: hash,
     prefetch, then place."""
+    size = table.shape[0] - 1
+    index = _index_mask(table)
     hs = np.empty(64, np.uint64)
     for base in range(0, n, 64):
         m = min(64, n - base)
         for j in range(m):
             hs[j] = row_hash(store[base + j])
             prefetch(table, hs[j])
-        for j in range(m):
-            size = table.shape[0] - 1
+        for j in range(m):  # rows differ: the first empty slot is the row's (as `insert`)
             i = _home(hs[j], size)
             while table[i] != 0:
-                i = i + np.uint64(1) if i + np.uint64(1) < size else np.uint64(0)
-            index = (np.uint64(1) << np.uint64(table[size])) - np.uint64(1)
-            table[i] = np.uint32(hs[j] & ~index & np.uint64(0xFFFFFFFF) | np.uint64(base + j + 1))
+                i = _next(i, size)
+            table[i] = np.uint32(_tag(hs[j], index) | np.uint64(base + j + 1))
 
 
 @njit(cache=True, inline="always")
@@ -198,7 +214,7 @@ def must_grow(n, margin, store, table) -> bool:
 def pack(row, bits, out) -> np.uint64:
     """Pack a row of small integers, slot i in bits[i] bits, little-endian, into bytes `out`;
     returns `row_hash(out)`."""
-    if out.shape[0] <= 8:  # one word: no byte boundaries to track
+    if out.shape[0] <= 8:  # one word, so `row_hash(out)` is one `_mix` of it
         w = np.uint64(0)
         fill = np.uint64(0)
         for i in range(row.shape[0]):
@@ -208,34 +224,19 @@ def pack(row, bits, out) -> np.uint64:
             out[j] = (w >> np.uint64(8 * j)) & np.uint64(255)
         return _mix(_SEED ^ w)
     acc = np.uint64(0)
-    h = _SEED
-    w = np.uint64(0)
     fill = 0
     j = 0
     for i in range(row.shape[0]):
         acc |= np.uint64(row[i]) << np.uint64(fill)
         fill += bits[i]
         if fill >= 8:  # bits[i] <= 8: one byte at most is complete
-            byte = acc & np.uint64(255)
-            out[j] = byte
-            w |= byte << np.uint64(8 * (j & 7))
-            if j & 7 == 7:
-                h = _mix(h ^ w)
-                w = np.uint64(0)
+            out[j] = acc & np.uint64(255)
             acc >>= np.uint64(8)
             fill -= 8
             j += 1
     if j < out.shape[0]:
-        byte = acc & np.uint64(255)
-        out[j] = byte
-        w |= byte << np.uint64(8 * (j & 7))
-        if j & 7 == 7:
-            h = _mix(h ^ w)
-            w = np.uint64(0)
-        j += 1
-    if j & 7:
-        h = _mix(h ^ w)
-    return h
+        out[j] = acc & np.uint64(255)
+    return row_hash(out)
 
 
 @njit(cache=True, inline="always")
