@@ -48,8 +48,8 @@ class CheckReport:
 
 def default_properties(protocol: Protocol) -> tuple[str, ...]:
     """What `fsmspec check` verifies when no --property is given: deadlocks and the file's
-    invariants. The livelock check is asked for (`--property livelock`): it keeps the whole
-    reachable graph, about 25 times the memory of the safety search."""
+    invariants. The livelock check is asked for (`--property livelock`): it searches the
+    reachable states a second time, for strongly connected components."""
     return ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
 
 

@@ -95,14 +95,14 @@ def _orbit(group, stab) -> int:
 
 @njit(cache=True)
 def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, outs, descs,
-           hashes, packed, states, inv, deadlocks, sym, stabs, full) -> int:
+           hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full) -> int:
     """Expand up to `budget` states (see verify.fastbfs). Software-pipelined by one state: the
     next state is expanded while the probes of this one's successors are being fetched; it has
     no effect on the store until its turn, so the search order is exactly BFS order.
     full[0] accumulates the orbit sizes |G| / |Stab| of the states stored."""
     n, cursor, level_end = counters[STATES], counters[CURSOR], counters[LEVEL_END]
     depth, transitions = counters[DEPTH], counters[TRANSITIONS]
-    checks = prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER]
+    checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
     code = DONE
     done = 0
     x, ready = 0, False  # buffer x holds the expansion of `cursor` when `ready`
@@ -153,13 +153,13 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
 
 @njit(cache=True)
 def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
-               descs, hashes, packed, states, inv, deadlocks, sym, stabs, full, stack,
+               descs, hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full, stack,
                top) -> int:
     """The depth-first order (as SPIN searches): expand the newest state on `stack` (top[0]
     entries), push its new successors; counters[DEPTH] is the highest the stack has been,
     counters[CURSOR] the bad state when one is found."""
     n, depth, transitions = counters[STATES], counters[DEPTH], counters[TRANSITIONS]
-    checks = prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER]
+    checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
     code = DONE
     done = 0
     group = sym[0].shape[0]
@@ -204,11 +204,12 @@ SEARCHES = ("bfs", "dfs")
 
 def explore_network(net: Network, limits: Limits | None = None,
                     progress: Callable[[Stats], None] | None = None, *,
-                    deadlocks: bool = True, invariants: bool = True,
+                    deadlocks: bool = True, invariants: bool = True, semantic: bool = True,
                     symmetry: Symmetry | None = None, full: np.ndarray | None = None,
                     search: str = "bfs", **kw) -> Result:
     """Check `net` (whose states must be bytes) for deadlocks (if `deadlocks`), semantic
-    errors and (if `invariants`) the declared invariants, compiled.
+    errors (if `semantic`: without them, steps with an out-of-range assignment are simply not
+    taken, as in the livelock check) and (if `invariants`) the declared invariants, compiled.
 
     With `symmetry`, the search is over canonical representatives (the trace is one of
     representatives too, starting at the canonical initial state), and `full[0]`, when given,
@@ -240,7 +241,8 @@ def explore_network(net: Network, limits: Limits | None = None,
     full = np.zeros(1, np.int64) if full is None else full
     full[0] = first
     args = (flat.prog, outs, descs, hashes, packed, states,
-            net.invariant_program if invariants else NO_INVARIANTS, deadlocks, sym, stabs, full)
+            net.invariant_program if invariants else NO_INVARIANTS, deadlocks, semantic, sym, stabs,
+            full)
     chunk = _chunk
     if search == "dfs":
         # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).

@@ -8,16 +8,18 @@ of a rendezvous) or the loss agent; an agent is enabled in a state when it takes
 step enabled there. A livelock is a reachable cycle through no progress state and no loss step
 on which every agent enabled in all of its states moves somewhere (weak fairness).
 
-The whole reachable graph is built — by the compiled kernel over packed rows
-(`verify.fastbfs.explore_rows` with a chunk that also records every edge and who moves on it)
-when states are bytes, else through `Network._expand` — and handed to `verify.liveness`, which
-knows nothing of fsmspec. States are numbered in BFS order, so the lasso's stem is a shortest
-path to the first-discovered state of a fair component.
+When states are bytes (the compiled engine), only the states are stored, as the safety check
+stores them (`fsmspec.fastcheck`), and `fsmspec.fairscc` searches them for a fair component,
+expanding states again instead of keeping edges (about 23 bytes a state in all). Otherwise, and
+for the link networks of `fsmspec.compose`, the whole reachable graph is built — through
+`Network._expand`, or by a compiled chunk that records every edge and who moves on it — and
+handed to `verify.liveness`, which knows nothing of fsmspec. Both report the fair component
+with the first-discovered state (BFS order), so the lasso's stem is a shortest path to it, and
+both give the same lasso (tests/fsmspec/test_liveness.py).
 """
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -42,18 +44,20 @@ from verify.fastbfs import (
     insert,
     must_grow,
     pack,
+    ram_bytes,
     slot_bits,
     unpack,
 )
 from verify.jitcache import refresh
-from verify.liveness import fair_cycles
+from verify.liveness import fair_cycles, fair_lasso
 
-from . import kernel
+from . import fairscc, kernel
 from .check import CheckReport
+from .fastcheck import explore_network
 from .network import Network, State, Step
 from .trace import Trace
 
-refresh(__file__, kernel.__file__, _fastbfs.__file__)
+refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__)
 
 EDGE_BLOCK = 1 << 20  # edges buffered by the compiled chunk before Python collects them
 
@@ -144,6 +148,13 @@ def _progress_flags(store, n, bits, width, ptab, locbase, nm) -> np.ndarray:
     return flags
 
 
+def _progress_arrays(net: Network) -> tuple[np.ndarray, np.ndarray]:
+    """`progress_table` flattened for the kernels: (flags, each machine's first entry)."""
+    tab = progress_table(net)
+    locbase = np.concatenate([[0], np.cumsum([len(t) for t in tab])]).astype(np.int64)
+    return np.array([f for t in tab for f in t] or [False], np.bool_), locbase
+
+
 def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | None, object]:
     flat = net._flat
     bits = slot_bits(flat.radix)
@@ -155,7 +166,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
     blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     last: dict = {}
 
-    def collect(store, parent, counters) -> None:
+    def collect(store, parent, table, counters) -> None:
         k = int(ecount[0])
         if k:
             blocks.append((esrc[:k].copy(), edst[:k].copy(), emov[:k].copy()))
@@ -170,9 +181,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
                           on_chunk=collect)
     if result.verdict == "inconclusive":
         return None, result
-    tab = progress_table(net)
-    locbase = np.concatenate([[0], np.cumsum([len(t) for t in tab])]).astype(np.int64)
-    ptab = np.array([f for t in tab for f in t] or [False], np.bool_)
+    ptab, locbase = _progress_arrays(net)
     store, n = last["store"], last["n"]
     src = np.concatenate([b[0] for b in blocks]) if blocks else np.zeros(0, np.int32)
     dst = np.concatenate([b[1] for b in blocks]) if blocks else np.zeros(0, np.int32)
@@ -214,8 +223,8 @@ def _graph_python(net: Network, limits: Limits, progress) -> tuple[Graph | None,
                 parent.append(cursor)
             src.append(cursor)
             dst.append(j)
-            m1.append(loss_agent if info[0] == "loss" else info[1])
-            m2.append(info[3] if info[0] == "rv" else -1)
+            m1.append(loss_agent if info[0] == "loss" else -1 if info[0] == "tick" else info[1])
+            m2.append(info[3] if info[0] == "rv" else -1)  # a tick moves no machine
         cursor += 1
         if limits.max_states is not None and len(order) > limits.max_states:
             return None, _Stop(f"max states {limits.max_states}", stats())
@@ -256,15 +265,81 @@ def agent_name(net: Network, agent: int) -> str:
 
 
 BYTES_PER_STATE = 600  # measured ~495 on acs ring 3 (docs/benchmarks.md, Livelock), with margin
+BYTES_PER_STATE_COMPILED = 48  # the store (18-25) and the component search (4-17), with margin
 
 
-def memory_state_limit(fraction: float = 0.5) -> int:
-    """How many states the reachable graph may have so that it fits in `fraction` of RAM."""
+def memory_state_limit(per_state: int = BYTES_PER_STATE, fraction: float = 0.5) -> int:
+    """How many states of `per_state` bytes fit in `fraction` of RAM."""
+    return max(int(ram_bytes() * fraction) // per_state, 1000)
+
+
+SCC_CHUNK = 1 << 16  # expansions of the component search between two returns to Python
+
+
+def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckReport:
+    """The livelock check without the graph: the states are stored as by the safety check,
+    then searched for a fair component by `fsmspec.fairscc` (see there)."""
+    flat = net._flat
+    bits = slot_bits(flat.radix)
+    out, desc = flat.buffers()
+    width = (int(bits.sum()) + 7) // 8 or 1
+    last: dict = {}
+
+    def keep(store, parent, table, counters) -> None:
+        if counters[CURSOR] == counters[STATES]:  # all expanded (only then: growth frees)
+            last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
+
+    result = explore_network(net, limits, progress, deadlocks=False, invariants=False,
+                             semantic=False, on_chunk=keep)
+    props = ("livelock",)
+    if result.verdict == "inconclusive":
+        return CheckReport(net, "inconclusive", "livelock", "", None, result.stats,
+                           result.limit, props)
+    store, parent, table, n = last["store"], last["parent"], last["table"], last["n"]
+    ptab, locbase = _progress_arrays(net)
+    counters, arrays = fairscc.new_search(n, len(net.machines), flat.width)
+    packed = np.zeros(width, np.uint8)
+    watch = Watch(limits, progress, 0.5, time.perf_counter, t0)
+
+    def stats() -> Stats:
+        return Stats(n, result.stats.transitions, result.stats.depth,
+                     time.perf_counter() - t0, _peak_rss())
+
     try:
-        total = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        total = 8 << 30
-    return max(int(total * fraction) // BYTES_PER_STATE, 1000)
+        while not fairscc.scc_chunk(SCC_CHUNK, counters, store, table, n, bits, flat.prog,
+                                    ptab, locbase, out, desc, packed, *arrays):
+            if (stop := watch.poll(stats)) is not None:
+                return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats,
+                                   stop.limit, props)
+    except KeyboardInterrupt:
+        return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
+                           props)
+    components, c = int(counters[fairscc.COMPONENTS]), int(counters[fairscc.BEST_C])
+    if c < 0:
+        return CheckReport(net, "holds", "livelock", "", None, stats(), "", props,
+                           components=components)
+    rindex = arrays[0]
+    members = np.flatnonzero(rindex == c)
+    src, dst, mov, inner = fairscc.component_edges(c, members, store, table, bits, flat.prog,
+                                                   rindex, out, desc, packed, flat.bound)
+    enabled = np.zeros((len(members), len(net.machines) + 1), bool)
+    at = np.searchsorted(members, src)
+    for col in mov.T:
+        enabled[at[col >= 0], col[col >= 0]] = True
+    row = np.zeros(flat.width, np.uint8)
+
+    def decode(k: int) -> bytes:
+        unpack(store[k], bits, row)
+        return row.tobytes()
+
+    lasso = fair_lasso(int(counters[fairscc.BEST]), np.flatnonzero(inner), src, dst, mov,
+                       len(net.machines) + 1, [int(a) for a in np.flatnonzero(enabled.all(0))],
+                       parent)
+    graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
+                  result.stats.depth, decode)
+    trace, reason = lasso_trace(net, graph, lasso)
+    return CheckReport(net, "violated", "livelock", reason, trace, stats(), "", props,
+                       cycle_start=lasso.cycle_start, components=components)
 
 
 def check_livelock(net: Network, limits: Limits | None = None,
@@ -278,8 +353,12 @@ def check_livelock(net: Network, limits: Limits | None = None,
     """
     t0 = time.perf_counter()
     limits = limits or Limits()
-    if limits.max_states is None:  # the graph costs ~500 bytes a state: stop before memory runs out
-        limits = Limits(memory_state_limit(), limits.time_limit)
+    compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
+    if limits.max_states is None:  # stop before memory runs out
+        limits = Limits(memory_state_limit(BYTES_PER_STATE_COMPILED, 0.75) if compiled
+                        else memory_state_limit(), limits.time_limit)
+    if compiled:
+        return _check_compiled(net, limits, progress, t0)
     graph, stop = build_graph(net, limits, progress, engine)
     if graph is None:
         return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats, stop.limit,

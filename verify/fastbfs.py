@@ -144,8 +144,9 @@ def touch(store, table, h) -> np.uint64:
 
 
 @njit(cache=True, inline="always")
-def insert(store, table, n, row, h) -> int:
-    """The index of packed `row` (hash h) in the store; a new one is appended at index n."""
+def _probe(store, table, row, h) -> tuple:
+    """Linear probing for packed `row` (hash h): (its slot, its index), or (the empty slot
+    that ends the probe, -1) when the row is not stored."""
     size = table.shape[0] - 1
     index = _index_mask(table)
     tag = _tag(h, index)
@@ -154,10 +155,7 @@ def insert(store, table, n, row, h) -> int:
     while True:
         k = np.uint64(table[i])
         if k == 0:
-            for j in range(width):
-                store[n, j] = row[j]
-            table[i] = np.uint32(tag | np.uint64(n + 1))
-            return n
+            return i, -1
         if (k & ~index) == tag:
             r = np.int64(k & index) - 1
             same = True
@@ -166,8 +164,26 @@ def insert(store, table, n, row, h) -> int:
                     same = False
                     break
             if same:
-                return r
+                return i, r
         i = _next(i, size)
+
+
+@njit(cache=True, inline="always")
+def insert(store, table, n, row, h) -> int:
+    """The index of packed `row` (hash h) in the store; a new one is appended at index n."""
+    i, r = _probe(store, table, row, h)
+    if r >= 0:
+        return r
+    for j in range(store.shape[1]):
+        store[n, j] = row[j]
+    table[i] = np.uint32(_tag(h, _index_mask(table)) | np.uint64(n + 1))
+    return n
+
+
+@njit(cache=True, inline="always")
+def find(store, table, row, h) -> int:
+    """The index of packed `row` (hash h) in the store, -1 when it is not there."""
+    return _probe(store, table, row, h)[1]
 
 
 @njit(cache=True)
@@ -279,12 +295,13 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                  limits: Limits | None = None, progress: Callable[[Stats], None] | None = None,
                  progress_every: float = 0.5,
                  clock: Callable[[], float] = time.perf_counter,
-                 on_chunk: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None,
+                 on_chunk: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
+                 = None,
                  ) -> Result:
     """Explore from one initial row (slot i in bits[i] bits in the store); `reason(state)`
     explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`.
-    `on_chunk(store, parent, counters)`, when given, is called after every chunk (e.g. to
-    collect what the chunk recorded besides states, or to keep the final store)."""
+    `on_chunk(store, parent, table, counters)`, when given, is called after every chunk (e.g.
+    to collect what the chunk recorded besides states, or to keep the final store and table)."""
     start = clock()
     width = (int(bits.sum()) + 7) // 8 or 1
     limits = limits or Limits()
@@ -319,7 +336,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
         while True:
             code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
             if on_chunk is not None:
-                on_chunk(store, parent, counters)
+                on_chunk(store, parent, table, counters)
             if code == GROW:
                 n = int(counters[STATES])
                 if n + margin > MAX_ROWS:

@@ -88,10 +88,10 @@ def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_
     edges = inner[label[src[inner]] == c]
     wanted = None if required is None else np.asarray(required, bool)[edges]
     return FairCycles(int(count), nfair,
-                      _lasso(start, edges, src, dst, movers, n_agents, need, parent, wanted))
+                      fair_lasso(start, edges, src, dst, movers, n_agents, need, parent, wanted))
 
 
-def _lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need: list[int],
+def fair_lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need: list[int],
            parent, wanted: np.ndarray | None = None) -> Lasso:
     """The BFS-tree path to `start`, then a weakly fair cycle in its component (`edges`): from
     `start`, repeatedly to the nearest edge that serves an agent not yet served (it moves there,

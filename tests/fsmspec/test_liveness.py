@@ -316,3 +316,38 @@ def test_networks_with_tuple_states_are_checked_too() -> None:
     assert_lasso(net, report)
     assert check_livelock(_net(WIDE.replace("PROGRESS", "progress: true"), "ring", 1)).verdict \
         == "holds"
+
+
+EXAMPLES = sorted(p.stem for p in (ROOT / "examples/protocols").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("time", ["untimed", "discrete"])
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_compiled_search_matches_the_explicit_graph_on_every_example(name, time) -> None:
+    """The component search without edges (fsmspec.fairscc) against the explicit graph of
+    verify.liveness: same verdict, counts, components and lasso, on every example."""
+    protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
+    if time == "discrete" and protocol.time is None:
+        pytest.skip("no time: section")
+    net = compile_network(protocol, build_topology("line", 2), time)
+    compiled = check_livelock(net, engine="compiled")
+    python = check_livelock(net, engine="python")
+    assert (compiled.verdict, compiled.stats.states, compiled.stats.transitions,
+            compiled.components, compiled.cycle_start, compiled.trace) == \
+        (python.verdict, python.stats.states, python.stats.transitions, python.components,
+         python.cycle_start, python.trace)
+    if compiled.verdict == "violated":
+        assert_lasso(net, compiled)
+
+
+def test_the_component_search_resumes_where_it_paused(monkeypatch) -> None:
+    """The search pauses every SCC_CHUNK expansions (for Ctrl-C, the time limit and progress
+    reports); pausing after every few must not change what it finds."""
+    net = compile_network(load_protocol(ROOT / "examples/protocols/acs_v1.yaml"),
+                          build_topology("ring", 3))
+    whole = check_livelock(net)
+    monkeypatch.setattr("fsmspec.liveness.SCC_CHUNK", 3)
+    paused = check_livelock(net)
+    assert whole.verdict == "violated"
+    assert (paused.verdict, paused.components, paused.cycle_start, paused.trace) == \
+        (whole.verdict, whole.components, whole.cycle_start, whole.trace)
