@@ -11,10 +11,12 @@ states are summed: the unreduced count (`explore_network`'s `full` argument).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
 
+import numba
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from verify import Limits, Result, Stats
 from verify import fastbfs as _fastbfs
@@ -151,6 +153,102 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
     return code
 
 
+BLOCK = 128  # states a thread expands while the other inserts the previous block
+
+
+@njit(cache=True)
+def _prepare_block(store, table, bits, prog, checks, inv, b0, b1, states, outs, descs, packed,
+                   hashes, sym, stabs, ks) -> None:
+    """`_prepare` states b0 .. b1-1 (already stored) into one half of the block buffers."""
+    for j in range(b1 - b0):
+        ks[j] = _prepare(store, table, bits, prog, checks, inv, b0 + j, states[j], outs[j],
+                         descs[j], packed[j], hashes[j], sym, stabs[j])
+
+
+@njit(cache=True)
+def _insert_block(store, parent, table, st, b0, b1, max_states, deadlocks, prog, states,
+                  packed, hashes, stabs, ks, group, full) -> int:
+    """Enter the successors of the prepared states b0 .. b1-1 in order, as `_chunk` does one
+    state (st: the counters, updated); stops at a bad state (st[CURSOR] is then that state)
+    or when more than max_states are stored. The first probes of the whole block are read
+    first, so that their memory reads overlap."""
+    for j in range(b1 - b0):
+        k, hx = ks[j], hashes[j]
+        for i in range(k):
+            hx[k] ^= touch(store, table, hx[i])
+    for j in range(b1 - b0):
+        c = b0 + j
+        if c == st[LEVEL_END]:
+            st[DEPTH] += 1
+            st[LEVEL_END] = st[STATES]
+        k = ks[j]
+        bad = _bad(k, deadlocks, states[j], prog)
+        if bad != DONE:
+            st[CURSOR] = c
+            return bad
+        st[TRANSITIONS] += k
+        hx, px, sx = hashes[j], packed[j], stabs[j]
+        n = st[STATES]
+        for i in range(k):
+            if insert(store, table, n, px[i], hx[i]) == n:
+                parent[n] = c
+                n += 1
+                full[0] += _orbit(group, sx[i])
+        st[STATES] = n
+        st[CURSOR] = c + 1
+        if 0 <= max_states < n:
+            return MAX_STATES
+    return DONE
+
+
+@njit(cache=True, parallel=True)
+def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
+               descs, hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full, ks,
+               pending) -> int:
+    """`_chunk` on two threads: while one enters the successors of a block of BLOCK states
+    (in order, so the search order, counts and counterexamples are BFS's, exactly), the other
+    expands the next block, whose states are already stored. margin must cover a block's
+    successors. pending = (whether, first, end, half): a block prepared by the last call."""
+    checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
+    st = counters.copy()
+    group = sym[0].shape[0]
+    code = DONE
+    done = 0
+    codes = np.zeros(2, np.int64)
+    while st[CURSOR] < st[STATES]:
+        if done >= budget:
+            code = BUDGET
+            break
+        if must_grow(st[STATES], margin, store, table):
+            code = GROW
+            break
+        c0 = st[CURSOR]
+        if not (pending[0] and pending[1] == c0):
+            x = pending[3]
+            _prepare_block(store, table, bits, prog, checks, inv, c0,
+                           min(c0 + BLOCK, st[STATES]), states[x], outs[x], descs[x], packed[x],
+                           hashes[x], sym, stabs[x], ks[x])
+            pending[0], pending[1], pending[2] = 1, c0, min(c0 + BLOCK, st[STATES])
+        x, b0, b1 = pending[3], pending[1], pending[2]
+        y = 1 - x
+        e0, e1 = b1, min(b1 + BLOCK, st[STATES])  # the next block, stored before this one ends
+        for t in prange(2):
+            if t == 0:
+                codes[0] = _insert_block(store, parent, table, st, b0, b1, max_states,
+                                         deadlocks, prog, states[x], packed[x], hashes[x],
+                                         stabs[x], ks[x], group, full)
+            elif e1 > e0:
+                _prepare_block(store, table, bits, prog, checks, inv, e0, e1, states[y],
+                               outs[y], descs[y], packed[y], hashes[y], sym, stabs[y], ks[y])
+        done += b1 - b0
+        pending[0], pending[1], pending[2], pending[3] = e1 > e0, e0, e1, y
+        if codes[0] != DONE:
+            code = codes[0]
+            break
+    counters[:] = st
+    return code
+
+
 @njit(cache=True)
 def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
                descs, hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full, stack,
@@ -202,11 +300,20 @@ def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits,
 SEARCHES = ("bfs", "dfs")
 
 
+def default_threads() -> int:
+    """Threads for the breadth-first search: `FSMSPEC_THREADS` when set (1: one thread, as
+    before; 2 or more: two), else 2 when numba may run two (`NUMBA_NUM_THREADS`), else 1."""
+    value = os.environ.get("FSMSPEC_THREADS", "").strip()
+    if value.isdigit() and int(value) >= 1:
+        return min(int(value), 2)
+    return 2 if numba.config.NUMBA_NUM_THREADS >= 2 else 1
+
+
 def explore_network(net: Network, limits: Limits | None = None,
                     progress: Callable[[Stats], None] | None = None, *,
                     deadlocks: bool = True, invariants: bool = True, semantic: bool = True,
                     symmetry: Symmetry | None = None, full: np.ndarray | None = None,
-                    search: str = "bfs", **kw) -> Result:
+                    search: str = "bfs", threads: int | None = None, **kw) -> Result:
     """Check `net` (whose states must be bytes) for deadlocks (if `deadlocks`), semantic
     errors (if `semantic`: without them, steps with an out-of-range assignment are simply not
     taken, as in the livelock check) and (if `invariants`) the declared invariants, compiled.
@@ -218,6 +325,7 @@ def explore_network(net: Network, limits: Limits | None = None,
     deadlock, a counterexample that need not be shortest; depth is the stack's height)."""
     if search not in SEARCHES:
         raise ValueError(f"search must be one of {SEARCHES}")
+    threads = default_threads() if threads is None else threads
     if not isinstance(net.initial_state, bytes):
         raise TypeError("the compiled checker needs a network whose states are bytes")
     flat = net._flat
@@ -243,7 +351,17 @@ def explore_network(net: Network, limits: Limits | None = None,
     args = (flat.prog, outs, descs, hashes, packed, states,
             net.invariant_program if invariants else NO_INVARIANTS, deadlocks, semantic, sym, stabs,
             full)
-    chunk = _chunk
+    chunk, margin = _chunk, flat.bound
+    if search == "bfs" and threads > 1:
+        bshape = (2, BLOCK)
+        outs, descs = np.zeros(bshape + out.shape, out.dtype), np.zeros(bshape + desc.shape,
+                                                                         desc.dtype)
+        args = (flat.prog, outs, descs, np.zeros(bshape + hashes.shape[1:], np.uint64),
+                np.zeros(bshape + packed.shape[1:], np.uint8),
+                np.zeros(bshape + states.shape[1:], np.uint8), *args[6:9],
+                args[9], np.ones(bshape + stabs.shape[1:], np.int64), full,
+                np.zeros(bshape, np.int64), np.zeros(4, np.int64))
+        chunk, margin = _chunk_par, BLOCK * flat.bound
     if search == "dfs":
         # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).
         cap = min(MAX_ROWS + 1, ram_bytes() // 8)
@@ -253,6 +371,6 @@ def explore_network(net: Network, limits: Limits | None = None,
         stack[0] = 0
         chunk, args = _chunk_dfs, (*args, stack, np.ones(1, np.int64))
     return explore_rows(initial, bits, chunk, args,
-                        flat.bound, reason=lambda s: net.violation(s, invariants) or "",
+                        margin, reason=lambda s: net.violation(s, invariants) or "",
                         limits=limits,
                         progress=progress, **kw)

@@ -51,13 +51,12 @@ from verify.fastbfs import (
 from verify.jitcache import refresh
 from verify.liveness import fair_cycles, fair_lasso
 
-from . import fairscc, kernel
+from . import fairscc, fastcheck, kernel
 from .check import CheckReport
-from .fastcheck import explore_network
 from .network import Network, State, Step
 from .trace import Trace
 
-refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__)
+refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, fastcheck.__file__)
 
 EDGE_BLOCK = 1 << 20  # edges buffered by the compiled chunk before Python collects them
 
@@ -289,7 +288,7 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
         if counters[CURSOR] == counters[STATES]:  # all expanded (only then: growth frees)
             last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
 
-    result = explore_network(net, limits, progress, deadlocks=False, invariants=False,
+    result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
                              semantic=False, on_chunk=keep)
     props = ("livelock",)
     if result.verdict == "inconclusive":

@@ -7,6 +7,8 @@ same states in the same order, so everything in their reports agrees but the tim
 
 from __future__ import annotations
 
+import os
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -34,10 +36,27 @@ def same(a: CheckReport, b: CheckReport) -> None:
 
 
 def both(net, limits: Limits | None = None) -> CheckReport:
-    fast = check_network(net, limits, engine="compiled")
+    """The compiled engine on one thread and on two (fsmspec.fastcheck._chunk_par), and the
+    pure engine: one report."""
     pure = check_network(net, limits, engine="python")
-    same(fast, pure)
+    for threads in ("1", "2"):
+        with _threads(threads):
+            fast = check_network(net, limits, engine="compiled")
+        same(fast, pure)
     return fast
+
+
+@contextmanager
+def _threads(value: str):
+    old = os.environ.get("FSMSPEC_THREADS")
+    os.environ["FSMSPEC_THREADS"] = value
+    try:
+        yield
+    finally:
+        if old is None:
+            del os.environ["FSMSPEC_THREADS"]
+        else:
+            os.environ["FSMSPEC_THREADS"] = old
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
