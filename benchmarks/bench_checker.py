@@ -3,7 +3,11 @@ complete graphs, each run in a fresh process so that memory is measured per run,
 engines: "compiled" (fsmspec.fastcheck) and "python" (verify.explore).
 
     python benchmarks/bench_checker.py [--protocol examples/protocols/acs.yaml] [--limit 60]
-        [--engines compiled,python] [--max-n 8]
+        [--engines compiled,python] [--max-n 8] [--min-n 2] [--threads 1,2]
+
+--threads runs the compiled engine with each FSMSPEC_THREADS value in turn, interleaved per
+row (one thread, or fsmspec.fastcheck's two-thread breadth-first search), so that both are
+measured under the same load.
 
 bytes/state = (peak RSS of the run - RSS before exploring) / stored states, which counts the
 visited set, the parent array and the state tuples (everything the search keeps per state).
@@ -35,9 +39,11 @@ print(json.dumps({"verdict": r.verdict, "states": s.states, "transitions": s.tra
 """
 
 
-def run(protocol: str, topo: str, n: int, limit: float, engine: str) -> dict:
+def run(protocol: str, topo: str, n: int, limit: float, engine: str,
+        threads: str = "") -> dict:
+    env = dict(os.environ, **({"FSMSPEC_THREADS": threads} if threads else {}))
     out = subprocess.run([sys.executable, "-c", CHILD, protocol, topo, str(n), str(limit), engine],
-                         capture_output=True, text=True)
+                         capture_output=True, text=True, env=env)
     if out.returncode != 0:
         raise SystemExit(f"{topo} N={n} ({engine}) failed:\n{out.stderr}")
     return json.loads(out.stdout)
@@ -48,27 +54,35 @@ def main() -> None:
     ap.add_argument("--protocol", default="examples/protocols/acs.yaml")
     ap.add_argument("--limit", type=float, default=60.0, help="seconds per check")
     ap.add_argument("--max-n", type=int, default=8)
+    ap.add_argument("--min-n", type=int, default=2)
+    ap.add_argument("--threads", default="", help="e.g. 1,2 (compiled engine)")
     ap.add_argument("--engines", default="compiled,python")
     ap.add_argument("--topologies", default="ring,complete")
     args = ap.parse_args()
     print(f"# {args.protocol}, time limit {args.limit:g} s per check")
     print(f"# machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}")
-    print("| engine | topology | N | verdict | states | time [s] | states/s | bytes/state |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| engine | threads | topology | N | verdict | states | time [s] | states/s | "
+          "bytes/state |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for engine in args.engines.split(","):
+        tries = args.threads.split(",") if args.threads and engine == "compiled" else [""]
         for topo in args.topologies.split(","):
-            largest = None
-            for n in range(2, args.max_n + 1):
-                r = run(args.protocol, topo, n, args.limit, engine)
-                print(f"| {engine} | {topo} | {n} | {r['verdict']} | {r['states']:,} | "
-                      f"{r['elapsed']:.2f} | {r['rate']:,.0f} | {r['bytes_per_state']:.1f} |",
-                      flush=True)
-                if r["verdict"] == "inconclusive":
+            largest: dict[str, int | None] = dict.fromkeys(tries)
+            for n in range(args.min_n, args.max_n + 1):
+                stop = True
+                for threads in tries:
+                    r = run(args.protocol, topo, n, args.limit, engine, threads)
+                    print(f"| {engine} | {threads or 'default'} | {topo} | {n} | {r['verdict']} "
+                          f"| {r['states']:,} | {r['elapsed']:.2f} | {r['rate']:,.0f} | "
+                          f"{r['bytes_per_state']:.1f} |", flush=True)
+                    if r["verdict"] != "inconclusive":
+                        largest[threads], stop = n, False
+                if stop:
                     break
-                largest = n
-            print(f"| {engine} | {topo} | largest N within {args.limit:g} s: {largest} "
-                  "| | | | | |")
+            for threads, n in largest.items():
+                print(f"| {engine} | {threads or 'default'} | {topo} | largest N within "
+                      f"{args.limit:g} s: {n} | | | | | |")
 
 
 if __name__ == "__main__":

@@ -1,12 +1,13 @@
 """The livelock check against the deadlock check: time and memory on the same networks, each
 check in a fresh process (compiled engine, kernels warmed up on a small network first).
 
-    PYTHONPATH=. python benchmarks/bench_liveness.py [--cases acs:ring:3,acs_naive:ring:3,...]
+    PYTHONPATH=. python benchmarks/bench_liveness.py [--cases acs:ring:3,acs:ring:4:discrete,...]
         [--limit 120]
 
-bytes/state = (peak RSS of the run - RSS before checking) / reachable states: for the livelock
-check it counts the packed store, the hash table, the edge list (src, dst, two movers: 16 bytes
-per edge) and the arrays of the component search.
+A case is protocol:topology:N, with :discrete for discrete time. bytes/state = (peak RSS of the
+run - RSS before checking) / reachable states: for the livelock check it counts the packed
+store, the hash table, the parents and the arrays of the component search (fsmspec.fairscc:
+one int32 per state, the DFS path and Pearce's stack).
 """
 
 from __future__ import annotations
@@ -25,9 +26,10 @@ from fsmspec.liveness import check_livelock
 from verify import Limits
 path, topo, n, limit, prop = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), \
     sys.argv[5]
+time = sys.argv[6]
 run = check_livelock if prop == "livelock" else check_network
-net = compile_network(load_protocol(path), build_topology(topo, n))
-run(compile_network(load_protocol(path), build_topology("line", 2)))
+net = compile_network(load_protocol(path), build_topology(topo, n), time)
+run(compile_network(load_protocol(path), build_topology("line", 2), time))
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 r = run(net, Limits(time_limit=limit))
 s = r.stats
@@ -40,9 +42,10 @@ CASES = ("acs:ring:3,scs:ring:3,acs_naive:ring:3,scs_naive:ring:3,acs_naive:ring
          "scs_naive:ring:4,acs:complete:3")
 
 
-def run(protocol: str, topo: str, n: int, limit: float, prop: str) -> dict:
-    out = subprocess.run([sys.executable, "-c", CHILD, protocol, topo, str(n), str(limit), prop],
-                         capture_output=True, text=True)
+def run(protocol: str, topo: str, n: int, limit: float, prop: str,
+        time: str = "untimed") -> dict:
+    out = subprocess.run([sys.executable, "-c", CHILD, protocol, topo, str(n), str(limit), prop,
+                          time], capture_output=True, text=True)
     if out.returncode != 0:
         raise SystemExit(f"{protocol} {topo} N={n} ({prop}) failed:\n{out.stderr}")
     return json.loads(out.stdout)
@@ -50,21 +53,23 @@ def run(protocol: str, topo: str, n: int, limit: float, prop: str) -> dict:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cases", default=CASES, help="protocol:topology:N, comma-separated")
+    ap.add_argument("--cases", default=CASES,
+                    help="protocol:topology:N[:discrete], comma-separated")
     ap.add_argument("--limit", type=float, default=120.0, help="seconds per check")
     args = ap.parse_args()
     print(f"# time limit {args.limit:g} s per check; machine: "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, load average {os.getloadavg()[0]:.1f}")
-    print("| protocol | topology | N | property | verdict | states | transitions | components "
-          "| time [s] | bytes/state |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| protocol | topology | N | time | property | verdict | states | transitions | "
+          "components | time [s] | bytes/state |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for case in args.cases.split(","):
-        name, topo, n = case.split(":")
+        name, topo, n, *rest = case.split(":")
+        time = rest[0] if rest else "untimed"
         for prop in ("deadlock", "livelock"):
-            r = run(f"examples/protocols/{name}.yaml", topo, int(n), args.limit, prop)
+            r = run(f"examples/protocols/{name}.yaml", topo, int(n), args.limit, prop, time)
             comps = "" if r["components"] is None else f"{r['components']:,}"
-            print(f"| {name} | {topo} | {n} | {prop} | {r['verdict']} | {r['states']:,} | "
+            print(f"| {name} | {topo} | {n} | {time} | {prop} | {r['verdict']} | {r['states']:,} | "
                   f"{r['transitions']:,} | {comps} | {r['elapsed']:.2f} | "
                   f"{r['bytes_per_state']:.1f} |", flush=True)
 

@@ -135,7 +135,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
             if top == 0:
                 over = True
                 break
-        if done == budget:
+        if done >= budget:
             break
         done += 1
         v = fstate[top - 1]
@@ -173,6 +173,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
             stack[sp] = v  # the members are stack[pos:sp + 1]
             count = sp + 1 - pos
             components += 1
+            done += count  # the examination expands each member once more
             if (count > 1 or fflag[top] & SELF) and _examine(
                     c, stack[pos:], count, store, table, bits, prog, ptab, locbase, rindex,
                     state, out, desc, packed, always, moved, here):
@@ -207,7 +208,7 @@ def component_edges(c, members, store, table, bits, prog, rindex, out, desc, pac
     nm = prog[kernel.H_NM]
     state = np.zeros(prog[kernel.H_W], np.uint8)
     cap = members.shape[0] * bound + 1
-    src, dst = np.empty(cap, np.int64), np.empty(cap, np.int64)
+    src, dst = np.empty(cap, np.int32), np.empty(cap, np.int32)  # states < 2^31
     mov, inner = np.empty((cap, 2), np.int32), np.empty(cap, np.bool_)
     ag = np.zeros(2, np.int64)
     e = 0

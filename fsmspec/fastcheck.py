@@ -12,6 +12,7 @@ states are summed: the unreduced count (`explore_network`'s `full` argument).
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 
 import numba
@@ -301,12 +302,59 @@ SEARCHES = ("bfs", "dfs")
 
 
 def default_threads() -> int:
-    """Threads for the breadth-first search: `FSMSPEC_THREADS` when set (1: one thread, as
-    before; 2 or more: two), else 2 when numba may run two (`NUMBA_NUM_THREADS`), else 1."""
+    """Threads for the breadth-first search, from `FSMSPEC_THREADS`: 1 (one thread), 2 (two,
+    from the start), or unset: 0, automatic (two where numba may run two, see `_Threads`)."""
     value = os.environ.get("FSMSPEC_THREADS", "").strip()
     if value.isdigit() and int(value) >= 1:
         return min(int(value), 2)
-    return 2 if numba.config.NUMBA_NUM_THREADS >= 2 else 1
+    return 0 if numba.config.NUMBA_NUM_THREADS >= 2 else 1
+
+
+class _Threads:
+    """The breadth-first chunk, on one thread (`_chunk`) or two (`_chunk_par`), chosen per
+    chunk: both store the same states in the same order, so they may alternate. With
+    `always`, two threads throughout. Otherwise one thread until FROM states are stored (a
+    small store is in cache: two threads gain nothing), then whichever has been faster per
+    state, trying the other after `every` chunks (TRY, doubled up to TRY_MAX while the other
+    keeps losing): two threads are slower than one when another process holds the second core
+    (each block waits for both)."""
+
+    FROM, TRY, TRY_MAX = 1 << 20, 32, 1024
+
+    def __init__(self, one: tuple, two: tuple, always: bool) -> None:
+        self.one, self.two, self.always = one, two, always
+        self.cost = [0.0, 0.0]  # seconds per state expanded, smoothed (0: not measured)
+        self.calls, self.every = 0, self.TRY
+
+    def __call__(self, store, parent, table, counters, budget, max_states, margin, bits,
+                 *_) -> int:
+        measure = not self.always and counters[STATES] >= self.FROM
+        trial = False
+        if self.always:
+            two = True
+        elif not measure:
+            two = False
+        else:
+            self.calls += 1
+            best = not self.cost[1] or (bool(self.cost[0]) and self.cost[1] <= self.cost[0])
+            trial = self.calls % self.every == 0
+            two = best != trial
+        start, cursor = time.perf_counter(), int(counters[CURSOR])
+        if two:
+            code = _chunk_par(store, parent, table, counters, budget, max_states, margin, bits,
+                              *self.two)
+        else:
+            code = _chunk(store, parent, table, counters, budget, max_states, margin, bits,
+                          *self.one)
+        done = int(counters[CURSOR]) - cursor
+        if measure and done >= 1024:
+            per = (time.perf_counter() - start) / done
+            old = self.cost[two]
+            self.cost[two] = per if not old else 0.7 * old + 0.3 * per
+            if trial:  # the other lost again: try it less often; it won: as often as at first
+                won = (self.cost[1] <= self.cost[0]) == two
+                self.every = self.TRY if won else min(2 * self.every, self.TRY_MAX)
+        return code
 
 
 def explore_network(net: Network, limits: Limits | None = None,
@@ -322,7 +370,9 @@ def explore_network(net: Network, limits: Limits | None = None,
     representatives too, starting at the canonical initial state), and `full[0]`, when given,
     receives the sum of the orbit sizes of the states stored. search: "bfs" (shortest
     counterexamples) or "dfs" (depth-first, as SPIN: often far fewer states to a deep
-    deadlock, a counterexample that need not be shortest; depth is the stack's height)."""
+    deadlock, a counterexample that need not be shortest; depth is the stack's height).
+    threads (breadth-first only; None: `default_threads()`): 1, 2, or 0 for automatic (`_Threads`);
+    the result does not depend on it."""
     if search not in SEARCHES:
         raise ValueError(f"search must be one of {SEARCHES}")
     threads = default_threads() if threads is None else threads
@@ -352,16 +402,16 @@ def explore_network(net: Network, limits: Limits | None = None,
             net.invariant_program if invariants else NO_INVARIANTS, deadlocks, semantic, sym, stabs,
             full)
     chunk, margin = _chunk, flat.bound
-    if search == "bfs" and threads > 1:
+    if search == "bfs" and threads != 1:
         bshape = (2, BLOCK)
         outs, descs = np.zeros(bshape + out.shape, out.dtype), np.zeros(bshape + desc.shape,
                                                                          desc.dtype)
-        args = (flat.prog, outs, descs, np.zeros(bshape + hashes.shape[1:], np.uint64),
-                np.zeros(bshape + packed.shape[1:], np.uint8),
-                np.zeros(bshape + states.shape[1:], np.uint8), *args[6:9],
-                args[9], np.ones(bshape + stabs.shape[1:], np.int64), full,
-                np.zeros(bshape, np.int64), np.zeros(4, np.int64))
-        chunk, margin = _chunk_par, BLOCK * flat.bound
+        two = (flat.prog, outs, descs, np.zeros(bshape + hashes.shape[1:], np.uint64),
+               np.zeros(bshape + packed.shape[1:], np.uint8),
+               np.zeros(bshape + states.shape[1:], np.uint8), *args[6:9],
+               args[9], np.ones(bshape + stabs.shape[1:], np.int64), full,
+               np.zeros(bshape, np.int64), np.zeros(4, np.int64))
+        chunk, margin = _Threads(args, two, threads == 2), BLOCK * flat.bound
     if search == "dfs":
         # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).
         cap = min(MAX_ROWS + 1, ram_bytes() // 8)

@@ -124,3 +124,20 @@ def test_generated_protocols_same_report(text, topo):
     except SpecError:
         return
     both(net, Limits(max_states=3000))
+
+
+@pytest.mark.parametrize("name,spec,n", [("acs_symmetric", "complete", 3),
+                                         ("acs_naive", "ring", 4), ("scs_naive", "star", 4)])
+def test_symmetry_reduction_is_the_same_on_two_threads(name, spec, n):
+    """The reduced search (canonical successors, orbit sizes summed) on one thread and on two."""
+    path = next(p for p in EXAMPLES if p.stem == name)
+    protocol, _ = parse_protocol_text(path.read_text(encoding="utf-8"), str(path))
+    net = compile_network(protocol, build_topology(spec, n))
+    reports = []
+    for threads in ("1", "2"):
+        with _threads(threads):
+            reports.append(check_network(net, Limits(max_states=200_000), symmetry=True))
+    same(*reports)
+    one, two = (r.symmetry for r in reports)
+    assert (one.group_size, one.states_full) == (two.group_size, two.states_full)
+    assert one.group_size > 1

@@ -142,8 +142,9 @@ def test_livelock_agrees_with_brute_force(text, topo) -> None:
         return  # a vehicle id that is not a neighbour
     report = check_livelock(net, Limits(max_states=5000))
     python = check_livelock(net, Limits(max_states=5000), engine="python")
-    assert (python.verdict, python.stats.states, python.stats.transitions, python.cycle_start) \
-        == (report.verdict, report.stats.states, report.stats.transitions, report.cycle_start)
+    assert (python.verdict, python.stats.states, python.stats.transitions, python.cycle_start,
+            python.components) == (report.verdict, report.stats.states, report.stats.transitions,
+                                   report.cycle_start, report.components)
     assert python.trace == report.trace
     if report.verdict == "inconclusive":
         return
