@@ -319,17 +319,17 @@ def test_networks_with_tuple_states_are_checked_too() -> None:
         == "holds"
 
 
-EXAMPLES = sorted(p.stem for p in (ROOT / "examples/protocols").glob("*.yaml"))
+EXAMPLES = sorted((ROOT / "examples/protocols").glob("*.yaml"))
+SEMANTICS = [(p.stem, time) for p in EXAMPLES for time in ("untimed", "discrete")
+             if time == "untimed" or load_protocol(p).time is not None]
 
 
-@pytest.mark.parametrize("time", ["untimed", "discrete"])
-@pytest.mark.parametrize("name", EXAMPLES)
+@pytest.mark.parametrize("name,time", SEMANTICS)
 def test_compiled_search_matches_the_explicit_graph_on_every_example(name, time) -> None:
     """The component search without edges (fsmspec.fairscc) against the explicit graph of
-    verify.liveness: same verdict, counts, components and lasso, on every example."""
+    verify.liveness: same verdict, counts, components and lasso, on every example (under
+    discrete time where it declares `time:`)."""
     protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
-    if time == "discrete" and protocol.time is None:
-        pytest.skip("no time: section")
     net = compile_network(protocol, build_topology("line", 2), time)
     compiled = check_livelock(net, engine="compiled")
     python = check_livelock(net, engine="python")
