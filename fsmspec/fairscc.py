@@ -34,7 +34,9 @@ NOT_ROOT = np.uint8(0xFE)
 
 
 @njit(cache=True, inline="always")
-def _is_progress(row, ptab, locbase, nm) -> bool:
+def is_progress(row, ptab, locbase, nm) -> bool:
+    """Whether some machine of `row` is in a progress state (ptab, locbase: the flags of
+    `fsmspec.liveness.progress_table`, flattened)."""
     for m in range(nm):
         if ptab[locbase[m] + row[m]]:
             return True
@@ -42,12 +44,21 @@ def _is_progress(row, ptab, locbase, nm) -> bool:
 
 
 @njit(cache=True, inline="always")
-def _movers(desc, i, loss_agent, out2) -> None:
-    """The agents of step i (as `fsmspec.liveness` records them; -1: none)."""
+def movers(desc, i, loss_agent, out2) -> None:
+    """The agents of step i into out2 (-1: none; loss_agent for a loss step)."""
     if desc[i, 0] == kernel.LOSS:
         out2[0], out2[1] = loss_agent, -1
     else:
         out2[0], out2[1] = desc[i, 1], desc[i, 3]
+
+
+@njit(cache=True, inline="always")
+def _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm) -> int:
+    """The stored index of step i's target when the step belongs to the searched graph (not a
+    loss step, target not a progress state), else -1."""
+    if desc[i, 0] == kernel.LOSS or is_progress(out[i], ptab, locbase, nm):
+        return -1
+    return find(store, table, packed, pack(out[i], bits, packed))
 
 
 @njit(cache=True)
@@ -67,14 +78,12 @@ def _examine(c, members, count, store, table, bits, prog, ptab, locbase, rindex,
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         here[:] = False
         for i in range(k):
-            _movers(desc, i, nm, ag)
+            movers(desc, i, nm, ag)
             for a in ag:
                 if a >= 0:
                     here[a] = True
-            if desc[i, 0] == kernel.LOSS or _is_progress(out[i], ptab, locbase, nm):
-                continue
-            w = find(store, table, packed, pack(out[i], bits, packed))
-            if rindex[w] == c:
+            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm)
+            if w >= 0 and rindex[w] == c:
                 inner = True
                 for a in ag:
                     if a >= 0:
@@ -124,7 +133,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
             while s0 < n and top == 0:
                 if rindex[s0] == 0:
                     unpack(store[s0], bits, state)
-                    if _is_progress(state, ptab, locbase, nm):
+                    if is_progress(state, ptab, locbase, nm):
                         components += 1
                     else:
                         fstate[0], fnext[0], fflag[0] = s0, 0, ROOT
@@ -143,9 +152,9 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         down = False
         for i in range(fnext[top - 1], k):
-            if desc[i, 0] == kernel.LOSS or _is_progress(out[i], ptab, locbase, nm):
+            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm)
+            if w < 0:
                 continue
-            w = find(store, table, packed, pack(out[i], bits, packed))
             if w == v:
                 fflag[top - 1] |= SELF
             if rindex[w] == 0:
@@ -217,7 +226,7 @@ def component_edges(c, members, store, table, bits, prog, rindex, out, desc, pac
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         for i in range(k):
             w = find(store, table, packed, pack(out[i], bits, packed))
-            _movers(desc, i, nm, ag)
+            movers(desc, i, nm, ag)
             src[e], dst[e], mov[e, 0], mov[e, 1] = u, w, ag[0], ag[1]
             inner[e] = desc[i, 0] != kernel.LOSS and rindex[w] == c
             e += 1

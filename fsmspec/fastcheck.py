@@ -225,11 +225,10 @@ def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits,
             break
         c0 = st[CURSOR]
         if not (pending[0] and pending[1] == c0):
-            x = pending[3]
-            _prepare_block(store, table, bits, prog, checks, inv, c0,
-                           min(c0 + BLOCK, st[STATES]), states[x], outs[x], descs[x], packed[x],
-                           hashes[x], sym, stabs[x], ks[x])
-            pending[0], pending[1], pending[2] = 1, c0, min(c0 + BLOCK, st[STATES])
+            x, c1 = pending[3], min(c0 + BLOCK, st[STATES])
+            _prepare_block(store, table, bits, prog, checks, inv, c0, c1, states[x], outs[x],
+                           descs[x], packed[x], hashes[x], sym, stabs[x], ks[x])
+            pending[0], pending[1], pending[2] = 1, c0, c1
         x, b0, b1 = pending[3], pending[1], pending[2]
         y = 1 - x
         e0, e1 = b1, min(b1 + BLOCK, st[STATES])  # the next block, stored before this one ends
@@ -321,13 +320,14 @@ class _Threads:
 
     FROM, TRY, TRY_MAX = 1 << 20, 32, 1024
 
-    def __init__(self, one: tuple, two: tuple, always: bool) -> None:
-        self.one, self.two, self.always = one, two, always
+    def __init__(self, two: tuple, always: bool) -> None:
+        self.two, self.always = two, always
         self.cost = [0.0, 0.0]  # seconds per state expanded, smoothed (0: not measured)
         self.calls, self.every = 0, self.TRY
 
     def __call__(self, store, parent, table, counters, budget, max_states, margin, bits,
-                 *_) -> int:
+                 *one) -> int:
+        """One chunk (`verify.fastbfs` convention); `one`: the one-thread chunk's arguments."""
         measure = not self.always and counters[STATES] >= self.FROM
         trial = False
         if self.always:
@@ -345,7 +345,7 @@ class _Threads:
                               *self.two)
         else:
             code = _chunk(store, parent, table, counters, budget, max_states, margin, bits,
-                          *self.one)
+                          *one)
         done = int(counters[CURSOR]) - cursor
         if measure and done >= 1024:
             per = (time.perf_counter() - start) / done
@@ -408,10 +408,11 @@ def explore_network(net: Network, limits: Limits | None = None,
                                                                          desc.dtype)
         two = (flat.prog, outs, descs, np.zeros(bshape + hashes.shape[1:], np.uint64),
                np.zeros(bshape + packed.shape[1:], np.uint8),
-               np.zeros(bshape + states.shape[1:], np.uint8), *args[6:9],
-               args[9], np.ones(bshape + stabs.shape[1:], np.int64), full,
+               np.zeros(bshape + states.shape[1:], np.uint8),
+               *args[6:10],  # inv, deadlocks, semantic, sym: as on one thread
+               np.ones(bshape + stabs.shape[1:], np.int64), full,
                np.zeros(bshape, np.int64), np.zeros(4, np.int64))
-        chunk, margin = _Threads(args, two, threads == 2), BLOCK * flat.bound
+        chunk, margin = _Threads(two, threads == 2), BLOCK * flat.bound
     if search == "dfs":
         # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).
         cap = min(MAX_ROWS + 1, ram_bytes() // 8)

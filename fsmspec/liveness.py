@@ -118,10 +118,7 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
                 parent[n] = cursor
                 n += 1
             esrc[e], edst[e] = cursor, j
-            if desc[i, 0] == kernel.LOSS:
-                emov[e, 0], emov[e, 1] = loss_agent, -1
-            else:
-                emov[e, 0], emov[e, 1] = desc[i, 1], desc[i, 3]
+            fairscc.movers(desc, i, loss_agent, emov[e])
             e += 1
         ecount[0] = e
         cursor += 1
@@ -140,10 +137,7 @@ def _progress_flags(store, n, bits, width, ptab, locbase, nm) -> np.ndarray:
     row = np.zeros(width, np.uint8)
     for s in range(n):
         unpack(store[s], bits, row)
-        for m in range(nm):
-            if ptab[locbase[m] + row[m]]:
-                flags[s] = True
-                break
+        flags[s] = fairscc.is_progress(row, ptab, locbase, nm)
     return flags
 
 
