@@ -27,9 +27,12 @@ def test_pack_is_lossless_and_hashes_the_bytes(radix, rnd):
 
 
 @settings(max_examples=30, deadline=None)
-@given(st.integers(1, 12), st.integers(1, 20_000), st.randoms(use_true_random=False))
-def test_table_finds_every_row_across_growth(width, count, rnd):
-    rows = {bytes(rnd.randrange(256) for _ in range(width)) for _ in range(count)}
+@given(st.integers(1, 12), st.integers(1, 20_000), st.integers(0, 2**32 - 1))
+def test_table_finds_every_row_across_growth(width, count, seed):
+    # Rows come from a seeded generator, not from hypothesis's own entropy: 20,000 rows of 12
+    # bytes drawn through st.randoms exceed its per-example data limit (HealthCheck.data_too_large).
+    drawn = np.random.default_rng(seed).integers(0, 256, (count, width), dtype=np.uint8)
+    rows = list(dict.fromkeys(bytes(r) for r in drawn))
     store = np.zeros((len(rows) + 1, width), np.uint8)
     table = fastbfs.new_table(1)
     for n, r in enumerate(rows):
