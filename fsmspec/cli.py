@@ -355,6 +355,10 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
         print("verdict: HOLDS — no weakly fair cycle without progress is reachable")
     elif comp is not None and comp.failure and report.verdict == "inconclusive":
         _print_composition_failure(comp)
+    elif report.verdict == "inconclusive" and report.components is not None:
+        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no weakly fair cycle "
+              f"without progress among the {report.stats.states:,} states stored (their "
+              f"components searched), the states beyond them unexplored")
     elif report.verdict == "inconclusive":
         print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; the state graph is "
               f"incomplete, so no cycle is reported")
@@ -402,6 +406,8 @@ def _result_dict(report) -> dict:
          "statistics": report.stats.as_dict()}
     if report.trace is not None:
         d["counterexample_length"] = len(report.trace)
+    if report.components is not None:
+        d["components"] = report.components
     if report.symmetry is not None:
         d.update(report.symmetry.as_dict(report.stats.states))
     if report.composition is not None:

@@ -212,8 +212,9 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
 def component_edges(c, members, store, table, bits, prog, rindex, out, desc, packed,
                     bound) -> tuple:
     """Every step leaving the states `members` (in that order, each state's steps in
-    expansion order): source, target, agents, and whether it is inside component c (not a
-    loss step, target in c: the component's own states are non-progress)."""
+    expansion order): source, target (-1: not stored, after a states limit), agents, and
+    whether it is inside component c (not a loss step, target in c: the component's own
+    states are non-progress)."""
     nm = prog[kernel.H_NM]
     state = np.zeros(prog[kernel.H_W], np.uint8)
     cap = members.shape[0] * bound + 1
@@ -228,6 +229,6 @@ def component_edges(c, members, store, table, bits, prog, rindex, out, desc, pac
             w = find(store, table, packed, pack(out[i], bits, packed))
             movers(desc, i, nm, ag)
             src[e], dst[e], mov[e, 0], mov[e, 1] = u, w, ag[0], ag[1]
-            inner[e] = desc[i, 0] != kernel.LOSS and rindex[w] == c
+            inner[e] = desc[i, 0] != kernel.LOSS and w >= 0 and rindex[w] == c
             e += 1
     return src[:e], dst[:e], mov[:e], inner[:e]

@@ -191,8 +191,12 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
     return graph, result
 
 
-def _graph_python(net: Network, limits: Limits, progress) -> tuple[Graph | None, object]:
-    """The same graph through `Network._expand` (any states, e.g. tuples)."""
+def _graph_python(net: Network, limits: Limits, progress,
+                  partial: bool = False) -> tuple[Graph | None, object]:
+    """The same graph through `Network._expand` (any states, e.g. tuples). With `partial`, a
+    states limit still gives a graph: the states stored, every step among them, and the
+    steps to unstored states ending in one extra progress state (index: the count stored),
+    so that they count for who is enabled but belong to no cycle."""
     start = time.perf_counter()
     index: dict[State, int] = {net.initial_state: 0}
     order: list[State] = [net.initial_state]
@@ -220,7 +224,23 @@ def _graph_python(net: Network, limits: Limits, progress) -> tuple[Graph | None,
             m2.append(info[3] if info[0] == "rv" else -1)  # a tick moves no machine
         cursor += 1
         if limits.max_states is not None and len(order) > limits.max_states:
-            return None, _Stop(f"max states {limits.max_states}", stats())
+            stop = _Stop(f"max states {limits.max_states}", stats())
+            if not partial:
+                return None, stop
+            n = len(order)
+            for k in range(cursor, n):
+                for info, succ in net._expand(order[k]):
+                    src.append(k)
+                    dst.append(index.get(succ, n))
+                    m1.append(loss_agent if info[0] == "loss" else -1 if info[0] == "tick"
+                              else info[1])
+                    m2.append(info[3] if info[0] == "rv" else -1)
+            mov = np.array([m1, m2], np.int32).T.reshape(-1, 2)
+            flags = np.array([any(tab[m][s[m]] for m in range(loss_agent)) for s in order]
+                             + [True], bool)
+            return Graph(n + 1, np.array(src, np.int64), np.array(dst, np.int64), mov,
+                         mov[:, 0] == loss_agent, flags, np.array(parent + [-1], np.int64),
+                         depth, order.__getitem__), stop
         if (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
             return None, stop
     mov = np.array([m1, m2], np.int32).T.reshape(-1, 2)
@@ -238,12 +258,14 @@ class _Stop:
 
 def build_graph(net: Network, limits: Limits | None = None,
                 progress: Callable[[Stats], None] | None = None,
-                engine: str = "auto") -> tuple[Graph | None, object]:
-    """The reachable graph of `net` (None and the stopping result when a limit was hit)."""
+                engine: str = "auto", partial: bool = False) -> tuple[Graph | None, object]:
+    """The reachable graph of `net` (None and the stopping result when a limit was hit; with
+    `partial` and the pure engine, a states limit gives the graph of the states stored, as
+    `_graph_python` says, and the stopping result)."""
     limits = limits or Limits()
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
         return _graph_compiled(net, limits, progress)
-    return _graph_python(net, limits, progress)
+    return _graph_python(net, limits, progress, partial)
 
 
 def step_movers(net: Network, step: Step) -> frozenset[int]:
@@ -267,11 +289,19 @@ def memory_state_limit(per_state: int = BYTES_PER_STATE, fraction: float = 0.5) 
 
 
 SCC_CHUNK = 1 << 16  # expansions of the component search between two returns to Python
+STATES_LIMITS = ("max states", "state store full")  # stops after which the stored are searched
 
 
 def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckReport:
     """The livelock check without the graph: the states are stored as by the safety check,
-    then searched for a fair component by `fsmspec.fairscc` (see there)."""
+    then searched for a fair component by `fsmspec.fairscc` (see there).
+
+    When a states limit (--max-states, the memory guard, a full store) cut the exploration,
+    the states stored are searched all the same, in the graph they span (steps to unstored
+    states left out): a fair component there is a livelock of the whole network (its steps
+    are steps of it, and an agent counts as enabled wherever the full expansion enables it),
+    so the verdict is "violated" with a genuine lasso; otherwise it stays "inconclusive",
+    with the components searched counted."""
     flat = net._flat
     bits = slot_bits(flat.radix)
     out, desc = flat.buffers()
@@ -279,13 +309,13 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     last: dict = {}
 
     def keep(store, parent, table, counters) -> None:
-        if counters[CURSOR] == counters[STATES]:  # all expanded (only then: growth frees)
-            last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
+        last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
 
     result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
-                             semantic=False, on_chunk=keep)
+                                       semantic=False, on_stop=keep)
     props = ("livelock",)
-    if result.verdict == "inconclusive":
+    partial = result.verdict == "inconclusive"
+    if partial and not result.limit.startswith(STATES_LIMITS):
         return CheckReport(net, "inconclusive", "livelock", "", None, result.stats,
                            result.limit, props)
     store, parent, table, n = last["store"], last["parent"], last["table"], last["n"]
@@ -309,7 +339,8 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
                            props)
     components, c = int(counters[fairscc.COMPONENTS]), int(counters[fairscc.BEST_C])
     if c < 0:
-        return CheckReport(net, "holds", "livelock", "", None, stats(), "", props,
+        return CheckReport(net, "inconclusive" if partial else "holds", "livelock", "", None,
+                           stats(), result.limit if partial else "", props,
                            components=components)
     rindex = arrays[0]
     members = np.flatnonzero(rindex == c)
@@ -331,6 +362,8 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
                   result.stats.depth, decode)
     trace, reason = lasso_trace(net, graph, lasso)
+    if partial:
+        reason += f" (found among the {n:,} states stored before the {result.limit})"
     return CheckReport(net, "violated", "livelock", reason, trace, stats(), "", props,
                        cycle_start=lasso.cycle_start, components=components)
 
@@ -352,20 +385,26 @@ def check_livelock(net: Network, limits: Limits | None = None,
                         else memory_state_limit(), limits.time_limit)
     if compiled:
         return _check_compiled(net, limits, progress, t0)
-    graph, stop = build_graph(net, limits, progress, engine)
+    graph, stop = build_graph(net, limits, progress, engine, partial=True)
     if graph is None:
         return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats, stop.limit,
                            ("livelock",))
     found = fair_cycles(graph.states, graph.src, graph.dst, graph.movers, len(net.machines) + 1,
                         graph.progress, graph.loss, graph.parent)
-    stats = Stats(graph.states, len(graph.src), graph.depth, time.perf_counter() - t0,
-                  _peak_rss())
+    # After a states limit: counts as at the cut, less the extra state standing for the rest.
+    states, edges = (graph.states, len(graph.src)) if stop is None else \
+        (graph.states - 1, stop.stats.transitions)
+    components = found.components - (stop is not None)
+    stats = Stats(states, edges, graph.depth, time.perf_counter() - t0, _peak_rss())
     if found.lasso is None:
-        return CheckReport(net, "holds", "livelock", "", None, stats, "", ("livelock",),
-                           components=found.components)
+        return CheckReport(net, "holds" if stop is None else "inconclusive", "livelock", "",
+                           None, stats, "" if stop is None else stop.limit, ("livelock",),
+                           components=components)
     trace, reason = lasso_trace(net, graph, found.lasso)
+    if stop is not None:
+        reason += f" (found among the {states:,} states stored before the {stop.limit})"
     return CheckReport(net, "violated", "livelock", reason, trace, stats, "", ("livelock",),
-                       cycle_start=found.lasso.cycle_start, components=found.components)
+                       cycle_start=found.lasso.cycle_start, components=components)
 
 
 def lasso_trace(net: Network, graph: Graph, lasso) -> tuple[Trace, str]:

@@ -297,11 +297,14 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                  clock: Callable[[], float] = time.perf_counter,
                  on_chunk: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
                  = None,
+                 on_stop: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
+                 = None,
                  ) -> Result:
     """Explore from one initial row (slot i in bits[i] bits in the store); `reason(state)`
     explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`.
     `on_chunk(store, parent, table, counters)`, when given, is called after every chunk (e.g.
-    to collect what the chunk recorded besides states, or to keep the final store and table)."""
+    to collect what the chunk recorded besides states); `on_stop`, the same once, with the final
+    arrays, whatever the outcome but Ctrl-C (e.g. to search the stored states further)."""
     start = clock()
     width = (int(bits.sum()) + 7) // 8 or 1
     limits = limits or Limits()
@@ -332,43 +335,50 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
             k = int(parent[k])
         return tuple(reversed(path))
 
-    try:
-        while True:
-            code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
-            if on_chunk is not None:
-                on_chunk(store, parent, table, counters)
-            if code == GROW:
-                n = int(counters[STATES])
-                if n + margin > MAX_ROWS:
-                    return Result("inconclusive", limit=f"state store full ({MAX_ROWS} states)",
+    def search() -> Result:
+        nonlocal store, parent, table
+        try:
+            while True:
+                code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
+                if on_chunk is not None:
+                    on_chunk(store, parent, table, counters)
+                if code == GROW:
+                    n = int(counters[STATES])
+                    if n + margin > MAX_ROWS:
+                        return Result("inconclusive", limit=f"state store full ({MAX_ROWS} states)",
+                                      stats=stats())
+                    if n + margin > store.shape[0]:
+                        cap = min(max(2 * store.shape[0], n + margin), MAX_ROWS + 1)
+                        store = _grown(store, n, cap)
+                        parent = _grown(parent, n, cap)
+                    if (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS:
+                        del table  # before the new one is allocated: the rows are in the store
+                        table = new_table(n + margin)
+                        _rehash(store, n, table)
+                    continue
+                if code == DONE:
+                    return Result("holds", stats=stats())
+                if code == DEADLOCK:
+                    return Result("violated", "deadlock", deadlock_reason,
+                                  path_to(int(counters[CURSOR])), stats())
+                if code == VIOLATION:
+                    trace = path_to(int(counters[CURSOR]))
+                    return Result("violated", "violation", reason(trace[-1]), trace, stats())
+                if code == MAX_STATES:
+                    return Result("inconclusive", limit=f"max states {limits.max_states}",
                                   stats=stats())
-                if n + margin > store.shape[0]:
-                    cap = min(max(2 * store.shape[0], n + margin), MAX_ROWS + 1)
-                    store = _grown(store, n, cap)
-                    parent = _grown(parent, n, cap)
-                if (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS:
-                    del table  # before the new one is allocated: the rows are in the store
-                    table = new_table(n + margin)
-                    _rehash(store, n, table)
-                continue
-            if code == DONE:
-                return Result("holds", stats=stats())
-            if code == DEADLOCK:
-                return Result("violated", "deadlock", deadlock_reason,
-                              path_to(int(counters[CURSOR])), stats())
-            if code == VIOLATION:
-                trace = path_to(int(counters[CURSOR]))
-                return Result("violated", "violation", reason(trace[-1]), trace, stats())
-            if code == MAX_STATES:
-                return Result("inconclusive", limit=f"max states {limits.max_states}",
-                              stats=stats())
-            if code == FULL:
-                return Result("inconclusive", limit=f"state store full "
-                              f"({int(counters[STATES])} states)", stats=stats())
-            if (stop := watch.poll(stats)) is not None:
-                return stop
-    except KeyboardInterrupt:
-        return Result("inconclusive", limit="interrupted", stats=stats())
+                if code == FULL:
+                    return Result("inconclusive", limit=f"state store full "
+                                  f"({int(counters[STATES])} states)", stats=stats())
+                if (stop := watch.poll(stats)) is not None:
+                    return stop
+        except KeyboardInterrupt:
+            return Result("inconclusive", limit="interrupted", stats=stats())
+
+    result = search()
+    if on_stop is not None and result.limit != "interrupted":  # Ctrl-C may cut a rehash
+        on_stop(store, parent, table, counters)
+    return result
 
 
 def _grown(a: np.ndarray, n: int, cap: int) -> np.ndarray:

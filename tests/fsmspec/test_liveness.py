@@ -93,9 +93,10 @@ def brute_force(net, cap: int = 400):
     return False
 
 
-def assert_lasso(net, report) -> None:
+def assert_lasso(net, report, shortest: bool = True) -> None:
     """The lasso follows the successor relation, returns to its start, makes no progress, loses
-    nothing, and is weakly fair; its stem is a shortest path."""
+    nothing, and is weakly fair; its stem is a shortest path (checked when `shortest`: it
+    enumerates the reachable states)."""
     trace, k = report.trace, report.cycle_start
     assert 0 <= k < len(trace.states) - 1
     for a, step, b in zip(trace.states[:-1], trace.steps, trace.states[1:], strict=True):
@@ -107,6 +108,8 @@ def assert_lasso(net, report) -> None:
     always = frozenset.intersection(*(enabled_agents(net, s) for s in cycle))
     moved = set().union(*(step_movers(net, st) for st in trace.steps[k:]))
     assert always <= moved, f"unfair: {always - moved} never move"
+    if not shortest:
+        return
     dist = nx.single_source_shortest_path_length(
         nx.DiGraph([(s, t) for s in _reachable(net) for t in net.successor_states(s)]),
         net.initial_state)
@@ -233,11 +236,74 @@ def test_a_cycle_that_needs_a_loss_is_not_a_livelock() -> None:
 
 def test_limits_make_the_livelock_check_inconclusive() -> None:
     net = compile_network(load_protocol(ROOT / "examples/protocols/acs.yaml"),
-                          build_topology("ring", 3))
+                          build_topology("ring", 3), "discrete")
     for engine in ("compiled", "python"):
         report = check_livelock(net, Limits(max_states=200), engine=engine)
         assert (report.verdict, report.exit_code) == ("inconclusive", 3)
         assert report.limit == "max states 200"
+        assert report.components == report.stats.states  # the stored states were searched
+        timed = check_livelock(net, Limits(time_limit=0), engine=engine)
+        assert (timed.verdict, timed.limit, timed.components) == ("inconclusive", "time limit 0 s",
+                                                                  None)
+
+
+def _cuts(net, full) -> list[int]:
+    return sorted({max(1, full.stats.states // d) for d in (16, 4, 2)})
+
+
+@pytest.mark.parametrize("name,time", [("acs", "untimed"), ("scs_v1", "discrete"),
+                                       ("acs_v1", "discrete"), ("acs", "discrete"),
+                                       ("acs_naive", "untimed")])
+def test_a_states_limit_searches_the_states_stored(name, time) -> None:
+    """Cut by --max-states, the livelock check still searches the states stored, in the graph
+    they span: both engines agree, a livelock found there is a genuine one (replayed against
+    the definition), and a network free of livelocks is never reported violated."""
+    protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
+    net = compile_network(protocol, build_topology("line", 2), time)
+    full = check_livelock(net)
+    for cut in _cuts(net, full):
+        compiled = check_livelock(net, Limits(max_states=cut), engine="compiled")
+        python = check_livelock(net, Limits(max_states=cut), engine="python")
+        key = ("verdict", "limit", "reason", "components", "cycle_start", "trace")
+        assert [getattr(compiled, k) for k in key] == [getattr(python, k) for k in key]
+        assert (compiled.stats.states, compiled.stats.transitions) == \
+            (python.stats.states, python.stats.transitions)
+        if compiled.verdict == "violated":
+            assert full.verdict == "violated"
+            assert f"before the max states {cut})" in compiled.reason
+            assert_lasso(net, compiled)
+        else:
+            assert (compiled.verdict, compiled.limit) == ("inconclusive", f"max states {cut}")
+            assert compiled.components is not None
+
+
+def test_a_states_limit_finds_the_livelock_of_a_large_network() -> None:
+    """acs_v1 on a ring of 3 under discrete time (26.4 M states in all) livelocks among its
+    first 200,000 states: found without exploring the rest."""
+    net = compile_network(load_protocol(ROOT / "examples/protocols/acs_v1.yaml"),
+                          build_topology("ring", 3), "discrete")
+    report = check_livelock(net, Limits(max_states=200_000))
+    assert report.verdict == "violated" and report.stats.states < 210_000
+    assert_lasso(net, report, shortest=False)
+
+
+def test_cli_reports_what_a_states_limit_left(capsys) -> None:
+    acs = str(ROOT / "examples/protocols/acs.yaml")
+    args = ["check", acs, "-n", "3", "-t", "ring", "--time", "discrete", "-p", "livelock",
+            "--max-states", "2000"]
+    assert main(args) == 3
+    out = capsys.readouterr().out
+    assert "stopped at the max states 2000; no weakly fair cycle without progress among the " \
+           "2,002 states stored" in out
+    assert main([*args, "--json"]) == 3
+    data = json.loads(capsys.readouterr().out)
+    assert (data["verdict"], data["limit"], data["components"]) == \
+        ("inconclusive", "max states 2000", 2002)
+    v1 = str(ROOT / "examples/protocols/acs_v1.yaml")
+    assert main(["check", v1, "-n", "3", "-t", "ring", "--time", "discrete", "-p", "livelock",
+                 "--max-states", "200000"]) == 1
+    out = capsys.readouterr().out
+    assert "verdict: LIVELOCK" in out and "before the max states 200000)" in out
 
 
 def test_cli_livelock_counterexample(capsys) -> None:
