@@ -2,7 +2,7 @@
 check in a fresh process (compiled engine, kernels warmed up on a small network first).
 
     PYTHONPATH=. python benchmarks/bench_liveness.py [--cases acs:ring:3,acs:ring:4:discrete,...]
-        [--limit 120]
+        [--limit 120] [--max-states S] [--only livelock]
 
 A case is protocol:topology:N, with :discrete for discrete time. bytes/state = (peak RSS of the
 run - RSS before checking) / reachable states: for the livelock check it counts the packed
@@ -27,11 +27,12 @@ from verify import Limits
 path, topo, n, limit, prop = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), \
     sys.argv[5]
 time = sys.argv[6]
+max_states = int(sys.argv[7]) if sys.argv[7] != "none" else None
 run = check_livelock if prop == "livelock" else check_network
 net = compile_network(load_protocol(path), build_topology(topo, n), time)
 run(compile_network(load_protocol(path), build_topology("line", 2), time))
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-r = run(net, Limits(time_limit=limit))
+r = run(net, Limits(max_states, limit))
 s = r.stats
 print(json.dumps({"verdict": r.verdict, "states": s.states, "transitions": s.transitions,
                   "elapsed": s.elapsed, "components": r.components,
@@ -43,9 +44,9 @@ CASES = ("acs:ring:3,scs:ring:3,acs_naive:ring:3,scs_naive:ring:3,acs_naive:ring
 
 
 def run(protocol: str, topo: str, n: int, limit: float, prop: str,
-        time: str = "untimed") -> dict:
+        time: str = "untimed", max_states: int | None = None) -> dict:
     out = subprocess.run([sys.executable, "-c", CHILD, protocol, topo, str(n), str(limit), prop,
-                          time], capture_output=True, text=True)
+                          time, str(max_states or "none")], capture_output=True, text=True)
     if out.returncode != 0:
         raise SystemExit(f"{protocol} {topo} N={n} ({prop}) failed:\n{out.stderr}")
     return json.loads(out.stdout)
@@ -56,8 +57,13 @@ def main() -> None:
     ap.add_argument("--cases", default=CASES,
                     help="protocol:topology:N[:discrete], comma-separated")
     ap.add_argument("--limit", type=float, default=120.0, help="seconds per check")
+    ap.add_argument("--max-states", type=int, default=None,
+                    help="states limit per check (the livelock check then searches those stored)")
+    ap.add_argument("--only", choices=("deadlock", "livelock"), default=None,
+                    help="run one of the two checks")
     args = ap.parse_args()
-    print(f"# time limit {args.limit:g} s per check; machine: "
+    cut = f", max states {args.max_states:,}" if args.max_states else ""
+    print(f"# time limit {args.limit:g} s per check{cut}; machine: "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, load average {os.getloadavg()[0]:.1f}")
     print("| protocol | topology | N | time | property | verdict | states | transitions | "
@@ -66,8 +72,9 @@ def main() -> None:
     for case in args.cases.split(","):
         name, topo, n, *rest = case.split(":")
         time = rest[0] if rest else "untimed"
-        for prop in ("deadlock", "livelock"):
-            r = run(f"examples/protocols/{name}.yaml", topo, int(n), args.limit, prop, time)
+        for prop in (args.only,) if args.only else ("deadlock", "livelock"):
+            r = run(f"examples/protocols/{name}.yaml", topo, int(n), args.limit, prop, time,
+                    args.max_states)
             comps = "" if r["components"] is None else f"{r['components']:,}"
             print(f"| {name} | {topo} | {n} | {time} | {prop} | {r['verdict']} | {r['states']:,} | "
                   f"{r['transitions']:,} | {comps} | {r['elapsed']:.2f} | "

@@ -277,6 +277,30 @@ def test_a_states_limit_searches_the_states_stored(name, time) -> None:
             assert compiled.components is not None
 
 
+@settings(max_examples=100, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(livelock_protocol_yaml(), topologies(), st.integers(1, 300))
+def test_a_random_states_limit_agrees_between_engines_and_with_the_full_search(
+        text, topo, cut) -> None:
+    spec, n, _ = topo
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    try:
+        net = compile_network(protocol, build_topology(spec, n))
+    except SpecError:
+        return
+    full = check_livelock(net, Limits(max_states=5000))
+    compiled = check_livelock(net, Limits(max_states=cut), engine="compiled")
+    python = check_livelock(net, Limits(max_states=cut), engine="python")
+    key = ("verdict", "limit", "reason", "components", "cycle_start", "trace")
+    assert [getattr(compiled, k) for k in key] == [getattr(python, k) for k in key]
+    event(f"cut {compiled.verdict}, full {full.verdict}")
+    if compiled.verdict == "violated":
+        assert full.verdict != "holds"
+        assert_lasso(net, compiled, shortest=full.verdict != "inconclusive")
+    elif full.verdict != "inconclusive" and full.stats.states <= cut:
+        assert compiled.verdict == full.verdict  # the cut was not reached
+
+
 def test_a_states_limit_finds_the_livelock_of_a_large_network() -> None:
     """acs_v1 on a ring of 3 under discrete time (26.4 M states in all) livelocks among its
     first 200,000 states: found without exploring the rest."""
