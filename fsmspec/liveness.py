@@ -375,7 +375,8 @@ def check_livelock(net: Network, limits: Limits | None = None,
 
     The verdict is "violated" with a lasso as the trace (`cycle_start`: the index of the state
     where the cycle begins; the last state equals it), "holds", or "inconclusive" when a limit
-    stopped the exploration (the search for cycles itself is not interrupted).
+    stopped the exploration and no livelock lies among the states stored (after a states
+    limit they are searched all the same: `_check_compiled`, `_graph_python`).
     """
     t0 = time.perf_counter()
     limits = limits or Limits()
