@@ -280,7 +280,10 @@ def agent_name(net: Network, agent: int) -> str:
 
 
 BYTES_PER_STATE = 600  # measured ~495 on acs ring 3 (docs/benchmarks.md, Livelock), with margin
-BYTES_PER_STATE_COMPILED = 48  # the store (18-25) and the component search (4-17), with margin
+# Besides the packed state: its parent, table slots, and the component search's arrays (4-17),
+# with margin; measured 25 bytes a state in all for 10-byte states (acs ring 4), 49 for 34-byte
+# ones (acs complete 6; docs/benchmarks.md).
+BYTES_PER_STATE_COMPILED = 38
 
 
 def memory_state_limit(per_state: int = BYTES_PER_STATE, fraction: float = 0.5) -> int:
@@ -382,7 +385,8 @@ def check_livelock(net: Network, limits: Limits | None = None,
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if limits.max_states is None:  # stop before memory runs out
-        limits = Limits(memory_state_limit(BYTES_PER_STATE_COMPILED, 0.75) if compiled
+        width = (int(slot_bits(net._flat.radix).sum()) + 7) // 8 if compiled else 0
+        limits = Limits(memory_state_limit(BYTES_PER_STATE_COMPILED + width, 0.75) if compiled
                         else memory_state_limit(), limits.time_limit)
     if compiled:
         return _check_compiled(net, limits, progress, t0)
