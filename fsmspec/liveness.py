@@ -281,7 +281,7 @@ def agent_name(net: Network, agent: int) -> str:
 
 BYTES_PER_STATE = 600  # measured ~495 on acs ring 3 (docs/benchmarks.md, Livelock), with margin
 # Besides the packed state: its parent, table slots, and the component search's arrays (4-17),
-# with margin; measured 25 bytes a state in all for 10-byte states (acs ring 4), 49 for 34-byte
+# with margin; measured 25 bytes a state in all for 10-byte states (acs ring 4), 52 for 34-byte
 # ones (acs complete 6; docs/benchmarks.md).
 BYTES_PER_STATE_COMPILED = 38
 
