@@ -12,8 +12,9 @@ When states are bytes (the compiled engine), only the states are stored, as the 
 stores them (`fsmspec.fastcheck`), and `fsmspec.fairscc` searches them for a fair component,
 expanding states again instead of keeping edges (about 23 bytes a state in all). Otherwise, and
 for the link networks of `fsmspec.compose`, the whole reachable graph is built — through
-`Network._expand`, or by a compiled chunk that records every edge and who moves on it — and
-handed to `verify.liveness`, which knows nothing of fsmspec. Both report the fair component
+`Network._expand`, or by the same compiled search followed by a listing of every stored
+state's steps and who moves on them — and handed to `verify.liveness`, which knows nothing of
+fsmspec. Both report the fair component
 with the first-discovered state (BFS order), so the lasso's stem is a shortest path to it, and
 both give the same lasso (tests/fsmspec/test_liveness.py).
 """
@@ -31,19 +32,7 @@ from verify import Limits, Stats
 from verify import fastbfs as _fastbfs
 from verify.bfs import Watch, _peak_rss
 from verify.fastbfs import (
-    BUDGET,
-    CURSOR,
-    DEPTH,
-    DONE,
-    GROW,
-    LEVEL_END,
-    MAX_STATES,
     STATES,
-    TRANSITIONS,
-    explore_rows,
-    insert,
-    must_grow,
-    pack,
     ram_bytes,
     slot_bits,
     unpack,
@@ -57,9 +46,6 @@ from .network import Network, State, Step
 from .trace import Trace
 
 refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, fastcheck.__file__)
-
-EDGE_BLOCK = 1 << 20  # edges buffered by the compiled chunk before Python collects them
-
 
 @dataclass(frozen=True)
 class Graph:
@@ -87,51 +73,6 @@ def progress_table(net: Network) -> list[tuple[bool, ...]]:
 
 
 @njit(cache=True)
-def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, out, desc,
-           packed, state, esrc, edst, emov, ecount) -> int:
-    """Expand up to `budget` states in BFS order (as `fsmspec.fastcheck`, without stopping at
-    deadlocks or violations), appending every edge to esrc/edst/emov; pauses (BUDGET) when the
-    edge buffer might overflow, so that Python collects it."""
-    n, cursor, level_end = counters[STATES], counters[CURSOR], counters[LEVEL_END]
-    depth, transitions = counters[DEPTH], counters[TRANSITIONS]
-    loss_agent = prog[kernel.H_NM]
-    code = DONE
-    done = 0
-    while cursor < n:
-        if done == budget or ecount[0] + margin > esrc.shape[0]:
-            code = BUDGET
-            break
-        if must_grow(n, margin, store, table):
-            code = GROW
-            break
-        if cursor == level_end:
-            depth += 1
-            level_end = n
-        unpack(store[cursor], bits, state)
-        k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
-        transitions += k
-        e = ecount[0]
-        for i in range(k):
-            h = pack(out[i], bits, packed)
-            j = insert(store, table, n, packed, h)
-            if j == n:
-                parent[n] = cursor
-                n += 1
-            esrc[e], edst[e] = cursor, j
-            fairscc.movers(desc, i, loss_agent, emov[e])
-            e += 1
-        ecount[0] = e
-        cursor += 1
-        done += 1
-        if 0 <= max_states < n:
-            code = MAX_STATES
-            break
-    counters[STATES], counters[CURSOR], counters[LEVEL_END] = n, cursor, level_end
-    counters[DEPTH], counters[TRANSITIONS] = depth, transitions
-    return code
-
-
-@njit(cache=True)
 def _progress_flags(store, n, bits, width, ptab, locbase, nm) -> np.ndarray:
     flags = np.zeros(n, np.bool_)
     row = np.zeros(width, np.uint8)
@@ -149,36 +90,27 @@ def _progress_arrays(net: Network) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | None, object]:
+    """The graph through the safety check's search (`fsmspec.fastcheck`, nothing checked),
+    then every stored state's steps listed by `fairscc.component_edges` (in BFS order, each
+    state's steps in expansion order, as `_graph_python` lists them)."""
     flat = net._flat
     bits = slot_bits(flat.radix)
     out, desc = flat.buffers()
     width = (int(bits.sum()) + 7) // 8 or 1
-    size = max(EDGE_BLOCK, 4 * flat.bound)
-    esrc, edst = np.zeros(size, np.int32), np.zeros(size, np.int32)
-    emov, ecount = np.zeros((size, 2), np.int32), np.zeros(1, np.int64)
-    blocks: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     last: dict = {}
 
-    def collect(store, parent, table, counters) -> None:
-        k = int(ecount[0])
-        if k:
-            blocks.append((esrc[:k].copy(), edst[:k].copy(), emov[:k].copy()))
-        ecount[0] = 0
-        last.update(store=store, parent=parent, n=int(counters[STATES]),
-                    depth=int(counters[DEPTH]))
+    def keep(store, parent, table, counters) -> None:
+        last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
 
-    result = explore_rows(net.initial_state, bits, _chunk,
-                          (flat.prog, out, desc, np.zeros(width, np.uint8),
-                           np.zeros(flat.width, np.uint8), esrc, edst, emov, ecount),
-                          flat.bound, reason=lambda s: "", limits=limits, progress=progress,
-                          on_chunk=collect)
+    result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
+                                       semantic=False, on_stop=keep)
     if result.verdict == "inconclusive":
         return None, result
+    store, table, n = last["store"], last["table"], last["n"]
+    src, dst, mov, _ = fairscc.component_edges(-1, np.arange(n), store, table, bits, flat.prog,
+                                               np.zeros(n, np.int32), out, desc,
+                                               np.zeros(width, np.uint8), flat.bound)
     ptab, locbase = _progress_arrays(net)
-    store, n = last["store"], last["n"]
-    src = np.concatenate([b[0] for b in blocks]) if blocks else np.zeros(0, np.int32)
-    dst = np.concatenate([b[1] for b in blocks]) if blocks else np.zeros(0, np.int32)
-    mov = np.concatenate([b[2] for b in blocks]) if blocks else np.zeros((0, 2), np.int32)
     row = np.zeros(flat.width, np.uint8)
 
     def decode(k: int) -> bytes:
@@ -187,7 +119,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
 
     flags = _progress_flags(store, n, bits, flat.width, ptab, locbase, len(net.machines))
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), flags,
-                  last["parent"][:n].copy(), last["depth"], decode)
+                  last["parent"][:n].copy(), result.stats.depth, decode)
     return graph, result
 
 

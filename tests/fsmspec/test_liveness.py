@@ -15,13 +15,14 @@ import json
 from pathlib import Path
 
 import networkx as nx
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
 from fsmspec.cli import main
-from fsmspec.liveness import check_livelock, step_movers
+from fsmspec.liveness import build_graph, check_livelock, step_movers
 from tests.fsmspec.test_oracle import protocol_yaml, topologies
 from verify import Limits
 
@@ -429,6 +430,26 @@ def test_compiled_search_matches_the_explicit_graph_on_every_example(name, time)
          python.cycle_start, python.trace)
     if compiled.verdict == "violated":
         assert_lasso(net, compiled)
+
+
+SMALL = ("acs_naive", "scs_naive", "ranging")
+
+
+@pytest.mark.parametrize("name,time", SEMANTICS)
+def test_the_compiled_graph_is_the_explicit_one(name, time) -> None:
+    """`build_graph` (what the compositional livelock check hands to verify.liveness): the
+    compiled listing of every stored state's steps equals `Network._expand`'s, edge for edge."""
+    protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
+    for spec, n in (("line", 2), ("ring", 3)):  # the ring: the examples under 20,000 states
+        net = compile_network(protocol, build_topology(spec, n), time)
+        compiled, _ = build_graph(net, Limits(max_states=20_000), engine="compiled")
+        python, _ = build_graph(net, Limits(max_states=20_000), engine="python")
+        assert (compiled is None) == (python is None) == (spec == "ring" and name not in SMALL)
+        if python is None:
+            continue
+        assert (compiled.states, compiled.depth) == (python.states, python.depth)
+        for field in ("src", "dst", "movers", "loss", "progress", "parent"):
+            assert np.array_equal(getattr(compiled, field), getattr(python, field)), field
 
 
 def test_the_component_search_resumes_where_it_paused(monkeypatch) -> None:
