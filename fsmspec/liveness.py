@@ -47,6 +47,9 @@ from .trace import Trace
 
 refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, fastcheck.__file__)
 
+EDGE_STATES = 1 << 16  # states whose steps `_graph_compiled` lists in one compiled call
+
+
 @dataclass(frozen=True)
 class Graph:
     """The reachable graph: states in BFS order, edges with their movers (-1: none; the loss
@@ -107,9 +110,20 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
     if result.verdict == "inconclusive":
         return None, result
     store, table, n = last["store"], last["table"], last["n"]
-    src, dst, mov, _ = fairscc.component_edges(-1, np.arange(n), store, table, bits, flat.prog,
-                                               np.zeros(n, np.int32), out, desc,
-                                               np.zeros(width, np.uint8), flat.bound)
+    rindex, packed = np.zeros(n, np.int32), np.zeros(width, np.uint8)
+    parts = []
+    watch = Watch(limits, progress, 0.5, time.perf_counter,
+                  time.perf_counter() - result.stats.elapsed)
+    try:
+        for lo in range(0, n, EDGE_STATES):  # a block at a time: bounded buffers, and polls
+            parts.append(fairscc.component_edges(-1, np.arange(lo, min(n, lo + EDGE_STATES)),
+                                                 store, table, bits, flat.prog, rindex, out,
+                                                 desc, packed, flat.bound)[:3])
+            if (stop := watch.poll(lambda: result.stats)) is not None:
+                return None, stop
+    except KeyboardInterrupt:
+        return None, _Stop("interrupted", result.stats)
+    src, dst, mov = (np.concatenate(p) for p in zip(*parts, strict=True))
     ptab, locbase = _progress_arrays(net)
     row = np.zeros(flat.width, np.uint8)
 
@@ -299,7 +313,8 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     trace, reason = lasso_trace(net, graph, lasso)
     if partial:
         reason += f" (found among the {n:,} states stored before the {result.limit})"
-    return CheckReport(net, "violated", "livelock", reason, trace, stats(), "", props,
+    return CheckReport(net, "violated", "livelock", reason, trace, stats(),
+                       result.limit if partial else "", props,
                        cycle_start=lasso.cycle_start, components=components)
 
 
@@ -317,7 +332,7 @@ def check_livelock(net: Network, limits: Limits | None = None,
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if limits.max_states is None:  # stop before memory runs out
-        width = (int(slot_bits(net._flat.radix).sum()) + 7) // 8 if compiled else 0
+        width = ((int(slot_bits(net._flat.radix).sum()) + 7) // 8 or 1) if compiled else 0
         limits = Limits(memory_state_limit(BYTES_PER_STATE_COMPILED + width, 0.75) if compiled
                         else memory_state_limit(), limits.time_limit)
     if compiled:
@@ -340,7 +355,8 @@ def check_livelock(net: Network, limits: Limits | None = None,
     trace, reason = lasso_trace(net, graph, found.lasso)
     if stop is not None:
         reason += f" (found among the {states:,} states stored before the {stop.limit})"
-    return CheckReport(net, "violated", "livelock", reason, trace, stats, "", ("livelock",),
+    return CheckReport(net, "violated", "livelock", reason, trace, stats,
+                       "" if stop is None else stop.limit, ("livelock",),
                        cycle_start=found.lasso.cycle_start, components=components)
 
 

@@ -255,10 +255,13 @@ def _cuts(net, full) -> list[int]:
 @pytest.mark.parametrize("name,time", [("acs", "untimed"), ("scs_v1", "discrete"),
                                        ("acs_v1", "discrete"), ("acs", "discrete"),
                                        ("acs_naive", "untimed")])
-def test_a_states_limit_searches_the_states_stored(name, time) -> None:
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_a_states_limit_searches_the_states_stored(name, time, threads, monkeypatch) -> None:
     """Cut by --max-states, the livelock check still searches the states stored, in the graph
-    they span: both engines agree, a livelock found there is a genuine one (replayed against
-    the definition), and a network free of livelocks is never reported violated."""
+    they span: both engines agree (the compiled one on one thread and on two, which may stop
+    inside a block), a livelock found there is a genuine one (replayed against the
+    definition), and a network free of livelocks is never reported violated."""
+    monkeypatch.setenv("FSMSPEC_THREADS", threads)
     protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
     net = compile_network(protocol, build_topology("line", 2), time)
     full = check_livelock(net)
@@ -269,13 +272,13 @@ def test_a_states_limit_searches_the_states_stored(name, time) -> None:
         assert [getattr(compiled, k) for k in key] == [getattr(python, k) for k in key]
         assert (compiled.stats.states, compiled.stats.transitions) == \
             (python.stats.states, python.stats.transitions)
+        assert compiled.limit == f"max states {cut}" and compiled.components is not None
         if compiled.verdict == "violated":
             assert full.verdict == "violated"
             assert f"before the max states {cut})" in compiled.reason
             assert_lasso(net, compiled)
         else:
-            assert (compiled.verdict, compiled.limit) == ("inconclusive", f"max states {cut}")
-            assert compiled.components is not None
+            assert compiled.verdict == "inconclusive"
 
 
 @settings(max_examples=100, deadline=None,
@@ -329,6 +332,10 @@ def test_cli_reports_what_a_states_limit_left(capsys) -> None:
                  "--max-states", "200000"]) == 1
     out = capsys.readouterr().out
     assert "verdict: LIVELOCK" in out and "before the max states 200000)" in out
+    assert main(["check", v1, "-n", "2", "-t", "line", "--time", "discrete", "-p", "livelock",
+                 "--max-states", "300", "--json"]) == 1
+    data = json.loads(capsys.readouterr().out)
+    assert (data["verdict"], data["limit"]) == ("violated", "max states 300")
 
 
 def test_cli_livelock_counterexample(capsys) -> None:
@@ -436,9 +443,11 @@ SMALL = ("acs_naive", "scs_naive", "ranging")
 
 
 @pytest.mark.parametrize("name,time", SEMANTICS)
-def test_the_compiled_graph_is_the_explicit_one(name, time) -> None:
+def test_the_compiled_graph_is_the_explicit_one(name, time, monkeypatch) -> None:
     """`build_graph` (what the compositional livelock check hands to verify.liveness): the
-    compiled listing of every stored state's steps equals `Network._expand`'s, edge for edge."""
+    compiled listing of every stored state's steps, 7 states per call, equals
+    `Network._expand`'s, edge for edge."""
+    monkeypatch.setattr("fsmspec.liveness.EDGE_STATES", 7)
     protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
     for spec, n in (("line", 2), ("ring", 3)):  # the ring: the examples under 20,000 states
         net = compile_network(protocol, build_topology(spec, n), time)
