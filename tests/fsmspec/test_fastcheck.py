@@ -14,11 +14,11 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from fsmspec import SpecError, build_topology, check_network, compile_network, parse_protocol_text
+from fsmspec import build_topology, check_network, compile_network, parse_protocol_text
 from fsmspec.check import CheckReport
 from verify import Limits
 
-from .test_oracle import protocol_yaml, topologies
+from .test_oracle import generated_network, protocol_yaml, topologies
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
 
@@ -118,10 +118,8 @@ templates:
 @given(protocol_yaml(), topologies())
 def test_generated_protocols_same_report(text, topo):
     spec, n, _ = topo
-    protocol, _ = parse_protocol_text(text, "gen.yaml")
-    try:
-        net = compile_network(protocol, build_topology(spec, n))
-    except SpecError:
+    net = generated_network(text, spec, n)
+    if net is None:
         return
     both(net, Limits(max_states=3000))
 

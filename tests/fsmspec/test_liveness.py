@@ -20,10 +20,10 @@ import pytest
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
+from fsmspec import build_topology, compile_network, load_protocol, parse_protocol_text
 from fsmspec.cli import main
 from fsmspec.liveness import build_graph, check_livelock, step_movers
-from tests.fsmspec.test_oracle import protocol_yaml, topologies
+from tests.fsmspec.test_oracle import generated_network, protocol_yaml, topologies
 from verify import Limits
 
 ROOT = Path(__file__).parents[2]
@@ -139,11 +139,9 @@ def _reachable(net):
     ("ring", 3, frozenset({(0, 1), (0, 2), (1, 2)})))
 def test_livelock_agrees_with_brute_force(text, topo) -> None:
     spec, n, _ = topo
-    protocol, _ = parse_protocol_text(text, "gen.yaml")
-    try:
-        net = compile_network(protocol, build_topology(spec, n))
-    except SpecError:
-        return  # a vehicle id that is not a neighbour
+    net = generated_network(text, spec, n)
+    if net is None:
+        return
     report = check_livelock(net, Limits(max_states=5000))
     python = check_livelock(net, Limits(max_states=5000), engine="python")
     assert (python.verdict, python.stats.states, python.stats.transitions, python.cycle_start,
@@ -287,10 +285,8 @@ def test_a_states_limit_searches_the_states_stored(name, time, threads, monkeypa
 def test_a_random_states_limit_agrees_between_engines_and_with_the_full_search(
         text, topo, cut) -> None:
     spec, n, _ = topo
-    protocol, _ = parse_protocol_text(text, "gen.yaml")
-    try:
-        net = compile_network(protocol, build_topology(spec, n))
-    except SpecError:
+    net = generated_network(text, spec, n)
+    if net is None:
         return
     full = check_livelock(net, Limits(max_states=5000))
     compiled = check_livelock(net, Limits(max_states=cut), engine="compiled")

@@ -22,15 +22,13 @@ from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 from fsmspec import (
-    SpecError,
     build_topology,
     check,
     compile_network,
     load_protocol,
-    parse_protocol_text,
 )
 from fsmspec.promela import export_promela
-from tests.fsmspec.test_oracle import protocol_yaml, topologies
+from tests.fsmspec.test_oracle import generated_network, protocol_yaml, topologies
 
 pytestmark = pytest.mark.skipif(
     shutil.which("spin") is None or shutil.which("gcc") is None,
@@ -118,11 +116,9 @@ CHECKED: list[str] = []
 def test_random_protocols_agree_with_spin(cases):
     models = []
     for text, (spec, n, _) in cases:
-        protocol, _ = parse_protocol_text(text, "gen.yaml")
-        try:
-            net = compile_network(protocol, build_topology(spec, n))
-        except SpecError:
-            continue  # a vehicle id that is not a neighbour
+        net = generated_network(text, spec, n)
+        if net is None:
+            continue
         mine = ours(net, cap=3000)
         if mine is not None:
             models.append((text, spec, n, mine, export_promela(net)))

@@ -14,10 +14,10 @@ from concurrent.futures import ThreadPoolExecutor
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
+from fsmspec import parse_protocol_text
 from fsmspec.promela import export_promela
 from tests.fsmspec.test_invariants import invariant, with_invariants
-from tests.fsmspec.test_oracle import protocol_yaml, topologies
+from tests.fsmspec.test_oracle import generated_network, protocol_yaml, topologies
 from tests.promela.test_spin import JOBS, ours, pytestmark, spin, verdict
 
 __all__ = ["pytestmark"]
@@ -37,10 +37,8 @@ def test_random_invariants_agree_with_spin(data):
         base, _ = parse_protocol_text(text, "gen.yaml")
         invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
         full = with_invariants(text, [t for t, _ in invs])
-        protocol, _ = parse_protocol_text(full, "gen.yaml")
-        try:
-            net = compile_network(protocol, build_topology(spec, n))
-        except SpecError:
+        net = generated_network(full, spec, n)
+        if net is None:
             continue
         mine = ours(net, cap=3000)
         if mine is not None:

@@ -18,11 +18,11 @@ import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
+from fsmspec import build_topology, compile_network, load_protocol
 from fsmspec.liveness import check_livelock
 from fsmspec.promela import export_promela
 from tests.fsmspec.test_liveness import livelock_protocol_yaml
-from tests.fsmspec.test_oracle import topologies
+from tests.fsmspec.test_oracle import generated_network, topologies
 from tests.promela.test_spin import EXAMPLES, JOBS, pytestmark  # noqa: F401  (skip without SPIN)
 from verify import Limits
 
@@ -73,10 +73,8 @@ VERDICTS: list[str] = []
 def test_random_protocols_agree_with_spin(cases):
     models = []
     for text, (spec, n, _) in cases:
-        protocol, _ = parse_protocol_text(text, "gen.yaml")
-        try:
-            net = compile_network(protocol, build_topology(spec, n))
-        except SpecError:
+        net = generated_network(text, spec, n)
+        if net is None:
             continue
         report = check_livelock(net, Limits(max_states=3000))
         if report.verdict != "inconclusive":
