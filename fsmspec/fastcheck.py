@@ -39,6 +39,7 @@ from verify.fastbfs import (
     insert,
     must_grow,
     pack,
+    packed_width,
     prefetch,
     ram_bytes,
     slot_bits,
@@ -383,7 +384,7 @@ def explore_network(net: Network, limits: Limits | None = None,
     out, desc = flat.buffers()
     outs, descs = np.stack([out, out]), np.stack([desc, desc])
     hashes = np.zeros((2, flat.bound + 1), np.uint64)
-    packed = np.zeros((2, flat.bound, (int(bits.sum()) + 7) // 8 or 1), np.uint8)
+    packed = np.zeros((2, flat.bound, packed_width(bits)), np.uint8)
     states = np.zeros((2, flat.width), np.uint8)
     initial = net.initial_state
     if symmetry is not None and not symmetry.trivial:

@@ -277,6 +277,11 @@ def slot_bits(radix) -> np.ndarray:
     return np.array([max(0, int(r - 1).bit_length()) for r in radix], dtype=np.int64)
 
 
+def packed_width(bits: np.ndarray) -> int:
+    """The bytes of a row packed with `slot_bits` (at least one)."""
+    return (int(bits.sum()) + 7) // 8 or 1
+
+
 def ram_bytes() -> int:
     """This machine's physical memory (4 GiB when it cannot be read)."""
     try:
@@ -306,7 +311,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
     to collect what the chunk recorded besides states); `on_stop`, the same once, with the final
     arrays, whatever the outcome but Ctrl-C (e.g. to search the stored states further)."""
     start = clock()
-    width = (int(bits.sum()) + 7) // 8 or 1
+    width = packed_width(bits)
     limits = limits or Limits()
     max_states = -1 if limits.max_states is None else limits.max_states
     cap = _reserve(4 * margin, width)
