@@ -33,6 +33,7 @@ from verify import fastbfs as _fastbfs
 from verify.bfs import Watch, _peak_rss
 from verify.fastbfs import (
     STATES,
+    packed_width,
     ram_bytes,
     slot_bits,
     unpack,
@@ -99,7 +100,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
     flat = net._flat
     bits = slot_bits(flat.radix)
     out, desc = flat.buffers()
-    width = (int(bits.sum()) + 7) // 8 or 1
+    width = packed_width(bits)
     last: dict = {}
 
     def keep(store, parent, table, counters) -> None:
@@ -155,45 +156,38 @@ def _graph_python(net: Network, limits: Limits, progress,
     def stats() -> Stats:
         return Stats(len(order), len(src), depth, time.perf_counter() - start, _peak_rss())
 
+    stop = None  # set when a states limit cut the search (with `partial`: no new states)
     while cursor < len(order):
-        if cursor == level_end:
+        if stop is None and cursor == level_end:
             depth += 1
             level_end = len(order)
         for info, succ in net._expand(order[cursor]):
-            j = index.setdefault(succ, len(order))
-            if j == len(order):
-                order.append(succ)
-                parent.append(cursor)
+            if stop is None:
+                j = index.setdefault(succ, len(order))
+                if j == len(order):
+                    order.append(succ)
+                    parent.append(cursor)
+            else:  # a state not stored: the extra progress state
+                j = index.get(succ, len(order))
             src.append(cursor)
             dst.append(j)
             m1.append(loss_agent if info[0] == "loss" else -1 if info[0] == "tick" else info[1])
             m2.append(info[3] if info[0] == "rv" else -1)  # a tick moves no machine
         cursor += 1
+        if stop is not None:
+            continue
         if limits.max_states is not None and len(order) > limits.max_states:
             stop = _Stop(f"max states {limits.max_states}", stats())
             if not partial:
                 return None, stop
-            n = len(order)
-            for k in range(cursor, n):
-                for info, succ in net._expand(order[k]):
-                    src.append(k)
-                    dst.append(index.get(succ, n))
-                    m1.append(loss_agent if info[0] == "loss" else -1 if info[0] == "tick"
-                              else info[1])
-                    m2.append(info[3] if info[0] == "rv" else -1)
-            mov = np.array([m1, m2], np.int32).T.reshape(-1, 2)
-            flags = np.array([any(tab[m][s[m]] for m in range(loss_agent)) for s in order]
-                             + [True], bool)
-            return Graph(n + 1, np.array(src, np.int64), np.array(dst, np.int64), mov,
-                         mov[:, 0] == loss_agent, flags, np.array(parent + [-1], np.int64),
-                         depth, order.__getitem__), stop
-        if (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
+        elif (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
             return None, stop
+    extra = [] if stop is None else [True]
     mov = np.array([m1, m2], np.int32).T.reshape(-1, 2)
-    flags = np.array([any(tab[m][s[m]] for m in range(loss_agent)) for s in order], bool)
-    return Graph(len(order), np.array(src, np.int64), np.array(dst, np.int64), mov,
-                 mov[:, 0] == loss_agent, flags, np.array(parent, np.int64), depth,
-                 order.__getitem__), None
+    flags = np.array([any(tab[m][s[m]] for m in range(loss_agent)) for s in order] + extra, bool)
+    return Graph(len(order) + len(extra), np.array(src, np.int64), np.array(dst, np.int64), mov,
+                 mov[:, 0] == loss_agent, flags, np.array(parent + [-1] * len(extra), np.int64),
+                 depth, order.__getitem__), stop
 
 
 @dataclass(frozen=True)
@@ -254,7 +248,7 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     flat = net._flat
     bits = slot_bits(flat.radix)
     out, desc = flat.buffers()
-    width = (int(bits.sum()) + 7) // 8 or 1
+    width = packed_width(bits)
     last: dict = {}
 
     def keep(store, parent, table, counters) -> None:
@@ -287,10 +281,9 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
         return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
                            props)
     components, c = int(counters[fairscc.COMPONENTS]), int(counters[fairscc.BEST_C])
+    cut = result.limit if partial else ""
     if c < 0:
-        return CheckReport(net, "inconclusive" if partial else "holds", "livelock", "", None,
-                           stats(), result.limit if partial else "", props,
-                           components=components)
+        return _report(net, cut, stats(), components)
     rindex = arrays[0]
     members = np.flatnonzero(rindex == c)
     src, dst, mov, inner = fairscc.component_edges(c, members, store, table, bits, flat.prog,
@@ -310,12 +303,8 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
                        parent)
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
                   result.stats.depth, decode)
-    trace, reason = lasso_trace(net, graph, lasso)
-    if partial:
-        reason += f" (found among the {n:,} states stored before the {result.limit})"
-    return CheckReport(net, "violated", "livelock", reason, trace, stats(),
-                       result.limit if partial else "", props,
-                       cycle_start=lasso.cycle_start, components=components)
+    found = (*lasso_trace(net, graph, lasso), lasso.cycle_start)
+    return _report(net, cut, stats(), components, found)
 
 
 def check_livelock(net: Network, limits: Limits | None = None,
@@ -332,7 +321,7 @@ def check_livelock(net: Network, limits: Limits | None = None,
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if limits.max_states is None:  # stop before memory runs out
-        width = ((int(slot_bits(net._flat.radix).sum()) + 7) // 8 or 1) if compiled else 0
+        width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
         limits = Limits(memory_state_limit(BYTES_PER_STATE_COMPILED + width, 0.75) if compiled
                         else memory_state_limit(), limits.time_limit)
     if compiled:
@@ -348,16 +337,26 @@ def check_livelock(net: Network, limits: Limits | None = None,
         (graph.states - 1, stop.stats.transitions)
     components = found.components - (stop is not None)
     stats = Stats(states, edges, graph.depth, time.perf_counter() - t0, _peak_rss())
+    cut = "" if stop is None else stop.limit
     if found.lasso is None:
-        return CheckReport(net, "holds" if stop is None else "inconclusive", "livelock", "",
-                           None, stats, "" if stop is None else stop.limit, ("livelock",),
-                           components=components)
-    trace, reason = lasso_trace(net, graph, found.lasso)
-    if stop is not None:
-        reason += f" (found among the {states:,} states stored before the {stop.limit})"
-    return CheckReport(net, "violated", "livelock", reason, trace, stats,
-                       "" if stop is None else stop.limit, ("livelock",),
-                       cycle_start=found.lasso.cycle_start, components=components)
+        return _report(net, cut, stats, components)
+    return _report(net, cut, stats, components, (*lasso_trace(net, graph, found.lasso),
+                                                 found.lasso.cycle_start))
+
+
+def _report(net: Network, cut: str, stats: Stats, components: int,
+            found: tuple | None = None) -> CheckReport:
+    """The verdict of a finished component search, either engine: `found` is (trace, reason,
+    cycle start) of the livelock, or None; `cut` the states limit that stopped the
+    exploration ("" when none), after which finding none is inconclusive."""
+    if found is None:
+        return CheckReport(net, "inconclusive" if cut else "holds", "livelock", "", None,
+                           stats, cut, ("livelock",), components=components)
+    trace, reason, start = found
+    if cut:
+        reason += f" (found among the {stats.states:,} states stored before the {cut})"
+    return CheckReport(net, "violated", "livelock", reason, trace, stats, cut, ("livelock",),
+                       cycle_start=start, components=components)
 
 
 def lasso_trace(net: Network, graph: Graph, lasso) -> tuple[Trace, str]:
