@@ -119,14 +119,43 @@ class _Checker:
 
     def _BoolOp(self, node: ast.BoolOp) -> tuple[Type, Evaluator]:
         parts = [self._expect(v, BOOL) for v in node.values]
-        if isinstance(node.op, ast.And):
-            return BOOL, lambda env: all(p(env) for p in parts)
-        return BOOL, lambda env: any(p(env) for p in parts)
+        return BOOL, self._boolop(isinstance(node.op, ast.And), parts)
+
+    # How the checked operators evaluate: scalars, lazily, here (guards and assignments);
+    # `fsmspec.invariants` evaluates the same checked trees over whole arrays of states.
+    @staticmethod
+    def _boolop(conj: bool, parts: list[Evaluator]) -> Evaluator:
+        if conj:
+            return lambda env: all(p(env) for p in parts)
+        return lambda env: any(p(env) for p in parts)
+
+    @staticmethod
+    def _not(inner: Evaluator) -> Evaluator:
+        return lambda env: not inner(env)
+
+    @staticmethod
+    def _divide(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+        def safe(env: Env) -> object:
+            r = right(env)
+            if r == 0:
+                raise ZeroDivisionError("division by zero in expression")
+            return op(left(env), r)
+        return safe
+
+    @staticmethod
+    def _compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
+        def cmp(env: Env) -> bool:
+            values = [f(env) for f in fns]
+            return all(op(a, b) for op, a, b in zip(ops, values, values[1:], strict=False))
+        return cmp
+
+    @staticmethod
+    def _ifexp(cond: Evaluator, yes: Evaluator, no: Evaluator) -> Evaluator:
+        return lambda env: yes(env) if cond(env) else no(env)
 
     def _UnaryOp(self, node: ast.UnaryOp) -> tuple[Type, Evaluator]:
         if isinstance(node.op, ast.Not):
-            inner = self._expect(node.operand, BOOL)
-            return BOOL, lambda env: not inner(env)
+            return BOOL, self._not(self._expect(node.operand, BOOL))
         if isinstance(node.op, ast.USub):
             inner = self._expect(node.operand, INT)
             return INT, lambda env: -inner(env)  # type: ignore[operator]
@@ -140,12 +169,7 @@ class _Checker:
         left = self._expect(node.left, INT)
         right = self._expect(node.right, INT)
         if op in (operator.floordiv, operator.mod):
-            def safe(env: Env, left=left, right=right, op=op) -> object:
-                r = right(env)
-                if r == 0:
-                    raise ZeroDivisionError("division by zero in expression")
-                return op(left(env), r)
-            return INT, safe
+            return INT, self._divide(op, left, right)
         return INT, lambda env: op(left(env), right(env))
 
     def _Compare(self, node: ast.Compare) -> tuple[Type, Evaluator]:
@@ -165,12 +189,7 @@ class _Checker:
                 raise ExprError(f"ordering comparison needs integers, got {lt} and {rt}",
                                 rnode.col_offset)
             evs.append(op)
-        fns = [f for _, f in typed]
-
-        def cmp(env: Env) -> bool:
-            values = [f(env) for f in fns]
-            return all(op(a, b) for op, a, b in zip(evs, values, values[1:], strict=False))
-        return BOOL, cmp
+        return BOOL, self._compare(evs, [f for _, f in typed])
 
     def _IfExp(self, node: ast.IfExp) -> tuple[Type, Evaluator]:
         cond = self._expect(node.test, BOOL)
@@ -183,7 +202,7 @@ class _Checker:
             raise ExprError(f"branches have different types {bt} and {ot}", node.col_offset)
         else:
             typ = bt
-        return typ, lambda env: bf(env) if cond(env) else of(env)
+        return typ, self._ifexp(cond, bf, of)
 
     def _expect(self, node: ast.expr, want: Type) -> Evaluator:
         typ, ev = self.visit(node)

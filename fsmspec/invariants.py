@@ -23,7 +23,7 @@ table over the slots it reads; the checker looks each state up in these tables (
 from __future__ import annotations
 
 import ast
-import itertools
+import functools
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
@@ -56,9 +56,11 @@ class Context:
 
 
 class _Reader:
-    """The state seen by an invariant's evaluator; `reads` collects the slots it touched."""
+    """The states seen by an invariant's evaluator: each slot's value, a number or an array
+    (one axis per slot read, so that an evaluation gives a whole truth table); `reads`
+    collects the slots it touched."""
 
-    def __init__(self, net, state: Mapping[int, int]) -> None:
+    def __init__(self, net, state: Mapping[int, object]) -> None:
         self.net, self.state = net, state
         self.reads: set[int] = set()
 
@@ -69,7 +71,7 @@ class _Reader:
             raise ExprError(f"there is no machine {template}{where} on this topology")
         return m
 
-    def slot(self, slot: int) -> int:
+    def slot(self, slot: int) -> object:
         self.reads.add(slot)
         return self.state.get(slot, 0)
 
@@ -87,23 +89,38 @@ class _InvChecker(_Checker):
         scope = {**self.scope, **{n: INT for n in extra}}
         return _InvChecker(scope, self.ctx, self.bound | set(extra))
 
-    # Eager boolean operators: every reader runs, so one evaluation finds all slots read.
-    def _BoolOp(self, node: ast.BoolOp) -> tuple[Type, Evaluator]:
-        parts = [self._expect(v, BOOL) for v in node.values]
-        if isinstance(node.op, ast.And):
-            return BOOL, lambda env: all([p(env) for p in parts])
-        return BOOL, lambda env: any([p(env) for p in parts])
+    # Evaluation over arrays (see `_Reader`): every operand is evaluated (so one evaluation
+    # finds all the slots read), elementwise with numpy; a division by zero is not raised but
+    # noted in env["__z__"] (the combinations where it happens count as violations).
+    @staticmethod
+    def _boolop(conj: bool, parts: list[Evaluator]) -> Evaluator:
+        if conj:
+            return lambda env: _all([p(env) for p in parts])
+        return lambda env: _any([p(env) for p in parts])
 
-    def _IfExp(self, node: ast.IfExp) -> tuple[Type, Evaluator]:
-        typ, _ = super()._IfExp(node)
-        cond = self._expect(node.test, BOOL)
-        _, bf = self.visit(node.body)
-        _, of = self.visit(node.orelse)
+    @staticmethod
+    def _not(inner: Evaluator) -> Evaluator:
+        return lambda env: np.logical_not(inner(env))
 
-        def pick(env: Env) -> object:
-            c, b, o = cond(env), bf(env), of(env)
-            return b if c else o
-        return typ, pick
+    @staticmethod
+    def _divide(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+        def safe(env: Env) -> object:
+            a, b = left(env), right(env)
+            zero = np.equal(b, 0)
+            env["__z__"].append(zero)  # type: ignore[attr-defined]
+            return op(a, np.where(zero, 1, b))
+        return safe
+
+    @staticmethod
+    def _compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
+        def cmp(env: Env) -> object:
+            values = [f(env) for f in fns]
+            return _all([op(a, b) for op, a, b in zip(ops, values, values[1:], strict=False)])
+        return cmp
+
+    @staticmethod
+    def _ifexp(cond: Evaluator, yes: Evaluator, no: Evaluator) -> Evaluator:
+        return lambda env: np.where(cond(env), yes(env), no(env))
 
     def _static(self, node: ast.expr, want: Type = INT) -> Evaluator:
         """A vehicle-id argument or a quantifier's `if`: an expression over quantified names,
@@ -150,11 +167,11 @@ class _InvChecker(_Checker):
             mach = self._machine(node)
             states = self.ctx.templates[fname][1]
 
-            def control(env: Env) -> str:
+            def control(env: Env) -> object:
                 r: _Reader = env["__r__"]  # type: ignore[assignment]
                 m = mach(env)
                 mi = r.net._minfo[m]
-                return mi.controls[mi.split(r.slot(m))[0]]
+                return np.asarray(mi.controls)[mi.split(r.slot(m))[0]]
             return Type("enum", states), control
         if fname not in _FUNCS:
             raise ExprError(f"unknown function '{fname}'", node.col_offset,
@@ -166,7 +183,7 @@ class _InvChecker(_Checker):
             if len(node.args) != 2:
                 raise ExprError("implies takes two arguments: implies(a, b)", node.col_offset)
             a, b = (self._expect(x, BOOL) for x in node.args)
-            return BOOL, lambda env: (not a(env)) | b(env)  # eager: both readers run
+            return BOOL, lambda env: np.logical_or(np.logical_not(a(env)), b(env))
         if fname == "owns":
             if len(node.args) != 2 or not _is_machine_call(node.args[0], self.ctx):
                 raise ExprError("owns takes a machine and a resource: owns(link(i, j), modem)",
@@ -177,7 +194,7 @@ class _InvChecker(_Checker):
             def owns(env: Env) -> bool:
                 r: _Reader = env["__r__"]  # type: ignore[assignment]
                 m = mach(env)
-                return r.slot(r.net._res_slot[(r.net.machines[m].vehicle, res)]) == m + 1
+                return np.equal(r.slot(r.net._res_slot[(r.net.machines[m].vehicle, res)]), m + 1)
             return BOOL, owns
         # queued(channel, i, j)
         if len(node.args) != 3:
@@ -186,13 +203,14 @@ class _InvChecker(_Checker):
         chan = self._name_arg(node.args[0], self.ctx.fifos, "a FIFO channel")
         src, dst = (self._static(a) for a in node.args[1:])
 
-        def queued(env: Env) -> int:
+        def queued(env: Env) -> object:
             r: _Reader = env["__r__"]  # type: ignore[assignment]
             i, j = src(env), dst(env)
             slot = r.net._queue_slot.get((chan, i, j))
             if slot is None:
                 raise ExprError(f"there is no queue {chan} {i} -> {j} on this topology")
-            return len(r.net._contents[r.net._chan_id[chan]][r.slot(slot)])
+            lengths = [len(c) for c in r.net._contents[r.net._chan_id[chan]]]
+            return np.asarray(lengths, np.int64)[r.slot(slot)]
         return INT, queued
 
     def _Attribute(self, node: ast.Attribute) -> tuple[Type, Evaluator]:
@@ -212,7 +230,7 @@ class _InvChecker(_Checker):
             r: _Reader = env["__r__"]  # type: ignore[assignment]
             m = mach(env)
             mi = r.net._minfo[m]
-            return mi.valuation_list[mi.split(r.slot(m))[1]][var]
+            return np.asarray([v[var] for v in mi.valuation_list])[mi.split(r.slot(m))[1]]
         return types[var], read
 
     def _quantifier(self, node: ast.Call, fname: str) -> tuple[Type, Evaluator]:
@@ -225,11 +243,12 @@ class _InvChecker(_Checker):
             typ, inner = body.visit(gen.elt)
             if typ.kind not in ("int", "bool"):
                 raise ExprError(f"sum needs int or bool terms, got {typ}", gen.elt.col_offset)
-            return INT, lambda env: sum(int(inner(e)) for e in domains(env))  # type: ignore
+            return INT, lambda env: sum((np.asarray(inner(e), np.int64) for e in domains(env)),
+                                        np.int64(0))
         inner = body._expect(gen.elt, BOOL)
         if fname == "all":
-            return BOOL, lambda env: all([inner(e) for e in domains(env)])
-        return BOOL, lambda env: any([inner(e) for e in domains(env)])
+            return BOOL, lambda env: _all([inner(e) for e in domains(env)])
+        return BOOL, lambda env: _any([inner(e) for e in domains(env)])
 
     def _generator(self, gen: ast.GeneratorExp):
         """The checker for the body and a function listing the environments of the bindings."""
@@ -283,8 +302,21 @@ class _InvChecker(_Checker):
                                     if lt.kind == "enum" else "")
             evs = [f for _, f in items]
             negate = isinstance(node.ops[0], ast.NotIn)
-            return BOOL, lambda env: (left(env) in [f(env) for f in evs]) != negate
+
+            def member(env: Env) -> object:
+                x = left(env)
+                found = _any([np.equal(x, f(env)) for f in evs])
+                return np.logical_not(found) if negate else found
+            return BOOL, member
         return super()._Compare(node)
+
+
+def _all(values: list) -> object:
+    return functools.reduce(np.logical_and, values, np.True_)
+
+
+def _any(values: list) -> object:
+    return functools.reduce(np.logical_or, values, np.False_)
 
 
 def _is_machine_call(node: ast.expr, ctx: Context) -> bool:
@@ -347,7 +379,7 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
     p = net.protocol
     ctx = Context.of(p.templates, p.resources, p.channels)
     conjuncts: list[Conjunct] = []
-    tables: list[list[int]] = []
+    tables: list[np.ndarray] = []
     headers: list[list[int]] = []
     for inv in p.invariants:
         tree, _ = check_text(inv.expr, ctx)
@@ -358,7 +390,7 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
             for node, checker, env, binding in parts:
                 ev = checker._expect(node, BOOL)
                 probe = _Reader(net, {})
-                ev({**env, "__r__": probe})
+                ev({**env, "__r__": probe, "__z__": []})
                 slots = tuple(sorted(probe.reads))
                 sizes = [_slot_size(net, s) for s in slots]
                 divs = [_slot_div(net, s) for s in slots]
@@ -367,19 +399,18 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
                                     f"({int(np.prod(sizes, dtype=np.float64)):.3g} combinations)",
                                     hint="split it with all(... for i in vehicles) so each "
                                          "instance reads fewer machines")
-                table = []
-                for combo in itertools.product(*(range(k) for k in sizes)):
-                    r = _Reader(net, {s: v * d for s, v, d in zip(slots, combo, divs,
-                                                                   strict=True)})
-                    try:
-                        table.append(int(bool(ev({**env, "__r__": r}))))
-                    except ZeroDivisionError:
-                        table.append(0)
+                # Every combination at once: slot k's values along axis k (C order, as `holds`).
+                grid = {s: np.arange(k, dtype=np.int64).reshape(
+                            [k if a == b else 1 for b in range(len(slots))]) * d
+                        for a, (s, k, d) in enumerate(zip(slots, sizes, divs, strict=True))}
+                zero: list = []
+                value = np.asarray(ev({**env, "__r__": _Reader(net, grid), "__z__": zero}))
+                table = np.broadcast_to(value.astype(bool) & ~_any(zero), sizes).ravel()
                 mults = np.cumprod([1, *sizes[::-1]])[:-1][::-1] if sizes else []
                 headers.append([len(slots)] + [int(v) for s, m, d in zip(slots, mults, divs,
                                                                          strict=True)
                                                for v in (s, m, d)])
-                tables.append(table)
+                tables.append(table.astype(np.int32))
                 conjuncts.append(Conjunct(inv, binding, slots))
         except ExprError as exc:
             errors.error(inv.loc, f"invariants.{inv.name}",
@@ -390,9 +421,7 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
     for h, t in zip(headers, tables, strict=True):
         prog += [offset, *h]
         offset += len(t)
-    for t in tables:
-        prog += t
-    return conjuncts, np.asarray(prog, dtype=np.int32)
+    return conjuncts, np.concatenate([np.asarray(prog, dtype=np.int32), *tables])
 
 
 def _slot_div(net, slot: int) -> int:

@@ -9,6 +9,7 @@ checker's counterexample must be a shortest path to a violating state.
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.cli import main
+from fsmspec.invariants import conjunct_tables
 from tests.fsmspec.test_oracle import protocol_yaml, topologies
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
@@ -320,3 +322,35 @@ def test_symmetry_reduction_keeps_invariant_verdicts(data):
     if reduced.trace is not None:
         assert len(reduced.trace) == len(plain.trace)
         assert plain.network.violation(reduced.trace.states[-1]) is not None
+
+
+def test_a_division_by_zero_in_an_invariant_is_a_violation(tmp_path, capsys):
+    """Regression: the table builder first evaluates an invariant on the all-zero state to find
+    the slots it reads; a division by zero there raised out of the checker (a traceback)."""
+    code, out, _ = run(tmp_path, '  a: "all(2 // link(i, j).n == 1 for i in vehicles '
+                       'for j in neighbours(i))"\n', "-n", "2", "-t", "line", capsys=capsys)
+    assert code == 1 and "invariant 'a' is violated (i = 0, j = 1)" in out, out
+    # where the divisor is never zero, the same shape holds
+    code, out, _ = run(tmp_path, '  a: "all((link(i, j).n + 1) // (link(i, j).n + 1) == 1 '
+                       'for i in vehicles for j in neighbours(i))"\n', "-n", "2", "-t", "line",
+                       capsys=capsys)
+    assert code == 0 and "HOLDS" in out, out
+
+
+def test_an_unsplit_invariant_over_many_machines_gets_its_whole_table():
+    """`any(...)` is one instance reading every link machine: on the complete graph of 3, six
+    machines of 6 local states and a resource of 7 values, 326,592 combinations, evaluated at
+    once; every 97th entry checked against the state it stands for."""
+    text = BASE + ('  some-busy: "any(link(i, j) == Busy for i in vehicles for j in neighbours(i))'
+                   ' or owns(link(0, 1), modem)"\n')
+    protocol, _ = parse_protocol_text(text, "p.yaml")
+    net = compile_network(protocol, build_topology("complete", 3))
+    (slots, table), = conjunct_tables(net)
+    assert table.shape == (6,) * 6 + (7,)
+    m01 = net._machine_of[("link", 0, 1)]
+    res = net._res_slot[(0, "modem")]
+    for combo in itertools.islice(itertools.product(*(range(k) for k in table.shape)), 0,
+                                  None, 97):
+        state = dict(zip(slots, combo, strict=True))
+        busy = any(state[m] // net._minfo[m].valuations == 1 for m in range(len(net.machines)))
+        assert bool(table[combo]) == (busy or state[res] == m01 + 1), combo
