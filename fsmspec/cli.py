@@ -43,6 +43,19 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
 
 
+def _at_least(kind: type, low: float):
+    """An argparse type: a number of `kind` no smaller than `low` (exit 2 otherwise)."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"expected a number of at least {low:g}, got '{text}'")
+        return value
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="fsmspec", description=__doc__.splitlines()[0],
                      epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -61,8 +74,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--topology", "-t", default="ring",
                    help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file "
                         "with 'edges: [[0, 1], ...]'; several, comma-separated names sweep")
-    c.add_argument("--max-states", type=int, default=None, help="stop after this many states")
-    c.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
+    c.add_argument("--max-states", type=_at_least(int, 0), default=None,
+                   help="stop after this many states")
+    c.add_argument("--time-limit", type=_at_least(float, 0.0), default=None,
+                   help="stop after this many seconds")
     c.add_argument("--property", "-p", default=None,
                    help="comma-separated properties to check: deadlock, invariants "
                         "(default: all that the file declares)")

@@ -145,7 +145,7 @@ def _links(net: Network) -> list[tuple[int, int]]:
 
 def _left(limits: Limits, states: int, start: float) -> Limits:
     """What remains of `limits` after `states` states and the time since `start`."""
-    return Limits(None if limits.max_states is None else limits.max_states - states,
+    return Limits(None if limits.max_states is None else max(limits.max_states - states, 0),
                   None if limits.time_limit is None else
                   limits.time_limit - (time.perf_counter() - start))
 

@@ -20,10 +20,16 @@ S = Hashable
 
 @dataclass(frozen=True)
 class Limits:
-    """When to stop with an inconclusive verdict (None = no limit)."""
+    """When to stop with an inconclusive verdict (None = no limit; a time limit already
+    spent stops at once)."""
 
     max_states: int | None = None
     time_limit: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.max_states is not None and self.max_states < 0:
+            raise ValueError(f"max_states must be at least 0 (None: no limit), not "
+                             f"{self.max_states}")
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,9 @@ from fsmspec import SpecError, parse_protocol_text
 from fsmspec.cli import main
 from fsmspec.errors import Collector
 from fsmspec.yamlload import load_yaml
+from verify.bfs import Limits
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "protocols"
 
 BASE = """\
 protocol: demo
@@ -466,6 +469,22 @@ def test_usage_errors_exit_2(capsys):
         main(["frobnicate", "x.yaml"])
     assert info.value.code == 2
     capsys.readouterr()
+
+
+@pytest.mark.parametrize("flag,value,message", [
+    ("--max-states", "-1", "expected a number of at least 0, got '-1'"),
+    ("--max-states", "many", "expected a number, got 'many'"),
+    ("--time-limit", "-0.5", "expected a number of at least 0, got '-0.5'"),
+])
+def test_limits_must_be_numbers_of_at_least_zero(capsys, flag, value, message):
+    """Regression: --max-states -1 meant 'no limit' to the compiled checker (and 'stop at
+    once' to the explicit one); now it is refused, as a negative Limits is."""
+    with pytest.raises(SystemExit) as info:
+        main(["check", str(EXAMPLES / "acs.yaml"), "-n", "2", flag, value])
+    assert info.value.code == 2
+    assert f"argument {flag}: {message}" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="max_states must be at least 0"):
+        Limits(max_states=-1)
 
 
 # ---- warnings -----------------------------------------------------------------------------
