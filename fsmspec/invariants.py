@@ -34,7 +34,7 @@ from .errors import Collector, did_you_mean
 from .expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker
 from .model import Channel, InvariantDecl, Template
 
-MAX_TABLE = 1 << 20  # entries of one conjunct's truth table
+MAX_TABLE = 1 << 22  # entries of one conjunct's truth table (4 M: 16 MiB of int32)
 _FUNCS = ("owns", "queued", "implies", "all", "any", "sum")
 
 

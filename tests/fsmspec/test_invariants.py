@@ -354,3 +354,14 @@ def test_an_unsplit_invariant_over_many_machines_gets_its_whole_table():
         state = dict(zip(slots, combo, strict=True))
         busy = any(state[m] // net._minfo[m].valuations == 1 for m in range(len(net.machines)))
         assert bool(table[combo]) == (busy or state[res] == m01 + 1), combo
+
+
+def test_an_instance_past_the_table_cap_is_refused_where_it_is_declared(tmp_path, capsys):
+    """An unsplit instance over the twelve links of the complete graph of 4 would need a table
+    of 6^12 entries: refused with the invariant's line and column and what to do (exit 2)."""
+    code, _, err = run(tmp_path, '  a: "any(link(i, j) == Busy for i in vehicles '
+                       'for j in neighbours(i))"\n', "-n", "4", "-t", "complete", capsys=capsys)
+    assert code == 2
+    assert "p.yaml:18:7: error: on this topology: one instance reads 12 state slots " \
+        "(2.18e+09 combinations)" in err, err
+    assert "split it with all(... for i in vehicles)" in err
