@@ -38,6 +38,8 @@ def atom(draw, protocol, link_ok: bool):
         choices.append("queued")
     if any(t.variables for t in templates):
         choices.append("var")
+    if any(d.type.kind == "int" for t in templates for d in t.variables):
+        choices += ["arith", "ifexp"]
     kind = draw(st.sampled_from(choices))
     if kind == "queued":
         c, k = draw(st.sampled_from(fifos)), draw(st.integers(0, 2))
@@ -47,6 +49,8 @@ def atom(draw, protocol, link_ok: bool):
                 lambda net, s, e: cmp(len(net.queue(s, c, e["i"], e["j"])), k))
     if kind == "var":
         templates = [t for t in templates if t.variables]
+    if kind in ("arith", "ifexp"):
+        templates = [t for t in templates if any(d.type.kind == "int" for d in t.variables)]
     t = draw(st.sampled_from(templates))
     ref = f"{t.name}(i, j)" if t.per == "link" else f"{t.name}(i)"
 
@@ -67,6 +71,21 @@ def atom(draw, protocol, link_ok: bool):
         return (f"owns({ref}, {r})",
                 lambda net, s, e: net.owner(s, net.machines[machine(net, e)].vehicle, r)
                 == machine(net, e))
+    if kind in ("arith", "ifexp"):  # arithmetic, chained comparisons, a if c else b
+        d = draw(st.sampled_from([d for d in t.variables if d.type.kind == "int"]))
+        op = draw(st.sampled_from(["+", "-", "*", "//", "%"]))
+        k = draw(st.integers(-3, 3).filter(lambda k: k != 0 or op not in ("//", "%")))
+        lo, hi = sorted(draw(st.lists(st.integers(-4, 4), min_size=2, max_size=2)))
+        arith = {"+": int.__add__, "-": int.__sub__, "*": int.__mul__,
+                 "//": int.__floordiv__, "%": int.__mod__}[op]
+        if kind == "arith":
+            return (f"{lo} <= -(-{ref}.{d.name} {op} {k}) < {hi}",
+                    lambda net, s, e: lo <= -arith(-net.local(s, machine(net, e))[1][d.name], k)
+                    < hi)
+        s0 = draw(st.sampled_from(names))
+        return (f"({ref}.{d.name} {op} {k} if {ref} == {s0} else {lo}) == {hi}",
+                lambda net, s, e: (arith(net.local(s, machine(net, e))[1][d.name], k)
+                                   if net.local(s, machine(net, e))[0] == s0 else lo) == hi)
     d = draw(st.sampled_from(t.variables))
     v = draw(st.sampled_from(d.domain))
     lit = ("true" if v else "false") if d.type.kind == "bool" else \
