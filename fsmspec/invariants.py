@@ -191,7 +191,7 @@ class _InvChecker(_Checker):
             mach = self._machine(node.args[0])  # type: ignore[arg-type]
             res = self._name_arg(node.args[1], self.ctx.resources, "a declared resource")
 
-            def owns(env: Env) -> bool:
+            def owns(env: Env) -> object:
                 r: _Reader = env["__r__"]  # type: ignore[assignment]
                 m = mach(env)
                 return np.equal(r.slot(r.net._res_slot[(r.net.machines[m].vehicle, res)]), m + 1)
