@@ -110,13 +110,7 @@ class _Expr:
         if isinstance(n, ast.UnaryOp):
             return ("(!" if isinstance(n.op, ast.Not) else "(-") + self.visit(n.operand) + ")"
         if isinstance(n, ast.BinOp):
-            a, b = self.visit(n.left), self.visit(n.right)
-            if isinstance(n.op, ast.FloorDiv):
-                return f"FDIV({a}, {b})"
-            if isinstance(n.op, ast.Mod):
-                return f"FMOD({a}, {b})"
-            op = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*"}[type(n.op)]
-            return f"({a} {op} {b})"
+            return _binop(n.op, self.visit(n.left), self.visit(n.right))
         if isinstance(n, ast.Compare):
             ops = {ast.Eq: "==", ast.NotEq: "!=", ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">",
                    ast.GtE: ">="}
@@ -127,6 +121,15 @@ class _Expr:
         if isinstance(n, ast.IfExp):
             return f"({self.visit(n.test)} -> {self.visit(n.body)} : {self.visit(n.orelse)})"
         raise ValueError(f"cannot translate {ast.unparse(n)!r}")
+
+
+def _binop(op: ast.operator, a: str, b: str) -> str:
+    """Arithmetic in Promela; // and % through macros with Python's (floor) meaning."""
+    if isinstance(op, ast.FloorDiv):
+        return f"FDIV({a}, {b})"
+    if isinstance(op, ast.Mod):
+        return f"FMOD({a}, {b})"
+    return f"({a} {({ast.Add: '+', ast.Sub: '-', ast.Mult: '*'})[type(op)]} {b})"
 
 
 def _conj(parts: list[str]) -> str:
@@ -516,12 +519,15 @@ class _InvariantExpr:
         if isinstance(n, ast.BoolOp):
             op = " && " if isinstance(n.op, ast.And) else " || "
             return "(" + op.join(self.visit(v, env) for v in n.values) + ")"
-        if isinstance(n, ast.UnaryOp) and isinstance(n.op, ast.Not):
-            return f"(!{self.visit(n.operand, env)})"
+        if isinstance(n, ast.UnaryOp):  # operands may read machines: translated here
+            return ("(!" if isinstance(n.op, ast.Not) else "(-") + \
+                f"{self.visit(n.operand, env)})"
+        if isinstance(n, ast.BinOp):
+            return _binop(n.op, self.visit(n.left, env), self.visit(n.right, env))
         if isinstance(n, ast.IfExp):
             return (f"({self.visit(n.test, env)} -> {self.visit(n.body, env)} : "
                     f"{self.visit(n.orelse, env)})")
-        if isinstance(n, ast.UnaryOp | ast.BinOp | ast.Constant | ast.Name):
+        if isinstance(n, ast.Constant | ast.Name):
             names = {"N": str(self.net.n)} | {k: str(v) for k, v in env.items()}
             return _Expr(names, self.ex.enum_ids).visit(n)  # type: ignore[arg-type]
         raise ValueError(f"cannot translate {ast.unparse(n)!r}")

@@ -63,3 +63,37 @@ def test_enough_invariants_were_cross_checked():
     assert len(CHECKED) >= 100, f"only {len(CHECKED)} random invariants cross-checked"
     assert sum("violation" in v for v in CHECKED) >= 20, "too few violated invariants drawn"
     assert sum("violation" not in v for v in CHECKED) >= 20, "too few holding invariants drawn"
+
+
+ARITH = """\
+protocol: arith
+signals: [a]
+channels:
+  rv: {kind: rendezvous}
+templates:
+  T0:
+    per: vehicle
+    variables:
+      x: {type: int, min: 0, max: 2, init: 2}
+    states:
+      S0: {initial: true, end: true}
+      S1: {end: true}
+    transitions:
+      - {from: S0, to: S1, on: internal, do: [{set: {x: "x - 1"}}]}
+      - {from: S1, to: S0, on: internal, guard: "x >= 1"}
+"""
+
+
+def test_arithmetic_over_machine_variables_is_exported():
+    """Regression: `-T0(i).x` and `T0(i).x // -3` inside an invariant went to the guard
+    translator, which cannot read machines (ValueError). SPIN agrees on a holding and a
+    violated invariant of that shape."""
+    for inv, expected in [("all(-(T0(i).x // -3) + (T0(i).x % 2) >= 0 for i in vehicles)",
+                           "holds"),
+                          ("all((-T0(i).x if T0(i) == S1 else 2) > -1 for i in vehicles)",
+                           "violation")]:
+        net = generated_network(with_invariants(ARITH, [inv]), "line", 2)
+        text = export_promela(net)
+        assert "FDIV(" in text or "(-" in text
+        mine, theirs = ours(net), spin(text, "-O0")
+        assert verdict(mine[0]) == verdict(theirs[0]) == expected, (inv, mine, theirs)
