@@ -286,21 +286,32 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
         return _report(net, cut, stats(), components)
     rindex = arrays[0]
     members = np.flatnonzero(rindex == c)
-    src, dst, mov, inner = fairscc.component_edges(c, members, store, table, bits, flat.prog,
-                                                   rindex, out, desc, packed, flat.bound)
+    # The component's steps, EDGE_STATES states per call: who is enabled where (any step), and
+    # the steps inside it (all the lasso needs), so memory and Ctrl-C wait for one call only.
     enabled = np.zeros((len(members), len(net.machines) + 1), bool)
-    at = np.searchsorted(members, src)
-    for col in mov.T:
-        enabled[at[col >= 0], col[col >= 0]] = True
+    kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    try:
+        for a in range(0, len(members), EDGE_STATES):
+            src, dst, mov, inner = fairscc.component_edges(
+                c, members[a:a + EDGE_STATES], store, table, bits, flat.prog, rindex, out, desc,
+                packed, flat.bound)
+            at = np.searchsorted(members, src)
+            for col in mov.T:
+                enabled[at[col >= 0], col[col >= 0]] = True
+            kept.append((src[inner], dst[inner], mov[inner]))
+    except KeyboardInterrupt:
+        return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
+                           props)
+    src, dst, mov = (np.concatenate(x) for x in zip(*kept, strict=True))
     row = np.zeros(flat.width, np.uint8)
 
     def decode(k: int) -> bytes:
         unpack(store[k], bits, row)
         return row.tobytes()
 
-    lasso = fair_lasso(int(counters[fairscc.BEST]), np.flatnonzero(inner), src, dst, mov,
+    lasso = fair_lasso(int(counters[fairscc.BEST]), np.arange(len(src)), src, dst, mov,
                        len(net.machines) + 1, [int(a) for a in np.flatnonzero(enabled.all(0))],
-                       parent)
+                       parent, enabled=enabled)
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
                   result.stats.depth, decode)
     found = (*lasso_trace(net, graph, lasso), lasso.cycle_start)

@@ -92,11 +92,14 @@ def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_
 
 
 def fair_lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need: list[int],
-           parent, wanted: np.ndarray | None = None) -> Lasso:
+           parent, wanted: np.ndarray | None = None,
+           enabled: np.ndarray | None = None) -> Lasso:
     """The BFS-tree path to `start`, then a weakly fair cycle in its component (`edges`): from
     `start`, repeatedly to the nearest edge that serves an agent not yet served (it moves there,
     or is disabled in the edge's source state) or, while none is taken yet, to the nearest
-    `wanted` edge; and back by a shortest path."""
+    `wanted` edge; and back by a shortest path. `enabled[k, a]`: whether agent a moves on some
+    step leaving the component's k-th state (in increasing order); by default read off the
+    edges given, which must then include every edge leaving the component."""
     prefix = [start]
     while parent[prefix[-1]] >= 0:
         prefix.append(int(parent[prefix[-1]]))
@@ -123,11 +126,13 @@ def fair_lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, n
         return out[::-1]
 
     # enabled[u, a]: agent a moves on some edge (of the whole graph) leaving local state u
-    enabled = np.zeros((len(nodes), n_agents), bool)
-    out = np.isin(src, nodes)
-    for col in movers[out].T:
-        ok = col >= 0
-        enabled[np.searchsorted(nodes, src[out][ok]), col[ok]] = True
+    if enabled is None:
+        enabled = np.zeros((len(nodes), n_agents), bool)
+        out = np.isin(src, nodes)
+        for col in movers[out].T:
+            ok = col >= 0
+            enabled[np.searchsorted(nodes, src[out][ok]), col[ok]] = True
+    assert enabled.shape == (len(nodes), n_agents)
     # every agent is served by the cycle: it moves on it, or is disabled in one of its states
     todo = np.flatnonzero(enabled[home])
     cycle: list[int] = []  # local edge numbers

@@ -468,3 +468,20 @@ def test_the_component_search_resumes_where_it_paused(monkeypatch) -> None:
     assert whole.verdict == "violated"
     assert (paused.verdict, paused.components, paused.cycle_start, paused.trace) == \
         (whole.verdict, whole.components, whole.cycle_start, whole.trace)
+
+
+@pytest.mark.parametrize("name,time", [("acs_v1", "discrete"), ("acs", "untimed"),
+                                       ("scs_v1", "discrete")])
+def test_the_lasso_does_not_depend_on_how_the_component_is_listed(name, time,
+                                                                   monkeypatch) -> None:
+    """The fair component's steps are listed EDGE_STATES states per compiled call (memory and
+    Ctrl-C wait for one call); one state per call gives the same report, lasso included."""
+    protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
+    net = compile_network(protocol, build_topology("line", 2), time)
+    key = ("verdict", "reason", "components", "cycle_start", "trace")
+    whole = check_livelock(net, engine="compiled")
+    assert whole.verdict == "violated"
+    monkeypatch.setattr("fsmspec.liveness.EDGE_STATES", 1)
+    split = check_livelock(net, engine="compiled")
+    assert [getattr(split, k) for k in key] == [getattr(whole, k) for k in key]
+    assert_lasso(net, split)
