@@ -504,6 +504,17 @@ class _InvariantExpr:
                 return "true" if f == "all" else "false"
             return "(" + (" && " if f == "all" else " || ").join(terms) + ")"
         if isinstance(n, ast.Compare):
+            operands = [n.left, *n.comparators]
+            k = next((k for k, o in enumerate(operands) if isinstance(o, ast.IfExp)), None)
+            if k is not None:  # op(c ? a : b, x) is c ? op(a, x) : op(b, x): states stay typed
+                pick = operands[k]
+
+                def branch(o: ast.expr) -> ast.Compare:
+                    new = [*operands[:k], o, *operands[k + 1:]]
+                    return ast.Compare(new[0], n.ops, new[1:])
+                return (f"({self.visit(pick.test, env)} -> "  # type: ignore[attr-defined]
+                        f"{self.visit(branch(pick.body), env)} : "  # type: ignore[attr-defined]
+                        f"{self.visit(branch(pick.orelse), env)})")  # type: ignore[attr-defined]
             left = n.left
             states = self._states(left) or self._states(n.comparators[0])
             if isinstance(n.ops[0], ast.In | ast.NotIn):

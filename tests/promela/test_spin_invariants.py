@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 
+import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
@@ -84,16 +85,21 @@ templates:
 """
 
 
-def test_arithmetic_over_machine_variables_is_exported():
-    """Regression: `-T0(i).x` and `T0(i).x // -3` inside an invariant went to the guard
-    translator, which cannot read machines (ValueError). SPIN agrees on a holding and a
-    violated invariant of that shape."""
-    for inv, expected in [("all(-(T0(i).x // -3) + (T0(i).x % 2) >= 0 for i in vehicles)",
-                           "holds"),
-                          ("all((-T0(i).x if T0(i) == S1 else 2) > -1 for i in vehicles)",
-                           "violation")]:
-        net = generated_network(with_invariants(ARITH, [inv]), "line", 2)
-        text = export_promela(net)
-        assert "FDIV(" in text or "(-" in text
-        mine, theirs = ours(net), spin(text, "-O0")
-        assert verdict(mine[0]) == verdict(theirs[0]) == expected, (inv, mine, theirs)
+@pytest.mark.parametrize("inv,expected", [
+    # regression: -T0(i).x and T0(i).x // -3 went to the guard translator, which cannot read
+    # machines (ValueError from the export)
+    ("all(-(T0(i).x // -3) + (T0(i).x % 2) >= 0 for i in vehicles)", "holds"),
+    ("all((-T0(i).x if T0(i) == S1 else 2) > -1 for i in vehicles)", "violation"),
+    # regression: a control state compared with 'a if c else b' of machines was looked up as
+    # an enum value (KeyError from the export)
+    ("all((T0(i) if T0(i).x == 2 else T0(i)) != S1 for i in vehicles)", "violation"),
+    ("all((T0(i) if T0(i).x == 2 else T0(i)) in (S0, S1) for i in vehicles)", "holds"),
+    ("all(S0 != (T0(0) if T0(i).x == 2 else T0(1)) for i in vehicles)", "violation"),
+    ("sum(T0(i).x for i in vehicles) >= 4", "violation"),
+])
+def test_invariants_over_machine_reads_in_expressions_are_exported(inv, expected):
+    """Machine reads inside arithmetic and conditional expressions: the export translates
+    them, and SPIN's verdict is ours."""
+    net = generated_network(with_invariants(ARITH, [inv]), "line", 2)
+    mine, theirs = ours(net), spin(export_promela(net), "-O0")
+    assert verdict(mine[0]) == verdict(theirs[0]) == expected, (inv, mine, theirs)
