@@ -30,7 +30,7 @@ EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
 def atom(draw, protocol, link_ok: bool):
     """(text, fn(net, state, env)) of a boolean fact about machine T(i[, j])."""
     templates = [t for t in protocol.templates if t.per == "vehicle" or link_ok]
-    choices = ["state", "in"]
+    choices = ["state", "in", "ifstate"]
     if protocol.resources:
         choices.append("owns")
     fifos = [c.name for c in protocol.channels if c.kind == "fifo"]
@@ -61,6 +61,10 @@ def atom(draw, protocol, link_ok: bool):
         s0, neg = draw(st.sampled_from(names)), draw(st.booleans())
         return (f"{ref} {'!=' if neg else '=='} {s0}",
                 lambda net, s, e: (net.local(s, machine(net, e))[0] == s0) != neg)
+    if kind == "ifstate":  # a conditional over control states (both branches: this machine)
+        s0, s1 = draw(st.sampled_from(names)), draw(st.sampled_from(names))
+        return (f"({ref} if {ref} != {s1} else {ref}) == {s0}",
+                lambda net, s, e: net.local(s, machine(net, e))[0] == s0)
     if kind == "in":
         group = draw(st.lists(st.sampled_from(names), min_size=1, max_size=3, unique=True))
         neg = draw(st.booleans())
