@@ -9,6 +9,7 @@ never changes).
 
 from __future__ import annotations
 
+import json
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
@@ -17,7 +18,7 @@ from hypothesis import strategies as st
 
 from fsmspec import parse_protocol_text
 from fsmspec.promela import export_promela
-from tests.fsmspec.test_invariants import invariant, with_invariants
+from tests.fsmspec.test_invariants import BASE, invariant, with_invariants
 from tests.fsmspec.test_oracle import generated_network, protocol_yaml, topologies
 from tests.promela.test_spin import JOBS, ours, pytestmark, spin, verdict
 
@@ -103,3 +104,29 @@ def test_invariants_over_machine_reads_in_expressions_are_exported(inv, expected
     net = generated_network(with_invariants(ARITH, [inv]), "line", 2)
     mine, theirs = ours(net), spin(export_promela(net), "-O0")
     assert verdict(mine[0]) == verdict(theirs[0]) == expected, (inv, mine, theirs)
+
+
+@pytest.mark.parametrize("inv", [
+    "all(queued(acoustic, i, j) + queued(acoustic, j, i) <= 1 for i in vehicles "
+    "for j in neighbours(i))",
+    "sum(owns(link(i, j), modem) for i in vehicles for j in neighbours(i)) <= N",
+    "all((1 if owns(link(i, j), modem) else 0) <= 1 for i in vehicles for j in neighbours(i))",
+    "not any(link(i, j) == Busy and link(j, i) == Busy for i in vehicles for j in neighbours(i))",
+    "all(sum(link(i, j) == Busy for j in neighbours(i)) * 2 <= 2 for i in vehicles)",
+    "all((queued(acoustic, i, j) if link(i, j) == Idle else 0) < 1 for i in vehicles "
+    "for j in neighbours(i))",
+    "all(-queued(acoustic, i, j) > -2 for i in vehicles for j in neighbours(i))",
+    "all((link(i, j) == Busy) == owns(link(i, j), modem) for i in vehicles "
+    "for j in neighbours(i))",
+    "sum(1 for i in vehicles) == N",
+])
+def test_invariant_shapes_agree_with_spin_on_a_ring(inv):
+    """Queues, resources and counts inside arithmetic, conditionals and comparisons of
+    booleans, on the ring of 3: SPIN's verdict is ours, and so is its state count when the
+    invariant holds."""
+    net = generated_network(BASE + f"  a: {json.dumps(inv)}\n", "ring", 3)  # after 'invariants:'
+
+    mine, theirs = ours(net), spin(export_promela(net), "-O0")
+    assert verdict(mine[0]) == verdict(theirs[0]), (inv, mine, theirs)
+    if "violation" not in mine[0]:
+        assert mine[1] == theirs[1], (inv, mine, theirs)
