@@ -125,7 +125,6 @@ def test_invariant_shapes_agree_with_spin_on_a_ring(inv):
     booleans, on the ring of 3: SPIN's verdict is ours, and so is its state count when the
     invariant holds."""
     net = generated_network(BASE + f"  a: {json.dumps(inv)}\n", "ring", 3)  # after 'invariants:'
-
     mine, theirs = ours(net), spin(export_promela(net), "-O0")
     assert verdict(mine[0]) == verdict(theirs[0]), (inv, mine, theirs)
     if "violation" not in mine[0]:
