@@ -39,7 +39,7 @@ from verify.fastbfs import (
     unpack,
 )
 from verify.jitcache import refresh
-from verify.liveness import fair_cycles, fair_lasso
+from verify.liveness import fair_cycles, fair_lasso, mark_enabled
 
 from . import fairscc, fastcheck, kernel
 from .check import CheckReport
@@ -295,9 +295,7 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
             src, dst, mov, inner = fairscc.component_edges(
                 c, members[a:a + EDGE_STATES], store, table, bits, flat.prog, rindex, out, desc,
                 packed, flat.bound)
-            at = np.searchsorted(members, src)
-            for col in mov.T:
-                enabled[at[col >= 0], col[col >= 0]] = True
+            mark_enabled(enabled, members, src, mov)
             kept.append((src[inner], dst[inner], mov[inner]))
     except KeyboardInterrupt:
         return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",

@@ -108,7 +108,7 @@ class _Expr:
             op = " && " if isinstance(n.op, ast.And) else " || "
             return "(" + op.join(self.visit(v) for v in n.values) + ")"
         if isinstance(n, ast.UnaryOp):
-            return ("(!" if isinstance(n.op, ast.Not) else "(-") + self.visit(n.operand) + ")"
+            return _unop(n.op, self.visit(n.operand))
         if isinstance(n, ast.BinOp):
             return _binop(n.op, self.visit(n.left), self.visit(n.right))
         if isinstance(n, ast.Compare):
@@ -121,6 +121,11 @@ class _Expr:
         if isinstance(n, ast.IfExp):
             return f"({self.visit(n.test)} -> {self.visit(n.body)} : {self.visit(n.orelse)})"
         raise ValueError(f"cannot translate {ast.unparse(n)!r}")
+
+
+def _unop(op: ast.unaryop, a: str) -> str:
+    """`not` and unary minus in Promela."""
+    return f"(!{a})" if isinstance(op, ast.Not) else f"(-{a})"
 
 
 def _binop(op: ast.operator, a: str, b: str) -> str:
@@ -531,8 +536,7 @@ class _InvariantExpr:
             op = " && " if isinstance(n.op, ast.And) else " || "
             return "(" + op.join(self.visit(v, env) for v in n.values) + ")"
         if isinstance(n, ast.UnaryOp):  # operands may read machines: translated here
-            return ("(!" if isinstance(n.op, ast.Not) else "(-") + \
-                f"{self.visit(n.operand, env)})"
+            return _unop(n.op, self.visit(n.operand, env))
         if isinstance(n, ast.BinOp):
             return _binop(n.op, self.visit(n.left, env), self.visit(n.right, env))
         if isinstance(n, ast.IfExp):

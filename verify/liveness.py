@@ -91,6 +91,16 @@ def fair_cycles(n: int, src: np.ndarray, dst: np.ndarray, movers: np.ndarray, n_
                       fair_lasso(start, edges, src, dst, movers, n_agents, need, parent, wanted))
 
 
+def mark_enabled(enabled: np.ndarray, nodes: np.ndarray, src: np.ndarray,
+                 movers: np.ndarray) -> None:
+    """enabled[k, a] = True where agent a moves on an edge (src, movers) leaving nodes[k]
+    (nodes sorted; every src among them)."""
+    at = np.searchsorted(nodes, src)
+    for col in movers.T:
+        ok = col >= 0
+        enabled[at[ok], col[ok]] = True
+
+
 def fair_lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, need: list[int],
            parent, wanted: np.ndarray | None = None,
            enabled: np.ndarray | None = None) -> Lasso:
@@ -129,9 +139,7 @@ def fair_lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, n
     if enabled is None:
         enabled = np.zeros((len(nodes), n_agents), bool)
         out = np.isin(src, nodes)
-        for col in movers[out].T:
-            ok = col >= 0
-            enabled[np.searchsorted(nodes, src[out][ok]), col[ok]] = True
+        mark_enabled(enabled, nodes, src[out], movers[out])
     assert enabled.shape == (len(nodes), n_agents)
     # every agent is served by the cycle: it moves on it, or is disabled in one of its states
     todo = np.flatnonzero(enabled[home])
