@@ -19,27 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from fsmspec import build_topology, compile_network, parse_protocol_text
+from tests.fsmspec.test_invariants import BASE  # one link template, a modem, a FIFO
 
 ROOT = Path(__file__).resolve().parents[1]
-ONE_LINK = """\
-protocol: p
-signals: [req]
-resources: [modem]
-channels:
-  acoustic: {kind: fifo, capacity: 1}
-templates:
-  link:
-    per: link
-    variables: {n: {type: int, min: 0, max: 2, init: 0}}
-    states:
-      Idle: {initial: true, end: true}
-      Busy: {}
-    transitions:
-      - {from: Idle, to: Busy, do: [{acquire: modem}, {send: req, to: peer, via: acoustic}]}
-      - {from: Busy, to: Idle, do: [{release: modem}]}
-      - {from: [Idle, Busy], to: Idle, on: {receive: req, via: acoustic}}
-invariants:
-"""
 ANY = ('  some-busy: "any(link(i, j) == Busy for i in vehicles for j in neighbours(i)) '
        'or owns(link(0, 1), modem)"\n')
 
@@ -48,8 +30,8 @@ def cases():
     for name in ("acs", "scs"):
         text = (ROOT / "examples" / "protocols" / f"{name}.yaml").read_text(encoding="utf-8")
         yield f"{name}.yaml complete 6", text, "complete", 6
-    yield "any(...) line 3", ONE_LINK + ANY, "line", 3
-    yield "any(...) complete 3", ONE_LINK + ANY, "complete", 3
+    yield "any(...) line 3", BASE + ANY, "line", 3
+    yield "any(...) complete 3", BASE + ANY, "complete", 3
 
 
 def main() -> None:
