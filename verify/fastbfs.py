@@ -282,12 +282,27 @@ def packed_width(bits: np.ndarray) -> int:
     return (int(bits.sum()) + 7) // 8 or 1
 
 
-def ram_bytes() -> int:
-    """This machine's physical memory (4 GiB when it cannot be read)."""
+CGROUP_LIMITS = ("/sys/fs/cgroup/memory.max",  # cgroup v2: a number or "max"
+                 "/sys/fs/cgroup/memory/memory.limit_in_bytes")  # v1: huge when unset
+
+
+def ram_bytes(limits: tuple[str, ...] = CGROUP_LIMITS) -> int:
+    """The memory this process may use: the machine's physical memory, or the container's
+    cgroup limit when lower (a store sized for the host would get the process killed where
+    it should stop with "state store full"); 4 GiB when neither can be read."""
     try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+        ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError):
-        return 1 << 32
+        ram = 1 << 32
+    for path in limits:
+        try:
+            with open(path, encoding="ascii") as f:
+                text = f.read().strip()
+        except OSError:
+            continue
+        if text.isdigit() and int(text) > 0:
+            ram = min(ram, int(text))
+    return ram
 
 
 def _reserve(rows: int, width: int) -> int:

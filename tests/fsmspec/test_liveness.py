@@ -111,20 +111,23 @@ def assert_lasso(net, report, shortest: bool = True) -> None:
     assert always <= moved, f"unfair: {always - moved} never move"
     if not shortest:
         return
-    dist = nx.single_source_shortest_path_length(
-        nx.DiGraph([(s, t) for s in _reachable(net) for t in net.successor_states(s)]),
-        net.initial_state)
-    assert dist.get(trace.states[k], 0) == k
+    assert _depth(net, trace.states[k], k) == k
 
 
-def _reachable(net):
-    seen, todo = {net.initial_state}, [net.initial_state]
-    while todo:
-        for t in net.successor_states(todo.pop()):
-            if t not in seen:
-                seen.add(t)
-                todo.append(t)
-    return seen
+def _depth(net, target, bound: int, cap: int = 200_000) -> int | None:
+    """The breadth-first depth of `target` if at most `bound` (None otherwise). Only the layers
+    up to `bound` are listed, which the checker stored too, so this stays as small as the
+    check; `cap` keeps a wrong bound from listing a large product (it once listed 373,184
+    states and 1.2 GiB of graph, and CI was killed for memory)."""
+    seen, layer = {net.initial_state}, [net.initial_state]
+    for depth in range(bound + 1):
+        if target in layer:
+            return depth
+        nxt = [t for s in layer for t in net.successor_states(s) if t not in seen]
+        layer = list(dict.fromkeys(nxt))
+        seen.update(layer)
+        assert len(seen) <= cap, f"more than {cap} states within depth {bound}"
+    return None
 
 
 @settings(max_examples=200, deadline=None,
