@@ -4,7 +4,7 @@ Exit codes (also in `fsmspec check --help`):
   0  the property holds
   1  a property is violated (counterexample printed)
   2  invalid input or usage (located error messages)
-  3  inconclusive: a limit was hit (--max-states, --time-limit, Ctrl-C)
+  3  inconclusive: a limit was hit (--max-states, --time-limit, --max-memory, Ctrl-C)
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ EXIT_CODES = """exit codes:
   0  the property holds
   1  a property is violated (the counterexample is printed)
   2  invalid input or usage (errors name file:line:column)
-  3  inconclusive: a limit was hit (--max-states, --time-limit, Ctrl-C)"""
+  3  inconclusive: a limit was hit (--max-states, --time-limit, --max-memory, Ctrl-C)"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -54,6 +54,24 @@ def _at_least(kind: type, low: float):
             raise argparse.ArgumentTypeError(f"expected a number of at least {low:g}, got '{text}'")
         return value
     return parse
+
+
+UNITS = {"": 1 << 20, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
+
+
+def _memory_size(text: str) -> int:
+    """An argparse type: a memory size, 512M, 8G, 1.5GiB or a plain number of MiB (as
+    SPIN's -DMEMLIM), in bytes (exit 2 otherwise)."""
+    body = text.strip().lower().removesuffix("ib").removesuffix("b")
+    unit = body[-1:] if body[-1:] in UNITS else ""
+    try:
+        value = float(body[:len(body) - len(unit)])
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a size such as 512M or 8G, got '{text}'") \
+            from None
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite size above 0, got '{text}'")
+    return int(value * UNITS[unit])
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -78,6 +96,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop after this many states")
     c.add_argument("--time-limit", type=_at_least(float, 0.0), default=None,
                    help="stop after this many seconds")
+    c.add_argument("--max-memory", type=_memory_size, default=None, metavar="SIZE",
+                   help="stop before the process occupies this much memory: 512M, 8G, or "
+                        "MiB as a plain number (default: 90%% of the machine's or the "
+                        "container's memory)")
     c.add_argument("--property", "-p", default=None,
                    help="comma-separated properties to check: deadlock, invariants "
                         "(default: all that the file declares)")
@@ -155,7 +177,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     counts = _vehicle_counts(args.vehicles, "e.g. --vehicles 3 or --vehicles 2..6")
     topologies = [t.strip() for t in args.topology.split(",")] \
         if "-" not in args.topology else [args.topology]
-    limits = Limits(args.max_states, args.time_limit)
+    limits = Limits(args.max_states, args.time_limit, args.max_memory)
     args.properties = _properties(args.property, protocol)
     if args.compositional:
         _compositional_usage(args, protocol)

@@ -48,8 +48,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from verify import Limits, Stats, explore
-from verify.bfs import _peak_rss
 from verify.liveness import fair_cycles
+from verify.memory import peak_rss
 
 from .errors import Diagnostic, SpecError
 from .invariants import conjunct_tables
@@ -145,9 +145,10 @@ def _links(net: Network) -> list[tuple[int, int]]:
 
 def _left(limits: Limits, states: int, start: float) -> Limits:
     """What remains of `limits` after `states` states and the time since `start`."""
-    return Limits(None if limits.max_states is None else max(limits.max_states - states, 0),
-                  None if limits.time_limit is None else
-                  limits.time_limit - (time.perf_counter() - start))
+    return replace(limits, max_states=None if limits.max_states is None else
+                   max(limits.max_states - states, 0),
+                   time_limit=None if limits.time_limit is None else
+                   limits.time_limit - (time.perf_counter() - start))
 
 
 def link_network(full: Network, i: int, j: int) -> LinkNetwork:
@@ -294,7 +295,7 @@ def check_compositional(net: Network, properties: tuple[str, ...],
     props = tuple(p for p in ("deadlock", "invariants") if p in properties)
 
     def stats() -> Stats:
-        return Stats(totals[0], totals[1], totals[2], time.perf_counter() - start, _peak_rss())
+        return Stats(totals[0], totals[1], totals[2], time.perf_counter() - start, peak_rss())
 
     def report(verdict: str, kind: str = "", reason: str = "", trace=None, limit: str = "",
                comp: CompositionReport | None = None) -> CheckReport:
@@ -367,7 +368,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     def report(verdict: str, reason: str = "", trace=None, cycle: int | None = None,
                limit: str = "", comp: CompositionReport | None = None) -> CheckReport:
         stats = Stats(totals[0], totals[1], totals[2], time.perf_counter() - start,
-                      _peak_rss())
+                      peak_rss())
         return CheckReport(net, verdict, "livelock", reason, trace, stats, limit,
                            ("livelock",), cycle_start=cycle,
                            composition=comp or CompositionReport(done, *largest))

@@ -41,12 +41,12 @@ from verify.fastbfs import (
     pack,
     packed_width,
     prefetch,
-    ram_bytes,
     slot_bits,
     touch,
     unpack,
 )
 from verify.jitcache import refresh
+from verify.memory import ram_bytes
 
 from . import invariants as _invariants
 from . import kernel

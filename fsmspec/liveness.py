@@ -23,23 +23,23 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit
 
 from verify import Limits, Stats
 from verify import fastbfs as _fastbfs
-from verify.bfs import Watch, _peak_rss
+from verify.bfs import Watch
 from verify.fastbfs import (
     STATES,
     packed_width,
-    ram_bytes,
     slot_bits,
     unpack,
 )
 from verify.jitcache import refresh
 from verify.liveness import fair_cycles, fair_lasso, mark_enabled
+from verify.memory import peak_rss, ram_bytes
 
 from . import fairscc, fastcheck, kernel
 from .check import CheckReport
@@ -154,7 +154,7 @@ def _graph_python(net: Network, limits: Limits, progress,
     watch = Watch(limits, progress, 0.5, time.perf_counter, start)
 
     def stats() -> Stats:
-        return Stats(len(order), len(src), depth, time.perf_counter() - start, _peak_rss())
+        return Stats(len(order), len(src), depth, time.perf_counter() - start, peak_rss())
 
     stop = None  # set when a states limit cut the search (with `partial`: no new states)
     while cursor < len(order):
@@ -226,9 +226,10 @@ BYTES_PER_STATE = 600  # measured ~495 on acs ring 3 (docs/benchmarks.md, Livelo
 BYTES_PER_STATE_COMPILED = 38
 
 
-def memory_state_limit(per_state: int = BYTES_PER_STATE, fraction: float = 0.5) -> int:
-    """How many states of `per_state` bytes fit in `fraction` of RAM."""
-    return max(int(ram_bytes() * fraction) // per_state, 1000)
+def memory_state_limit(per_state: int = BYTES_PER_STATE, fraction: float = 0.5,
+                       memory: int | None = None) -> int:
+    """How many states of `per_state` bytes fit in `fraction` of `memory` (default: RAM)."""
+    return max(int((ram_bytes() if memory is None else memory) * fraction) // per_state, 1000)
 
 
 SCC_CHUNK = 1 << 16  # expansions of the component search between two returns to Python
@@ -269,7 +270,7 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
 
     def stats() -> Stats:
         return Stats(n, result.stats.transitions, result.stats.depth,
-                     time.perf_counter() - t0, _peak_rss())
+                     time.perf_counter() - t0, peak_rss())
 
     try:
         while not fairscc.scc_chunk(SCC_CHUNK, counters, store, table, n, bits, flat.prog,
@@ -329,10 +330,12 @@ def check_livelock(net: Network, limits: Limits | None = None,
     t0 = time.perf_counter()
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
-    if limits.max_states is None:  # stop before memory runs out
+    if limits.max_states is None:  # stop before memory runs out, then search what is stored
         width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
-        limits = Limits(memory_state_limit(BYTES_PER_STATE_COMPILED + width, 0.75) if compiled
-                        else memory_state_limit(), limits.time_limit)
+        memory = ram_bytes() if limits.max_memory is None else limits.max_memory
+        limits = replace(limits, max_states=memory_state_limit(
+            BYTES_PER_STATE_COMPILED + width, 0.75, memory) if compiled
+            else memory_state_limit(memory=memory))
     if compiled:
         return _check_compiled(net, limits, progress, t0)
     graph, stop = build_graph(net, limits, progress, engine, partial=True)
@@ -345,7 +348,7 @@ def check_livelock(net: Network, limits: Limits | None = None,
     states, edges = (graph.states, len(graph.src)) if stop is None else \
         (graph.states - 1, stop.stats.transitions)
     components = found.components - (stop is not None)
-    stats = Stats(states, edges, graph.depth, time.perf_counter() - t0, _peak_rss())
+    stats = Stats(states, edges, graph.depth, time.perf_counter() - t0, peak_rss())
     cut = "" if stop is None else stop.limit
     if found.lasso is None:
         return _report(net, cut, stats, components)

@@ -15,18 +15,11 @@ import threading
 
 import pytest
 
+from verify.memory import rss_bytes
+
 LIMIT_MIB = int(os.environ.get("FSMSPEC_TEST_RSS_LIMIT_MIB", "6144"))
 EXIT_CODE = 70
 _current = {"test": "(collecting)"}
-
-
-def rss_bytes() -> int:
-    """This process's resident memory now (Linux /proc; 0 where it cannot be read)."""
-    try:
-        with open("/proc/self/statm", encoding="ascii") as f:
-            return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, IndexError):
-        return 0
 
 
 def _watch(config: pytest.Config, limit: int, every: float) -> None:
@@ -49,7 +42,7 @@ def _watch(config: pytest.Config, limit: int, every: float) -> None:
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    if LIMIT_MIB > 0 and rss_bytes() > 0:
+    if LIMIT_MIB > 0:
         threading.Thread(target=_watch, args=(config, LIMIT_MIB << 20, 0.2), daemon=True,
                          name="memory-watchdog").start()
 

@@ -8,9 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-from tests.conftest import EXIT_CODE, rss_bytes
+from tests.conftest import EXIT_CODE
 
 ROOT = Path(__file__).parents[1]
 
@@ -18,9 +16,9 @@ GROWING = """
 import time
 def test_grows():
     blocks = []
-    for _ in range(200):
+    for _ in range(60):
         blocks.append(bytearray(8 << 20))
-        time.sleep(0.02)
+        time.sleep(0.01)
 """
 
 
@@ -32,9 +30,8 @@ def run(tmp_path: Path, limit_mib: int) -> subprocess.CompletedProcess:
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
 
 
-@pytest.mark.skipif(rss_bytes() == 0, reason="needs /proc/self/statm (Linux)")
 def test_a_test_past_the_limit_is_named_and_ends_the_run(tmp_path: Path) -> None:
-    done = run(tmp_path, 200 + (rss_bytes() >> 20))
+    done = run(tmp_path, 256)
     assert done.returncode == EXIT_CODE, done.stdout + done.stderr
     last = done.stderr.strip().splitlines()[-1]
     assert last.startswith("memory watchdog: test_grows.py::test_grows grew to "), last

@@ -9,11 +9,12 @@ counterexample is a shortest one.
 
 from __future__ import annotations
 
-import resource
 import time
 from array import array
 from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
+
+from .memory import budget, over_budget, peak_rss, rss_bytes
 
 S = Hashable
 
@@ -21,15 +22,26 @@ S = Hashable
 @dataclass(frozen=True)
 class Limits:
     """When to stop with an inconclusive verdict (None = no limit; a time limit already
-    spent stops at once)."""
+    spent stops at once). max_memory: the bytes the process may occupy (None: 90 % of the
+    machine's or container's memory, `verify.memory`); a limit the process already passes
+    stops at the first check."""
 
     max_states: int | None = None
     time_limit: float | None = None
+    max_memory: int | None = None
 
     def __post_init__(self) -> None:
         if self.max_states is not None and self.max_states < 0:
             raise ValueError(f"max_states must be at least 0 (None: no limit), not "
                              f"{self.max_states}")
+        if self.max_memory is not None and self.max_memory <= 0:
+            raise ValueError(f"max_memory must be a positive number of bytes (None: the "
+                             f"default), not {self.max_memory}")
+
+    @property
+    def memory(self) -> int:
+        """The memory budget in bytes (max_memory or the default)."""
+        return budget(self.max_memory)
 
 
 @dataclass(frozen=True)
@@ -68,25 +80,25 @@ class Result:
     limit: str = ""
 
 
-def _peak_rss() -> int:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-
-
 class Watch:
-    """What every engine checks between batches of work: the time limit and progress reports."""
+    """What every engine checks between batches of work: the time and memory limits, and
+    progress reports."""
 
     def __init__(self, limits: Limits, progress: Callable[[Stats], None] | None,
                  every: float, clock: Callable[[], float], start: float) -> None:
         self.limits, self.progress, self.every, self.clock = limits, progress, every, clock
         self.start = start
         self.next_report = start + every
+        self.memory = limits.memory
 
     def poll(self, stats: Callable[[], Stats]) -> Result | None:
-        """An inconclusive result once the time limit is reached; else report progress if due."""
+        """An inconclusive result once a limit is reached; else report progress if due."""
         now = self.clock()
         if self.limits.time_limit is not None and now - self.start >= self.limits.time_limit:
             return Result("inconclusive", limit=f"time limit {self.limits.time_limit:g} s",
                           stats=stats())
+        if rss_bytes() >= self.memory:
+            return Result("inconclusive", limit=over_budget(self.memory), stats=stats())
         if self.progress is not None and now >= self.next_report:
             self.progress(stats())
             self.next_report = now + self.every
@@ -134,7 +146,7 @@ def explore(
     cursor = 0
 
     def stats() -> Stats:
-        return Stats(len(order), transitions, depth, clock() - start, _peak_rss())
+        return Stats(len(order), transitions, depth, clock() - start, peak_rss())
 
     def path_to(k: int) -> tuple:
         path = []

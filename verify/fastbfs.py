@@ -32,7 +32,6 @@ Chunk convention:
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Callable
 
@@ -42,7 +41,8 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .bfs import Limits, Result, Stats, Watch, _peak_rss
+from .bfs import Limits, Result, Stats, Watch
+from .memory import over_budget, peak_rss, ram_bytes, rss_bytes
 
 DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES, FULL = range(7)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
@@ -192,10 +192,15 @@ def add(store, table, n, row) -> int:
     return insert(store, table, n, row, row_hash(row))
 
 
+def table_size(states: int) -> int:
+    """The entries of `new_table(states)`: slots at two thirds of the fill limit, and one."""
+    # Slots are found from 32 bits of the hash (`_home`); 2^32 - 1 of them take MAX_ROWS.
+    return min(max(1 << 12, -(-states * 15 // FILL_TENTHS)), (1 << 32) - 1) + 1
+
+
 def new_table(states: int) -> np.ndarray:
     """An empty table for `states` rows, at two thirds of the fill limit."""
-    # Slots are found from 32 bits of the hash (`_home`); 2^32 - 1 of them take MAX_ROWS.
-    size = min(max(1 << 12, -(-states * 15 // FILL_TENTHS)), (1 << 32) - 1)
+    size = table_size(states) - 1
     table = np.zeros(size + 1, dtype=np.uint32)
     table[size] = size.bit_length()
     return table
@@ -282,29 +287,6 @@ def packed_width(bits: np.ndarray) -> int:
     return (int(bits.sum()) + 7) // 8 or 1
 
 
-CGROUP_LIMITS = ("/sys/fs/cgroup/memory.max",  # cgroup v2: a number or "max"
-                 "/sys/fs/cgroup/memory/memory.limit_in_bytes")  # v1: huge when unset
-
-
-def ram_bytes(limits: tuple[str, ...] = CGROUP_LIMITS) -> int:
-    """The memory this process may use: the machine's physical memory, or the container's
-    cgroup limit when lower (a store sized for the host would get the process killed where
-    it should stop with "state store full"); 4 GiB when neither can be read."""
-    try:
-        ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError):
-        ram = 1 << 32
-    for path in limits:
-        try:
-            with open(path, encoding="ascii") as f:
-                text = f.read().strip()
-        except OSError:
-            continue
-        if text.isdigit() and int(text) > 0:
-            ram = min(ram, int(text))
-    return ram
-
-
 def _reserve(rows: int, width: int) -> int:
     """Rows to reserve: untouched pages cost no memory, so reserve for half the RAM."""
     return max(rows, min(MAX_ROWS, ram_bytes() // (2 * (width + 4))))
@@ -344,7 +326,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
 
     def stats() -> Stats:
         return Stats(int(counters[STATES]), int(counters[TRANSITIONS]), int(counters[DEPTH]),
-                     clock() - start, _peak_rss())
+                     clock() - start, peak_rss())
 
     def path_to(k: int) -> tuple:
         path = []
@@ -367,8 +349,11 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                     if n + margin > MAX_ROWS:
                         return Result("inconclusive", limit=f"state store full ({MAX_ROWS} states)",
                                       stats=stats())
-                    if n + margin > store.shape[0]:
-                        cap = min(max(2 * store.shape[0], n + margin), MAX_ROWS + 1)
+                    cap = _room(n, margin, store, table, watch.memory)
+                    if cap < 0:
+                        return Result("inconclusive", limit=over_budget(watch.memory),
+                                      stats=stats())
+                    if cap > store.shape[0]:
                         store = _grown(store, n, cap)
                         parent = _grown(parent, n, cap)
                     if (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS:
@@ -399,6 +384,24 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
     if on_stop is not None and result.limit != "interrupted":  # Ctrl-C may cut a rehash
         on_stop(store, parent, table, counters)
     return result
+
+
+def _room(n: int, margin: int, store: np.ndarray, table: np.ndarray, memory: int) -> int:
+    """The rows the store should have to go on from `n` stored (its present size when it
+    need not grow), or -1 when growing it, or the table, would pass `memory` bytes: doubling
+    copies the stored rows (both copies are resident a moment) and later fills the rest, a
+    larger table replaces the old one."""
+    rows = store.shape[0]
+    need, avail = 0, memory - rss_bytes()
+    if (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS:
+        need += 4 * (table_size(n + margin) - table.shape[0])
+    if n + margin <= rows:
+        return rows if need <= avail else -1
+    row = store.shape[1] + 4  # a row and its parent
+    rows = min(max(2 * rows, n + margin), MAX_ROWS + 1, n + max(avail - need, 0) // row)
+    if rows < n + margin or need + max(n, rows - n) * row > avail:
+        return -1
+    return rows
 
 
 def _grown(a: np.ndarray, n: int, cap: int) -> np.ndarray:

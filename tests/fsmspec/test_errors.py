@@ -475,6 +475,9 @@ def test_usage_errors_exit_2(capsys):
     ("--max-states", "-1", "expected a number of at least 0, got '-1'"),
     ("--max-states", "many", "expected a number, got 'many'"),
     ("--time-limit", "-0.5", "expected a number of at least 0, got '-0.5'"),
+    ("--max-memory", "lots", "expected a size such as 512M or 8G, got 'lots'"),
+    ("--max-memory", "0", "expected a finite size above 0, got '0'"),
+    ("--max-memory", "-2", "expected a finite size above 0, got '-2'"),
 ])
 def test_limits_must_be_numbers_of_at_least_zero(capsys, flag, value, message):
     """Regression: --max-states -1 meant 'no limit' to the compiled checker (and 'stop at
@@ -485,6 +488,8 @@ def test_limits_must_be_numbers_of_at_least_zero(capsys, flag, value, message):
     assert f"argument {flag}: {message}" in capsys.readouterr().err
     with pytest.raises(ValueError, match="max_states must be at least 0"):
         Limits(max_states=-1)
+    with pytest.raises(ValueError, match="max_memory must be a positive number of bytes"):
+        Limits(max_memory=0)
 
 
 # ---- warnings -----------------------------------------------------------------------------
