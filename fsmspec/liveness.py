@@ -330,12 +330,25 @@ def check_livelock(net: Network, limits: Limits | None = None,
     t0 = time.perf_counter()
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
-    if limits.max_states is None:  # stop before memory runs out, then search what is stored
-        width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
-        memory = ram_bytes() if limits.max_memory is None else limits.max_memory
-        limits = replace(limits, max_states=memory_state_limit(
-            BYTES_PER_STATE_COMPILED + width, 0.75, memory) if compiled
-            else memory_state_limit(memory=memory))
+    if limits.max_states is not None:
+        return _check(net, limits, progress, engine, compiled, t0)
+    # No states limit: stop where the states and the component search would fill `fraction`
+    # of the memory, and search the states stored; the report says where the cap came from.
+    width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
+    per_state, fraction = (BYTES_PER_STATE_COMPILED + width, 0.75) if compiled \
+        else (BYTES_PER_STATE, 0.5)
+    memory = ram_bytes() if limits.max_memory is None else limits.max_memory
+    cap = memory_state_limit(per_state, fraction, memory)
+    report = _check(net, replace(limits, max_states=cap), progress, engine, compiled, t0)
+    said, says = f"max states {cap}", (
+        f"memory's states cap {cap:,} ({fraction:.0%} of {memory / 2**20:,.0f} MiB at "
+        f"{per_state} bytes a state)")
+    return replace(report, limit=report.limit.replace(said, says),
+                   reason=report.reason.replace(said, says))
+
+
+def _check(net: Network, limits: Limits, progress: Callable[[Stats], None] | None,
+           engine: str, compiled: bool, t0: float) -> CheckReport:
     if compiled:
         return _check_compiled(net, limits, progress, t0)
     graph, stop = build_graph(net, limits, progress, engine, partial=True)

@@ -59,3 +59,22 @@ def test_the_default_budget_is_most_of_the_memory() -> None:
     assert budget(None) == int(0.9 * ram_bytes())
     assert budget(5 << 30) == 5 << 30
     assert Limits().memory == budget(None)
+
+
+def test_the_livelock_check_names_the_cap_it_took_from_the_memory(monkeypatch, capsys) -> None:
+    """Without --max-states the livelock check stores what fits in three quarters of the
+    memory and searches it; the report says that cap, not a "max states" never asked for."""
+    import fsmspec.liveness as liveness
+    monkeypatch.setattr(liveness, "ram_bytes", lambda: 4 << 20)
+    code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "--time", "discrete",
+                 "-p", "livelock", "--json"])
+    out = json.loads(capsys.readouterr().out)
+    net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 3),
+                          "discrete")
+    per_state = liveness.BYTES_PER_STATE_COMPILED + fastbfs.packed_width(
+        fastbfs.slot_bits(net._flat.radix))
+    cap = (3 << 20) // per_state
+    assert code == 3
+    assert out["limit"] == f"memory's states cap {cap:,} (75% of 4 MiB at {per_state} bytes " \
+        "a state)"
+    assert cap <= out["statistics"]["states"] < 2 * cap < ACS_RING_3_DISCRETE  # stopped there
