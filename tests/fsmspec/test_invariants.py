@@ -21,6 +21,7 @@ from fsmspec import SpecError, build_topology, check, compile_network, parse_pro
 from fsmspec.cli import main
 from fsmspec.invariants import conjunct_tables
 from tests.fsmspec.test_oracle import protocol_yaml, topologies
+from verify import Limits
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
 
@@ -147,7 +148,7 @@ def with_invariants(text: str, invs: list[str]) -> str:
 
 
 def reachable(net, cap: int = 3000):
-    """BFS levels of the reachable states (None beyond `cap`)."""
+    """BFS levels of the reachable states (None beyond `cap`, checked at every state)."""
     depth = {net.initial_state: 0}
     frontier = [net.initial_state]
     while frontier:
@@ -157,8 +158,8 @@ def reachable(net, cap: int = 3000):
                 if t not in depth:
                     depth[t] = depth[s] + 1
                     nxt.append(t)
-        if len(depth) > cap:
-            return None
+                    if len(depth) > cap:
+                        return None
         frontier = nxt
     return depth
 
@@ -335,12 +336,14 @@ def test_symmetry_reduction_keeps_invariant_verdicts(data):
     protocol, _ = parse_protocol_text(with_invariants(text, [t for t, _ in invs]), "gen.yaml")
     try:
         graph = build_topology(spec, n)
-        plain = check(protocol, graph, properties=("invariants",))
+        # Capped: a draw may have tens of millions of states (one had 28.4 M, 50 s, 916 MiB)
+        plain = check(protocol, graph, Limits(max_states=3000), properties=("invariants",))
     except SpecError:
         return
-    if plain.stats.states > 3000:
+    if plain.verdict == "inconclusive":
         return
-    reduced = check(protocol, graph, properties=("invariants",), symmetry=True)
+    reduced = check(protocol, graph, Limits(max_states=3000), properties=("invariants",),
+                    symmetry=True)
     assert (reduced.verdict, reduced.kind) == (plain.verdict, plain.kind)
     if reduced.trace is not None:
         assert len(reduced.trace) == len(plain.trace)

@@ -1,10 +1,11 @@
 """Cross-check the Promela export against SPIN: same verdicts, same number of states.
 
-For each model: `spin -o2 -a`, `gcc -DNOREDUCE -DSAFETY`, `./pan -m100000 -c0` (the search does not
-stop at errors). SPIN's errors ("invalid end state", "assertion violated") must be exactly the
-kinds of error states of a full exploration of the compiled network (deadlock: no successor, not
-all machines at end, no violation enabled; violation: `net.violation`), and SPIN's "states,
-stored" must equal the number of reachable states (offset 0, see fsmspec/promela.py).
+For each model: `spin -o2 -a`, `gcc -DNOREDUCE -DSAFETY -DMEMLIM=1024`, `./pan -m100000 -c0`
+(the search does not stop at errors). SPIN's errors ("invalid end state", "assertion
+violated") must be exactly the kinds of error states of a full exploration of the compiled
+network (deadlock: no successor, not all machines at end, no violation enabled; violation:
+`net.violation`), and SPIN's "states, stored" must equal the number of reachable states
+(offset 0, see fsmspec/promela.py).
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ def spin(text: str, opt: str = "-O2") -> tuple[set[str], int]:
         run = lambda *cmd: subprocess.run(cmd, cwd=d, capture_output=True, text=True,  # noqa: E731
                                           check=True, timeout=120).stdout
         run("spin", "-o2", "-a", "model.pml")  # -o2: keep write-only variables in the state
-        run("gcc", opt, "-DNOREDUCE", "-DSAFETY", "-o", "pan", "pan.c")
+        run("gcc", opt, "-DNOREDUCE", "-DSAFETY", "-DMEMLIM=1024", "-o", "pan", "pan.c")
         out = run("./pan", "-m100000", "-c0")
     assert "max search depth too small" not in out, out
     kinds = set()

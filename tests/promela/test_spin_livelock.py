@@ -1,8 +1,8 @@
 """Cross-check the livelock verdict against SPIN's weakly fair non-progress search.
 
 Each model is exported with `export_promela(net, livelock=True)` (a loss passes a `progress`
-label), compiled with `gcc -DNP -DNOREDUCE -DNFAIR=...` and searched with `./pan -l -f`
-(non-progress cycles, weak fairness). SPIN reports a non-progress cycle exactly when
+label), compiled with `gcc -DNP -DNOREDUCE -DNFAIR=... -DMEMLIM=1024` and searched with
+`./pan -l -f` (non-progress cycles, weak fairness). SPIN reports a non-progress cycle exactly when
 `check_livelock` finds a livelock, on the shipped examples and on random protocols.
 """
 
@@ -35,7 +35,8 @@ def spin_livelock(text: str, opt: str = "-O0") -> bool:
         run = lambda *cmd: subprocess.run(cmd, cwd=d, capture_output=True, text=True,  # noqa: E731
                                           check=True, timeout=120).stdout
         run("spin", "-o2", "-a", "model.pml")
-        run("gcc", opt, "-DNP", "-DNOREDUCE", f"-DNFAIR={procs + 3}", "-o", "pan", "pan.c")
+        run("gcc", opt, "-DNP", "-DNOREDUCE", f"-DNFAIR={procs + 3}", "-DMEMLIM=1024", "-o",
+            "pan", "pan.c")
         out = run("./pan", "-m1000000", "-l", "-f")
     assert "max search depth too small" not in out and "too many processes" not in out, out
     errors = int(re.search(r"errors: (\d+)", out).group(1))
