@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 
@@ -56,22 +57,24 @@ def _at_least(kind: type, low: float):
     return parse
 
 
-UNITS = {"": 1 << 20, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
+UNITS = {"k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
+SIZE = re.compile(r"\s*([0-9]*\.?[0-9]+(?:e[+-]?[0-9]+)?)\s*(?:([kmgt])i?b?|(b))?\s*", re.I)
 
 
 def _memory_size(text: str) -> int:
-    """An argparse type: a memory size, 512M, 8G, 1.5GiB or a plain number of MiB (as
-    SPIN's -DMEMLIM), in bytes (exit 2 otherwise)."""
-    body = text.strip().lower().removesuffix("ib").removesuffix("b")
-    unit = body[-1:] if body[-1:] in UNITS else ""
-    try:
-        value = float(body[:len(body) - len(unit)])
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a size such as 512M or 8G, got '{text}'") \
-            from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite size above 0, got '{text}'")
-    return int(value * UNITS[unit])
+    """An argparse type: a memory size in bytes, from 512M, 8G, 1.5GiB, 4096B or a plain
+    number of MiB (as SPIN's -DMEMLIM); exit 2 otherwise."""
+    m = SIZE.fullmatch(text)
+    if m is None:
+        raise argparse.ArgumentTypeError(f"expected a size such as 512M or 8G, got '{text}'")
+    unit = 1 if m[3] else UNITS[m[2].lower()] if m[2] else 1 << 20
+    number = float(m[1]) * unit
+    if number == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a finite size, got '{text}'")
+    value = int(number)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a size of at least one byte, got '{text}'")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -392,6 +395,8 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
         print("verdict: HOLDS — no weakly fair cycle without progress is reachable")
     elif comp is not None and comp.failure and report.verdict == "inconclusive":
         _print_composition_failure(comp)
+    elif report.verdict == "inconclusive" and report.reason:
+        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}: {report.reason}")
     elif report.verdict == "inconclusive" and report.components is not None:
         print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no weakly fair cycle "
               f"without progress among the {report.stats.states:,} states stored (their "

@@ -39,7 +39,7 @@ from verify.fastbfs import (
 )
 from verify.jitcache import refresh
 from verify.liveness import fair_cycles, fair_lasso, mark_enabled
-from verify.memory import peak_rss, ram_bytes
+from verify.memory import over_budget, peak_rss, ram_bytes, rss_bytes
 
 from . import fairscc, fastcheck, kernel
 from .check import CheckReport
@@ -232,6 +232,7 @@ def memory_state_limit(per_state: int = BYTES_PER_STATE, fraction: float = 0.5,
     return max(int((ram_bytes() if memory is None else memory) * fraction) // per_state, 1000)
 
 
+LASSO_BYTES_PER_STEP = 96  # fair_lasso's arrays for a step of the component, with margin
 SCC_CHUNK = 1 << 16  # expansions of the component search between two returns to Python
 STATES_LIMITS = ("max states", "state store full")  # stops after which the stored are searched
 
@@ -291,6 +292,11 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     # the steps inside it (all the lasso needs), so memory and Ctrl-C wait for one call only.
     enabled = np.zeros((len(members), len(net.machines) + 1), bool)
     kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    no_room = CheckReport(
+        net, "inconclusive", "livelock", f"a weakly fair cycle without progress lies among the "
+        f"{len(members):,} states of one component, but the lasso through it does not fit in "
+        "the memory left (--max-states cuts the search sooner, --max-memory raises the limit)",
+        None, stats(), over_budget(watch.memory), props, components=components)
     try:
         for a in range(0, len(members), EDGE_STATES):
             src, dst, mov, inner = fairscc.component_edges(
@@ -298,10 +304,14 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
                 packed, flat.bound)
             mark_enabled(enabled, members, src, mov)
             kept.append((src[inner], dst[inner], mov[inner]))
+            if rss_bytes() >= watch.memory:
+                return no_room
     except KeyboardInterrupt:
         return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
                            props)
     src, dst, mov = (np.concatenate(x) for x in zip(*kept, strict=True))
+    if rss_bytes() + LASSO_BYTES_PER_STEP * len(src) >= watch.memory:
+        return no_room
     row = np.zeros(flat.width, np.uint8)
 
     def decode(k: int) -> bytes:
@@ -333,16 +343,18 @@ def check_livelock(net: Network, limits: Limits | None = None,
     if limits.max_states is not None:
         return _check(net, limits, progress, engine, compiled, t0)
     # No states limit: stop where the states and the component search would fill `fraction`
-    # of the memory, and search the states stored; the report says where the cap came from.
+    # of the memory left under the limit, and search the states stored (the memory limit
+    # itself would stop the search with nothing searched); the report says where the cap
+    # came from.
     width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
     per_state, fraction = (BYTES_PER_STATE_COMPILED + width, 0.75) if compiled \
         else (BYTES_PER_STATE, 0.5)
-    memory = ram_bytes() if limits.max_memory is None else limits.max_memory
+    memory = max(limits.memory - rss_bytes(), 0)
     cap = memory_state_limit(per_state, fraction, memory)
     report = _check(net, replace(limits, max_states=cap), progress, engine, compiled, t0)
     said, says = f"max states {cap}", (
-        f"memory's states cap {cap:,} ({fraction:.0%} of {memory / 2**20:,.0f} MiB at "
-        f"{per_state} bytes a state)")
+        f"memory's states cap {cap:,} ({fraction:.0%} of the {memory / 2**20:,.0f} MiB left "
+        f"under the memory limit, at {per_state} bytes a state)")
     return replace(report, limit=report.limit.replace(said, says),
                    reason=report.reason.replace(said, says))
 

@@ -2,9 +2,9 @@
 with the test's name and every thread's stack, instead of being killed by the system with
 nothing said (as CI was, twice, by a test oracle that listed a whole product).
 
-The limit is FSMSPEC_TEST_RSS_LIMIT_MIB (default 6144 MiB; 0 turns the watchdog off); the
-suite's peak is under 1 GiB. The stored states of the model checker are not what this guards:
-the engines stop on their own limits."""
+The limit is FSMSPEC_TEST_RSS_LIMIT_MIB (default 6144 MiB or 80 % of the memory, the lower;
+0 turns the watchdog off); the suite's peak is under 1 GiB. The stored states of the model
+checker are not what this guards: the engines stop on their own limits (`verify.memory`)."""
 
 from __future__ import annotations
 
@@ -15,9 +15,24 @@ import threading
 
 import pytest
 
-from verify.memory import rss_bytes
+from verify.memory import ram_bytes, rss_bytes
 
-LIMIT_MIB = int(os.environ.get("FSMSPEC_TEST_RSS_LIMIT_MIB", "6144"))
+
+def _limit_mib(text: str | None) -> int:
+    """FSMSPEC_TEST_RSS_LIMIT_MIB, or 6144 MiB, no more than 80 % of the memory (the system
+    would kill the run first); a value that is not a whole number is reported, not fatal."""
+    default = min(6144, int(0.8 * ram_bytes()) >> 20)
+    if text is None:
+        return default
+    try:
+        return int(text)
+    except ValueError:
+        sys.stderr.write(f"FSMSPEC_TEST_RSS_LIMIT_MIB={text!r} is not a number of MiB; "
+                         f"using {default}\n")
+        return default
+
+
+LIMIT_MIB = _limit_mib(os.environ.get("FSMSPEC_TEST_RSS_LIMIT_MIB"))
 EXIT_CODE = 70
 _current = {"test": "(collecting)"}
 
@@ -42,7 +57,7 @@ def _watch(config: pytest.Config, limit: int, every: float) -> None:
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    if LIMIT_MIB > 0:
+    if LIMIT_MIB > 0 and rss_bytes() > 0:  # 0: not readable here (not Linux)
         threading.Thread(target=_watch, args=(config, LIMIT_MIB << 20, 0.2), daemon=True,
                          name="memory-watchdog").start()
 

@@ -156,6 +156,8 @@ def explore(
         return tuple(reversed(path))
 
     try:
+        if (stop := watch.poll(stats)) is not None:  # a limit passed already
+            return stop
         while cursor < len(order):
             if cursor == level_end:
                 depth += 1

@@ -340,6 +340,8 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
     def search() -> Result:
         nonlocal store, parent, table
         try:
+            if (stop := watch.poll(stats)) is not None:  # a limit passed already
+                return stop
             while True:
                 code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
                 if on_chunk is not None:

@@ -117,10 +117,13 @@ def fair_lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, n
     nodes, local = np.unique(np.concatenate([src[edges], dst[edges]]), return_inverse=True)
     ls, ld = local[: len(edges)], local[len(edges):]
     adj = csr_matrix((np.ones(len(edges)), (ls, ld)), shape=(len(nodes),) * 2)
-    first_edge: dict[tuple[int, int], int] = {}
-    for i, (u, v) in enumerate(zip(ls.tolist(), ld.tolist(), strict=True)):
-        first_edge.setdefault((u, v), i)
+    # the first of the parallel edges u -> v: keys u * |nodes| + v, sorted (arrays, not a dict:
+    # 16 bytes an edge where a dict took ~150, on components of millions of edges)
+    keys, first = np.unique(ls.astype(np.int64) * len(nodes) + ld, return_index=True)
     home = int(np.searchsorted(nodes, start))
+
+    def first_edge(u: int, v: int) -> int:
+        return int(first[np.searchsorted(keys, u * len(nodes) + v)])
 
     def reach(u: int) -> tuple[np.ndarray, np.ndarray]:
         return shortest_path(adj, directed=True, unweighted=True, indices=u,
@@ -131,7 +134,7 @@ def fair_lasso(start: int, edges: np.ndarray, src, dst, movers, n_agents: int, n
         out = []
         while v != u:
             p = int(pred[v])
-            out.append(first_edge[(p, v)])
+            out.append(first_edge(p, v))
             v = p
         return out[::-1]
 

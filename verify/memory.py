@@ -9,21 +9,49 @@ from __future__ import annotations
 
 import os
 import resource
+import sys
 
 CGROUP_LIMITS = ("/sys/fs/cgroup/memory.max",  # cgroup v2: a number or "max"
                  "/sys/fs/cgroup/memory/memory.limit_in_bytes")  # v1: huge when unset
 DEFAULT_FRACTION = 0.9
 
 
+def cgroup_files(proc_cgroup: str, root: str = "/sys/fs/cgroup") -> list[str]:
+    """The limit files of this process's cgroup and of its ancestors (a limit set on any of
+    them applies), from the text of /proc/self/cgroup: v2 lines "0::/path", v1 lines
+    "N:memory:/path"."""
+    out = []
+    for line in proc_cgroup.splitlines():
+        parts = line.split(":", 2)
+        if len(parts) != 3:
+            continue
+        if parts[0] == "0" and parts[1] == "":
+            base, name = root, "memory.max"
+        elif "memory" in parts[1].split(","):
+            base, name = f"{root}/memory", "memory.limit_in_bytes"
+        else:
+            continue
+        steps = [p for p in parts[2].split("/") if p]
+        out += [os.path.join(base, *steps[:k], name) for k in range(len(steps), 0, -1)]
+    return out
+
+
 def ram_bytes(limits: tuple[str, ...] | None = None) -> int:
-    """The memory this process may use: the machine's physical memory, or the container's
-    cgroup limit when lower (a store sized for the host would get the process killed where
-    it should stop); 4 GiB when neither can be read. `limits`: the cgroup files to read."""
+    """The memory this process may use: the machine's physical memory, or the lowest cgroup
+    limit over it (the container's, its own cgroup's or an ancestor's: a store sized for the
+    host would get the process killed where it should stop); 4 GiB when none can be read.
+    `limits`: the cgroup files to read (default: CGROUP_LIMITS and `cgroup_files`)."""
     try:
         ram = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
     except (ValueError, OSError):
         ram = 1 << 32
-    for path in CGROUP_LIMITS if limits is None else limits:
+    if limits is None:
+        try:
+            with open("/proc/self/cgroup", encoding="utf-8") as f:
+                limits = CGROUP_LIMITS + tuple(cgroup_files(f.read()))
+        except OSError:
+            limits = CGROUP_LIMITS
+    for path in limits:
         try:
             with open(path, encoding="ascii") as f:
                 text = f.read().strip()
@@ -35,17 +63,19 @@ def ram_bytes(limits: tuple[str, ...] | None = None) -> int:
 
 
 def rss_bytes() -> int:
-    """This process's resident memory now (Linux /proc; the peak where it cannot be read)."""
+    """This process's resident memory now (Linux /proc; 0 where it cannot be read, and then
+    no memory limit stops a search: the peak would stop every search after a large one)."""
     try:
         with open("/proc/self/statm", encoding="ascii") as f:
             return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
     except (OSError, ValueError, IndexError):
-        return peak_rss()
+        return 0
 
 
 def peak_rss() -> int:
-    """This process's peak resident memory so far."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    """This process's peak resident memory so far (ru_maxrss: bytes on macOS, KiB elsewhere)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak if sys.platform == "darwin" else peak * 1024
 
 
 def budget(max_memory: int | None) -> int:

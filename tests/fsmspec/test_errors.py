@@ -476,8 +476,10 @@ def test_usage_errors_exit_2(capsys):
     ("--max-states", "many", "expected a number, got 'many'"),
     ("--time-limit", "-0.5", "expected a number of at least 0, got '-0.5'"),
     ("--max-memory", "lots", "expected a size such as 512M or 8G, got 'lots'"),
-    ("--max-memory", "0", "expected a finite size above 0, got '0'"),
-    ("--max-memory", "-2", "expected a finite size above 0, got '-2'"),
+    ("--max-memory", "0", "expected a size of at least one byte, got '0'"),
+    ("--max-memory", "1e-9", "expected a size of at least one byte, got '1e-9'"),
+    ("--max-memory", "-2", "expected a size such as 512M or 8G, got '-2'"),
+    ("--max-memory", "1e400G", "expected a finite size, got '1e400G'"),
 ])
 def test_limits_must_be_numbers_of_at_least_zero(capsys, flag, value, message):
     """Regression: --max-states -1 meant 'no limit' to the compiled checker (and 'stop at

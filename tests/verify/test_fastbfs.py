@@ -7,7 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from verify import fastbfs, memory
+from verify import fastbfs
 
 radices = st.lists(st.integers(1, 256), min_size=1, max_size=40)
 
@@ -44,17 +44,3 @@ def test_table_finds_every_row_across_growth(width, count, seed):
         assert fastbfs.add(store, table, len(rows), np.frombuffer(r, np.uint8)) == n
     assert int((table[:-1] != 0).sum()) == len(rows)
 
-
-def test_the_memory_is_the_containers_when_its_limit_is_lower(tmp_path) -> None:
-    """A cgroup limit (v2 "memory.max", v1 "memory.limit_in_bytes") below the machine's memory
-    is what stores are sized for; "max", an unset v1 limit (a huge number) and unreadable
-    files leave the machine's memory."""
-    machine = memory.ram_bytes(())
-    v2, v1 = tmp_path / "memory.max", tmp_path / "memory.limit_in_bytes"
-    v2.write_text("max\n")
-    v1.write_text("9223372036854771712\n")
-    assert memory.ram_bytes((str(v2), str(v1), str(tmp_path / "absent"))) == machine
-    v2.write_text(f"{machine // 4}\n")
-    assert memory.ram_bytes((str(v2), str(v1))) == machine // 4
-    v1.write_text("1073741824\n")
-    assert memory.ram_bytes((str(v2), str(v1))) == min(machine // 4, 1 << 30)

@@ -10,10 +10,10 @@ from pathlib import Path
 import pytest
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.cli import main
+from fsmspec.cli import build_parser, main
 from fsmspec.fastcheck import explore_network
-from verify import Limits, bfs, explore, fastbfs
-from verify.memory import budget, ram_bytes, rss_bytes
+from verify import Limits, bfs, explore, fastbfs, memory
+from verify.memory import budget, cgroup_files, ram_bytes, rss_bytes
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
 ACS_RING_3_DISCRETE = 305_419  # states (README)
@@ -26,7 +26,9 @@ def test_the_cli_stops_at_the_memory_limit_with_its_statistics(capsys, engine_ar
                  "--max-memory", "1M", "--json", *engine_args])
     out = json.loads(capsys.readouterr().out)
     assert code == 3 and out["verdict"] == "inconclusive"
-    assert out["limit"] == "memory limit 1 MiB"
+    # the livelock check stores at most what fits (at least 1,000 states) and searches them
+    assert out["limit"] == "memory limit 1 MiB" or engine_args and out["limit"].startswith(
+        "memory's states cap 1,000 ")
     assert 0 < out["statistics"]["states"] < ACS_RING_3_DISCRETE
 
 
@@ -61,20 +63,82 @@ def test_the_default_budget_is_most_of_the_memory() -> None:
     assert Limits().memory == budget(None)
 
 
-def test_the_livelock_check_names_the_cap_it_took_from_the_memory(monkeypatch, capsys) -> None:
+def test_the_livelock_check_names_the_cap_it_took_from_the_memory(capsys) -> None:
     """Without --max-states the livelock check stores what fits in three quarters of the
-    memory and searches it; the report says that cap, not a "max states" never asked for."""
+    memory left under the limit and searches it; the report says that cap, not a "max
+    states" never asked for. (acs on the ring of 4 has 20.8 M states under discrete time.)"""
     import fsmspec.liveness as liveness
-    monkeypatch.setattr(liveness, "ram_bytes", lambda: 4 << 20)
-    code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "--time", "discrete",
-                 "-p", "livelock", "--json"])
+    limit = rss_bytes() + (64 << 20)
+    code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", "4", "--time", "discrete",
+                 "-p", "livelock", "--json", "--max-memory", f"{limit >> 10}k"])
     out = json.loads(capsys.readouterr().out)
-    net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 3),
+    net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 4),
                           "discrete")
     per_state = liveness.BYTES_PER_STATE_COMPILED + fastbfs.packed_width(
         fastbfs.slot_bits(net._flat.radix))
-    cap = (3 << 20) // per_state
-    assert code == 3
-    assert out["limit"] == f"memory's states cap {cap:,} (75% of 4 MiB at {per_state} bytes " \
-        "a state)"
-    assert cap <= out["statistics"]["states"] < 2 * cap < ACS_RING_3_DISCRETE  # stopped there
+    assert code == 3 and out["verdict"] == "inconclusive", out
+    words = out["limit"].split()
+    assert out["limit"].startswith("memory's states cap ") and out["limit"].endswith(
+        f"MiB left under the memory limit, at {per_state} bytes a state)"), out["limit"]
+    cap, left = int(words[3].replace(",", "")), int(words[7].replace(",", ""))
+    assert 0 < left <= 64 and abs(cap - (3 * left << 20) // (4 * per_state)) < cap // 50
+    assert cap <= out["statistics"]["states"] < 2 * cap < 20_000_000  # stopped there
+
+
+def test_the_memory_is_the_containers_when_its_limit_is_lower(tmp_path) -> None:
+    """A cgroup limit (v2 "memory.max", v1 "memory.limit_in_bytes") below the machine's memory
+    is what stores are sized for; "max", an unset v1 limit (a huge number) and unreadable
+    files leave the machine's memory."""
+    machine = memory.ram_bytes(())
+    v2, v1 = tmp_path / "memory.max", tmp_path / "memory.limit_in_bytes"
+    v2.write_text("max\n")
+    v1.write_text("9223372036854771712\n")
+    assert memory.ram_bytes((str(v2), str(v1), str(tmp_path / "absent"))) == machine
+    v2.write_text(f"{machine // 4}\n")
+    assert memory.ram_bytes((str(v2), str(v1))) == machine // 4
+    v1.write_text("1073741824\n")
+    assert memory.ram_bytes((str(v2), str(v1))) == min(machine // 4, 1 << 30)
+
+
+
+def test_a_limit_on_the_process_cgroup_or_an_ancestor_counts(tmp_path) -> None:
+    text = "12:cpu,cpuacct:/a\n4:memory:/jobs/job7\n0::/user.slice/run-1.scope\n"
+    files = cgroup_files(text, str(tmp_path))
+    assert files == [str(tmp_path / "memory/jobs/job7/memory.limit_in_bytes"),
+                     str(tmp_path / "memory/jobs/memory.limit_in_bytes"),
+                     str(tmp_path / "user.slice/run-1.scope/memory.max"),
+                     str(tmp_path / "user.slice/memory.max")]
+    machine = memory.ram_bytes(())
+    (tmp_path / "user.slice").mkdir()
+    (tmp_path / "user.slice/memory.max").write_text(f"{machine // 3}\n")
+    assert memory.ram_bytes(tuple(files)) == machine // 3  # an ancestor's limit, v2
+    (tmp_path / "memory/jobs/job7").mkdir(parents=True)
+    (tmp_path / "memory/jobs/job7/memory.limit_in_bytes").write_text(f"{machine // 5}\n")
+    assert memory.ram_bytes(tuple(files)) == machine // 5  # the process's own, v1
+
+
+@pytest.mark.parametrize("text,size", [("512M", 512 << 20), ("8G", 8 << 30), ("1.5GiB", 3 << 29),
+                                       ("100", 100 << 20), ("4096B", 4096), ("64k", 64 << 10),
+                                       ("7Mb", 7 << 20), ("1 T", 1 << 40)])
+def test_memory_sizes_read_as_spin_users_write_them(text, size) -> None:
+    """A unit (K, M, G, T, with or without iB / B), bytes with B alone, and MiB without
+    one, as SPIN's -DMEMLIM."""
+    args = build_parser().parse_args(["check", "p.yaml", "--max-memory", text])
+    assert args.max_memory == size
+
+
+def test_a_livelock_whose_lasso_does_not_fit_is_said_so(monkeypatch, capsys) -> None:
+    """The fair component is found, but listing its steps for the lasso would pass the limit
+    (held at it here): inconclusive, saying that a livelock exists, not that none was found."""
+    import fsmspec.liveness as liveness
+    retry = str(Path(__file__).parents[2] / "docs" / "examples" / "retry.yaml")
+    args = ["check", retry, "-n", "2", "-t", "line", "-p", "livelock", "--max-states", "100000",
+            "--max-memory", "1T"]
+    assert main(args) == 1  # a livelock, with its lasso
+    capsys.readouterr()
+    monkeypatch.setattr(liveness, "rss_bytes", lambda: 1 << 40)
+    assert main(args) == 3
+    out = capsys.readouterr().out
+    assert "verdict: INCONCLUSIVE — stopped at the memory limit 1,048,576 MiB: a weakly fair " \
+           "cycle without progress lies among the " in out
+    assert "the lasso through it does not fit in the memory left" in out
