@@ -193,7 +193,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
     for t, g in graphs:
-        progress = _progress_printer(f"N={g.number_of_nodes()} {t}") if show_progress else None
+        progress = _progress_printer(f"N={g.number_of_nodes()} {t}", limits.memory) \
+            if show_progress else None
         for report in _run_checks(args, protocol, g, limits, progress):
             if show_progress:
                 print(file=sys.stderr)
@@ -463,11 +464,12 @@ def _stats_line(s: Stats) -> str:
             f"time: {s.elapsed:.3f} s  {rate}  peak memory: {s.peak_rss / 2**20:.0f} MiB")
 
 
-def _progress_printer(prefix: str):
+def _progress_printer(prefix: str, memory: int):
+    """The progress line on stderr: states, depth, rate, and memory against its limit."""
     def show(s: Stats) -> None:
         print(f"\r{prefix}: {s.states:,} states, depth {s.depth}, "
-              f"{s.states_per_s:,.0f} states/s, {s.peak_rss / 2**20:.0f} MiB",
-              end="", file=sys.stderr, flush=True)
+              f"{s.states_per_s:,.0f} states/s, {s.peak_rss / 2**20:,.0f} of "
+              f"{memory / 2**20:,.0f} MiB", end="", file=sys.stderr, flush=True)
     return show
 
 

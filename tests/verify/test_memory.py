@@ -142,3 +142,11 @@ def test_a_livelock_whose_lasso_does_not_fit_is_said_so(monkeypatch, capsys) -> 
     assert "verdict: INCONCLUSIVE — stopped at the memory limit 1,048,576 MiB: a weakly fair " \
            "cycle without progress lies among the " in out
     assert "the lasso through it does not fit in the memory left" in out
+
+
+def test_progress_on_a_terminal_shows_the_memory_against_its_limit(monkeypatch, capsys) -> None:
+    monkeypatch.setattr("sys.stderr.isatty", lambda: True)
+    assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "4", "--time", "discrete",
+                 "--max-states", "3000000", "--max-memory", "20G"]) == 3  # a few seconds
+    err = capsys.readouterr().err
+    assert "\rN=4 ring: " in err and " states/s, " in err and " of 20,480 MiB" in err
