@@ -375,13 +375,13 @@ def _print_composition_failure(comp) -> None:
     network where it could not."""
     print(f"verdict: INCONCLUSIVE — the compositional check cannot conclude {comp.failure}")
     if comp.trace is not None and comp.link is not None:
-        i, j = comp.link.link
         k = comp.cycle_start
         note = " (others:R stands for the vehicle's other links holding resource R)" \
             if comp.link.stand_ins else ""
         tail = "" if k is None else \
             f", {k} step{'s' if k != 1 else ''} to the cycle, then a cycle of {len(comp.trace) - k}"
-        print(f"{'path' if k is None else 'lasso'} in the network of link v{i}-v{j}{note}{tail}:")
+        print(f"{'path' if k is None else 'lasso'} in the network of {comp.link.names()}"
+              f"{note}{tail}:")
         print(format_table(comp.link.net, comp.trace, cycle_start=k))
     print("the full check decides: run without --compositional")
 

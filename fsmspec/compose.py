@@ -34,8 +34,10 @@ as the counterexample.
 
 Livelock (`check_compositional_livelock`): no link network may have a weakly fair cycle without
 progress that takes a step of the link's own machines. It is sound for the same reason, and
-weaker: a stand-in may hold a resource forever, which real links need not do, so a cycle found
-there is reported (inconclusive), not claimed.
+weaker: a stand-in may hold a resource forever, which real links need not do. So a link whose
+network has such a cycle is checked again in its *window* (`window_network`: the link with the
+links that share its vehicles, stand-ins beyond); a cycle there too is reported (inconclusive),
+not claimed, unless the window is the whole network.
 """
 
 from __future__ import annotations
@@ -100,12 +102,20 @@ def _stand_in(resource: str) -> Template:
 
 @dataclass(frozen=True)
 class LinkNetwork:
-    """The network of link {i, j}: its machines and the stand-ins for the other links."""
+    """The network of link {i, j} (or of a window of links around it): its machines and the
+    stand-ins for the other links of its vehicles."""
 
     link: tuple[int, int]
     net: Network
     stand_ins: frozenset[int]  # machine indices in `net`
     full_index: tuple[int, ...]  # each machine's index in the full network (-1: a stand-in)
+    links: tuple[tuple[int, int], ...] = ()  # a window's links, `link` first (() : just it)
+
+    def names(self) -> str:
+        """"link v0-v1" or "links v0-v1, v0-v4, v1-v2"."""
+        links = self.links or (self.link,)
+        return ("links " if len(links) > 1 else "link ") + ", ".join(
+            f"v{i}-v{j}" for i, j in links)
 
     def column(self, full: Network, slot: int) -> int:
         """The slot of `net` that holds the full network's `slot` (-1 when it has none)."""
@@ -152,15 +162,24 @@ def _left(limits: Limits, states: int, start: float) -> Limits:
 
 
 def link_network(full: Network, i: int, j: int) -> LinkNetwork:
+    return window_network(full, ((i, j),))
+
+
+def window_network(full: Network, links: tuple[tuple[int, int], ...]) -> LinkNetwork:
+    """The machines of `links` (the first names it), and a stand-in per resource for the other
+    links of each of their vehicles that has some outside `links`."""
     p = full.protocol
     taken = [r for r in p.resources if any(_acquires(t, r) for t in p.templates)]
     stand_ins = tuple(_stand_in(r) for r in taken)
     names = {t.name for t in stand_ins}
+    window = {frozenset(link) for link in links}
+    outside = {v for link in window for v in link
+               if any(frozenset((v, u)) not in window for u in full.neighbours[v])}
 
     def keep(m) -> bool:
         if m.template.name in names:
-            return m.vehicle in (i, j) and len(full.neighbours[m.vehicle]) > 1
-        return {m.vehicle, m.peer} == {i, j}
+            return m.vehicle in outside
+        return frozenset((m.vehicle, m.peer)) in window
 
     proto = replace(p, templates=p.templates + stand_ins, inputs=p.inputs + (STAND_IN_INPUT,),
                     invariants=())
@@ -168,7 +187,8 @@ def link_network(full: Network, i: int, j: int) -> LinkNetwork:
     index = tuple(-1 if m.template.name in names
                   else full._machine_of[(m.template.name, m.vehicle, m.peer)]
                   for m in net.machines)
-    return LinkNetwork((i, j), net, frozenset(k for k, f in enumerate(index) if f < 0), index)
+    return LinkNetwork(links[0], net, frozenset(k for k, f in enumerate(index) if f < 0), index,
+                       links if len(links) > 1 else ())
 
 
 @dataclass(frozen=True)
@@ -183,18 +203,27 @@ class CompositionReport:
     link: LinkNetwork | None = None
     trace: Trace | None = None
     cycle_start: int | None = None  # a lasso (livelock)
+    windows: int = 0  # livelock: windows searched (a link with its neighbouring links)
+    largest_window: int = 0  # states of the largest
 
     def as_dict(self) -> dict:
         return {"method": "compositional", "link_networks": self.links,
                 "largest_link_network_states": self.largest,
                 "largest_link": list(self.largest_link), "failure": self.failure or None,
-                **({"failure_link": list(self.link.link)} if self.link else {})}
+                **({"windows": self.windows, "largest_window_states": self.largest_window}
+                   if self.windows else {}),
+                **({"failure_link": list(self.link.link)} if self.link else {}),
+                **({"failure_window": [list(e) for e in self.link.links]}
+                   if self.link and self.link.links else {})}
 
     def line(self) -> str:
         i, j = self.largest_link
+        windows = "" if not self.windows else (
+            f"; {self.windows} window{'s' if self.windows != 1 else ''} (a link with the "
+            f"links that share its vehicles), the largest with {self.largest_window:,} states")
         return (f"compositional: {self.links} link network{'s' if self.links != 1 else ''} "
                 f"(each link with stand-ins for its vehicles' other links), the largest "
-                f"v{i}-v{j} with {self.largest:,} states")
+                f"v{i}-v{j} with {self.largest:,} states{windows}")
 
 
 class _Instance:
@@ -343,18 +372,47 @@ def check_compositional(net: Network, properties: tuple[str, ...],
     return report("holds")
 
 
+WINDOW_STATES = 5_000_000  # a window's states when no --max-states bounds it
+
+
+def _own_cycle(ln: LinkNetwork, own_links: set[frozenset[int]], limits: Limits, progress):
+    """(graph, fair cycle search, stop) of `ln`: a weakly fair cycle without progress that
+    takes a step of the machines of `own_links` (stand-ins are not held to fairness, and
+    their steps alone do not count)."""
+    from .liveness import build_graph
+
+    graph, stop = build_graph(ln.net, limits, progress)
+    if graph is None:
+        return None, None, stop
+    movers = graph.movers.copy()
+    movers[np.isin(movers, list(ln.stand_ins))] = -1
+    nm = len(ln.net.machines)
+    mine = [k for k, m in enumerate(ln.net.machines)
+            if k not in ln.stand_ins and frozenset((m.vehicle, m.peer)) in own_links]
+    own = np.isin(movers, mine).any(axis=1)
+    return graph, fair_cycles(graph.states, graph.src, graph.dst, movers, nm + 1,
+                              graph.progress, graph.loss, graph.parent, own), None
+
+
 def check_compositional_livelock(net: Network, limits: Limits | None = None,
                                  progress: Callable[[Stats], None] | None = None):
     """Search every link network for a weakly fair cycle without progress that takes a step
     of the link's own machines (stand-ins are not held to fairness, and their steps alone do
     not count). A livelock of the full network projects onto such a cycle of some link: its
     steps are machine steps (ticks alone cannot repeat, losses are progress), a machine
-    belongs to one link, and a link machine's enabledness is the same in the projection. So
-    when no link network has one, no livelock exists; when one has, the verdict is
-    inconclusive (a stand-in may hold a resource forever), except on a graph of one link,
-    where the link network is the network."""
+    belongs to one link, and a link machine's enabledness is the same in the projection.
+
+    Where a link network has one, its *window* is searched: the link with every link that
+    shares one of its vehicles kept whole, stand-ins only beyond (the projection argument is
+    the same, with the cycle taking a step of the middle link's machines). A stand-in at the
+    link's own vehicles may hold a resource whenever it likes; the real neighbouring links
+    hold it only as their machines do, so a window often concludes where its link did not.
+    When neither has a cycle, for every link, no livelock exists; when a window has one, the
+    verdict is inconclusive with its lasso, except when the window is the whole network (no
+    stand-ins): then it is a livelock. A window larger than WINDOW_STATES states (or than
+    what --max-states leaves) is not searched, and the link's lasso is reported."""
     from .check import CheckReport
-    from .liveness import build_graph, lasso_trace
+    from .liveness import lasso_trace
 
     problems = applicability(net.protocol)
     if problems:
@@ -363,7 +421,8 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     start = time.perf_counter()
     totals = [0, 0, 0]
     links = _links(net)
-    largest, done = (0, links[0] if links else (0, 0)), 0
+    largest, done, windows, widest = (0, links[0] if links else (0, 0)), 0, 0, 0
+    whole_searched = False  # a window that is the whole network, searched: no livelock
 
     def report(verdict: str, reason: str = "", trace=None, cycle: int | None = None,
                limit: str = "", comp: CompositionReport | None = None) -> CheckReport:
@@ -371,33 +430,57 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
                       peak_rss())
         return CheckReport(net, verdict, "livelock", reason, trace, stats, limit,
                            ("livelock",), cycle_start=cycle,
-                           composition=comp or CompositionReport(done, *largest))
+                           composition=comp or CompositionReport(
+                               done, *largest, windows=windows, largest_window=widest))
+
+    def count(graph) -> None:
+        totals[0] += graph.states
+        totals[1] += len(graph.src)
+        totals[2] = max(totals[2], graph.depth)
 
     for i, j in links:
         ln = link_network(net, i, j)
-        graph, stop = build_graph(ln.net, _left(limits, totals[0], start), progress)
+        graph, found, stop = _own_cycle(ln, {frozenset((i, j))}, _left(limits, totals[0], start),
+                                        progress)
         if graph is None:
             totals[0] += stop.stats.states
             return report("inconclusive", limit=stop.limit)
         done += 1
-        totals[0] += graph.states
-        totals[1] += len(graph.src)
-        totals[2] = max(totals[2], graph.depth)
+        count(graph)
         if graph.states > largest[0]:
             largest = (graph.states, (i, j))
-        movers = graph.movers.copy()
-        movers[np.isin(movers, list(ln.stand_ins))] = -1
-        nm = len(ln.net.machines)
-        own = ((movers >= 0) & (movers < nm)).any(axis=1)
-        found = fair_cycles(graph.states, graph.src, graph.dst, movers, nm + 1,
-                            graph.progress, graph.loss, graph.parent, own)
         if found.lasso is None:
             continue
+        window = ((i, j),) + tuple(e for e in links if e != (i, j) and {i, j} & set(e))
+        note = ""
+        whole = len(window) == len(links)  # then a cycle with any step is a livelock
+        if whole and whole_searched:
+            continue
+        if len(window) > 1:
+            wn = window_network(net, window)
+            left = _left(limits, totals[0], start)
+            cap = WINDOW_STATES if left.max_states is None else left.max_states
+            mine = {frozenset(e) for e in (window if whole else ((i, j),))}
+            wgraph, wfound, wstop = _own_cycle(wn, mine, replace(left, max_states=cap),
+                                               progress)
+            if wgraph is None:
+                totals[0] += wstop.stats.states
+                note = (f" (its window, {wn.names()}, was not searched to the end: "
+                        f"{wstop.limit})")
+            else:
+                windows, widest = windows + 1, max(widest, wgraph.states)
+                count(wgraph)
+                if wfound.lasso is None:
+                    whole_searched = whole_searched or whole
+                    continue
+                ln, graph, found = wn, wgraph, wfound
         trace, reason = lasso_trace(ln.net, graph, found.lasso)
-        if len(links) == 1 and not ln.stand_ins:
+        if not ln.stand_ins and len(ln.links or (ln.link,)) == len(links):
             return report("violated", reason, trace, found.lasso.cycle_start)
-        comp = CompositionReport(done, *largest, f"on link v{i}-v{j}: {reason}", ln, trace,
-                                 found.lasso.cycle_start)
+        kept = ", even with the links that share its vehicles kept whole" if ln.links else ""
+        comp = CompositionReport(done, *largest, f"on link v{i}-v{j}{kept}: {reason}{note}", ln,
+                                 trace, found.lasso.cycle_start, windows=windows,
+                                 largest_window=widest)
         return report("inconclusive", comp.failure, comp=comp)
     return report("holds")
 

@@ -23,6 +23,7 @@ from fsmspec.cli import main
 from fsmspec.compose import applicability, check_compositional_livelock, link_network
 from fsmspec.liveness import check_livelock
 from tests.fsmspec.test_invariants import invariant, reachable, with_invariants
+from tests.fsmspec.test_liveness import RETRY_TEXT, assert_lasso
 from tests.fsmspec.test_oracle import topologies
 from verify import Limits
 
@@ -316,17 +317,122 @@ def test_symmetry_does_not_combine_with_it(capsys):
 
 def test_livelock_link_by_link_shows_why_it_cannot_conclude_for_acs(capsys):
     # another link may hold the peer's modem exactly until the request times out, forever:
-    # the stand-in does, so the compositional livelock check stays inconclusive (the full
-    # check proves ACS free of livelock on the ring of 3)
+    # the stand-in does, and so do the stand-ins beyond a window of three links of the ring
+    # of 4, so the check stays inconclusive and shows the window's lasso (the full check
+    # proves ACS free of livelock on the ring of 4)
     path = str(EXAMPLES / "acs.yaml")
-    code, out, _ = _run(capsys, path, "-n", "3", "--time", "discrete", "-p", "livelock",
+    code, out, _ = _run(capsys, path, "-n", "4", "--time", "discrete", "-p", "livelock",
                         "--compositional")
     assert code == 3
-    assert "cannot conclude on link v0-v1: a weakly fair cycle without progress" in out
-    assert "v1.others:modem" in out and "back to cycle:" in out
-    code, out, _ = _run(capsys, path, "-n", "2", "--time", "discrete", "-p", "livelock",
+    assert "cannot conclude on link v0-v1, even with the links that share its vehicles kept " \
+           "whole: a weakly fair cycle without progress" in out
+    assert "lasso in the network of links v0-v1, v0-v3, v1-v2 (others:R" in out
+    assert "v2.others:modem" in out and "back to cycle:" in out
+    # on the ring of 3 the window of a link is the whole network: the check is the full one
+    code, out, _ = _run(capsys, path, "-n", "3", "--time", "discrete", "-p", "livelock",
                         "--compositional")
     assert code == 0 and "HOLDS — no weakly fair cycle without progress" in out
+    assert "1 window (a link with the links that share its vehicles), the largest with " \
+           "305,419 states" in out
+
+
+HOLD = str(Path(__file__).parents[2] / "docs" / "examples" / "hold.yaml")
+
+
+def test_a_window_concludes_where_its_link_cannot(capsys):
+    """hold.yaml takes the modem only in a progress state: a stand-in may hold it through a
+    request's wait, forever, but a real neighbouring link on a cycle without progress never
+    does, so every window of the ring is free of livelock (and so, by the full check, is the
+    ring of 5); the windows stay the same size for any N."""
+    net = compile_network(parse_protocol_text(Path(HOLD).read_text(), HOLD)[0],
+                          build_topology("ring", 5), "discrete")
+    report = check_compositional_livelock(net)
+    assert report.verdict == "holds" and report.composition.windows == 5  # every link needed it
+    assert check_livelock(net).verdict == "holds"
+    code, out, _ = _run(capsys, HOLD, "-n", "12", "--time", "discrete", "-p", "livelock",
+                        "--compositional")
+    assert code == 0 and "12 windows (a link with the links that share its vehicles), the " \
+        "largest with 27,556 states" in out
+
+
+def test_a_window_that_is_the_whole_network_reports_the_livelock():
+    """retry.yaml livelocks: on the line of 3 the window of either link is the whole network,
+    so its lasso is a lasso of the network (replayed step by step)."""
+    net = compile_network(parse_protocol_text(RETRY_TEXT, "retry.yaml")[0],
+                          build_topology("line", 3))
+    report = check_compositional_livelock(net)
+    assert report.verdict == "violated" and report.kind == "livelock"
+    assert_lasso(net, report, shortest=False)
+
+
+def test_a_window_past_the_states_limit_is_named(capsys):
+    path = str(EXAMPLES / "acs.yaml")
+    code, out, _ = _run(capsys, path, "-n", "4", "-t", "complete", "--time", "discrete", "-p",
+                        "livelock", "--compositional", "--max-states", "20000")
+    assert code == 3
+    assert "(its window, links v0-v1, v0-v2, v0-v3, v1-v2, v1-v3, was not searched to the " \
+           "end: max states " in out
+    assert "lasso in the network of link v0-v1 (others:R" in out
+
+
+@st.composite
+def larger_topologies(draw) -> tuple[str, int]:
+    """Graphs where a window (a link and the links sharing its vehicles) is not the whole."""
+    return draw(st.sampled_from(["line", "ring", "star"])), draw(st.integers(4, 5))
+
+
+@st.composite
+def hold_like(draw) -> str:
+    """Variants of hold.yaml (docs/examples), where windows matter: the modem taken at the
+    request or only when busy, a request that can or cannot be taken while asking, progress
+    when busy or nowhere, a rendezvous or a FIFO, an input or an internal step to ask."""
+    reserve = draw(st.sampled_from([False, False, True]))
+    fifo = draw(st.sampled_from(["", "", "true", "false"]))  # "": rendezvous; else FIFO, lossy?
+    channel = "{kind: rendezvous}" if not fifo else f"{{kind: fifo, capacity: 1, lossy: {fifo}}}"
+    ask = "on: {input: want}, " if draw(st.booleans()) else ""
+    take = "" if reserve else "{acquire: modem}, "
+    back = ", do: [{release: modem}]" if reserve else ""
+    lines = [f"      - {{from: Idle, to: Asking, {ask}do: [{'{acquire: modem}' * reserve}]}}",
+             f"      - {{from: Asking, to: Busy, do: [{take}{{send: req, to: peer}}]}}",
+             "      - {from: Idle, to: Busy, on: {receive: req}, do: [{acquire: modem}]}",
+             f"      - {{from: Asking, to: Idle, on: timeout{back}}}",
+             "      - {from: Busy, to: Idle, do: [{release: modem}]}"]
+    if draw(st.booleans()):
+        lines.append(f"      - {{from: Asking, to: Busy, on: {{receive: req}}"
+                     f"{'' if reserve else ', do: [{acquire: modem}]'}}}")
+    busy = "{progress: true}" if draw(st.sampled_from([True, True, False])) else "{}"
+    return "\n".join([
+        "protocol: hold", "signals: [req]", "time: {tick: 1}", "inputs: [want]",
+        "resources: [modem]", "channels:", f"  radio: {channel}", "templates:", "  link:",
+        "    per: link", "    states:", "      Idle: {initial: true, end: true}",
+        f"      Asking: {{timeout: {draw(st.integers(1, 4))}}}", f"      Busy: {busy}",
+        "    transitions:", *lines]) + "\n"
+
+
+@settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_livelock_holds_with_windows_implies_the_full_check_holds(data):
+    if data.draw(st.booleans()):
+        text, timed = data.draw(hold_like()), data.draw(st.sampled_from([True, True, False]))
+    else:
+        timed = data.draw(st.booleans())
+        text = data.draw(link_protocol(timed))
+        if data.draw(st.booleans()):
+            text = text.replace("S1: {", "S1: {progress: true, ", 1)
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    spec, n = data.draw(larger_topologies())
+    full_net = compile_network(protocol, build_topology(spec, n),
+                               "discrete" if timed else "untimed")
+    # the budget is shared by the link networks and the windows (hold.yaml's are 27,556 each)
+    comp = check_compositional_livelock(full_net, Limits(max_states=6 * FULL_CAP))
+    full = check_livelock(full_net, Limits(max_states=6 * FULL_CAP))
+    windows = comp.composition.windows if comp.composition else 0
+    event(f"compositional {comp.verdict} ({'with' if windows else 'no'} windows), "
+          f"full {full.verdict}")
+    if comp.verdict == "holds":
+        assert full.verdict != "violated", (text, spec, n)
+    if comp.verdict == "violated":  # a window that is the whole network: a lasso of it
+        assert_lasso(full_net, comp, shortest=False)
 
 
 TWO_BUSY = """\
