@@ -59,7 +59,7 @@ from .model import PEER, SENDER, Acquire, Release, Send, StateDecl, Template, Tr
 from .network import Network, State
 from .trace import Trace, label_trace
 
-STAND_IN_INPUT = "others"
+STAND_IN_INPUT = "other links"  # not an identifier: no protocol can declare it (or its delay)
 ENV = -1  # a resource owner value: one of the vehicle's other links
 MAX_COMBINATIONS = 2_000_000  # per invariant instance that reads several links
 
@@ -422,7 +422,6 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     totals = [0, 0, 0]
     links = _links(net)
     largest, done, windows, widest = (0, links[0] if links else (0, 0)), 0, 0, 0
-    whole_searched = False  # a window that is the whole network, searched: no livelock
 
     def report(verdict: str, reason: str = "", trace=None, cycle: int | None = None,
                limit: str = "", comp: CompositionReport | None = None) -> CheckReport:
@@ -454,8 +453,6 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
         window = ((i, j),) + tuple(e for e in links if e != (i, j) and {i, j} & set(e))
         note = ""
         whole = len(window) == len(links)  # then a cycle with any step is a livelock
-        if whole and whole_searched:
-            continue
         if len(window) > 1:
             wn = window_network(net, window)
             left = _left(limits, totals[0], start)
@@ -471,7 +468,8 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
                 windows, widest = windows + 1, max(widest, wgraph.states)
                 count(wgraph)
                 if wfound.lasso is None:
-                    whole_searched = whole_searched or whole
+                    if whole:  # the whole network, any step: no livelock anywhere
+                        return report("holds")
                     continue
                 ln, graph, found = wn, wgraph, wfound
         trace, reason = lasso_trace(ln.net, graph, found.lasso)

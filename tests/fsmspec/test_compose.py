@@ -375,6 +375,43 @@ def test_a_window_past_the_states_limit_is_named(capsys):
     assert "lasso in the network of link v0-v1 (others:R" in out
 
 
+CLASH = """\
+protocol: clash
+signals: [x]
+time: {tick: 1}
+inputs: [{name: others, delay: [2, 2]}]
+resources: [modem]
+templates:
+  T:
+    per: link
+    states:
+      Idle: {initial: true, end: true}
+      Hold: {}
+      Try: {timeout: 1}
+      Wait: {timeout: 1}
+      Prog: {progress: true, end: true}
+    transitions:
+      - {from: Idle, to: Hold, guard: self == 2 and peer == 3, do: [{acquire: modem}]}
+      - {from: Idle, to: Try, guard: self == 2 and peer == 1}
+      - {from: Try, to: Prog, do: [{acquire: modem}]}
+      - {from: Try, to: Wait, on: timeout}
+      - {from: Wait, to: Try, on: timeout}
+"""
+
+
+@pytest.mark.parametrize("topology", ["line", "ring"])
+def test_a_protocol_input_named_like_the_stand_ins_does_not_time_them(topology):
+    """Regression (found in review): the stand-ins moved on an input named "others", so a
+    protocol declaring an input of that name with a delay made them wait 2 ticks and then
+    hurry, unable to hold the modem forever as v2-v3 does here: "holds" on a network whose
+    link v2-v1 livelocks (it retries for the modem v2-v3 keeps). Their input now has a name
+    no protocol can declare."""
+    net = compile_network(parse_protocol_text(CLASH, "clash.yaml")[0],
+                          build_topology(topology, 5), "discrete")
+    assert check_livelock(net).verdict == "violated"
+    assert check_compositional_livelock(net).verdict != "holds"
+
+
 @st.composite
 def larger_topologies(draw) -> tuple[str, int]:
     """Graphs where a window (a link and the links sharing its vehicles) is not the whole."""
