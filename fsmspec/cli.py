@@ -20,7 +20,8 @@ from verify import Limits, Stats
 
 from .check import PROPERTIES, SAFETY, check, default_properties
 from .clocks import TIMES, time_label
-from .compose import applicability, check_compositional_livelock
+from .compose import applicability
+from .compose_livelock import check_compositional_livelock
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
 from .liveness import check_livelock

@@ -32,7 +32,7 @@ that path, with every other machine resting in its initial state, is a path of t
 too (no stand-in moves in it, and its ticks are ticks there), the verdict is "violated" with it
 as the counterexample.
 
-Livelock (`check_compositional_livelock`): no link network may have a weakly fair cycle without
+Livelock (`fsmspec.compose_livelock`): no link network may have a weakly fair cycle without
 progress that takes a step of the link's own machines. It is sound for the same reason, and
 weaker: a stand-in may hold a resource forever, which real links need not do. So a link whose
 network has such a cycle is checked again in its *window* (`window_network`: the link with the
@@ -50,7 +50,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from verify import Limits, Stats, explore
-from verify.liveness import fair_cycles
 from verify.memory import peak_rss
 
 from .errors import Diagnostic, SpecError
@@ -369,117 +368,6 @@ def check_compositional(net: Network, properties: tuple[str, ...],
                        + f": the link networks reach states that together break it: {why}")
             comp = CompositionReport(len(seen), largest[0], largest[1], failure)
             return report("inconclusive", reason=failure, comp=comp)
-    return report("holds")
-
-
-WINDOW_STATES = 5_000_000  # a window's states when no --max-states bounds it
-
-
-def _own_cycle(ln: LinkNetwork, own_links: set[frozenset[int]], limits: Limits, progress):
-    """(graph, fair cycle search, stop) of `ln`: a weakly fair cycle without progress that
-    takes a step of the machines of `own_links` (stand-ins are not held to fairness, and
-    their steps alone do not count)."""
-    from .liveness import build_graph
-
-    graph, stop = build_graph(ln.net, limits, progress)
-    if graph is None:
-        return None, None, stop
-    movers = graph.movers.copy()
-    movers[np.isin(movers, list(ln.stand_ins))] = -1
-    nm = len(ln.net.machines)
-    mine = [k for k, m in enumerate(ln.net.machines)
-            if k not in ln.stand_ins and frozenset((m.vehicle, m.peer)) in own_links]
-    own = np.isin(movers, mine).any(axis=1)
-    return graph, fair_cycles(graph.states, graph.src, graph.dst, movers, nm + 1,
-                              graph.progress, graph.loss, graph.parent, own), None
-
-
-def check_compositional_livelock(net: Network, limits: Limits | None = None,
-                                 progress: Callable[[Stats], None] | None = None):
-    """Search every link network for a weakly fair cycle without progress that takes a step
-    of the link's own machines (stand-ins are not held to fairness, and their steps alone do
-    not count). A livelock of the full network projects onto such a cycle of some link: its
-    steps are machine steps (ticks alone cannot repeat, losses are progress), a machine
-    belongs to one link, and a link machine's enabledness is the same in the projection.
-
-    Where a link network has one, its *window* is searched: the link with every link that
-    shares one of its vehicles kept whole, stand-ins only beyond (the projection argument is
-    the same, with the cycle taking a step of the middle link's machines). A stand-in at the
-    link's own vehicles may hold a resource whenever it likes; the real neighbouring links
-    hold it only as their machines do, so a window often concludes where its link did not.
-    When neither has a cycle, for every link, no livelock exists; when a window has one, the
-    verdict is inconclusive with its lasso, except when the window is the whole network (no
-    stand-ins): then it is a livelock. A window larger than WINDOW_STATES states (or than
-    what --max-states leaves) is not searched, and the link's lasso is reported."""
-    from .check import CheckReport
-    from .liveness import lasso_trace
-
-    problems = applicability(net.protocol)
-    if problems:
-        raise SpecError(problems)
-    limits = limits or Limits()
-    start = time.perf_counter()
-    totals = [0, 0, 0]
-    links = _links(net)
-    largest, done, windows, widest = (0, links[0] if links else (0, 0)), 0, 0, 0
-
-    def report(verdict: str, reason: str = "", trace=None, cycle: int | None = None,
-               limit: str = "", comp: CompositionReport | None = None) -> CheckReport:
-        stats = Stats(totals[0], totals[1], totals[2], time.perf_counter() - start,
-                      peak_rss())
-        return CheckReport(net, verdict, "livelock", reason, trace, stats, limit,
-                           ("livelock",), cycle_start=cycle,
-                           composition=comp or CompositionReport(
-                               done, *largest, windows=windows, largest_window=widest))
-
-    def count(graph) -> None:
-        totals[0] += graph.states
-        totals[1] += len(graph.src)
-        totals[2] = max(totals[2], graph.depth)
-
-    for i, j in links:
-        ln = link_network(net, i, j)
-        graph, found, stop = _own_cycle(ln, {frozenset((i, j))}, _left(limits, totals[0], start),
-                                        progress)
-        if graph is None:
-            totals[0] += stop.stats.states
-            return report("inconclusive", limit=stop.limit)
-        done += 1
-        count(graph)
-        if graph.states > largest[0]:
-            largest = (graph.states, (i, j))
-        if found.lasso is None:
-            continue
-        window = ((i, j),) + tuple(e for e in links if e != (i, j) and {i, j} & set(e))
-        note = ""
-        whole = len(window) == len(links)  # then a cycle with any step is a livelock
-        if len(window) > 1:
-            wn = window_network(net, window)
-            left = _left(limits, totals[0], start)
-            cap = WINDOW_STATES if left.max_states is None else left.max_states
-            mine = {frozenset(e) for e in (window if whole else ((i, j),))}
-            wgraph, wfound, wstop = _own_cycle(wn, mine, replace(left, max_states=cap),
-                                               progress)
-            if wgraph is None:
-                totals[0] += wstop.stats.states
-                note = (f" (its window, {wn.names()}, was not searched to the end: "
-                        f"{wstop.limit})")
-            else:
-                windows, widest = windows + 1, max(widest, wgraph.states)
-                count(wgraph)
-                if wfound.lasso is None:
-                    if whole:  # the whole network, any step: no livelock anywhere
-                        return report("holds")
-                    continue
-                ln, graph, found = wn, wgraph, wfound
-        trace, reason = lasso_trace(ln.net, graph, found.lasso)
-        if not ln.stand_ins and len(ln.links or (ln.link,)) == len(links):
-            return report("violated", reason, trace, found.lasso.cycle_start)
-        kept = ", even with the links that share its vehicles kept whole" if ln.links else ""
-        comp = CompositionReport(done, *largest, f"on link v{i}-v{j}{kept}: {reason}{note}", ln,
-                                 trace, found.lasso.cycle_start, windows=windows,
-                                 largest_window=widest)
-        return report("inconclusive", comp.failure, comp=comp)
     return report("holds")
 
 

@@ -20,7 +20,8 @@ from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.cli import main
-from fsmspec.compose import applicability, check_compositional_livelock, link_network
+from fsmspec.compose import applicability, link_network
+from fsmspec.compose_livelock import check_compositional_livelock
 from fsmspec.liveness import check_livelock
 from tests.fsmspec.test_invariants import invariant, reachable, with_invariants
 from tests.fsmspec.test_liveness import RETRY_TEXT, assert_lasso
