@@ -132,7 +132,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
                     continue
                 ln, graph, found = wn, wgraph, wfound
         trace, reason = lasso_trace(ln.net, graph, found.lasso)
-        if not ln.stand_ins and len(ln.links or (ln.link,)) == len(links):
+        if whole and not ln.stand_ins:  # the window (or the one link) is the network
             return report("violated", reason, trace, found.lasso.cycle_start)
         kept = ", even with the links that share its vehicles kept whole" if ln.links else ""
         comp = CompositionReport(done, *largest, f"on link v{i}-v{j}{kept}: {reason}{note}", ln,

@@ -39,7 +39,7 @@ from verify.fastbfs import (
 )
 from verify.jitcache import refresh
 from verify.liveness import fair_cycles, fair_lasso, mark_enabled
-from verify.memory import over_budget, peak_rss, ram_bytes, rss_bytes
+from verify.memory import over_budget, peak_rss, rss_bytes
 
 from . import fairscc, fastcheck, kernel
 from .check import CheckReport
@@ -226,10 +226,9 @@ BYTES_PER_STATE = 600  # measured ~495 on acs ring 3 (docs/benchmarks.md, Livelo
 BYTES_PER_STATE_COMPILED = 38
 
 
-def memory_state_limit(per_state: int = BYTES_PER_STATE, fraction: float = 0.5,
-                       memory: int | None = None) -> int:
-    """How many states of `per_state` bytes fit in `fraction` of `memory` (default: RAM)."""
-    return max(int((ram_bytes() if memory is None else memory) * fraction) // per_state, 1000)
+def memory_state_limit(per_state: int, fraction: float, memory: int) -> int:
+    """How many states of `per_state` bytes fit in `fraction` of `memory` bytes."""
+    return max(int(memory * fraction) // per_state, 1000)
 
 
 LASSO_BYTES_PER_STEP = 96  # fair_lasso's arrays for a step of the component, with margin
@@ -304,13 +303,13 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
                 packed, flat.bound)
             mark_enabled(enabled, members, src, mov)
             kept.append((src[inner], dst[inner], mov[inner]))
-            if rss_bytes() >= watch.memory:
+            if not watch.fits():
                 return no_room
     except KeyboardInterrupt:
         return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
                            props)
     src, dst, mov = (np.concatenate(x) for x in zip(*kept, strict=True))
-    if rss_bytes() + LASSO_BYTES_PER_STEP * len(src) >= watch.memory:
+    if not watch.fits(LASSO_BYTES_PER_STEP * len(src)):
         return no_room
     row = np.zeros(flat.width, np.uint8)
 

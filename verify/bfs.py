@@ -91,13 +91,17 @@ class Watch:
         self.next_report = start + every
         self.memory = limits.memory
 
+    def fits(self, extra: int = 0) -> bool:
+        """Whether the process, and `extra` bytes more, stay under the memory limit."""
+        return rss_bytes() + extra < self.memory
+
     def poll(self, stats: Callable[[], Stats]) -> Result | None:
         """An inconclusive result once a limit is reached; else report progress if due."""
         now = self.clock()
         if self.limits.time_limit is not None and now - self.start >= self.limits.time_limit:
             return Result("inconclusive", limit=f"time limit {self.limits.time_limit:g} s",
                           stats=stats())
-        if rss_bytes() >= self.memory:
+        if not self.fits():
             return Result("inconclusive", limit=over_budget(self.memory), stats=stats())
         if self.progress is not None and now >= self.next_report:
             self.progress(stats())

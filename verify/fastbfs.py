@@ -226,9 +226,15 @@ def _rehash(store, n, table) -> None:
 
 
 @njit(cache=True, inline="always")
+def table_full(n, margin, table) -> bool:
+    """Whether `margin` more states than `n` might pass the table's fill limit."""
+    return (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS
+
+
+@njit(cache=True, inline="always")
 def must_grow(n, margin, store, table) -> bool:
     """Whether `margin` more states might not fit the store or the table's fill limit."""
-    return n + margin > store.shape[0] or (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS
+    return n + margin > store.shape[0] or table_full(n, margin, table)
 
 
 @njit(cache=True, inline="always")
@@ -358,7 +364,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                     if cap > store.shape[0]:
                         store = _grown(store, n, cap)
                         parent = _grown(parent, n, cap)
-                    if (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS:
+                    if table_full(n, margin, table):
                         del table  # before the new one is allocated: the rows are in the store
                         table = new_table(n + margin)
                         _rehash(store, n, table)
@@ -395,7 +401,7 @@ def _room(n: int, margin: int, store: np.ndarray, table: np.ndarray, memory: int
     larger table replaces the old one."""
     rows = store.shape[0]
     need, avail = 0, memory - rss_bytes()
-    if (n + margin) * 10 > (table.shape[0] - 1) * FILL_TENTHS:
+    if table_full(n, margin, table):
         need += 4 * (table_size(n + margin) - table.shape[0])
     if n + margin <= rows:
         return rows if need <= avail else -1

@@ -129,14 +129,21 @@ def test_memory_sizes_read_as_spin_users_write_them(text, size) -> None:
 
 def test_a_livelock_whose_lasso_does_not_fit_is_said_so(monkeypatch, capsys) -> None:
     """The fair component is found, but listing its steps for the lasso would pass the limit
-    (held at it here): inconclusive, saying that a livelock exists, not that none was found."""
+    (held at it from the first listing on): inconclusive, saying that a livelock exists, not
+    that none was found."""
     import fsmspec.liveness as liveness
     retry = str(Path(__file__).parents[2] / "docs" / "examples" / "retry.yaml")
     args = ["check", retry, "-n", "2", "-t", "line", "-p", "livelock", "--max-states", "100000",
             "--max-memory", "1T"]
     assert main(args) == 1  # a livelock, with its lasso
     capsys.readouterr()
-    monkeypatch.setattr(liveness, "rss_bytes", lambda: 1 << 40)
+    listing = liveness.fairscc.component_edges
+
+    def listed_at_the_limit(*a):
+        monkeypatch.setattr(bfs, "rss_bytes", lambda: 1 << 40)
+        return listing(*a)
+
+    monkeypatch.setattr(liveness.fairscc, "component_edges", listed_at_the_limit)
     assert main(args) == 3
     out = capsys.readouterr().out
     assert "verdict: INCONCLUSIVE — stopped at the memory limit 1,048,576 MiB: a weakly fair " \
