@@ -3,18 +3,14 @@
 `time: {tick: SECONDS}` declares the unit of the discrete clocks; `inputs:` entries may be plain
 names or `{name: NAME, delay: [MIN, MAX]}` (seconds). When a tick is declared, every timeout and
 delay must be a whole number of ticks, reported at its own position otherwise (docs/language.md,
-section "Time"). Kept out of `fsmspec.parse` so that the protocol parser stays one module.
+section "Time"). Reads with `fsmspec.parse_reader.Reader`, as the rest of the parser does.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from .model import InputDelay, TimeDecl
+from .parse_reader import Reader
 from .yamlload import Node
-
-if TYPE_CHECKING:
-    from .parse import _Parser
 
 TIME_KEYS = ("tick",)
 INPUT_KEYS = ("name", "delay")
@@ -24,7 +20,7 @@ def _number(v: object) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
 
-def parse_time(p: _Parser, node: Node | None) -> TimeDecl | None:
+def parse_time(p: Reader, node: Node | None) -> TimeDecl | None:
     """The `time:` section, or None when it is absent or invalid (errors go to `p`)."""
     if node is None:
         return None
@@ -43,7 +39,7 @@ def parse_time(p: _Parser, node: Node | None) -> TimeDecl | None:
     return TimeDecl(float(tick.value), node.loc)
 
 
-def check_multiple(p: _Parser, time: TimeDecl | None, seconds: float, node: Node,
+def check_multiple(p: Reader, time: TimeDecl | None, seconds: float, node: Node,
                    path: str, what: str) -> None:
     """Report `seconds` (a timeout or a delay bound) when it is not a whole number of ticks."""
     if time is None or time.ticks(seconds) is not None:
@@ -53,7 +49,7 @@ def check_multiple(p: _Parser, time: TimeDecl | None, seconds: float, node: Node
           f"use a multiple of {time.tick:g}, or a smaller tick")
 
 
-def parse_inputs(p: _Parser, node: Node | None, time: TimeDecl | None
+def parse_inputs(p: Reader, node: Node | None, time: TimeDecl | None
                  ) -> tuple[tuple[str, ...], tuple[InputDelay, ...]]:
     """Input names and declared delays from `inputs: [NAME | {name: NAME, delay: [MIN, MAX]}]`."""
     if node is None or node.value is None:
@@ -88,7 +84,7 @@ def parse_inputs(p: _Parser, node: Node | None, time: TimeDecl | None
     return tuple(names), tuple(delays)
 
 
-def _delay(p: _Parser, node: Node, path: str, time: TimeDecl | None
+def _delay(p: Reader, node: Node, path: str, time: TimeDecl | None
            ) -> tuple[float, float] | None:
     """[MIN, MAX] seconds with 0 <= MIN <= MAX, each a whole number of ticks."""
     v = node.value
