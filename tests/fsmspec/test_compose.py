@@ -23,9 +23,9 @@ from fsmspec.cli import main
 from fsmspec.compose import applicability, link_network
 from fsmspec.compose_livelock import check_compositional_livelock
 from fsmspec.liveness import check_livelock
+from tests.fsmspec.strategies import topologies
 from tests.fsmspec.test_invariants import invariant, reachable, with_invariants
 from tests.fsmspec.test_liveness import RETRY_TEXT, assert_lasso
-from tests.fsmspec.test_oracle import topologies
 from verify import Limits
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"

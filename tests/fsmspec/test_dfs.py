@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.cli import main
-from tests.fsmspec.test_oracle import protocol_yaml, topologies
+from tests.fsmspec.strategies import protocol_yaml, topologies
 from verify import Limits
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"

@@ -18,7 +18,7 @@ from fsmspec import build_topology, check_network, compile_network, parse_protoc
 from fsmspec.check import CheckReport
 from verify import Limits
 
-from .test_oracle import generated_network, protocol_yaml, topologies
+from .strategies import generated_network, protocol_yaml, topologies
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
 

@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from fsmspec import build_topology, compile_network, load_protocol, parse_protocol_text
 from fsmspec.cli import main
 from fsmspec.liveness import build_graph, check_livelock, step_movers
-from tests.fsmspec.test_oracle import generated_network, protocol_yaml, topologies
+from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from verify import Limits
 
 ROOT = Path(__file__).parents[2]
@@ -33,7 +33,7 @@ MAX_CYCLES = 12
 
 @st.composite
 def livelock_protocol_yaml(draw) -> str:
-    """A random protocol (tests.fsmspec.test_oracle) where, half of the time, every template
+    """A random protocol (tests.fsmspec.strategies) where, half of the time, every template
     also goes back from S1 to S0 (more cycles), and half of the time only S0 of the first
     template may be a progress state (a global state is a progress state when *some* machine
     is in one, so with several machines most are): both verdicts are then common."""

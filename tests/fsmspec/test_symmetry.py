@@ -1,6 +1,6 @@
 """Symmetry reduction (`check(..., symmetry=True)`, `fsmspec check --symmetry`).
 
-Random protocols (the generator of test_oracle: guards on self/peer, explicit vehicle ids) on
+Random protocols (tests/fsmspec/strategies.py: guards on self/peer, explicit vehicle ids) on
 rings, complete graphs, stars and lines: the valid group maps the successor relation, end states
 and violations onto themselves; the reduced check gives the unreduced verdict, its unreduced
 count is the number of reachable states, and its counterexample replays on the unreduced network
@@ -23,7 +23,7 @@ from fsmspec.model import Assign, Send
 from fsmspec.symmetry import symmetry_group
 from verify import Limits
 
-from .test_oracle import protocol_yaml
+from .strategies import protocol_yaml
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "protocols"
 CAP = 3000

@@ -29,7 +29,7 @@ from fsmspec import (
     load_protocol,
 )
 from fsmspec.promela import export_promela
-from tests.fsmspec.test_oracle import generated_network, protocol_yaml, topologies
+from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 
 pytestmark = pytest.mark.skipif(
     shutil.which("spin") is None or shutil.which("gcc") is None,

@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 
 from fsmspec import parse_protocol_text
 from fsmspec.promela import export_promela
+from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.fsmspec.test_invariants import BASE, invariant, with_invariants
-from tests.fsmspec.test_oracle import generated_network, protocol_yaml, topologies
 from tests.promela.test_spin import JOBS, ours, pytestmark, spin, verdict
 
 __all__ = ["pytestmark"]

@@ -21,8 +21,8 @@ from hypothesis import strategies as st
 from fsmspec import build_topology, compile_network, load_protocol
 from fsmspec.liveness import check_livelock
 from fsmspec.promela import export_promela
+from tests.fsmspec.strategies import generated_network, topologies
 from tests.fsmspec.test_liveness import livelock_protocol_yaml
-from tests.fsmspec.test_oracle import generated_network, topologies
 from tests.promela.test_spin import EXAMPLES, JOBS, pytestmark  # noqa: F401  (skip without SPIN)
 from verify import Limits
 
