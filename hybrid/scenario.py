@@ -79,7 +79,15 @@ class Scenario:
     step: float
     seed: int
     sample_every: float
-    converged_after: float
+    converged_after_given: float | None  # output.converged_after; None: the default below
+
+    @property
+    def converged_after(self) -> float:
+        """When the error metrics start: output.converged_after, by default min(200 s, a third
+        of the duration) — of the duration in force, so `--duration` moves it too."""
+        if self.converged_after_given is not None:
+            return self.converged_after_given
+        return min(200.0, self.duration / 3.0)
 
     @property
     def n(self) -> int:
@@ -219,8 +227,8 @@ class _Loader:
             current=f.pair(r.get("current"), "current", (0.0, 0.0)),
             duration=duration, step=step, seed=f.integer(r.get("seed"), "seed", 1, lo=0),
             sample_every=sample,
-            converged_after=f.number(get(outn, "converged_after"), "output.converged_after",
-                                     min(200.0, duration / 3.0), lo=0.0))
+            converged_after_given=None if get(outn, "converged_after") is None else f.number(
+                get(outn, "converged_after"), "output.converged_after", 0.0, lo=0.0))
 
     def vehicles(self, node: Node | None, u_f: float) -> tuple[VehicleSpec, ...]:
         f = self.f

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -79,3 +80,32 @@ def test_builtin_protocols_are_copies_of_the_examples() -> None:
     for name in ("acs", "scs"):
         assert (DATA / f"{name}.yaml").read_text() == \
             (ROOT / "examples" / "protocols" / f"{name}.yaml").read_text()
+
+
+SHORT = """\
+scenario: short
+protocol: scs
+path: {type: circle, radius: 20}
+vehicles:
+  - {preset: farol, offset: 0}
+  - {preset: farol, offset: 4}
+"""
+
+
+def test_duration_override_moves_the_default_start_of_the_error_metrics(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """Regression: `--duration 60` kept the default converged_after of the file's duration
+    (200 s), so every error metric of the run came out empty."""
+    f = tmp_path / "short.yaml"
+    f.write_text(SHORT)
+    sc = load_scenario(f)
+    assert sc.converged_after == min(200.0, sc.duration / 3.0)
+    assert sc.with_overrides(duration=60.0).converged_after == 20.0
+    given = tmp_path / "given.yaml"
+    given.write_text(SHORT + "output: {converged_after: 5}\n")
+    assert load_scenario(given).with_overrides(duration=60.0).converged_after == 5.0
+    out = tmp_path / "run"
+    assert main(["simulate", str(f), "--duration", "60", "--no-plots", "--out", str(out)]) == 0
+    assert "error after 20 s: rms" in capsys.readouterr().out
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["converged_after_s"] == 20.0

@@ -115,7 +115,7 @@ def test_spacing_band_shrinks_with_th() -> None:
     band = {}
     for th in (0.04, 0.01):
         band[th] = [metrics(simulate(dataclasses.replace(
-            sc, vehicles=vs, th=th, seed=seed, duration=300.0, converged_after=100.0)))
+            sc, vehicles=vs, th=th, seed=seed, duration=300.0, converged_after_given=100.0)))
             ["formation_spread_m"]["max"] for seed in (1, 2)]
     assert max(band[0.01]) < min(band[0.04])
     assert max(band[0.01]) < 0.5 * 0.04 * 110.0  # well inside the coarse band
