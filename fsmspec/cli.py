@@ -190,7 +190,9 @@ def cmd_check(args: argparse.Namespace) -> int:
                                     "--search dfs runs unreduced", "drop --symmetry")])
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
-    graphs = [(t, build_topology(t, n)) for n, t in runs]
+    topology_warnings: list[Diagnostic] = []
+    graphs = [(t, build_topology(t, n, topology_warnings)) for n, t in runs]
+    _print_diagnostics(list(dict.fromkeys(topology_warnings)))
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
     for t, g in graphs:

@@ -145,7 +145,10 @@ def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
                      "e.g. --product --vehicles 2 --topology ring")
     if args.template is not None:
         raise _usage("--template", "--product draws every machine; --template does not apply")
-    graph = build_topology(args.topology, args.vehicles)
+    warnings: list = []
+    graph = build_topology(args.topology, args.vehicles, warnings)
+    for w in warnings:
+        print(w, file=sys.stderr)
     net = compile_network(protocol, graph, args.time)
     semantics = "" if args.time == "untimed" else f", {time_label(protocol, args.time)}"
     where = f"'{protocol.name}' on {args.topology}, N={net.n}{semantics}"

@@ -408,9 +408,11 @@ def cmd_export(args) -> int:
     from .parse import load_protocol_with_warnings
     from .topology import build_topology
     protocol, warnings = load_protocol_with_warnings(args.file)
-    for w in warnings:
+    topology_warnings: list = []
+    graph = build_topology(args.topology, args.vehicles, topology_warnings)
+    for w in (*warnings, *topology_warnings):
         print(w, file=sys.stderr)
-    net = compile_network(protocol, build_topology(args.topology, args.vehicles))
+    net = compile_network(protocol, graph)
     write_promela(net, args.promela, livelock=args.livelock)
     build = f"-DNP -DNFAIR={len(net.machines) + 3}" if args.livelock else "-DSAFETY"
     search = "-l -f " if args.livelock else ""

@@ -10,18 +10,23 @@ from pathlib import Path
 
 import networkx as nx
 
-from .errors import Collector, Location, SpecError, did_you_mean
+from .errors import Collector, Diagnostic, Location, SpecError, did_you_mean
 from .yamlload import read_yaml_file
 
 NAMED = ("complete", "ring", "line", "star")
 
 
-def build_topology(spec: str, n: int | None) -> nx.Graph:
-    """A graph over vehicles 0..n-1 from a name, an inline edge list or an edge-list file."""
+def build_topology(spec: str, n: int | None, warnings: list[Diagnostic] | None = None
+                   ) -> nx.Graph:
+    """A graph over vehicles 0..n-1 from a name, an inline edge list or an edge-list file.
+    Raises SpecError when the spec is invalid; its warnings (a graph that is not connected)
+    are appended to `warnings` when given."""
     out = Collector("<topology>")
     graph = _build(spec, n, out)
     out.raise_if_errors()
     assert graph is not None
+    if warnings is not None:
+        warnings.extend(out.warnings)
     return graph
 
 
@@ -99,8 +104,11 @@ def _graph(edges: list[tuple[tuple[int, int], Location, int]], n: int | None,
         else:
             g.add_edge(a, b)
     if ok and n > 1 and not nx.is_connected(g):
-        out.warning(None, "edges", f"the graph is not connected: "
-                    f"{nx.number_connected_components(g)} components")
+        parts = sorted(sorted(c) for c in nx.connected_components(g))
+        names = "; ".join("vehicle" + ("s " if len(c) > 1 else " ") + ", ".join(map(str, c))
+                          for c in parts)
+        out.warning(None, "", f"the graph of {n} vehicles is not connected: {len(parts)} "
+                    f"components ({names}), whose vehicles never hear each other")
     return g if ok else None
 
 

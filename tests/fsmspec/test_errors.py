@@ -427,6 +427,26 @@ def test_bad_topology_file(capsys, tmp_path):
     ]
 
 
+def test_a_graph_that_is_not_connected_is_a_warning(capsys, tmp_path):
+    """Regression: the warning was collected and then dropped; check, export and diagram
+    printed nothing for vehicles that can never hear each other."""
+    want = ("warning: the graph of 4 vehicles is not connected: 2 components (vehicles 0, 1; "
+            "vehicles 2, 3), whose vehicles never hear each other")
+    code, out, err, path = run(capsys, tmp_path, BASE, "-t", "0-1,2-3", command="check")
+    assert code == 0 and want in err.splitlines(), err
+    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "3", "-t", "0-1", command="check")
+    assert "3 vehicles is not connected: 2 components (vehicles 0, 1; vehicle 2)" in err
+    pml = tmp_path / "x.pml"
+    assert main(["export", path, "-t", "0-1,2-3", "--promela", str(pml)]) == 0
+    assert want in capsys.readouterr().err.splitlines()
+    hello = str(EXAMPLES.parents[1] / "docs" / "examples" / "hello.yaml")
+    assert main(["diagram", hello, "--product", "-n", "3", "-t", "0-1", "-o",
+                 str(tmp_path / "p.mmd")]) == 0
+    assert "3 vehicles is not connected" in capsys.readouterr().err
+    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "3", "-t", "ring", command="check")
+    assert "not connected" not in err
+
+
 def test_topology_file_without_edges(capsys, tmp_path):
     topo = tmp_path / "topo.yaml"
     topo.write_text("nodes: 3\n")
