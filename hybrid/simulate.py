@@ -60,7 +60,7 @@ class SimResult:
     own: np.ndarray  # (m, n, n) vehicle i's self-estimator for link j (SCS: the single one)
     applied: tuple[Applied, ...]
     violation: Violation | None
-    search_time: np.ndarray  # (n,) seconds holding the optical modem (pointing, searching)
+    search_time: np.ndarray  # (n,) seconds pointing at a neighbour that points back (searching)
     comm_time: np.ndarray  # (n,) seconds with at least one link machine away from Idle
     acoustic_sent: np.ndarray  # (n,) packets emitted
     acoustic_lost: np.ndarray  # (n,) packets addressed to i that did not decode
@@ -110,6 +110,7 @@ class Simulation:
                                 if tr.trigger.kind == "input" and tr.trigger.name == "aligned"}
                                for m in self.machines]
         self.acquired = np.zeros(n)
+        self.search_since = np.full(n, np.nan)  # both modems of a link held for each other
         self.busy_since = np.full(n, np.nan)
         self.search_time = np.zeros(n)
         self.comm_time = np.zeros(n)
@@ -225,11 +226,17 @@ class Simulation:
                     target = int(self.machines[o].peer)  # type: ignore[arg-type]
                     self.fast[v] = rt.control(o) not in self.aligned_states[o]
             if target != self.target[v]:
-                if self.target[v] >= 0:
-                    self.search_time[v] += t - self.acquired[v]
                 self.target[v] = target
                 self.acquired[v] = t
                 self.modems.start_search(v)
+        for v in range(self.n):
+            p = self.target[v]
+            searching = p >= 0 and self.target[p] == v
+            if searching and math.isnan(self.search_since[v]):
+                self.search_since[v] = t
+            elif not searching and not math.isnan(self.search_since[v]):
+                self.search_time[v] += t - self.search_since[v]
+                self.search_since[v] = np.nan
             busy = any(rt.control(m) != self.initial_control[m] for m in self.net.machines_of(v))
             if busy and math.isnan(self.busy_since[v]):
                 self.busy_since[v] = t
@@ -327,8 +334,8 @@ class Simulation:
         wall = time.perf_counter() - wall
         t_end = fs.k * dt
         for v in range(n):  # close open intervals
-            if self.target[v] >= 0:
-                self.search_time[v] += t_end - self.acquired[v]
+            if not math.isnan(self.search_since[v]):
+                self.search_time[v] += t_end - self.search_since[v]
             if not math.isnan(self.busy_since[v]):
                 self.comm_time[v] += t_end - self.busy_since[v]
         return SimResult(sc, self.net, rec_t[:r], rec_X[:r], rec_Z[:r], rec_theta[:r],

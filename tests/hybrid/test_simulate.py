@@ -51,6 +51,36 @@ def test_no_vehicle_searches_or_communicates_on_two_links_at_once(strategy: str)
     assert res.optical_sent.sum() >= 3
 
 
+@pytest.mark.parametrize("strategy", ["acs", "scs"])
+def test_search_time_is_the_time_two_modems_point_at_each_other(strategy: str) -> None:
+    """Search time counts a vehicle's modem only while the neighbour it points at points back
+    (both sweep); it used to count every moment the modem was held, which with the modem
+    reserved at the request equalled the communicating time. Recomputed here from the
+    applied steps' states."""
+    res = full_run(strategy)
+    net: Network = res.net  # type: ignore[assignment]
+    expected = np.zeros(net.n)
+    since = [np.nan] * net.n
+    for a in (*res.applied, None):
+        t = res.t[-1] if a is None else a.time
+        target = [-1] * net.n
+        if a is not None:
+            for v in range(net.n):
+                o = net.owner(a.after, v, "modem")
+                if o is not None:
+                    target[v] = int(net.machines[o].peer)  # type: ignore[arg-type]
+        for v in range(net.n):
+            mutual = target[v] >= 0 and target[target[v]] == v
+            if mutual and np.isnan(since[v]):
+                since[v] = t
+            elif not mutual and not np.isnan(since[v]):
+                expected[v] += t - since[v]
+                since[v] = np.nan
+    assert np.allclose(res.search_time, expected, atol=1e-9), (res.search_time, expected)
+    assert 0 < res.search_time.sum() < res.comm_time.sum()
+    assert np.all(res.search_time <= res.comm_time + 1e-9)
+
+
 def test_every_applied_step_replays_on_the_verified_network() -> None:
     res = full_run("acs")
     net: Network = res.net  # type: ignore[assignment]
