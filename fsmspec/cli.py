@@ -105,8 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "MiB as a plain number (default: 90%% of the machine's or the "
                         "container's memory)")
     c.add_argument("--property", "-p", default=None,
-                   help="comma-separated properties to check: deadlock, invariants "
-                        "(default: all that the file declares)")
+                   help="comma-separated properties to check: deadlock, invariants, "
+                        "livelock (default: deadlock and the invariants the file declares)")
     c.add_argument("--time", choices=TIMES, default="untimed",
                    help="untimed (default): timeouts and inputs may happen whenever enabled; "
                         "discrete: clocks count ticks of the protocol's 'time: {tick: ...}'")
@@ -140,6 +140,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # `fsmspec check ... | head`: the reader left; exit as Unix tools do
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
         return 128 + 13  # SIGPIPE
+
+
+def _stopped(limit: str) -> str:
+    """How a search that hit `limit` ended, for the verdict line."""
+    return "stopped by Ctrl-C" if limit == "interrupted" else f"stopped at the {limit}"
 
 
 def _print_diagnostics(diags: Sequence[Diagnostic]) -> None:
@@ -312,7 +317,7 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     elif report.verdict == "inconclusive":
         found = [w for p, w in (("deadlock", "deadlock"), ("invariants", "invariant violation"))
                  if p in report.properties] or ["semantic error"]
-        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no "
+        print(f"verdict: INCONCLUSIVE — {_stopped(report.limit)}; no "
               f"{' or '.join(found)} among the states explored")
         if tries := _next_tries(args, report):
             print(f"to go further: {'; '.join(tries)}")
@@ -400,13 +405,13 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
     elif comp is not None and comp.failure and report.verdict == "inconclusive":
         _print_composition_failure(comp)
     elif report.verdict == "inconclusive" and report.reason:
-        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}: {report.reason}")
+        print(f"verdict: INCONCLUSIVE — {_stopped(report.limit)}: {report.reason}")
     elif report.verdict == "inconclusive" and report.components is not None:
-        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; no weakly fair cycle "
+        print(f"verdict: INCONCLUSIVE — {_stopped(report.limit)}; no weakly fair cycle "
               f"without progress among the {report.stats.states:,} states stored (their "
               f"components searched), the states beyond them unexplored")
     elif report.verdict == "inconclusive":
-        print(f"verdict: INCONCLUSIVE — stopped at the {report.limit}; the state graph is "
+        print(f"verdict: INCONCLUSIVE — {_stopped(report.limit)}; the state graph is "
               f"incomplete, so no cycle is reported")
     else:
         k = report.cycle_start

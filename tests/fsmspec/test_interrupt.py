@@ -1,0 +1,41 @@
+"""Ctrl-C: a long check stops with its partial statistics and exit 3 (README, "Exit codes")."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ACS = str(ROOT / "examples" / "protocols" / "acs.yaml")
+MAIN = "import sys; from fsmspec.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+def interrupted(*args: str, after: float = 3.0) -> tuple[int, str, str]:
+    """Run `fsmspec check ACS args` and send it SIGINT after `after` seconds."""
+    p = subprocess.Popen([sys.executable, "-c", MAIN, "check", ACS, *args],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    time.sleep(after)
+    assert p.poll() is None, "the check ended before it could be interrupted"
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    return p.returncode, out, err
+
+
+@pytest.mark.parametrize("args, verdict", [
+    (("-n", "4", "-q"), "no deadlock or invariant violation among the states explored"),
+    (("-n", "4", "--time", "discrete", "-p", "livelock", "-q"), "the state graph is incomplete"),
+])
+def test_ctrl_c_stops_with_the_statistics_and_exit_3(args, verdict) -> None:
+    code, out, err = interrupted(*args)
+    assert code == 3, (out, err)
+    assert "Traceback" not in err, err
+    line = next(x for x in out.splitlines() if x.startswith("verdict:"))
+    assert line.startswith("verdict: INCONCLUSIVE — stopped by Ctrl-C"), out
+    assert verdict in line, out
+    stats = next(x for x in out.splitlines() if x.startswith("states: "))
+    assert int(stats.split()[1].replace(",", "")) > 10_000, stats
