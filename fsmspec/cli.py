@@ -37,6 +37,9 @@ EXIT_CODES = """exit codes:
   1  a property is violated (the counterexample is printed)
   2  invalid input or usage (errors name file:line:column)
   3  inconclusive: a limit was hit (--max-states, --time-limit, --max-memory, Ctrl-C)"""
+OTHER_EXIT_CODES = """exit codes:
+  0  done (validate: the file is valid)
+  2  invalid input or usage (errors name file:line:column)"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -84,11 +87,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     v = sub.add_parser("validate", help="check a protocol file without exploring",
-                       epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       epilog=OTHER_EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     v.add_argument("file")
     v.set_defaults(func=cmd_validate)
 
-    c = sub.add_parser("check", help="explore the composed network for deadlocks",
+    c = sub.add_parser("check", help="explore the composed network: deadlocks, invariants, livelocks",
                        epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     c.add_argument("file")
     c.add_argument("--vehicles", "-n", default=None,
@@ -125,8 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "a counterexample that need not be shortest")
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
-    add_diagram_parser(sub, EXIT_CODES)
-    add_export_parser(sub, EXIT_CODES)
+    add_diagram_parser(sub, OTHER_EXIT_CODES)
+    add_export_parser(sub, OTHER_EXIT_CODES)
     return parser
 
 
