@@ -87,11 +87,13 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     v = sub.add_parser("validate", help="check a protocol file without exploring",
-                       epilog=OTHER_EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
+                       epilog=OTHER_EXIT_CODES,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     v.add_argument("file")
     v.set_defaults(func=cmd_validate)
 
-    c = sub.add_parser("check", help="explore the composed network: deadlocks, invariants, livelocks",
+    c = sub.add_parser("check",
+                       help="explore the composed network: deadlocks, invariants, livelocks",
                        epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     c.add_argument("file")
     c.add_argument("--vehicles", "-n", default=None,

@@ -103,15 +103,15 @@ class Scenario:
                        seed: int | None = None) -> Scenario:
         """A copy with command-line overrides (a protocol name or file, duration, seed).
 
-        A protocol file named acs.yaml or scs.yaml also selects that estimator strategy.
+        A protocol file named after a strategy (`strategy_of`) also selects it.
         """
         out = Collector("<command line>")
         changes: dict = {}
         if protocol is not None:
             changes["protocol_file"] = resolve_protocol(protocol, FsPath.cwd(), None, out,
                                                         "--protocol")
-            if FsPath(changes["protocol_file"]).stem in ("acs", "scs"):
-                changes["strategy"] = FsPath(changes["protocol_file"]).stem
+            if strategy_of(changes["protocol_file"]):
+                changes["strategy"] = strategy_of(changes["protocol_file"])
         if duration is not None:
             if not duration > 0.0:
                 out.error(None, "--duration", f"expected a positive duration, got {duration:g}")
@@ -120,6 +120,13 @@ class Scenario:
             changes["seed"] = seed
         out.raise_if_errors()
         return dataclasses.replace(self, **changes)
+
+
+def strategy_of(protocol_file: str | FsPath) -> str | None:
+    """The estimator strategy a protocol file's name implies: acs.yaml, acs_*.yaml → "acs";
+    scs.yaml, scs_*.yaml → "scs" (scs_naive.yaml runs SCS estimators); else None."""
+    stem = FsPath(protocol_file).stem
+    return next((k for k in ("acs", "scs") if stem == k or stem.startswith(k + "_")), None)
 
 
 def builtin_scenarios() -> dict[str, FsPath]:
@@ -189,8 +196,7 @@ class _Loader:
         graph = self.graph(r.get("graph"), len(vehicles))
         est = f.mapping(r.get("estimators"), "estimators", ("strategy", "th",
                                                             "delay_compensation"))
-        default_strategy = FsPath(protocol_file).stem if FsPath(protocol_file).stem in (
-            "acs", "scs") else "acs"
+        default_strategy = strategy_of(protocol_file) or "acs"
         strategy = f.choice(get(est, "strategy"), "estimators.strategy", ("acs", "scs"),
                             default_strategy)
         th = f.number(get(est, "th"), "estimators.th", 0.02, lo=0.0)

@@ -23,7 +23,7 @@ from fsmspec.errors import Collector, Location, SpecError, did_you_mean
 from fsmspec.model import Protocol
 from fsmspec.yamlload import Node, read_yaml_file
 from hybrid.overrides import TIMEOUTS, canonical, check_key, set_key, to_node
-from hybrid.scenario import Scenario, scenario_from_node, scenario_path
+from hybrid.scenario import Scenario, scenario_from_node, scenario_path, strategy_of
 from hybrid.yamlfields import Fields
 
 SWEEP_KEYS = ("sweep", "description", "base", "set", "vary", "mode", "samples", "sample_seed")
@@ -236,9 +236,9 @@ class _SweepLoader:
                                self.key_locs.get(key))
                 if canonical(key) == "protocol" and not any(
                         canonical(k) == "estimators.strategy" for k, _ in fixed + combo):
-                    stem = Path(str(node.value)).stem
-                    if stem in ("acs", "scs"):  # as `hybrid simulate --protocol` does
-                        root = set_key(root, "estimators.strategy", to_node(stem, node.loc),
+                    implied = strategy_of(str(node.value))  # as `simulate --protocol` does
+                    if implied:
+                        root = set_key(root, "estimators.strategy", to_node(implied, node.loc),
                                        out, key)
             sc = scenario_from_node(root, base, out)
             proto = None if sc is None or out.has_errors else self.protocol(sc, out)

@@ -109,3 +109,21 @@ def test_duration_override_moves_the_default_start_of_the_error_metrics(
     assert "error after 20 s: rms" in capsys.readouterr().out
     m = json.loads((out / "metrics.json").read_text())
     assert m["converged_after_s"] == 20.0
+
+
+def test_a_protocol_file_named_scs_something_runs_scs_estimators(tmp_path: Path) -> None:
+    """Regression: only acs.yaml/scs.yaml selected the strategy, so scs_naive.yaml ran with
+    ACS estimators unless the scenario said otherwise."""
+    naive = str(ROOT / "examples" / "protocols" / "scs_naive.yaml")
+    f = tmp_path / "naive.yaml"
+    f.write_text(SHORT.replace("protocol: scs", f"protocol: {naive}"))
+    assert load_scenario(f).strategy == "scs"
+    assert load_scenario("example").with_overrides(protocol=naive).strategy == "scs"
+    v1 = str(ROOT / "examples" / "protocols" / "acs_v1.yaml")
+    assert load_scenario(f).with_overrides(protocol=v1).strategy == "acs"
+    f.write_text(SHORT.replace("protocol: scs", f"protocol: {naive}")
+                 + "estimators: {strategy: acs}\n")
+    assert load_scenario(f).strategy == "acs"
+    ranging = str(ROOT / "examples" / "protocols" / "ranging.yaml")
+    f.write_text(SHORT.replace("protocol: scs", f"protocol: {ranging}"))
+    assert load_scenario(f).strategy == "acs"
