@@ -22,4 +22,4 @@ acoustic: {sound_speed: 1500, bitrate: 640, packet_bits: 512, range: 2000, p_los
            backoff: 1.0, carrier_sense: true, inbox_expiry: 30}
 optical: {range: 100, aperture_deg: 20, rotation_rate_deg: 90, search_arc_deg: 180}
 current: [0.0, 0.0]
-output: {sample_every: 0.1, converged_after: 200}
+output: {sample_every: 0.1}  # metrics from min(200 s, duration / 3) on: 200 s here

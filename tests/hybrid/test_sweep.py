@@ -38,6 +38,9 @@ vary:
     assert (sc.strategy, sc.th, sc.seed, sc.duration, sc.current) == ("scs", 0.04, 5, 30.0,
                                                                        (0.1, 0.0))
     assert sw.runs[0].scenario.strategy == "acs"  # protocol acs/scs also selects the strategy
+    # the example's error metrics start at a third of the duration set here (docs/sweeps.md's
+    # format example, duration 120, left them empty while the example fixed 200 s)
+    assert sc.converged_after == 10.0
     assert len({r.key for r in sw.runs}) == 12
 
 
