@@ -23,7 +23,7 @@ from .clocks import TIMES, time_label
 from .compose import applicability
 from .compose_livelock import check_compositional_livelock
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
-from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, SpecError, did_you_mean
+from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, Location, SpecError, did_you_mean
 from .liveness import check_livelock
 from .network import compile_network
 from .parse import load_protocol_with_warnings
@@ -40,6 +40,9 @@ EXIT_CODES = """exit codes:
 OTHER_EXIT_CODES = """exit codes:
   0  done (validate: the file is valid)
   2  invalid input or usage (errors name file:line:column)"""
+
+
+MAX_SIZES = 1_000  # team sizes in one --vehicles range
 
 
 class _Parser(argparse.ArgumentParser):
@@ -172,17 +175,25 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def _vehicle_counts(text: str | None, parser_hint: str) -> list[int | None]:
     if text is None:
         return [None]
+
+    def bad(message: str) -> SpecError:
+        return SpecError([Diagnostic("error", Location("--vehicles", 1, 1), "", message,
+                                     parser_hint)])
     try:
         if ".." in text:
             lo, hi = (int(x) for x in text.split("..", 1))
-            if lo > hi:
-                raise ValueError
-            return list(range(lo, hi + 1))
-        return [int(x) for x in text.split(",")]
+        else:
+            counts = [int(x) for x in text.split(",")]
     except ValueError:
-        raise SpecError([Diagnostic("error", None, "--vehicles",
-                                    f"expected N, N1,N2 or LO..HI, got {text!r}",
-                                    parser_hint)]) from None
+        raise bad(f"expected N, N1,N2 or LO..HI, got {text!r}") from None
+    if ".." in text:
+        if lo > hi:
+            raise bad(f"the range {text} is empty: LO ({lo}) is greater than HI ({hi})")
+        if hi - lo >= MAX_SIZES:
+            raise bad(f"the range {text} holds {hi - lo + 1:,} sizes; a sweep checks at most "
+                      f"{MAX_SIZES:,}")
+        counts = list(range(lo, hi + 1))
+    return counts  # type: ignore[return-value]
 
 
 def cmd_check(args: argparse.Namespace) -> int:

@@ -97,7 +97,7 @@ def require_time(protocol: Protocol, time: str) -> None:
         for t in protocol.templates:
             size = len(t.states) * clock_plan(protocol, t, time).size
             for v in t.variables:
-                size *= len(v.domain)
+                size *= v.size
             if size > MAX_LOCAL_STATES:
                 raise SpecError([Diagnostic(
                     "error", protocol.time.loc, "time.tick",  # type: ignore[union-attr]

@@ -31,6 +31,16 @@ class VarDecl:
     loc: Location | None = None
 
     @property
+    def size(self) -> int:
+        """How many values the variable takes (computed, not listed: a wide int range is
+        refused by its size before its domain is ever built)."""
+        if self.type.kind == "bool":
+            return 2
+        if self.type.kind == "int":
+            return self.hi - self.lo + 1
+        return len(self.type.values)
+
+    @property
     def domain(self) -> tuple[bool | int | str, ...]:
         if self.type.kind == "bool":
             return (False, True)

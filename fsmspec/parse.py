@@ -236,7 +236,7 @@ class _Parser(TransitionReader):
         scope.update({v.name: v.type for v in variables})
         size = len(states) or 1
         for v in variables:
-            size *= len(v.domain)
+            size *= v.size
         if size > MAX_LOCAL_STATES:
             self.err(node, path, f"the template has {size} local states (control states × "
                      f"variable values), more than {MAX_LOCAL_STATES}",

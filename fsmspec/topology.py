@@ -14,6 +14,8 @@ from .errors import Collector, Diagnostic, Location, SpecError, did_you_mean
 from .yamlload import read_yaml_file
 
 NAMED = ("complete", "ring", "line", "star")
+MAX_VEHICLES = 10_000  # a larger team cannot be compiled, let alone searched
+MAX_LINKS = 100_000    # (the complete graph of 448 vehicles)
 
 
 def build_topology(spec: str, n: int | None, warnings: list[Diagnostic] | None = None
@@ -35,7 +37,17 @@ def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
     where = Location("--topology", 1, 1)
     if spec in NAMED:
         if n is None or n < 1:
-            out.error(where, "", f"topology '{spec}' needs --vehicles N with N >= 1")
+            out.error(Location("--vehicles", 1, 1), "",
+                      f"topology '{spec}' needs --vehicles N with N >= 1"
+                      + ("" if n is None else f", got {n}"))
+            return None
+        links = n * (n - 1) // 2 if spec == "complete" else n
+        if n > MAX_VEHICLES or links > MAX_LINKS:
+            what = {"complete": "the complete graph", "ring": "a ring", "line": "a line",
+                    "star": "a star"}[spec]
+            out.error(Location("--vehicles", 1, 1), "",
+                      f"{what} of {n:,} vehicles has {links:,} links: at most "
+                      f"{MAX_VEHICLES:,} vehicles and {MAX_LINKS:,} links can be compiled")
             return None
         if spec == "ring" and n < 3:
             # A ring of 2 is a single edge (networkx would make a multigraph-free line).
@@ -57,7 +69,8 @@ def _from_pairs(spec: str, n: int | None, out: Collector, where: Location) -> nx
     for k, part in enumerate(spec.split(",")):
         a, _, b = part.strip().partition("-")
         col = where.column + sum(len(p) + 1 for p in spec.split(",")[:k])
-        if not (a.strip().isdigit() and b.strip().isdigit()):
+        if not (a.strip().isdecimal() and b.strip().isdecimal() and a.strip().isascii()
+                and b.strip().isascii()):
             out.error(Location(where.file, 1, col), f"edges[{k}]",
                       f"expected an edge 'I-J' with vehicle ids, got '{part.strip()}'")
             continue
@@ -91,6 +104,12 @@ def _graph(edges: list[tuple[tuple[int, int], Location, int]], n: int | None,
     ok = True
     if n is None:
         n = 1 + max((max(e) for e, _, _ in edges), default=-1)
+    if n > MAX_VEHICLES or len(edges) > MAX_LINKS:
+        big = max(edges, key=lambda e: max(e[0]))[1] if edges else None
+        out.error(big, "edges", f"a graph of {n:,} vehicles and {len(edges):,} "
+                  f"link{'s' if len(edges) != 1 else ''}: at most {MAX_VEHICLES:,} vehicles "
+                  f"and {MAX_LINKS:,} links can be compiled")
+        return None
     g = nx.Graph()
     g.add_nodes_from(range(n))
     for (a, b), loc, k in edges:  # k: the edge's index in the input

@@ -398,7 +398,7 @@ def test_check_reports_file_errors_with_exit_code_2(capsys, tmp_path):
                           "got 'x-1' (at edges[1])",
                           "--topology:1:9: error: self-loop 2-2: a vehicle is not its own "
                           "neighbour (at edges[2])"]),
-    ("ring", "0", ["--topology:1:1: error: topology 'ring' needs --vehicles N with N >= 1"]),
+    ("ring", "0", ["--vehicles:1:1: error: topology 'ring' needs --vehicles N with N >= 1"]),
 ])
 def test_bad_topology(capsys, tmp_path, spec, n, expected):
     code, out, err, _ = run(capsys, tmp_path, BASE, "-n", n, "-t", spec, command="check")
@@ -471,14 +471,38 @@ def test_named_vehicle_that_is_not_a_neighbour(capsys, tmp_path):
         in errs[0]
 
 
-@pytest.mark.parametrize("n", ["abc", "5..2", "2..x", "3,"])
-def test_bad_vehicle_count(capsys, tmp_path, n):
+@pytest.mark.parametrize("n, message", [
+    ("abc", "expected N, N1,N2 or LO..HI, got 'abc'"),
+    ("2..x", "expected N, N1,N2 or LO..HI, got '2..x'"),
+    ("3,", "expected N, N1,N2 or LO..HI, got '3,'"),
+    ("5..2", "the range 5..2 is empty: LO (5) is greater than HI (2)"),
+    # regression: the range was listed before anything was checked (memory without bound)
+    ("2..99999999999", "the range 2..99999999999 holds 99,999,999,998 sizes; a sweep checks "
+                       "at most 1,000"),
+    ("0", "topology 'ring' needs --vehicles N with N >= 1, got 0"),
+    # regression: the graph was built first (a MemoryError or OverflowError traceback)
+    ("100000000", "a ring of 100,000,000 vehicles has 100,000,000 links: at most 10,000 "
+                  "vehicles and 100,000 links can be compiled"),
+    ("99999999999999999999", "a ring of 99,999,999,999,999,999,999 vehicles"),
+])
+def test_bad_vehicle_count(capsys, tmp_path, n, message):
     code, out, err, _ = run(capsys, tmp_path, BASE, "-n", n, command="check")
     assert code == 2
     assert out == ""
-    assert [line for line in err.splitlines() if "error:" in line] == [
-        f"error: expected N, N1,N2 or LO..HI, got {n!r} (at --vehicles); "
-                           "e.g. --vehicles 3 or --vehicles 2..6"]
+    errs = [line for line in err.splitlines() if "error:" in line]
+    assert len(errs) == 1 and errs[0].startswith(f"--vehicles:1:1: error: {message}"), errs
+
+
+def test_graphs_too_large_to_compile_are_refused_before_they_are_built(capsys, tmp_path):
+    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "20000", "-t", "complete",
+                          command="check")
+    assert code == 2 and "the complete graph of 20,000 vehicles has 199,990,000 links" in err
+    code, _, err, _ = run(capsys, tmp_path, BASE, "-t", "0-99999999999", command="check")
+    assert code == 2 and ("--topology:1:1: error: a graph of 100,000,000,000 vehicles and 1 "
+                          "link: at most 10,000 vehicles") in err
+    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "2", "-t", "0-\u00b2".encode().decode(
+        "unicode_escape"), command="check")  # a superscript two passed str.isdigit()
+    assert code == 2 and "expected an edge 'I-J' with vehicle ids" in err, err
 
 
 def test_usage_errors_exit_2(capsys):
@@ -548,3 +572,13 @@ def test_parse_protocol_text_raises_spec_error_with_all_diagnostics():
         parse_protocol_text(text, "mem.yaml")
     assert [str(d.location) for d in info.value.errors] == [
         f"mem.yaml:{at(text, 'treshold')}", f"mem.yaml:{at(text, 'modme')}"]
+
+
+@pytest.mark.parametrize("lo, hi", [(0, 10**9), (-(10**23), 10**23)])
+def test_a_wide_int_range_is_refused_by_its_size(capsys, tmp_path, lo, hi):
+    """Regression: the range was listed before its size was checked (10^9 values filled the
+    machine's memory; 10^23 gave an OverflowError traceback)."""
+    text = edit("count: {type: int, min: 0, max: 2}", f"count: {{type: int, min: {lo}, max: {hi}}}")
+    code, _, err, _ = run(capsys, tmp_path, text)
+    assert code == 2
+    assert "local states (control states × variable values), more than 200000" in err, err
