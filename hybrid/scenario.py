@@ -15,7 +15,7 @@ from pathlib import Path as FsPath
 import networkx as nx
 
 from fsmspec import load_protocol
-from fsmspec.errors import Collector, SpecError
+from fsmspec.errors import Collector, SpecError, did_you_mean
 from fsmspec.model import Protocol
 from fsmspec.yamlload import Node, read_yaml_file
 from hybrid import paths as P
@@ -34,6 +34,8 @@ PARAM_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams) if f.name n
                    ("name", "source"))
 PATH_TYPES = ("race_track", "line", "circle", "lawn_mower", "segments")
 GRAPHS = ("complete", "ring", "line", "star")
+PIECES = ("line", "arc")
+PIECE_FORMS = "each piece is {line: LENGTH} or {arc: {radius: R, angle_deg: A}}"
 
 
 @dataclass(frozen=True)
@@ -151,10 +153,12 @@ def load_scenario(name_or_path: str | FsPath) -> Scenario:
     return scenario
 
 
-def scenario_from_node(root: Node, path: FsPath, out: Collector) -> Scenario | None:
+def scenario_from_node(root: Node, path: FsPath, out: Collector,
+                       check_lanes: bool = True) -> Scenario | None:
     """Validate parsed scenario YAML (errors go to ``out``); relative files resolve from
-    ``path``'s folder. Sweeps use it on YAML with overridden keys."""
-    return _Loader(out, path).scenario(root)
+    ``path``'s folder. Sweeps use it on YAML with overridden keys, without ``check_lanes``
+    (a run whose lanes collapse an arc is recorded as failed there, docs/sweeps.md)."""
+    return _Loader(out, path, check_lanes).scenario(root)
 
 
 def resolve_protocol(spec: str, base: FsPath, node: Node | None, out: Collector,
@@ -175,10 +179,11 @@ def resolve_protocol(spec: str, base: FsPath, node: Node | None, out: Collector,
 
 
 class _Loader:
-    def __init__(self, out: Collector, path: FsPath) -> None:
+    def __init__(self, out: Collector, path: FsPath, check_lanes: bool = True) -> None:
         self.out = out
         self.f = Fields(out)
         self.path = path
+        self.check_lanes = check_lanes
 
     def scenario(self, root: Node) -> Scenario | None:
         f = self.f
@@ -192,7 +197,10 @@ class _Loader:
                                          "protocol")
         consensus = self.coordination(r.get("coordination"))
         vehicles = self.vehicles(r.get("vehicles"), consensus.u_f)
+        before = len(self.out.items)
         path = self.base_path(r.get("path"))
+        if self.check_lanes and len(self.out.items) == before:
+            self.lanes(r.get("vehicles"), vehicles, path)
         graph = self.graph(r.get("graph"), len(vehicles))
         est = f.mapping(r.get("estimators"), "estimators", ("strategy", "th",
                                                             "delay_compensation"))
@@ -251,7 +259,7 @@ class _Loader:
             pn = f.mapping(get(v, "params"), f"{p}.params", PARAM_KEYS)
             if pn is not None:
                 over = {key: f.number(pn.get(key), f"{p}.params.{key}", getattr(params, key))
-                        for key in pn.value}
+                        for key in pn.value if key in PARAM_KEYS}  # others: reported above
                 params = dataclasses.replace(params, name=f"{params.name}*", **over)
                 for key in ("m", "I_z", "arm", "f_max"):
                     if getattr(params, key) <= 0.0:
@@ -263,6 +271,20 @@ class _Loader:
                 s0=f.number(get(st, "s"), f"{p}.start.s", 0.0),
                 speed=f.number(get(st, "speed"), f"{p}.start.speed", u_f, lo=0.0)))
         return tuple(out)
+
+    def lanes(self, node: Node | None, vehicles: tuple[VehicleSpec, ...], path: P.Path) -> None:
+        """Every lane offset must keep the lane inside each arc of the path on its side."""
+        items = node.value if node is not None and node.is_seq else []
+        for k, v in enumerate(vehicles):
+            if v.offset == 0.0:
+                continue
+            try:
+                path.offset(v.offset)
+            except ValueError as exc:
+                where = get(items[k], "offset") if k < len(items) else None
+                self.f.err(where, f"vehicles[{k}].offset", f"lane {exc} of the path",
+                           "a lane must stay inside every arc it follows on the inside: "
+                           "enlarge the path's radius or reduce the offset")
 
     def base_path(self, node: Node | None) -> P.Path:
         f = self.f
@@ -303,11 +325,19 @@ class _Loader:
         if node is None:
             f.err(None, "path.pieces", "path type 'segments' needs 'pieces'")
         prims: list = []
-        for k, item in enumerate(f.seq(node, "path.pieces")):
+        items = f.seq(node, "path.pieces")
+        if node is not None and node.is_seq and not items:
+            f.err(node, "path.pieces", "a segments path needs at least one piece", PIECE_FORMS)
+        for k, item in enumerate(items):
             p = f"path.pieces[{k}]"
-            m = f.mapping(item, p, ("line", "arc"))
+            if item.is_map and len(item.value) == 1 and next(iter(item.value)) not in PIECES:
+                kind = next(iter(item.value))
+                f.err(item.key_locs[kind], f"{p}.{kind}", f"unknown piece kind '{kind}'",
+                      "; ".join(x for x in (did_you_mean(kind, PIECES), PIECE_FORMS) if x))
+                continue
+            m = f.mapping(item, p, PIECES)
             if m is None or len(m.value) != 1:
-                f.err(item, p, "each piece is {line: LENGTH} or {arc: {radius, angle_deg}}")
+                f.err(item, p, PIECE_FORMS)
                 continue
             if "line" in m.value:
                 prims.append(("line", f.number(m.value["line"], f"{p}.line", 1.0,

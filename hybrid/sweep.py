@@ -240,7 +240,7 @@ class _SweepLoader:
                     if implied:
                         root = set_key(root, "estimators.strategy", to_node(implied, node.loc),
                                        out, key)
-            sc = scenario_from_node(root, base, out)
+            sc = scenario_from_node(root, base, out, check_lanes=False)
             proto = None if sc is None or out.has_errors else self.protocol(sc, out)
             tos = self.timeouts(timeouts, proto[0] if proto else None, out)
             for d in out.items:

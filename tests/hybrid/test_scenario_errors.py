@@ -1,0 +1,71 @@
+"""Scenario files that used to crash `hybrid simulate` or `hybrid sweep`: located errors, exit 2."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from hybrid.cli import main
+from hybrid.scenario import DATA
+
+EXAMPLE = (DATA / "example.scenario.yaml").read_text(encoding="utf-8").replace(
+    "duration: 600", "duration: 3")
+PATH_LINE = re.compile(r"^path: .*$", re.M)
+
+
+def scenario(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
+    f = tmp_path / name
+    f.write_text(text, encoding="utf-8")
+    return f
+
+
+def with_path(path: str) -> str:
+    return PATH_LINE.sub(f"path: {path}", EXAMPLE)
+
+
+def simulate_err(tmp_path: Path, capsys, text: str, *extra: str) -> str:
+    """Run `hybrid simulate` on ``text``; it must exit 2 and write no run folder."""
+    f = scenario(tmp_path, text)
+    out = tmp_path / "run"
+    assert main(["simulate", str(f), "--no-plots", "--out", str(out), *extra]) == 2
+    assert not out.exists()
+    return capsys.readouterr().err
+
+
+def test_unknown_vehicle_parameter_is_located(tmp_path: Path, capsys) -> None:
+    text = EXAMPLE.replace("{name: leader, preset: farol,",
+                           "{name: leader, preset: farol, params: {mass: 17, I_zz: 1},")
+    err = simulate_err(tmp_path, capsys, text)
+    assert "s.yaml:12:44: error: unknown key 'mass' (at vehicles[0].params.mass)" in err
+    assert "unknown key 'I_zz'" in err and "did you mean 'I_z'?" in err
+
+
+def test_unknown_vehicle_parameter_in_a_sweep_base_is_located(tmp_path: Path, capsys) -> None:
+    scenario(tmp_path, EXAMPLE.replace("{name: leader, preset: farol,",
+                                       "{name: leader, preset: farol, params: {mass: 17},"),
+             "base.yaml")
+    sw = scenario(tmp_path, "base: base.yaml\nvary: {seed: [1, 2]}\n", "sw.yaml")
+    assert main(["sweep", str(sw), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    assert "base.yaml:12:44: error: unknown key 'mass'" in capsys.readouterr().err
+
+
+def test_unknown_piece_kind_names_the_kinds(tmp_path: Path, capsys) -> None:
+    err = simulate_err(tmp_path, capsys, with_path("{type: segments, pieces: [{spline: 3}]}"))
+    assert "s.yaml:10:34: error: unknown piece kind 'spline' (at path.pieces[0].spline)" in err
+    assert "{line: LENGTH} or {arc: {radius: R, angle_deg: A}}" in err
+
+
+@pytest.mark.parametrize(("path", "where"), [
+    ("{type: race_track, straight: 30, radius: 3}", ["14:46"]),
+    ("{type: circle, radius: 4}", ["14:46"]),
+    ("{type: lawn_mower, leg: 50, spacing: 1, legs: 3}", ["13:41", "14:46"]),
+])
+def test_lanes_that_collapse_an_arc_are_an_input_error(tmp_path: Path, capsys, path: str,
+                                                        where: list[str]) -> None:
+    err = simulate_err(tmp_path, capsys, with_path(path))
+    for w in where:
+        assert re.search(rf"s\.yaml:{w}: error: lane offset -?5\.0 m collapses an arc of radius "
+                         r"[\d.]+ m of the path \(at vehicles\[\d\]\.offset\)", err), err
+    assert f"{len(where)} error" in err
