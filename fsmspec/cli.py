@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
@@ -58,8 +59,9 @@ def _at_least(kind: type, low: float):
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected a number of at least {low:g}, got '{text}'")
+        if not value >= low or value == math.inf:  # nan and inf are no limits
+            raise argparse.ArgumentTypeError(f"expected a finite number of at least {low:g}, "
+                                             f"got '{text}'")
         return value
     return parse
 

@@ -63,15 +63,37 @@ class Expr:
     evaluate: Evaluator
 
 
+MAX_DEPTH = 100  # nesting of an expression's syntax tree (evaluation recurses as deep)
+
+
+def parse_bounded(src: str) -> ast.Expression:
+    """`ast.parse(src, mode="eval")`, with a syntax error, or a tree nested deeper than
+    MAX_DEPTH (Python's parser and the evaluators recurse), as an ExprError."""
+    try:
+        tree = ast.parse(src, mode="eval")
+    except SyntaxError as exc:
+        raise ExprError(f"syntax error: {exc.msg}", max((exc.offset or 1) - 1, 0)) from None
+    except (RecursionError, MemoryError):
+        tree = None
+    stack = [] if tree is None else [(tree.body, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            tree = None
+            break
+        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+    if tree is None:
+        raise ExprError(f"the expression is nested more than {MAX_DEPTH} levels deep",
+                        hint="split it, e.g. into several invariants or guards")
+    return tree
+
+
 def compile_expr(text: str, scope: Mapping[str, Type]) -> Expr:
     """Parse and type-check `text` against the names in `scope` (name → Type)."""
     src = str(text).strip()
     if src == "":
         raise ExprError("empty expression")
-    try:
-        tree = ast.parse(src, mode="eval")
-    except SyntaxError as exc:
-        raise ExprError(f"syntax error: {exc.msg}", max((exc.offset or 1) - 1, 0)) from None
+    tree = parse_bounded(src)
     checker = _Checker(scope)
     typ, ev = checker.visit(tree.body)
     return Expr(src, typ, frozenset(checker.used), ev)

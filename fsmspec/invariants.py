@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from .errors import Collector, did_you_mean
-from .expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker
+from .expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker, parse_bounded
 from .model import Channel, InvariantDecl, Template
 
 MAX_TABLE = 1 << 22  # entries of one conjunct's truth table (4 M: 16 MiB of int32)
@@ -329,10 +329,7 @@ def check_text(text: str, ctx: Context) -> tuple[ast.expr, Evaluator]:
     src = str(text).strip()
     if not src:
         raise ExprError("empty invariant")
-    try:
-        tree = ast.parse(src, mode="eval").body
-    except SyntaxError as exc:
-        raise ExprError(f"syntax error: {exc.msg}", max((exc.offset or 1) - 1, 0)) from None
+    tree = parse_bounded(src).body
     return tree, _InvChecker({"N": INT}, ctx, frozenset())._expect(tree, BOOL)
 
 

@@ -7,6 +7,7 @@ a file's problems at once.
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from .model import (
     Template,
     VarDecl,
 )
-from .parse_reader import IDENT, RESERVED, is_int, node_text
+from .parse_reader import IDENT, RESERVED, is_int, node_text, quote
 from .parse_time import check_multiple, parse_inputs, parse_time
 from .parse_transitions import TransitionReader
 from .yamlload import Node, load_yaml, read_yaml_file
@@ -150,7 +151,7 @@ class _Parser(TransitionReader):
             except ExprError as exc:
                 shift = exc.offset + (1 if inode.quoted else 0)
                 loc = Location(inode.loc.file, inode.loc.line, inode.loc.column + shift)
-                self.err(loc, path, f"in invariant '{text}': {exc.message}", exc.hint)
+                self.err(loc, path, f"in invariant '{quote(text)}': {exc.message}", exc.hint)
                 continue
             shift = 1 if inode.quoted else 0
             result.append(InvariantDecl(name, text.strip(), description,
@@ -183,8 +184,9 @@ class _Parser(TransitionReader):
             return None
         kind = kind_node.value
         if kind not in ("rendezvous", "fifo"):
-            self.err(kind_node, path + ".kind", f"unknown channel kind {kind!r}",
-                     did_you_mean(str(kind), ("rendezvous", "fifo")) or
+            self.err(kind_node, path + ".kind", f"unknown channel kind {kind_node.show()}",
+                     did_you_mean(kind if isinstance(kind, str) else "", ("rendezvous", "fifo"))
+                     or
                      "expected rendezvous or fifo")
             return None
         capacity = 0
@@ -224,8 +226,8 @@ class _Parser(TransitionReader):
         if per_node is not None:
             if per_node.value not in ("vehicle", "link"):
                 self.err(per_node, path + ".per", f"expected vehicle or link, got "
-                         f"{per_node.value!r}", did_you_mean(str(per_node.value),
-                                                             ("vehicle", "link")))
+                         f"{per_node.show()}", did_you_mean(per_node.value if isinstance(
+                             per_node.value, str) else "", ("vehicle", "link")))
             else:
                 per = per_node.value
         variables = self.variables(node.get("variables"), path + ".variables")
@@ -280,7 +282,8 @@ class _Parser(TransitionReader):
         if kind == "bool":
             init = False if init_node is None else init_node.value
             if not isinstance(init, bool):
-                self.err(init_node, path + ".init", f"expected true or false, got {init!r}")
+                self.err(init_node, path + ".init",
+                         f"expected true or false, got {init_node.show()}")
                 return None
             return VarDecl(name, BOOL, 0, 1, init, kloc)
         if kind == "int":
@@ -292,12 +295,12 @@ class _Parser(TransitionReader):
             lo, hi = lo_n.value, hi_n.value
             if not is_int(lo) or not is_int(hi) or lo > hi:
                 self.err(lo_n, path + ".min", f"expected integers with min <= max, got "
-                         f"min={lo!r}, max={hi!r}")
+                         f"min={lo_n.show()}, max={hi_n.show()}")
                 return None
             init = lo if init_node is None else init_node.value
             if not is_int(init) or not lo <= init <= hi:
                 self.err(init_node, path + ".init", f"init must be an integer in [{lo}, {hi}], "
-                         f"got {init!r}")
+                         f"got {init_node.show()}")
                 return None
             return VarDecl(name, INT, lo, hi, init, kloc)
         if kind == "enum":
@@ -307,12 +310,14 @@ class _Parser(TransitionReader):
                 return None
             init = values[0] if init_node is None else init_node.value
             if init not in values:
-                self.err(init_node, path + ".init", f"unknown enum value {init!r}",
-                         did_you_mean(str(init), values) or f"expected one of {list(values)}")
+                self.err(init_node, path + ".init", f"unknown enum value {init_node.show()}",
+                         did_you_mean(init if isinstance(init, str) else "", values)
+                         or f"expected one of {list(values)}")
                 return None
             return VarDecl(name, Type("enum", values), 0, len(values) - 1, init, kloc)
-        self.err(tnode, path + ".type", f"unknown variable type {kind!r}",
-                 did_you_mean(str(kind), ("bool", "int", "enum")) or "expected bool, int or enum")
+        self.err(tnode, path + ".type", f"unknown variable type {tnode.show()}",
+                 did_you_mean(kind if isinstance(kind, str) else "", ("bool", "int", "enum"))
+                 or "expected bool, int or enum")
         return None
 
     def states(self, node: Node | None, path: str, parent: Node) -> dict[str, StateDecl]:
@@ -336,9 +341,9 @@ class _Parser(TransitionReader):
             timeout = None
             if (tn := snode.get("timeout")) is not None:
                 if isinstance(tn.value, bool) or not isinstance(tn.value, int | float) \
-                        or tn.value <= 0:
+                        or not 0 < tn.value < math.inf:
                     self.err(tn, spath + ".timeout",
-                             f"expected a positive duration in seconds, got {tn.value!r}")
+                             f"expected a positive duration in seconds, got {tn.show()}")
                     timeout = 1.0  # keeps its timeout transitions from reporting twice
                 else:
                     timeout = float(tn.value)

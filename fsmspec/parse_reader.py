@@ -54,7 +54,7 @@ class Reader:
     def name(self, node: Node, path: str, what: str) -> str | None:
         v = node.value
         if not isinstance(v, str) or not IDENT.match(v):
-            self.err(node, path, f"expected a {what} name (letters, digits, _), got {v!r}")
+            self.err(node, path, f"expected a {what} name (letters, digits, _), got {node.show()}")
             return None
         if v in RESERVED:
             self.err(node, path, f"'{v}' is reserved and cannot be used as a {what} name")
@@ -82,7 +82,7 @@ class Reader:
         if node is None:
             return False
         if not isinstance(node.value, bool):
-            self.err(node, path, f"expected true or false, got {node.value!r}")
+            self.err(node, path, f"expected true or false, got {node.show()}")
             return False
         return node.value
 
@@ -90,6 +90,9 @@ class Reader:
         if node is None:
             return None
         known = tuple(known)
+        if not isinstance(node.value, str | int | float) or isinstance(node.value, bool):
+            self.err(node, path, f"expected {_a(what)} name, got {node.show()}")
+            return None
         if not isinstance(node.value, str) or node.value not in known:
             hint = did_you_mean(str(node.value), known)
             if not hint:
@@ -106,3 +109,13 @@ def node_text(node: Node | None) -> str:
 
 def is_int(v: object) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _a(word: str) -> str:
+    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
+def quote(text: object, limit: int = 80) -> str:
+    """`text` for a message, cut to `limit` characters (a generated guard can be huge)."""
+    s = str(text)
+    return s if len(s) <= limit else s[:limit - 3] + "..."

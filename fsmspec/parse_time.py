@@ -8,6 +8,8 @@ section "Time"). Reads with `fsmspec.parse_reader.Reader`, as the rest of the pa
 
 from __future__ import annotations
 
+import math
+
 from .model import InputDelay, TimeDecl
 from .parse_reader import Reader
 from .yamlload import Node
@@ -17,7 +19,8 @@ INPUT_KEYS = ("name", "delay")
 
 
 def _number(v: object) -> bool:
-    return isinstance(v, int | float) and not isinstance(v, bool)
+    """A finite number (YAML's .nan and .inf are not durations)."""
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
 
 
 def parse_time(p: Reader, node: Node | None) -> TimeDecl | None:
@@ -34,7 +37,7 @@ def parse_time(p: Reader, node: Node | None) -> TimeDecl | None:
               "e.g. time: {tick: 1}")
         return None
     if not _number(tick.value) or tick.value <= 0:
-        p.err(tick, "time.tick", f"expected a positive number of seconds, got {tick.value!r}")
+        p.err(tick, "time.tick", f"expected a positive number of seconds, got {tick.show()}")
         return None
     return TimeDecl(float(tick.value), node.loc)
 

@@ -23,7 +23,7 @@ from .model import (
     Trigger,
     VarDecl,
 )
-from .parse_reader import BUILTINS, Reader, is_int, node_text
+from .parse_reader import BUILTINS, Reader, is_int, node_text, quote
 from .yamlload import Node
 
 TRANSITION_KEYS = ("name", "from", "to", "on", "guard", "do")
@@ -98,7 +98,7 @@ class TransitionReader(Reader):
         if node.value == "timeout":
             return Trigger("timeout")
         if not node.is_map:
-            self.err(node, path, f"unknown trigger {node.value!r}",
+            self.err(node, path, f"unknown trigger {node.show()}",
                      "expected {receive: SIGNAL, from: ..., via: ...}, {input: NAME}, "
                      "timeout or internal")
             return None
@@ -121,7 +121,7 @@ class TransitionReader(Reader):
             if node.get(kind).value is not True:
                 self.err(node.get(kind), f"{path}.{kind}",
                          f"expected '{kind}: true' (or the plain string '{kind}'), "
-                         f"got {node.get(kind).value!r}")
+                         f"got {node.get(kind).show()}")
                 return None
             return Trigger(kind)
         signal = self.ref(node.get("receive"), self.signals, path + ".receive", "signal")
@@ -144,8 +144,9 @@ class TransitionReader(Reader):
                 return None
             return v
         if v not in allowed:
-            self.err(node, path, f"expected {', '.join(allowed)} or a vehicle id, got {v!r}",
-                     did_you_mean(str(v), allowed))
+            self.err(node, path,
+                     f"expected {', '.join(allowed)} or a vehicle id, got {node.show()}",
+                     did_you_mean(v, allowed) if isinstance(v, str) else "")
             return None
         if v == PEER and per != "link":
             self.err(node, path, "'peer' is only defined in a template with 'per: link'")
@@ -174,7 +175,7 @@ class TransitionReader(Reader):
         except ExprError as exc:
             shift = exc.offset + (1 if node.quoted else 0)
             loc = Location(node.loc.file, node.loc.line, node.loc.column + shift)
-            self.err(loc, path, f"in expression '{text}': {exc.message}", exc.hint)
+            self.err(loc, path, f"in expression '{quote(text)}': {exc.message}", exc.hint)
             return None
 
     def actions(self, node: Node | None, path: str, variables: tuple[VarDecl, ...],

@@ -47,6 +47,15 @@ class Node:
             return "nothing"
         return f"{type(v).__name__} {v!r}"
 
+    def show(self) -> str:
+        """The value as a message quotes it: a scalar's repr (cut at 60 characters), or what
+        a collection is — never the nodes inside it."""
+        v = self.value
+        if isinstance(v, dict | list) or v is None:
+            return self.kind()
+        text = repr(v)
+        return text if len(text) <= 60 else text[:57] + "..."
+
     def plain(self) -> Any:
         """The value without positions (for JSON-schema validation and tests)."""
         if isinstance(self.value, dict):
@@ -71,8 +80,32 @@ def _loc(file: str, mark: yaml.Mark) -> Location:
     return Location(file, mark.line + 1, mark.column + 1)
 
 
+_CORE = "tag:yaml.org,2002:"
+_IMPLICIT = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "seq",
+                                  "timestamp")}
+
+
+def _scalar(file: str, node: yaml.Node, out: Collector, path: str) -> Any:
+    """A scalar's value; an explicit tag (`!custom`, `!!python/...`) or a value its tag
+    cannot hold (`!!int x`) is a located error, and the value is None."""
+    explicit = node.tag not in _IMPLICIT
+    try:
+        if not explicit:
+            return _CONSTRUCTOR.construct_object(node)  # type: ignore[arg-type]
+    except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
+        out.error(_loc(file, node.start_mark), path, f"cannot read this value: {exc}")
+        return node.value
+    out.error(_loc(file, node.start_mark), path,
+              f"YAML tags are not supported: {node.tag.replace(_CORE, '!!')}",
+              "write the plain value, without the tag")
+    return node.value  # the text, so that only the tag is reported
+
+
 def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
     loc = _loc(file, node.start_mark)
+    if not isinstance(node, yaml.ScalarNode) and node.tag not in _IMPLICIT:
+        out.error(loc, path, f"YAML tags are not supported: {node.tag.replace(_CORE, '!!')}",
+                  "write the plain value, without the tag")
     if isinstance(node, yaml.MappingNode):
         result: dict[str, Node] = {}
         key_locs: dict[str, Location] = {}
@@ -81,7 +114,12 @@ def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
                 out.error(_loc(file, key_node.start_mark), path,
                           "YAML merge keys are not supported")
                 continue
-            key = str(_CONSTRUCTOR.construct_object(key_node))  # type: ignore[arg-type]
+            if not isinstance(key_node, yaml.ScalarNode):
+                what = "a list" if isinstance(key_node, yaml.SequenceNode) else "a mapping"
+                out.error(_loc(file, key_node.start_mark), path,
+                          f"a key must be a plain name, got {what}")
+                continue
+            key = str(_scalar(file, key_node, out, path))
             kloc = _loc(file, key_node.start_mark)
             if key in result:
                 first = key_locs[key]
@@ -93,12 +131,13 @@ def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
         return Node(result, loc, key_locs)
     if isinstance(node, yaml.SequenceNode):
         return Node([_convert(file, v, out, f"{path}[{i}]") for i, v in enumerate(node.value)], loc)
-    value = _CONSTRUCTOR.construct_object(node)  # type: ignore[arg-type]
+    value = _scalar(file, node, out, path)
     return Node(value, loc, None, getattr(node, "style", None) in ("'", '"'))
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 booleans: only true/false, so `on:` stays the string "on"."""
+    """SafeLoader with YAML 1.2 booleans (only true/false, so `on:` stays the string "on")
+    and YAML 1.2 floats (`1e3`, `1e-3` without a dot are numbers, not strings)."""
 
 
 _Loader.yaml_implicit_resolvers = {
@@ -109,13 +148,23 @@ for _ch in "tTfF":
     _Loader.yaml_implicit_resolvers.setdefault(_ch, []).insert(
         0, ("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")))
 
+_FLOAT_12 = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+for _ch in "-+0123456789":
+    _Loader.yaml_implicit_resolvers.setdefault(_ch, []).insert(
+        0, ("tag:yaml.org,2002:float", _FLOAT_12))
+
 _CONSTRUCTOR = _Loader("")
+MAX_NESTING = 100  # lists and mappings inside each other (PyYAML's composer recurses)
 
 
 def load_yaml(text: str, file: str, out: Collector) -> Node | None:
     """Parse YAML text into located nodes; syntax errors go to `out` with their position."""
     try:
         root = yaml.compose(text, Loader=_Loader)
+    except RecursionError:
+        out.error(Location(file, 1, 1), "", f"YAML nested too deeply (at most {MAX_NESTING} "
+                  "levels of lists and mappings)")
+        return None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         loc = _loc(file, mark) if mark else Location(file, 1, 1)
@@ -129,7 +178,26 @@ def load_yaml(text: str, file: str, out: Collector) -> Node | None:
     if root is None:
         out.error(Location(file, 1, 1), "", "the file is empty", "expected a mapping")
         return None
+    deep = _too_deep(root)
+    if deep is not None:
+        out.error(_loc(file, deep.start_mark), "", f"YAML nested more than {MAX_NESTING} "
+                  "levels deep (lists and mappings inside each other)")
+        return None
     return _convert(file, root, out, "")
+
+
+def _too_deep(root: yaml.Node) -> yaml.Node | None:
+    """The first node nested deeper than MAX_NESTING, found without recursion."""
+    stack = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_NESTING:
+            return node
+        if isinstance(node, yaml.MappingNode):
+            stack.extend((n, depth + 1) for pair in node.value for n in pair)
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((n, depth + 1) for n in node.value)
+    return None
 
 
 def read_yaml_file(path: str | Path, out: Collector) -> Node | None:

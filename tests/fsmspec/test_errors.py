@@ -516,9 +516,11 @@ def test_usage_errors_exit_2(capsys):
 
 
 @pytest.mark.parametrize("flag,value,message", [
-    ("--max-states", "-1", "expected a number of at least 0, got '-1'"),
+    ("--max-states", "-1", "expected a finite number of at least 0, got '-1'"),
     ("--max-states", "many", "expected a number, got 'many'"),
-    ("--time-limit", "-0.5", "expected a number of at least 0, got '-0.5'"),
+    ("--time-limit", "-0.5", "expected a finite number of at least 0, got '-0.5'"),
+    ("--time-limit", "nan", "expected a finite number of at least 0, got 'nan'"),  # no limit
+    ("--time-limit", "inf", "expected a finite number of at least 0, got 'inf'"),
     ("--max-memory", "lots", "expected a size such as 512M or 8G, got 'lots'"),
     ("--max-memory", "0", "expected a size of at least one byte, got '0'"),
     ("--max-memory", "1e-9", "expected a size of at least one byte, got '1e-9'"),
@@ -582,3 +584,72 @@ def test_a_wide_int_range_is_refused_by_its_size(capsys, tmp_path, lo, hi):
     code, _, err, _ = run(capsys, tmp_path, text)
     assert code == 2
     assert "local states (control states × variable values), more than 200000" in err, err
+
+
+@pytest.mark.parametrize("line, message", [
+    ("protocol: !custom demo", "1:11: error: YAML tags are not supported: !custom"),
+    ("protocol: !!int demo", "1:11: error: cannot read this value: invalid literal for int()"),
+    ("protocol: !!python/object:os.system demo",
+     "1:11: error: YAML tags are not supported: !!python/object:os.system"),
+])
+def test_yaml_tags_are_located_errors(capsys, tmp_path, line, message):
+    """Regression: a tag gave a ConstructorError or ValueError traceback (exit 1)."""
+    code, _, err, path = run(capsys, tmp_path, line + "\n" + BASE.split("\n", 1)[1])
+    assert code == 2 and "Traceback" not in err
+    assert errors(err) and errors(err)[0].startswith(f"{path}:{message}"), err
+    assert len(errors(err)) == 1, err  # the tag only, not a cascade about the value
+
+
+def test_yaml_1_2_floats_without_a_dot_are_numbers(capsys, tmp_path):
+    """Regression: PyYAML (YAML 1.1) read 1e1 as the string '1e1'."""
+    code, _, err, _ = run(capsys, tmp_path, edit("Wait: {timeout: 5}", "Wait: {timeout: 5e0}"))
+    assert code == 0, err
+    protocol, _ = parse_protocol_text(edit("Wait: {timeout: 5}", "Wait: {timeout: 2.5E+1}"))
+    assert protocol.templates[0].state("Wait").timeout == 25.0
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("Wait: {timeout: 5}", "Wait: {timeout: .nan}", "expected a positive duration in seconds, "
+                                                     "got nan"),
+    ("Wait: {timeout: 5}", "Wait: {timeout: .inf}", "expected a positive duration in seconds, "
+                                                     "got inf"),
+    ("inputs: [threshold]", "time: {tick: .nan}\ninputs: [threshold]",
+     "expected a positive number of seconds, got nan"),
+    ("inputs: [threshold]", "time: {tick: 1}\ninputs: [threshold, {name: a, delay: [.nan, 2]}]",
+     "expected [MIN, MAX] in seconds, got [nan, 2]"),
+])
+def test_nan_and_infinite_durations_are_refused(capsys, tmp_path, old, new, message):
+    """Regression: .nan and .inf timeouts and ticks were valid (a timer that never fires), and
+    a NaN delay gave a ValueError traceback."""
+    code, _, err, _ = run(capsys, tmp_path, edit(old, new))
+    assert code == 2 and message in err, err
+
+
+def test_nesting_past_the_limits_is_a_located_error(capsys, tmp_path):
+    """Regression: 300 nested lists, or a guard of 2000 'not's or 5000 terms, gave a
+    RecursionError traceback."""
+    code, _, err, path = run(capsys, tmp_path, "signals: " + "[" * 300 + "]" * 300 + "\n")
+    assert code == 2 and "YAML nested more than 100 levels deep" in err, err
+    for guard in ("not " * 2000 + "true", "+".join(["1"] * 5000) + " > 0"):
+        text = edit('guard: "count < 2"', f"guard: '{guard}'")
+        code, _, err, path = run(capsys, tmp_path, text)
+        assert code == 2 and "Traceback" not in err
+        assert "the expression is nested more than 100 levels deep" in err, err[:300]
+        assert len(max(err.splitlines(), key=len)) < 400  # the text is not echoed whole
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("protocol: demo", "protocol: [1, 2]", "expected a protocol name (letters, digits, _), got "
+                                           "a list"),
+    ("- {from: Wait, to: Wait, on: {receive: answer, via: radio}}",
+     "- {from: Wait, to: [Idle, Wait], on: {receive: answer, via: radio}}",
+     "expected a state name, got a list"),
+    ("- {from: Wait, to: Wait, on: {receive: answer, via: radio}}",
+     "- {from: [[Wait]], to: Wait, on: [timeout]}", "expected a state name, got a list"),
+    ("signals: [request, answer]", "signals: [request, answer, [x]]",
+     "expected a signal name (letters, digits, _), got a list"),
+])
+def test_messages_quote_values_not_parser_nodes(capsys, tmp_path, old, new, message):
+    """Regression: lists in unexpected places were shown as Node(value=..., loc=...) reprs."""
+    code, _, err, _ = run(capsys, tmp_path, edit(old, new))
+    assert code == 2 and message in err and "Node(" not in err, err
