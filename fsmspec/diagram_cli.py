@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -195,6 +196,13 @@ def check_trace_out(args: argparse.Namespace, runs: list) -> None:
     if len(runs) != 1:
         raise _usage("--trace-out", f"--trace-out writes one counterexample, but {len(runs)} "
                      "checks were asked for", "give a single --vehicles N and --topology T")
+    target, folder = Path(path), Path(path).parent
+    if target.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK) or (
+            target.exists() and not os.access(target, os.W_OK)):
+        why = ("it is a folder" if target.is_dir() else
+               f"no folder {folder}" if not folder.is_dir() else "not writable")
+        raise _usage("--trace-out", f"cannot write '{path}': {why}",
+                     "checked before the search, so that its result is not lost")
 
 
 def trace_verdict(report: CheckReport) -> str:
@@ -243,6 +251,7 @@ def write_trace_out(args: argparse.Namespace, protocol_name: str, n: int, topolo
     try:
         Path(path).write_text(text, encoding="utf-8")
     except OSError as exc:
-        print(f"fsmspec: error: cannot write {path}: {exc.strerror}", file=sys.stderr)
+        print(f"--trace-out:1:1: error: cannot write {path}: {exc.strerror or exc}; the "
+              "counterexample is above", file=sys.stderr)
         return
     print(f"wrote the counterexample chart to {path}", file=sys.stderr)

@@ -401,6 +401,7 @@ def add_export_parser(sub, epilog: str) -> None:
 
 
 def cmd_export(args) -> int:
+    import os
     import sys
 
     from .errors import EXIT_HOLDS
@@ -413,7 +414,19 @@ def cmd_export(args) -> int:
     for w in (*warnings, *topology_warnings):
         print(w, file=sys.stderr)
     net = compile_network(protocol, graph)
-    write_promela(net, args.promela, livelock=args.livelock)
+    try:
+        write_promela(net, args.promela, livelock=args.livelock)
+    except (OSError, ValueError) as exc:  # ValueError: an empty or NUL-bearing path
+        from .errors import Diagnostic, Location, SpecError
+        reason = getattr(exc, "strerror", None) or str(exc)
+        if os.path.isfile(args.promela):  # a partial model (a full disk) is no model
+            os.unlink(args.promela)
+        raise SpecError([Diagnostic("error", Location("--promela", 1, 1), "",
+                                    f"cannot write {args.promela!r}: {reason}")]) from None
+    if protocol.time is not None:
+        print(f"note: the Promela model is untimed (SPIN has no such clocks): the time: section "
+              f"of '{protocol.name}' is not exported; check it with fsmspec check --time "
+              f"discrete", file=sys.stderr)
     build = f"-DNP -DNFAIR={len(net.machines) + 3}" if args.livelock else "-DSAFETY"
     search = "-l -f " if args.livelock else ""
     print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "

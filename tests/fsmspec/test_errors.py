@@ -653,3 +653,24 @@ def test_messages_quote_values_not_parser_nodes(capsys, tmp_path, old, new, mess
     """Regression: lists in unexpected places were shown as Node(value=..., loc=...) reprs."""
     code, _, err, _ = run(capsys, tmp_path, edit(old, new))
     assert code == 2 and message in err and "Node(" not in err, err
+
+
+def test_export_to_a_path_it_cannot_write_is_a_located_error(capsys, tmp_path):
+    """Regression: FileNotFoundError / IsADirectoryError tracebacks (exit 1)."""
+    path = tmp_path / "p.yaml"
+    path.write_text(BASE)
+    for target in (tmp_path / "nodir" / "x.pml", tmp_path, ""):
+        assert main(["export", str(path), "-n", "2", "--promela", str(target)]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("--promela:1:1: error: cannot write") and "Traceback" not in err
+    timed = EXAMPLES / "ranging.yaml"
+    assert main(["export", str(timed), "-n", "2", "--promela", str(tmp_path / "r.pml")]) == 0
+    assert "note: the Promela model is untimed" in capsys.readouterr().err
+
+
+def test_trace_out_that_cannot_be_written_is_refused_before_the_search(capsys, tmp_path):
+    """Regression: the target was tried only after the search (hours, for a large one)."""
+    code, out, err, _ = run(capsys, tmp_path, BASE, "-n", "2", "--trace-out",
+                            str(tmp_path / "nodir" / "t.md"), command="check")
+    assert code == 2 and out == ""
+    assert "cannot write" in err and "no folder" in err and "before the search" in err
