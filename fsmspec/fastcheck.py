@@ -46,7 +46,7 @@ from verify.fastbfs import (
     unpack,
 )
 from verify.jitcache import refresh
-from verify.memory import ram_bytes
+from verify.memory import reservable
 
 from . import invariants as _invariants
 from . import kernel
@@ -416,7 +416,7 @@ def explore_network(net: Network, limits: Limits | None = None,
         chunk, margin = _Threads(two, threads == 2), BLOCK * flat.bound
     if search == "dfs":
         # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).
-        cap = min(MAX_ROWS + 1, ram_bytes() // 8)
+        cap = min(MAX_ROWS + 1, reservable(limits.max_memory if limits else None) // 4)
         if limits is not None and limits.max_states is not None:
             cap = min(cap, limits.max_states + flat.bound + 2)
         stack = np.empty(cap, np.int32)  # pages are touched only as deep as the stack goes

@@ -42,7 +42,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .bfs import Limits, Result, Stats, Watch
-from .memory import over_budget, peak_rss, ram_bytes, rss_bytes
+from .memory import over_budget, peak_rss, reservable, rss_bytes
 
 DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES, FULL = range(7)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
@@ -293,9 +293,10 @@ def packed_width(bits: np.ndarray) -> int:
     return (int(bits.sum()) + 7) // 8 or 1
 
 
-def _reserve(rows: int, width: int) -> int:
-    """Rows to reserve: untouched pages cost no memory, so reserve for half the RAM."""
-    return max(rows, min(MAX_ROWS, ram_bytes() // (2 * (width + 4))))
+def _reserve(rows: int, width: int, max_memory: int | None = None) -> int:
+    """Rows to reserve: untouched pages cost no memory, so reserve for half of what the memory
+    limit, the RAM and the address-space limit allow (`verify.memory.reservable`)."""
+    return max(rows, min(MAX_ROWS, reservable(max_memory) // (width + 4)))
 
 
 def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: int, *,
@@ -317,11 +318,18 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
     width = packed_width(bits)
     limits = limits or Limits()
     max_states = -1 if limits.max_states is None else limits.max_states
-    cap = _reserve(4 * margin, width)
+    cap = _reserve(4 * margin, width, limits.max_memory)
     if max_states >= 0:
         cap = min(cap, max_states + 2 * margin + 1)
-    store = np.empty((cap, width), dtype=np.uint8)
-    parent = np.empty(cap, dtype=np.int32)
+    while True:  # an address-space limit we could not read: reserve less
+        try:
+            store = np.empty((cap, width), dtype=np.uint8)
+            parent = np.empty(cap, dtype=np.int32)
+            break
+        except MemoryError:
+            if cap <= 4 * margin:
+                raise
+            cap = max(4 * margin, cap // 2)
     table = new_table(4 * margin)
     row = np.zeros(width, dtype=np.uint8)
     pack(np.frombuffer(initial, dtype=np.uint8).copy(), bits, row)

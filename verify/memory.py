@@ -62,6 +62,20 @@ def ram_bytes(limits: tuple[str, ...] | None = None) -> int:
     return ram
 
 
+def address_space_bytes() -> int:
+    """The process's address-space limit (`ulimit -v`, RLIMIT_AS; as large as the RAM when
+    unlimited): reservations of untouched pages count against it though they cost no RAM."""
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    return ram_bytes() if soft == resource.RLIM_INFINITY or soft <= 0 else min(soft,
+                                                                                 ram_bytes())
+
+
+def reservable(max_memory: int | None) -> int:
+    """Bytes worth reserving (untouched) for a store: the memory budget, the RAM and the
+    address-space limit, whichever is least; half of it, the rest being for everything else."""
+    return min(budget(max_memory), address_space_bytes()) // 2
+
+
 def rss_bytes() -> int:
     """This process's resident memory now (Linux /proc; 0 where it cannot be read, and then
     no memory limit stops a search: the peak would stop every search after a large one)."""

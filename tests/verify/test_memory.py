@@ -46,7 +46,7 @@ def test_the_store_grows_only_while_the_memory_lasts(monkeypatch) -> None:
     before allocating; with 1 GiB it grows and ends."""
     net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 3),
                           "discrete")
-    monkeypatch.setattr(fastbfs, "ram_bytes", lambda: 1 << 20)  # reserve the least
+    monkeypatch.setattr(fastbfs, "reservable", lambda _: 1 << 20)  # reserve the least
     now = rss_bytes()
     monkeypatch.setattr(fastbfs, "rss_bytes", lambda: now)
     monkeypatch.setattr(bfs, "rss_bytes", lambda: now)
@@ -157,3 +157,30 @@ def test_progress_on_a_terminal_shows_the_memory_against_its_limit(monkeypatch, 
                  "--max-states", "3000000", "--max-memory", "20G"]) == 3  # a few seconds
     err = capsys.readouterr().err
     assert "\rN=4 ring: " in err and " states/s, " in err and " of 20,480 MiB" in err
+
+
+@pytest.mark.parametrize("args", [(), ("--search", "dfs"),
+                                  ("-p", "livelock", "--time", "discrete")])
+def test_a_check_runs_under_an_address_space_limit(args) -> None:
+    """Regression: the store reserved untouched pages for half the RAM whatever the limits, so
+    under `ulimit -v` (RLIMIT_AS: HPC nodes, some containers) every check died with a
+    MemoryError. Now the reservation keeps within the address space and --max-memory."""
+    import resource
+    import subprocess
+    import sys
+
+    limit = 4 << 30
+    if resource.getrlimit(resource.RLIMIT_AS)[0] not in (resource.RLIM_INFINITY, -1) and \
+            resource.getrlimit(resource.RLIMIT_AS)[0] < limit:
+        pytest.skip("this process already runs under a smaller address-space limit")
+
+    def cap() -> None:
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+
+    acs = str(Path(__file__).resolve().parents[2] / "examples" / "protocols" / "acs.yaml")
+    done = subprocess.run(
+        [sys.executable, "-c", "import sys; from fsmspec.cli import main; sys.exit(main("
+         "sys.argv[1:]))", "check", acs, "-n", "3", "-q", *args],
+        preexec_fn=cap, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "HOLDS" in done.stdout
