@@ -88,7 +88,7 @@ class _Parser(TransitionReader):
         self.time = parse_time(self, root.get("time"))
         self.inputs, self.delays = parse_inputs(self, root.get("inputs"), self.time)
         self.resources = self.name_list(root.get("resources"), "resources", "resource")
-        self._unique_across()
+        self._unique_across(root)
         channels = self.mapping(root.get("channels"), "channels", "channel name → settings")
         if channels is not None:
             for cname, cnode in channels.value.items():
@@ -110,7 +110,7 @@ class _Parser(TransitionReader):
         if not templates_node.value:
             self.err(templates_node, "templates", "no templates declared",
                      "expected at least one machine template")
-        self._usage_warnings(templates)
+        self._usage_warnings(templates, root.get("signals"))
         invariants = self.invariants(root.get("invariants"), templates)
         return Protocol(name, description, self.signals, tuple(self.channels.values()),
                         self.inputs, self.resources, tuple(templates), self.out.file,
@@ -159,14 +159,14 @@ class _Parser(TransitionReader):
                                                  inode.loc.column + shift)))
         return tuple(result)
 
-    def _unique_across(self) -> None:
+    def _unique_across(self, root: Node) -> None:
         seen: dict[str, str] = {}
         for kind, names in (("signal", self.signals), ("input", self.inputs),
                             ("resource", self.resources)):
             for n in names:
                 if n in seen:
-                    self.err(None, f"{kind}s", f"'{n}' is declared both as {_a(seen[n])} and "
-                             f"as {_a(kind)}")
+                    self.err(_declared_at(root.get(f"{kind}s"), n), f"{kind}s",
+                             f"'{n}' is declared both as {_a(seen[n])} and as {_a(kind)}")
                 seen[n] = kind
 
     def channel(self, name: str, node: Node, kloc: Location) -> Channel | None:
@@ -381,15 +381,25 @@ class _Parser(TransitionReader):
                 self.out.warning(s.loc, f"{path}.states.{s.name}",
                                  f"state '{s.name}' has a timeout but no timeout transition")
 
-    def _usage_warnings(self, templates: list[Template]) -> None:
+    def _usage_warnings(self, templates: list[Template], signals: Node | None) -> None:
         sent = {a.signal for t in templates for tr in t.transitions for a in tr.actions
                 if isinstance(a, Send)}
         received = {tr.trigger.name for t in templates for tr in t.transitions
                     if tr.trigger.kind == "receive"}
         for s in self.signals:
             if s in sent and s not in received:
-                self.out.warning(None, "signals", f"signal '{s}' is sent but never received")
+                self.out.warning(_declared_at(signals, s), "signals",
+                                 f"signal '{s}' is sent but never received")
 
 
 def _a(word: str) -> str:
     return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
+def _declared_at(listing: Node | None, name: str) -> Location | None:
+    """Where `name` is declared in a list of names (or of `{name: ...}` mappings)."""
+    for item in listing.value if listing is not None and listing.is_seq else ():
+        named = item.get("name") if item.is_map else item
+        if named is not None and named.value == name:
+            return named.loc
+    return None

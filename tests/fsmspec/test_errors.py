@@ -562,9 +562,19 @@ def test_warnings_are_printed_but_validate_succeeds(capsys, tmp_path):
 
 def test_warning_for_a_signal_sent_but_never_received(capsys, tmp_path):
     text = edit("      - {from: Wait, to: Wait, on: {receive: answer, via: radio}}\n", "")
-    code, _, err, _ = run(capsys, tmp_path, text)
+    code, _, err, path = run(capsys, tmp_path, text)
     assert code == 0
-    assert "warning: signal 'answer' is sent but never received (at signals)" in err
+    assert f"{path}:{at(text, 'answer]')}: warning: signal 'answer' is sent but never received " \
+           "(at signals)" in err  # located at its declaration (it had no location)
+
+
+def test_a_name_declared_twice_across_kinds_is_located_at_the_second(capsys, tmp_path):
+    """Regression: 'declared both as a signal and as a resource' had no location."""
+    text = edit("resources: [modem]", "resources: [modem, answer]")
+    code, _, err, path = run(capsys, tmp_path, text)
+    assert code == 2
+    assert f"{path}:{at(text, 'answer]', 2)}: error: 'answer' is declared both as a signal and " \
+           "as a resource (at resources)" in err, err
 
 
 def test_parse_protocol_text_raises_spec_error_with_all_diagnostics():
