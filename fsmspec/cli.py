@@ -246,6 +246,9 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
                              time=args.time, symmetry=args.symmetry,
                              compositional=args.compositional, search=args.search))
     if "livelock" in args.properties:
+        if args.symmetry and not args.quiet:
+            print("note: the livelock check runs unreduced (--symmetry applies to deadlocks "
+                  "and invariants)", file=sys.stderr)
         net = compile_network(protocol, graph, args.time)
         reports.append(check_compositional_livelock(net, limits, progress)
                        if args.compositional else check_livelock(net, limits, progress))
@@ -271,6 +274,10 @@ def _compositional_usage(args, protocol) -> None:
         errors.append(Diagnostic("error", None, "--symmetry",
                                  "--symmetry and --compositional are two ways to check; "
                                  "choose one"))
+    if args.search != "bfs":
+        errors.append(Diagnostic("error", None, "--search",
+                                 "--compositional searches each link network breadth-first",
+                                 "drop --search dfs"))
     errors += applicability(protocol)
     if errors:
         raise SpecError(errors)

@@ -87,6 +87,11 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     if args.vehicles is not None and not args.product:
         raise _usage("--vehicles", "--vehicles draws the reachable product",
                      "add --product (without it, one diagram per template is drawn)")
+    if args.topology != "ring" and not args.product:
+        raise _usage("--topology", "--topology draws the reachable product",
+                     "add --product (without it, one diagram per template is drawn)")
+    if args.max_states < 1:
+        raise _usage("--max-states", f"expected at least 1 state, got {args.max_states}")
     if fmt in ("svg", "png") and render_dot.dot_program() is None:
         raise _usage("--format", f"Graphviz is not installed, so {fmt} cannot be drawn",
                      render_dot.INSTALL_HINT)

@@ -61,6 +61,9 @@ class TransitionReader(Reader):
         if src_node is None:
             self.err(node, path + ".from", "missing key 'from'", "expected a state name")
         elif src_node.is_seq:
+            if not src_node.value:
+                self.err(src_node, path + ".from", "an empty list of states: the transition "
+                         "would leave none", "name at least one state")
             for j, s in enumerate(src_node.value):
                 if (r := self.ref(s, states, f"{path}.from[{j}]", "state")) is not None:
                     srcs.append(r)

@@ -684,3 +684,22 @@ def test_trace_out_that_cannot_be_written_is_refused_before_the_search(capsys, t
                             str(tmp_path / "nodir" / "t.md"), command="check")
     assert code == 2 and out == ""
     assert "cannot write" in err and "no folder" in err and "before the search" in err
+
+
+def test_usage_that_would_be_ignored_is_refused_or_noted(capsys, tmp_path):
+    """Regression (found in review): options and keys that were silently without effect."""
+    text = edit("- {from: Wait, to: Wait, on: {receive: answer, via: radio}}",
+                "- {from: [], to: Wait, on: {receive: answer, via: radio}}")
+    code, _, err, _ = run(capsys, tmp_path, text)
+    assert code == 2 and "an empty list of states" in err
+    code, _, err, path = run(capsys, tmp_path, BASE, "-t", "star", command="diagram")
+    assert code == 2 and "--topology draws the reachable product" in err
+    code, _, err, _ = run(capsys, tmp_path, BASE, "--product", "-n", "2", "--max-states", "-1",
+                          command="diagram")
+    assert code == 2 and "expected at least 1 state, got -1" in err
+    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "2", "--compositional", "--search",
+                          "dfs", command="check")
+    assert code == 2 and "searches each link network breadth-first" in err
+    sym = str(EXAMPLES / "acs_symmetric.yaml")
+    assert main(["check", sym, "-n", "2", "--symmetry", "-p", "livelock"]) in (0, 1)
+    assert "note: the livelock check runs unreduced" in capsys.readouterr().err
