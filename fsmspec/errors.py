@@ -45,7 +45,7 @@ class SpecError(Exception):
     """Raised when a protocol or scenario file is invalid; carries every error found."""
 
     def __init__(self, diagnostics: Iterable[Diagnostic]) -> None:
-        self.diagnostics = tuple(diagnostics)
+        self.diagnostics = tuple(dict.fromkeys(diagnostics))  # the same one twice: once
         super().__init__("\n".join(str(d) for d in self.diagnostics))
 
     @property

@@ -141,7 +141,8 @@ class _InvChecker(_Checker):
         if not isinstance(node, ast.Name) or node.id not in known:
             text = ast.unparse(node)
             raise ExprError(f"'{text}' is not {what}", node.col_offset,
-                            did_you_mean(text, known) or f"expected one of: {', '.join(known)}")
+                            did_you_mean(text, known) or (f"expected one of: {', '.join(known)}"
+                                                          if known else "none is declared"))
         return node.id
 
     def _machine(self, node: ast.Call) -> Evaluator:

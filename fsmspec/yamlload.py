@@ -169,8 +169,14 @@ def load_yaml(text: str, file: str, out: Collector) -> Node | None:
         mark = exc.problem_mark or exc.context_mark
         loc = _loc(file, mark) if mark else Location(file, 1, 1)
         problem = exc.problem or "invalid YAML"
-        context = f" {exc.context}" if exc.context else ""
-        out.error(loc, "", f"YAML syntax error: {problem}{context}")
+        message = f"{exc.context}, {problem}" if exc.context else problem
+        hint = ""
+        if exc.context_mark is not None and exc.problem_mark is not None and (
+                exc.context_mark.line, exc.context_mark.column) != (exc.problem_mark.line,
+                                                                    exc.problem_mark.column):
+            hint = (f"the context is at line {exc.context_mark.line + 1}, column "
+                    f"{exc.context_mark.column + 1}")
+        out.error(loc, "", f"YAML syntax error: {message}", hint)
         return None
     except yaml.YAMLError as exc:  # pragma: no cover - non-marked errors are rare
         out.error(Location(file, 1, 1), "", f"YAML error: {exc}")

@@ -703,3 +703,15 @@ def test_usage_that_would_be_ignored_is_refused_or_noted(capsys, tmp_path):
     sym = str(EXAMPLES / "acs_symmetric.yaml")
     assert main(["check", sym, "-n", "2", "--symmetry", "-p", "livelock"]) in (0, 1)
     assert "note: the livelock check runs unreduced" in capsys.readouterr().err
+
+
+def test_yaml_syntax_errors_read_in_order_and_point_at_their_context(capsys, tmp_path):
+    """Regression: PyYAML's problem and context were joined backwards ('but found another
+    document expected a single document'), and an unclosed bracket did not say where it
+    was opened."""
+    code, _, err, path = run(capsys, tmp_path, "signals: [a]\n---\nsignals: [b]\n")
+    assert code == 2 and "expected a single document in the stream, but found another " \
+                         "document" in err, err
+    code, _, err, path = run(capsys, tmp_path, "protocol: x\nsignals: [a\n")
+    assert code == 2 and "while parsing a flow sequence, expected ',' or ']'" in err
+    assert "the context is at line 2, column 10" in err, err
