@@ -13,7 +13,7 @@ from typing import Any
 
 from fsmspec.errors import Collector, Location, did_you_mean
 from fsmspec.yamlload import Node
-from hybrid.scenario import TOP_KEYS
+from hybrid.scenario import MAX_VEHICLES, TOP_KEYS
 
 ALIASES = {"th": "estimators.th", "strategy": "estimators.strategy",
            "aperture": "optical.aperture_deg", "topology": "graph", "N": "vehicles.n"}
@@ -99,6 +99,9 @@ def _team_size(root: Node, value: Node, out: Collector, where: str) -> Node:
     veh = root.get("vehicles")
     if isinstance(n, bool) or not isinstance(n, int) or n < 1:
         out.error(value.loc, where, f"expected a team size (an integer >= 1), got {value.kind()}")
+        return root
+    if n > MAX_VEHICLES:
+        out.error(value.loc, where, f"a team of {n} vehicles: at most {MAX_VEHICLES}")
         return root
     if veh is None or not veh.is_seq or not veh.value:
         out.error(value.loc, where, "the base scenario has no vehicle list to resize")

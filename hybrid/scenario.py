@@ -32,8 +32,12 @@ TOP_KEYS = ("scenario", "description", "protocol", "vehicles", "path", "graph", 
             "step", "seed", "output")
 PARAM_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams) if f.name not in
                    ("name", "source"))
-PATH_TYPES = ("race_track", "line", "circle", "lawn_mower", "segments")
+PATH_KEYS = {"race_track": ("straight", "radius"), "line": ("length",), "circle": ("radius",),
+             "lawn_mower": ("leg", "spacing", "legs"), "segments": ("pieces", "closed")}
+PATH_TYPES = tuple(PATH_KEYS)
+PATH_COMMON = ("type", "start", "heading_deg", "turn")
 GRAPHS = ("complete", "ring", "line", "star")
+MAX_VEHICLES = 1000  # a larger team is a located error (its graph alone would not fit)
 PIECES = ("line", "arc")
 PIECE_FORMS = "each piece is {line: LENGTH} or {arc: {radius: R, angle_deg: A}}"
 
@@ -115,10 +119,13 @@ class Scenario:
             if strategy_of(changes["protocol_file"]):
                 changes["strategy"] = strategy_of(changes["protocol_file"])
         if duration is not None:
-            if not duration > 0.0:
-                out.error(None, "--duration", f"expected a positive duration, got {duration:g}")
+            if not (duration > 0.0 and math.isfinite(duration)):
+                out.error(None, "--duration",
+                          f"expected a positive, finite number of seconds, got {duration:g}")
             changes["duration"] = duration
         if seed is not None:
+            if seed < 0:
+                out.error(None, "--seed", f"expected a seed >= 0, got {seed}")
             changes["seed"] = seed
         out.raise_if_errors()
         return dataclasses.replace(self, **changes)
@@ -173,7 +180,10 @@ def resolve_protocol(spec: str, base: FsPath, node: Node | None, out: Collector,
         return str(p)
     p = FsPath(spec)
     p = p if p.is_absolute() else base / p
-    if not p.is_file():
+    if p.is_dir():
+        out.error(node.loc if node else None, where, f"protocol file {p} is a folder",
+                  "give a protocol YAML file")
+    elif not p.is_file():
         out.error(node.loc if node else None, where, f"protocol file not found: {p}")
     return str(p)
 
@@ -190,7 +200,7 @@ class _Loader:
         r = f.mapping(root, "", TOP_KEYS, required=("vehicles", "path", "protocol"))
         if r is None:
             return None
-        name = f.string(r.get("scenario"), "scenario", self.path.stem.split(".")[0])
+        name = f.name(r.get("scenario"), "scenario", self.path.stem.split(".")[0])
         proto_node = r.get("protocol")
         proto = f.string(proto_node, "protocol", "acs")
         protocol_file = resolve_protocol(proto, self.path.parent, proto_node, self.out,
@@ -249,7 +259,11 @@ class _Loader:
         items = f.seq(node, "vehicles")
         if node is not None and node.is_seq and not items:
             f.err(node, "vehicles", "a scenario needs at least one vehicle")
+        if len(items) > MAX_VEHICLES:
+            f.err(node, "vehicles", f"{len(items)} vehicles: at most {MAX_VEHICLES}")
+            items = items[:MAX_VEHICLES]
         out = []
+        seen: dict[str, int] = {}
         for k, item in enumerate(items):
             p = f"vehicles[{k}]"
             v = f.mapping(item, p, ("name", "preset", "params", "offset", "start"))
@@ -265,8 +279,14 @@ class _Loader:
                     if getattr(params, key) <= 0.0:
                         f.err(pn.get(key) or pn, f"{p}.params.{key}", f"{key} must be positive")
             st = f.mapping(get(v, "start"), f"{p}.start", ("s", "speed"))
+            name = f.string(get(v, "name"), f"{p}.name", f"v{k}")
+            if name in seen:
+                f.err(get(v, "name") or item, f"{p}.name", f"duplicate vehicle name '{name}'",
+                      f"vehicles[{seen[name]}] has it already" + ("" if get(v, "name") else
+                                                                 f" (v{k} is the default name)"))
+            seen.setdefault(name, k)
             out.append(VehicleSpec(
-                name=f.string(get(v, "name"), f"{p}.name", f"v{k}"), params=params,
+                name=name, params=params,
                 offset=f.number(get(v, "offset"), f"{p}.offset", 0.0),
                 s0=f.number(get(st, "s"), f"{p}.start.s", 0.0),
                 speed=f.number(get(st, "speed"), f"{p}.start.speed", u_f, lo=0.0)))
@@ -288,10 +308,16 @@ class _Loader:
 
     def base_path(self, node: Node | None) -> P.Path:
         f = self.f
-        keys = ("type", "straight", "radius", "length", "leg", "spacing", "legs", "start",
-                "heading_deg", "turn", "pieces", "closed")
+        keys = PATH_COMMON + tuple(k for ks in PATH_KEYS.values() for k in ks)
         m = f.mapping(node, "path", keys, required=("type",) if node is not None else ())
         kind = f.choice(get(m, "type"), "path.type", PATH_TYPES, "race_track")
+        if m is not None and get(m, "type") is not None and get(m, "type").value == kind:
+            assert m.key_locs is not None
+            for key, loc in m.key_locs.items():
+                if key in keys and key not in PATH_COMMON + PATH_KEYS[kind]:
+                    f.err(loc, f"path.{key}", f"'{key}' does not apply to a {kind} path",
+                          f"a {kind} path takes {', '.join(PATH_KEYS[kind])} (and "
+                          f"{', '.join(PATH_COMMON[1:])})")
         start = f.pair(get(m, "start"), "path.start", (0.0, 0.0))
         heading = math.radians(f.number(get(m, "heading_deg"), "path.heading_deg", 0.0))
         turn = 1 if f.choice(get(m, "turn"), "path.turn", ("starboard", "port"),
@@ -360,6 +386,7 @@ class _Loader:
             if kind == "star":
                 return nx.star_graph(max(n - 1, 0))
             return nx.path_graph(n) if kind in ("line", "ring") else nx.complete_graph(n)
+        before = len(self.out.items)  # connectivity is checked only on a graph without errors
         m = f.mapping(node, "graph", ("edges",), required=("edges",))
         g = nx.Graph()
         g.add_nodes_from(range(n))
@@ -373,7 +400,7 @@ class _Loader:
                       f"expected a pair of distinct vehicle indices in 0..{n - 1}, got {pair!r}")
                 continue
             g.add_edge(pair[0], pair[1])
-        if m is not None and n > 1 and not nx.is_connected(g):
+        if m is not None and n > 1 and len(self.out.items) == before and not nx.is_connected(g):
             f.err(m, "graph", "the communication graph is not connected")
         return g
 
@@ -448,8 +475,8 @@ class _Loader:
         return cfg, dwell
 
 
-def scenario_error(message: str, where: str = "") -> SpecError:
+def scenario_error(message: str, where: str = "", hint: str = "") -> SpecError:
     """A usage error in the same located form as file errors."""
     c = Collector(where or "<command line>")
-    c.error(None, where, message)
+    c.error(None, where, message, hint)
     return SpecError(c.items)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -26,6 +27,7 @@ from hybrid.overrides import TIMEOUTS, canonical, check_key, set_key, to_node
 from hybrid.scenario import Scenario, scenario_from_node, scenario_path, strategy_of
 from hybrid.yamlfields import Fields
 
+MAX_RUNS = 1_000_000  # a larger grid or sample is a located error, before anything is built
 SWEEP_KEYS = ("sweep", "description", "base", "set", "vary", "mode", "samples", "sample_seed")
 MODES = ("grid", "random")
 
@@ -63,6 +65,20 @@ class _Values:
     node: Node
     items: tuple[Node, ...] = ()
     uniform: tuple[float, float] | None = None
+    integers: tuple[int, int] | None = None  # {from: A, to: B}, never built as a list
+
+    @property
+    def size(self) -> int:
+        """How many values (0 for a uniform range)."""
+        if self.integers is not None:
+            return self.integers[1] - self.integers[0] + 1
+        return len(self.items)
+
+    def value(self, k: int) -> Node:
+        """The k-th value (0 <= k < size)."""
+        if self.integers is not None:
+            return Node(self.integers[0] + k, self.node.loc)
+        return self.items[k]
 
 
 def load_sweep(path: str | Path) -> Sweep:
@@ -80,7 +96,7 @@ class _SweepLoader:
     def __init__(self, out: Collector, path: Path) -> None:
         self.out, self.path, self.f = out, path, Fields(out)
         self.protocols: dict[str, tuple[Protocol, str] | None] = {}
-        self.key_locs: dict[str, Location] = {}
+        self.key_locs: dict[str | tuple[str, str], Location] = {}  # key, (section, key)
 
     def sweep(self, root: Node) -> Sweep | None:
         f = self.f
@@ -106,27 +122,36 @@ class _SweepLoader:
         if mode == "grid" and r.get("samples") is not None:
             f.err(r.get("samples"), "samples", "'samples' applies to mode: random only")
         seed = f.integer(r.get("sample_seed"), "sample_seed", 0, lo=0)
-        self.no_twice([k for k, _ in fixed] + [v.key for v in vary])
+        name = f.name(r.get("sweep"), "sweep", self.path.stem.split(".")[0])
+        self.no_twice([("set", k) for k, _ in fixed] + [("vary", v.key) for v in vary])
         if base_root is None or not vary:
             return None
-        combos = self.grid(vary) if mode == "grid" else self.sample(vary, samples, seed)
+        combos = (self.grid(vary, r.get("vary")) if mode == "grid" else
+                  self.sample(vary, samples, seed, r.get("samples")))
         if combos is None:
             return None
         text = base.read_text(encoding="utf-8")
         runs = self.runs(base, base_root, text, fixed, combos)
         return None if runs is None else Sweep(
-            name=f.string(r.get("sweep"), "sweep", self.path.stem.split(".")[0]),
+            name=name,
             description=f.string(r.get("description"), "description", ""), file=str(self.path),
             base=str(base), mode=mode, keys=tuple(v.key for v in vary), runs=runs)
 
-    def no_twice(self, keys: list[str]) -> None:
-        """One scenario key is set or varied once (``th`` and ``estimators.th`` are one key)."""
-        seen: dict[str, str] = {}
-        for key in keys:
+    def no_twice(self, keys: list[tuple[str, str]]) -> None:
+        """One scenario key is set or varied once (``th`` and ``estimators.th`` are one key);
+        ``keys`` are (section, key) pairs, set's first."""
+        seen: dict[str, tuple[str, str]] = {}
+        for section, key in keys:
             if canonical(key) in seen:
-                self.f.err(self.key_locs[key], key, f"'{key}' is the same scenario key as "
-                           f"'{seen[canonical(key)]}'", "set or vary each key once")
-            seen.setdefault(canonical(key), key)
+                first_section, first = seen[canonical(key)]
+                if first == key:  # the same spelling: a YAML mapping has it once, so set + vary
+                    msg = f"'{key}' is both in {first_section}: and in {section}:"
+                else:
+                    msg = f"'{key}' is the same scenario key as '{first}'" + (
+                        f" in {first_section}:" if first_section != section else "")
+                self.f.err(self.key_locs[(section, key)], f"{section}.{key}", msg,
+                           "set or vary each key once")
+            seen.setdefault(canonical(key), (section, key))
 
     def open_map(self, node: Node | None, where: str) -> Node | None:
         """A mapping whose keys are scenario keys (checked by :meth:`pairs`)."""
@@ -142,6 +167,7 @@ class _SweepLoader:
             return []
         assert m.key_locs is not None
         self.key_locs.update(m.key_locs)
+        self.key_locs.update({(where, k): loc for k, loc in m.key_locs.items()})
         return [(key, node) for key, node in m.value.items()
                 if check_key(key, m.key_locs[key], self.out, f"{where}.{key}")]
 
@@ -168,8 +194,7 @@ class _SweepLoader:
                 if hi < lo:
                     f.err(vnode, where, f"empty range: to ({hi}) < from ({lo})")
                     continue
-                out.append(_Values(key, vnode, tuple(Node(k, vnode.loc) for k in
-                                                     range(lo, hi + 1))))
+                out.append(_Values(key, vnode, integers=(lo, hi)))
             elif vnode.is_map and set(vnode.value) == {"uniform"}:
                 lo, hi = f.pair(vnode.get("uniform"), f"{where}.uniform", (0.0, 0.0))
                 if not hi > lo:
@@ -183,21 +208,30 @@ class _SweepLoader:
                       f"or {{uniform: [LOW, HIGH]}}, got {vnode.kind()}", hint)
         return out
 
-    def grid(self, vary: list[_Values]) -> list[list[tuple[str, Node]]] | None:
+    def grid(self, vary: list[_Values], node: Node) -> list[list[tuple[str, Node]]] | None:
         ranges = [v for v in vary if v.uniform is not None]
         for v in ranges:
             self.f.err(v.node, f"vary.{v.key}", "a uniform range can only be sampled",
                        "use mode: random, or give a list of values")
         if ranges:
             return None
-        return [[(v.key, n) for v, n in zip(vary, combo, strict=True)]
-                for combo in itertools.product(*(v.items for v in vary))]
+        total = math.prod(v.size for v in vary)
+        if total > MAX_RUNS:
+            self.f.err(node, "vary", f"the grid has {total:,} runs, more than {MAX_RUNS:,}",
+                       "vary fewer values, or use mode: random with a number of samples")
+            return None
+        return [[(v.key, v.value(k)) for v, k in zip(vary, combo, strict=True)]
+                for combo in itertools.product(*(range(v.size) for v in vary))]
 
-    def sample(self, vary: list[_Values], samples: int,
-               seed: int) -> list[list[tuple[str, Node]]] | None:
+    def sample(self, vary: list[_Values], samples: int, seed: int,
+               node: Node | None) -> list[list[tuple[str, Node]]] | None:
         rng = np.random.default_rng(seed)
+        if samples > MAX_RUNS:
+            self.f.err(node, "samples", f"{samples:,} samples, more than {MAX_RUNS:,} runs",
+                       "draw fewer samples")
+            return None
         if all(v.uniform is None for v in vary):
-            size = int(np.prod([len(v.items) for v in vary]))
+            size = math.prod(v.size for v in vary)
             if size < samples:
                 self.f.err(None, "samples", f"{samples} samples of {size} distinct combinations",
                            "use mode: grid, or fewer samples")
@@ -210,7 +244,7 @@ class _SweepLoader:
                 if v.uniform is not None:
                     combo.append((v.key, Node(float(rng.uniform(*v.uniform)), v.node.loc)))
                 else:
-                    combo.append((v.key, v.items[int(rng.integers(len(v.items)))]))
+                    combo.append((v.key, v.value(_draw(rng, v.size))))
             sig = json.dumps([[k, n.plain()] for k, n in combo])
             if sig not in seen:
                 seen.add(sig)
@@ -298,6 +332,13 @@ class _SweepLoader:
                 continue
             found.append((state, value))
         return tuple(found)
+
+
+def _draw(rng: np.random.Generator, size: int) -> int:
+    """A uniform integer in 0..size-1, also for sizes beyond int64 (Python integers)."""
+    if size < 2**63:
+        return int(rng.integers(size))
+    return int.from_bytes(rng.bytes(size.bit_length() // 8 + 9), "little") % size
 
 
 def apply_timeouts(proto: Protocol, timeouts: tuple[tuple[str, float], ...]) -> Protocol:

@@ -7,11 +7,14 @@ and a hint, so a user sees all errors of a file at once; readers return a defaul
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Sequence
 from typing import Any
 
 from fsmspec.errors import Collector, Location, did_you_mean
 from fsmspec.yamlload import Node, unknown_keys
+
+SIMPLE_NAME = re.compile(r"[A-Za-z0-9_.-]+")
 
 
 class Fields:
@@ -53,8 +56,9 @@ class Fields:
             self.err(node, path, f"expected a positive number, got {v:g}")
             return default
         if (lo is not None and v < lo) or (hi is not None and v > hi):
-            rng = f"[{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}]"
-            self.err(node, path, f"{v:g} is out of range {rng}")
+            low = "(0" if positive and lo is None else "(-inf" if lo is None else f"[{lo:g}"
+            self.err(node, path, f"{v:g} is out of range {low}, "
+                     f"{'inf)' if hi is None else f'{hi:g}]'}")
             return default
         return v
 
@@ -85,6 +89,17 @@ class Fields:
             self.err(node, path, f"expected a string, got {node.kind()}")
             return default
         return str(node.value)
+
+    def name(self, node: Node | None, path: str, default: str) -> str:
+        """A name used as a folder name (runs/NAME): letters, digits, '_', '.' and '-', no
+        path separators, not '.' or '..' (the default is not checked: a file's stem)."""
+        v = self.string(node, path, default)
+        if node is not None and isinstance(node.value, str) and (
+                not SIMPLE_NAME.fullmatch(v) or v in (".", "..")):
+            self.err(node, path, f"{v!r} is not a simple name",
+                     "use letters, digits, '_', '.' and '-' only (it names the output folder)")
+            return default
+        return v
 
     def choice(self, node: Node | None, path: str, options: Sequence[str], default: str) -> str:
         if node is None:

@@ -69,3 +69,40 @@ def test_lanes_that_collapse_an_arc_are_an_input_error(tmp_path: Path, capsys, p
         assert re.search(rf"s\.yaml:{w}: error: lane offset -?5\.0 m collapses an arc of radius "
                          r"[\d.]+ m of the path \(at vehicles\[\d\]\.offset\)", err), err
     assert f"{len(where)} error" in err
+
+
+@pytest.mark.parametrize(("change", "located"), [
+    (("step: 0.01", "step: 10"), "s.yaml:8:7: error: 10 is out of range (0, 1] (at step)"),
+    (("path: {type: race_track, straight: 30, radius: 12,",
+      "path: {type: race_track, length: 40, radius: 12,"),
+     "s.yaml:10:26: error: 'length' does not apply to a race_track path (at path.length); a "
+     "race_track path takes straight, radius (and start, heading_deg, turn)"),
+    (("path: {type: race_track, straight: 30, radius: 12, start: [0, 0], heading_deg: 0}",
+      "path: {type: segments, pieces: []}"),
+     "s.yaml:10:32: error: a segments path needs at least one piece (at path.pieces)"),
+    (("name: port", "name: leader"), "s.yaml:13:12: error: duplicate vehicle name 'leader' "
+                                     "(at vehicles[1].name); vehicles[0] has it already"),
+    (("graph: complete", "graph: {edges: [[0, 1], [1, 7]]}"),
+     "s.yaml:15:25: error: expected a pair of distinct vehicle indices in 0..2, got [1, 7]"),
+    (("scenario: example", "scenario: /abs"),
+     "s.yaml:4:11: error: '/abs' is not a simple name (at scenario)"),
+    (("scenario: example", "scenario: ../../etc/x"),
+     "s.yaml:4:11: error: '../../etc/x' is not a simple name (at scenario)"),
+])
+def test_review_findings_are_single_located_errors(tmp_path: Path, capsys,
+                                                   change: tuple[str, str], located: str) -> None:
+    assert change[0] in EXAMPLE
+    err = simulate_err(tmp_path, capsys, EXAMPLE.replace(*change))
+    assert located in err and err.endswith("1 error\n"), err
+
+
+def test_a_team_over_the_cap_is_located(tmp_path: Path, capsys) -> None:
+    many = "".join(f"  - {{name: v{k}}}\n" for k in range(1001))
+    text = re.sub(r"^vehicles:\n(  - .*\n)+", "vehicles:\n" + many, EXAMPLE, flags=re.M)
+    err = simulate_err(tmp_path, capsys, text.replace("graph: complete", "graph: line"))
+    assert "s.yaml:12:3: error: 1001 vehicles: at most 1000 (at vehicles)" in err
+
+
+def test_protocol_option_naming_a_folder_says_so(tmp_path: Path, capsys) -> None:
+    assert main(["simulate", "example", "--protocol", str(tmp_path)]) == 2
+    assert f"protocol file {tmp_path} is a folder (at --protocol)" in capsys.readouterr().err
