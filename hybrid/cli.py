@@ -7,7 +7,7 @@
     hybrid report runs/NAME/results.csv [--out report.md]
 
 Exit codes: 0 ok, 1 a monitor violation stopped the run (sweep: some runs failed), 2 invalid
-input or usage.
+input or usage, 3 an output could not be written, 130 interrupted (Ctrl-C).
 """
 
 from __future__ import annotations
@@ -19,12 +19,16 @@ from pathlib import Path
 
 from fsmspec.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
 from hybrid.scenario import builtin_scenarios, load_scenario, scenario_error
+from hybrid.writes import EXIT_WRITE, WriteError, make_folder
 
 EXIT_OK = 0
+EXIT_INTERRUPTED = 130
 EPILOG = """exit codes:
-  0  the run completed
-  1  a monitor violation stopped the run (report printed, violation.json written)
-  2  invalid input or usage (errors name file:line:column)"""
+  0    the run completed
+  1    a monitor violation stopped the run (report printed, violation.json written)
+  2    invalid input or usage (errors name file:line:column, or the option)
+  3    an output file could not be written (disk full, no permission); summary printed
+  130  interrupted with Ctrl-C (the partial run is written, without plots)"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -67,27 +71,36 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 SWEEP_EPILOG = """exit codes:
-  0  every run completed
-  1  the sweep completed, some runs failed or were stopped by the monitor (see results.csv)
-  2  invalid input or usage (errors name file:line:column)"""
+  0    every run completed
+  1    the sweep completed, some runs failed or were stopped by the monitor (see results.csv)
+  2    invalid input or usage (errors name file:line:column, or the option)
+  3    the results table could not be written (disk full): the finished runs are in it, rerun
+  130  interrupted with Ctrl-C: the finished runs are in results.csv, rerun to continue"""
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from hybrid.sweep import load_sweep
-    from hybrid.sweeprun import run_sweep
+    from hybrid.sweeprun import check_scheduler, run_sweep
 
     if args.jobs is not None and args.jobs < 1:
         raise scenario_error(f"expected a positive number of jobs, got {args.jobs}", "--jobs")
     if args.jobs is not None and args.scheduler:
         raise scenario_error("give either --jobs (local pool) or --scheduler (Dask)", "--jobs")
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     sweep = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path("runs") / sweep.name
+    make_folder(out, "--out")
     try:
         res = run_sweep(sweep, out, args.jobs, args.scheduler, not args.no_progress)
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are in {out / 'results.csv'}; rerun to continue",
               file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except WriteError as exc:
+        print(f"error: {exc}; the finished runs are in {out / 'results.csv'}; rerun to "
+              "continue", file=sys.stderr)
+        return EXIT_WRITE
     print(f"sweep {sweep.name}: {res.total} runs, {res.skipped} already done, {res.ran} run now"
           f" ({res.failed} failed or stopped); table: {res.table}")
     return EXIT_VIOLATED if res.failed_total else EXIT_OK
@@ -95,16 +108,24 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def cmd_report(args: argparse.Namespace) -> int:
     from hybrid.report import write_report
+    from hybrid.results import read_text
 
     table = Path(args.results)
     out = Path(args.out) if args.out else table.with_name("report.md")
     figures = Path(args.figures) if args.figures else out.parent / "img"
+    intro = read_text(Path(args.intro), "the --intro Markdown file") if args.intro else ""
+    figures_option = "--figures" if args.figures else "--out (the figures go to its img/)"
+    if out.is_dir():
+        raise scenario_error(f"{out} is a folder", "--out", "give the Markdown file to write")
+    for folder, option in ((out.parent, "--out"), (figures, figures_option)):
+        if folder.exists() and not folder.is_dir():
+            raise scenario_error(f"{folder} exists and is not a folder", option)
     try:
-        intro = Path(args.intro).read_text(encoding="utf-8") if args.intro else ""
-    except OSError as exc:
-        raise scenario_error(f"cannot read {args.intro}: {exc.strerror or exc}", "--intro") \
-            from None
-    write_report(table, out, figures, args.title or f"Sweep report: {table.parent.name}", intro)
+        write_report(table, out, figures, args.title or f"Sweep report: {table.parent.name}",
+                     intro)
+    except WriteError as exc:
+        raise scenario_error(str(exc), figures_option if exc.path.parent == figures
+                             else "--out") from None
     print(f"report: {out} (figures in {figures})")
     return EXIT_OK
 
@@ -115,6 +136,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except SpecError as exc:
         return print_errors(exc)
+    except WriteError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_WRITE
+    except KeyboardInterrupt:
+        print(f"hybrid {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 def print_errors(exc: SpecError) -> int:
@@ -135,17 +162,30 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hybrid.outputs import write_run
+    from hybrid.outputs import metrics, write_run
     from hybrid.simulate import simulate
 
     sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"
-    res = simulate(sc)
-    m = write_run(res, out)
-    if not args.no_plots:
-        from hybrid.plots import plot_run
-        plot_run(res, out / "plots")
+    make_folder(out, "--out")  # before the run: a bad folder must not cost the simulation
+    res = simulate(sc, interruptible=True)
+    m = metrics(res)
+    try:
+        write_run(res, out, m)
+        if not args.no_plots and not res.interrupted:
+            from hybrid.plots import plot_run
+            plot_run(res, out / "plots")
+    except WriteError as exc:
+        print(summary(m, out))
+        print(f"error: {exc}; the run's results are incomplete in {out}", file=sys.stderr)
+        if res.violation is not None:
+            print(res.violation.report(), file=sys.stderr)
+        return EXIT_WRITE
     print(summary(m, out))
+    if res.interrupted:
+        print(f"interrupted at t = {m['duration_s']:g} s: the partial run is in {out}"
+              f"{'' if args.no_plots else ' (no plots)'}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if res.violation is not None:
         print(res.violation.report(), file=sys.stderr)
         return EXIT_VIOLATED
@@ -166,12 +206,18 @@ def summary(m: dict, out: Path) -> str:
         f"  messages: {m['acoustic_messages']} acoustic, {m['optical_messages']} optical; "
         f"search {m['total_search_time_s']:.1f} s, communicating "
         f"{m['total_communicating_time_s']:.1f} s (all vehicles)",
-        f"  protocol steps: {m['protocol_steps']} {m['protocol_steps_by_cause']}",
+        f"  protocol steps: {m['protocol_steps']}" + (" (" + ", ".join(
+            f"{cause} {k}" for cause, k in m["protocol_steps_by_cause"].items()) + ")"
+            if m["protocol_steps_by_cause"] else ""),
     ]
     if m["blocked_machines_at_end"]:
-        lines.append(f"  warning: machines blocked at the end: {m['blocked_machines_at_end']}")
+        blocked = ", ".join(f"{name} since {since:.2f} s"
+                            for name, since in m["blocked_machines_at_end"].items())
+        lines.append(f"  warning: machines blocked at the end: {blocked}")
     if m["violation"] is not None:
         lines.append(f"  STOPPED by the monitor at t = {m['violation']['time']:.2f} s")
+    if m["interrupted"]:
+        lines.append(f"  INTERRUPTED (Ctrl-C) at t = {m['duration_s']:.2f} s")
     lines.append(f"  run folder: {out}")
     return "\n".join(lines)
 

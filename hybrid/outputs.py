@@ -6,6 +6,7 @@ Column meanings are documented in docs/scenarios.md ("Outputs"). Numbers are wri
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
 
@@ -14,7 +15,10 @@ import numpy as np
 from fsmspec.network import Step
 from hybrid.formation import Z_FPS, Z_FSB, Z_PSIREF, Z_S, Z_SN, Z_UREF, Z_YE, Z_YINT
 from hybrid.simulate import SimResult
+from hybrid.writes import writing
 
+PLOT_FILES = ("trajectories.png", "path_parameters.png", "u_ref.png", "links.png",
+              "modem_angles.png")  # what hybrid.plots.plot_run draws into plots/
 BASE_COLUMNS = ("t", "vehicle", "x", "y", "psi", "u", "v", "r", "s", "S", "y_e", "y_int",
                 "psi_ref", "u_ref", "F_ps", "F_sb", "theta")
 
@@ -116,7 +120,8 @@ def metrics(res: SimResult) -> dict:
         "scenario": sc.name, "protocol": Path(sc.protocol_file).name, "strategy": sc.strategy,
         "seed": sc.seed, "th": sc.th, "duration_s": float(res.t[-1]) if res.t.size else 0.0,
         "step_s": sc.step, "converged_after_s": sc.converged_after,
-        "completed": res.violation is None,
+        "completed": res.violation is None and not res.interrupted,
+        "interrupted": res.interrupted,
         "violation": None if res.violation is None else res.violation.as_json(),
         "along_path_error_m": _stats(dev[after].ravel()),
         "formation_spread_m": _stats(spread[after]),
@@ -135,17 +140,33 @@ def metrics(res: SimResult) -> dict:
     }
 
 
-def write_run(res: SimResult, out: Path) -> dict:
-    """Write timeseries.csv, events.jsonl and metrics.json (wall time kept out of the file)."""
-    out.mkdir(parents=True, exist_ok=True)
-    write_timeseries(res, out / "timeseries.csv")
-    with open(out / "events.jsonl", "w", encoding="utf-8") as fh:
+def clear_run(out: Path) -> None:
+    """Remove what an earlier run left in ``out`` that this one may not write (its plots,
+    violation.json), so that the folder holds one run's results only."""
+    for p in [out / "violation.json"] + [out / "plots" / name for name in PLOT_FILES]:
+        with writing(p):
+            p.unlink(missing_ok=True)
+    with contextlib.suppress(OSError):
+        (out / "plots").rmdir()  # only when empty
+
+
+def write_run(res: SimResult, out: Path, m: dict | None = None) -> dict:
+    """Write timeseries.csv, events.jsonl and metrics.json (wall time kept out of the file);
+    ``m`` is the run's :func:`metrics` when already computed. Raises WriteError."""
+    m = metrics(res) if m is None else m
+    with writing(out):
+        out.mkdir(parents=True, exist_ok=True)
+    clear_run(out)
+    with writing(out / "timeseries.csv"):
+        write_timeseries(res, out / "timeseries.csv")
+    with writing(out / "events.jsonl"), open(out / "events.jsonl", "w", encoding="utf-8") as fh:
         for rec in event_records(res):
             fh.write(json.dumps(rec, sort_keys=False) + "\n")
-    m = metrics(res)
     stored = {k: v for k, v in m.items() if k != "wall_time_s"}
-    (out / "metrics.json").write_text(json.dumps(stored, indent=2) + "\n", encoding="utf-8")
+    with writing(out / "metrics.json"):
+        (out / "metrics.json").write_text(json.dumps(stored, indent=2) + "\n", encoding="utf-8")
     if res.violation is not None:
-        (out / "violation.json").write_text(json.dumps(res.violation.as_json(), indent=2) + "\n",
-                                            encoding="utf-8")
+        with writing(out / "violation.json"):
+            (out / "violation.json").write_text(
+                json.dumps(res.violation.as_json(), indent=2) + "\n", encoding="utf-8")
     return m

@@ -16,7 +16,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hybrid.formation import Z_SN, Z_UREF  # noqa: E402
+from hybrid.outputs import PLOT_FILES  # noqa: E402
 from hybrid.simulate import SimResult  # noqa: E402
+from hybrid.writes import writing  # noqa: E402
 
 IDLE_COLOR = None
 
@@ -39,18 +41,23 @@ def _intervals(res: SimResult) -> dict[int, list[tuple[float, float, str]]]:
 
 
 def plot_run(res: SimResult, out: Path) -> list[Path]:
-    """Write the PNG plots into ``out``; returns their paths."""
-    out.mkdir(parents=True, exist_ok=True)
+    """Write the PNG plots into ``out``; returns their paths. Raises WriteError."""
+    with writing(out):
+        out.mkdir(parents=True, exist_ok=True)
     sc = res.scenario
     n = sc.n
     names = [v.name for v in sc.vehicles]
     written = []
 
     def save(fig: plt.Figure, name: str) -> None:
+        assert name in PLOT_FILES  # so that hybrid.outputs.clear_run knows every plot
         fig.tight_layout()
         p = out / name
-        fig.savefig(p, dpi=100)
-        plt.close(fig)
+        try:
+            with writing(p):
+                fig.savefig(p, dpi=100)
+        finally:
+            plt.close(fig)
         written.append(p)
 
     fig, ax = plt.subplots(figsize=(7, 6))

@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hybrid.results import number, read_table  # noqa: E402
+from hybrid.writes import writing  # noqa: E402
 
 SHOWN = (("along_path_error_m.rms", "formation error, along-path rms [m]"),
          ("estimator_error_m.rms", "estimator error, rms [m]"),
@@ -123,9 +124,12 @@ def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
     if protocols:
         axes[0].legend(title="protocol")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        with writing(path):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
 
 
 def claims(g: dict[tuple[str, float], list[dict[str, str]]], rows: list[dict[str, str]],
@@ -272,11 +276,13 @@ def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, ti
 
 
 def write_report(table: Path, out: Path, figures: Path, title: str, intro: str = "") -> Path:
-    """Write the Markdown summary and its figure (``figures/metrics_vs_th.png``)."""
+    """Write the Markdown summary and its figure (``figures/metrics_vs_th.png``); raises
+    WriteError."""
     figure = figures / "metrics_vs_th.png"
     rows = read_table(table)
     text = summary(rows, table, out, figure, title, intro)
     plot(groups([r for r in rows if r["status"] == "ok"]), figure)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, encoding="utf-8")
+    with writing(out):
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text, encoding="utf-8")
     return out

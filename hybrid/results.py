@@ -10,6 +10,7 @@ row cut short by a kill is recognised and dropped.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
@@ -19,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from fsmspec.errors import Collector, Location, SpecError
+from hybrid.writes import WriteError, writing
 
 STATS = ("along_path_error_m", "formation_spread_m", "cross_track_error_m", "estimator_error_m",
          "self_estimator_error_m")
@@ -74,14 +76,18 @@ class ResultsTable:
         self.path = path
         self.header = columns(keys)
         self.rows: dict[str, dict[str, str]] = {}
-        if path.exists():
+        self.closed = False
+        if path.exists() or path.is_symlink():
             self._resume(valid_keys)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        with writing(path.parent):
+            path.parent.mkdir(parents=True, exist_ok=True)
         self._rewrite(sorted(self.rows.values(), key=lambda r: int(r["run"])))
-        self.fh = open(path, "a", encoding="utf-8", newline="")
+        with writing(path):
+            self.fh = open(path, "a", encoding="utf-8", newline="")
 
     def _resume(self, valid_keys: set[str]) -> None:
-        text = self.path.read_text(encoding="utf-8")
+        text = read_text(self.path, "a results table", "use another --out folder, or move "
+                         "the file away to start over (it is left as it is)")
         lines = text.split("\n")
         complete = lines[:-1]  # the part after the last newline is a row cut short
         if not complete:
@@ -111,37 +117,50 @@ class ResultsTable:
             out.raise_if_errors()
 
     def _rewrite(self, rows: list[dict]) -> None:
+        """Replace the table atomically by ``rows`` (on a failed write the table is kept and
+        the temporary file removed)."""
         tmp = self.path.with_name(self.path.name + ".tmp")
-        with open(tmp, "w", encoding="utf-8", newline="") as fh:
-            fh.write(_line(self.header, {c: c for c in self.header}))
-            for r in rows:
-                fh.write(_line(self.header, r))
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
+        try:
+            with writing(tmp), open(tmp, "w", encoding="utf-8", newline="") as fh:
+                fh.write(_line(self.header, {c: c for c in self.header}))
+                for r in rows:
+                    fh.write(_line(self.header, r))
+                fh.flush()
+                os.fsync(fh.fileno())
+            with writing(self.path):
+                os.replace(tmp, self.path)
+        except WriteError:
+            with contextlib.suppress(OSError):
+                tmp.unlink(missing_ok=True)
+            raise
 
     def append(self, row: dict) -> None:
-        """Write one finished run and force it to disk."""
-        self.fh.write(_line(self.header, row))
-        self.fh.flush()
-        os.fsync(self.fh.fileno())
+        """Write one finished run and force it to disk; raises WriteError."""
+        with writing(self.path):
+            self.fh.write(_line(self.header, row))
+            self.fh.flush()
+            os.fsync(self.fh.fileno())
         self.rows[str(row["key"])] = {c: cell(row.get(c)) for c in self.header}
 
     def finish(self) -> None:
         """Close the file, rewritten in run order (a deterministic table)."""
-        self.fh.close()
+        self.closed = True
+        with writing(self.path):
+            self.fh.close()
         self._rewrite(sorted(self.rows.values(), key=lambda r: int(r["run"])))
+
+    def abort(self) -> None:
+        """Close the file after a failed write, as it is (a rerun drops a row cut short)."""
+        self.closed = True
+        with contextlib.suppress(OSError):
+            self.fh.close()
 
 
 def read_table(path: str | Path) -> list[dict[str, str]]:
     """The rows of a results table (complete lines only); a bad file is a located error."""
     p = Path(path)
     out = Collector(str(p))
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        out.error(Location(str(p), 1, 1), "", f"cannot read results: {exc.strerror or exc}")
-        raise SpecError(out.items) from None
+    text = read_text(p, "a results table", "give the results.csv that `hybrid sweep` writes")
     lines = text.split("\n")[:-1]
     header = next(csv.reader(lines[:1]), [])
     missing = [c for c in ("run", "status", "error", *RUN_COLUMNS, *METRICS) if c not in header]
@@ -151,6 +170,26 @@ def read_table(path: str | Path) -> list[dict[str, str]]:
                   "expected the results.csv that `hybrid sweep` writes")
         raise SpecError(out.items)
     return [r for r in csv.DictReader(lines) if None not in r and None not in r.values()]
+
+
+def read_text(p: Path, what: str, hint: str = "") -> str:
+    """The UTF-8 text of ``what`` (e.g. "a results table") at ``p``; a folder, an unreadable
+    file or bytes that are not UTF-8 are a located SpecError."""
+    out = Collector(str(p))
+    try:
+        return p.read_bytes().decode("utf-8")
+    except IsADirectoryError:
+        out.error(Location(str(p), 1, 1), "", f"is a folder; expected {what}", hint)
+    except OSError as exc:
+        out.error(Location(str(p), 1, 1), "", f"cannot read {what}: {exc.strerror or exc}",
+                  hint)
+    except UnicodeDecodeError as exc:
+        data = exc.object[:exc.start]
+        line = data.count(b"\n") + 1
+        column = exc.start - (data.rfind(b"\n") + 1) + 1
+        out.error(Location(str(p), line, column), "",
+                  f"not UTF-8 text (byte 0x{exc.object[exc.start]:02x}); expected {what}", hint)
+    raise SpecError(out.items)
 
 
 def number(v: str) -> float:

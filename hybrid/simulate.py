@@ -69,6 +69,7 @@ class SimResult:
     blocked: dict[int, float]  # machines blocked at the end of the run -> since when
     steps: int
     wall_s: float
+    interrupted: bool = False  # stopped early by Ctrl-C (run(interruptible=True) only)
 
 
 class Simulation:
@@ -278,7 +279,9 @@ class Simulation:
                 off = nested_scan_offset(t - self.acquired[v], self.sc.dwell, self.offsets, 0)
                 self.modems.step(o, v, point + off, dt, False)
 
-    def run(self) -> SimResult:
+    def run(self, interruptible: bool = False) -> SimResult:
+        """Simulate to the end, to a monitor violation or, when ``interruptible``, to a
+        KeyboardInterrupt (the samples so far are kept and ``interrupted`` is set)."""
         sc, form, fs, bank = self.sc, self.form, self.fs, self.bank
         dt = sc.step
         total = int(round(sc.duration / dt))
@@ -294,6 +297,7 @@ class Simulation:
         link = form.A != 0.0
         r = 0
         violation = None
+        interrupted = False
         wall = time.perf_counter()
         try:
             while True:
@@ -331,6 +335,10 @@ class Simulation:
                     self._modems(fs.k * dt)
         except MonitorViolation as exc:
             violation = exc.violation
+        except KeyboardInterrupt:
+            if not interruptible:
+                raise
+            interrupted = True
         wall = time.perf_counter() - wall
         t_end = fs.k * dt
         for v in range(n):  # close open intervals
@@ -341,9 +349,12 @@ class Simulation:
         return SimResult(sc, self.net, rec_t[:r], rec_X[:r], rec_Z[:r], rec_theta[:r],
                          rec_est[:r], rec_own[:r], tuple(self.runtime.applied), violation,
                          self.search_time, self.comm_time, self.ac_sent, self.ac_lost,
-                         self.opt_sent, self.opt_recv, dict(self.blocked_since), fs.k, wall)
+                         self.opt_sent, self.opt_recv, dict(self.blocked_since), fs.k, wall,
+                         interrupted)
 
 
-def simulate(scenario: Scenario, protocol: Protocol | None = None) -> SimResult:
-    """Run a scenario once and return its samples, protocol steps and statistics."""
-    return Simulation(scenario, protocol).run()
+def simulate(scenario: Scenario, protocol: Protocol | None = None,
+             interruptible: bool = False) -> SimResult:
+    """Run a scenario once and return its samples, protocol steps and statistics; with
+    ``interruptible`` a Ctrl-C ends the run early instead of raising (``hybrid simulate``)."""
+    return Simulation(scenario, protocol).run(interruptible)

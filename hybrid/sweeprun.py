@@ -12,7 +12,7 @@ import concurrent.futures as cf
 import os
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Generator
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from functools import lru_cache
@@ -24,6 +24,7 @@ from fsmspec.model import Protocol
 from hybrid.results import ResultsTable, metric_cells
 from hybrid.scenario import scenario_error
 from hybrid.sweep import RunSpec, Sweep, apply_timeouts
+from hybrid.writes import WriteError
 
 POOL_ATTEMPTS = 3
 
@@ -129,30 +130,36 @@ class SweepOutcome:
 
 def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str | None = None,
               progress: bool = True, connect_timeout: float = 10.0) -> SweepOutcome:
-    """Run every run of ``sweep`` that ``out/results.csv`` does not hold yet."""
+    """Run every run of ``sweep`` that ``out/results.csv`` does not hold yet; a table that
+    cannot be written raises WriteError (the rows written so far are kept)."""
     table = ResultsTable(out / "results.csv", sweep.keys, {r.key for r in sweep.runs})
     todo = [r for r in sweep.runs if r.key not in table.rows]
     bar = Progress(len(sweep.runs), len(sweep.runs) - len(todo)) if progress else None
     failed = ran = 0
+    results = (_dask_results(todo, scheduler, connect_timeout) if scheduler else
+               _pool_results(todo, jobs))
     try:
         if bar:
             bar.update()
-        results = (_dask_results(todo, scheduler, connect_timeout) if scheduler else
-                   _pool_results(todo, jobs))
         for row in results:
             table.append(row)
             ran += 1
             failed += row["status"] != "ok"
             if bar:
                 bar.update(row["status"])
+    except WriteError:
+        table.abort()  # the rows written so far stay; a rerun continues from them
+        results.close()  # stop handing out runs (those in flight finish first)
+        raise
     finally:
-        table.finish()
+        if not table.closed:
+            table.finish()
     bad = sum(r["status"] != "ok" for r in table.rows.values())
     return SweepOutcome(table.path, len(sweep.runs), len(sweep.runs) - len(todo), ran, failed,
                         bad)
 
 
-def _pool_results(todo: list[RunSpec], jobs: int | None) -> Iterator[dict]:
+def _pool_results(todo: list[RunSpec], jobs: int | None) -> Generator[dict, None, None]:
     """Rows from a local process pool; a pool broken by a dying worker is restarted for the
     unfinished runs (twice), then they are recorded as failed."""
     pending = {r.key: r for r in todo}
@@ -178,17 +185,30 @@ def _pool_results(todo: list[RunSpec], jobs: int | None) -> Iterator[dict]:
         yield lost_row(r, why)
 
 
-def _dask_results(todo: list[RunSpec], scheduler: str, timeout: float) -> Iterator[dict]:
+def check_scheduler(address: str) -> None:
+    """Reject a --scheduler that dask.distributed cannot use (missing, or a bad address)
+    before anything runs."""
     try:
-        from distributed import Client, as_completed
+        from distributed.comm.addressing import get_address_host_port
     except ImportError:
         raise scenario_error("--scheduler needs dask.distributed: pip install "
                              "'medusa-fsm[dask]'", "--scheduler") from None
+    try:
+        get_address_host_port(address)
+    except ValueError as exc:
+        raise scenario_error(f"not a scheduler address: {address!r} ({exc})", "--scheduler",
+                             "expected tcp://HOST:PORT, as `dask scheduler` prints it") from None
+
+
+def _dask_results(todo: list[RunSpec], scheduler: str,
+                  timeout: float) -> Generator[dict, None, None]:
+    check_scheduler(scheduler)
+    from distributed import Client, as_completed
     if not todo:
         return
     try:
         client = Client(scheduler, timeout=timeout)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError) as exc:
         raise scenario_error(f"cannot reach the Dask scheduler at {scheduler}: {exc}",
                              "--scheduler") from None
     with client:

@@ -1,0 +1,101 @@
+"""`hybrid simulate` on bad options, unwritable run folders, Ctrl-C and a reused folder."""
+
+from __future__ import annotations
+
+import errno
+import json
+from pathlib import Path
+
+import pytest
+
+import hybrid.outputs
+import hybrid.simulate
+from hybrid.cli import main
+
+QUICK = ["simulate", "example", "--duration", "3", "--no-plots"]
+
+
+def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Make any simulation fail the test: the error must come before it."""
+    def refuse(*_a: object, **_k: object) -> None:
+        raise AssertionError("simulated before checking the options")
+    monkeypatch.setattr(hybrid.simulate, "simulate", refuse)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--duration", "inf"], "expected a positive, finite number of seconds, got inf (at "
+                            "--duration)"),
+    (["--duration", "nan"], "(at --duration)"),
+    (["--seed", "-1"], "expected a seed >= 0, got -1 (at --seed)"),
+])
+def test_bad_duration_and_seed_exit_2_naming_the_option(tmp_path: Path, capsys, monkeypatch,
+                                                        args: list[str], message: str) -> None:
+    no_simulation(monkeypatch)
+    assert main([*QUICK, "--out", str(tmp_path / "run"), *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("kind", ["file", "proc"])
+def test_unusable_out_is_reported_before_the_run(tmp_path: Path, capsys, monkeypatch,
+                                                 kind: str) -> None:
+    no_simulation(monkeypatch)
+    out = tmp_path / "taken"
+    out.write_text("not a folder\n", encoding="utf-8")
+    if kind == "proc":
+        out = Path("/proc/hybrid-run")
+    assert main([*QUICK, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "(at --out)" in err
+    assert ("exists and is not a folder" if kind == "file" else "cannot create the folder") in err
+
+
+def test_a_failed_write_is_a_clean_error_with_the_summary(tmp_path: Path, capsys,
+                                                          monkeypatch) -> None:
+    def full(*_a: object, **_k: object) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(hybrid.outputs, "write_timeseries", full)
+    out = tmp_path / "run"
+    assert main([*QUICK, "--out", str(out)]) == 3
+    cap = capsys.readouterr()
+    assert "along-path formation error" in cap.out and f"run folder: {out}" in cap.out
+    assert f"error: cannot write {out / 'timeseries.csv'}: No space left on device" in cap.err
+
+
+def test_ctrl_c_writes_the_partial_run_and_exits_130(tmp_path: Path, capsys,
+                                                     monkeypatch) -> None:
+    real, calls = hybrid.simulate.formation_kernel, [0]
+
+    def kernel(*args: object) -> int:
+        calls[0] += 1
+        if calls[0] == 300:
+            raise KeyboardInterrupt
+        return real(*args)
+    monkeypatch.setattr(hybrid.simulate, "formation_kernel", kernel)
+    out = tmp_path / "run"
+    assert main(["simulate", "example", "--duration", "100000", "--no-plots",
+                 "--out", str(out)]) == 130
+    cap = capsys.readouterr()
+    m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    assert m["interrupted"] and not m["completed"] and 0 < m["duration_s"] < 100000
+    assert f"interrupted at t = {m['duration_s']:g} s: the partial run is in {out}" in cap.err
+    assert "INTERRUPTED (Ctrl-C)" in cap.out
+    assert (out / "timeseries.csv").stat().st_size > 0
+
+
+def test_a_reused_run_folder_keeps_only_this_runs_outputs(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "run"
+    (out / "plots").mkdir(parents=True)
+    for name in ("plots/links.png", "plots/trajectories.png", "violation.json"):
+        (out / name).write_text("from an earlier run\n", encoding="utf-8")
+    assert main([*QUICK, "--seed", "7", "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["events.jsonl", "metrics.json",
+                                                      "timeseries.csv"]
+
+
+def test_summary_prints_blocked_machines_and_step_causes_readably(tmp_path: Path,
+                                                                  capsys) -> None:
+    assert main([*QUICK, "--out", str(tmp_path / "run")]) == 0
+    text = capsys.readouterr().out
+    assert "warning: machines blocked at the end: v2.link->0 since 2.51 s" in text
+    assert "protocol steps: 1 (threshold 1)" in text

@@ -1,0 +1,176 @@
+"""`hybrid sweep` and `hybrid report` on bad options, unreadable tables, a full disk, unsafe
+names and absurd sizes: clean located errors with their exit codes, tables left intact."""
+
+from __future__ import annotations
+
+import errno
+from pathlib import Path
+
+import pytest
+
+import hybrid.results
+from hybrid.cli import main
+from hybrid.results import columns
+from hybrid.sweep import load_sweep
+
+SWEEP = "sweep: tiny\nbase: example\nset: {duration: 2}\nvary: {seed: [1, 2, 3]}\n"
+GARBAGE = b"hello,world\n\x00\x01\xff garbage\n"
+
+
+def write(tmp_path: Path, text: str, name: str = "sw.yaml") -> Path:
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    return p
+
+
+def sweep(tmp_path: Path, *args: str, text: str = SWEEP) -> int:
+    return main(["sweep", str(write(tmp_path, text)), "--no-progress", "--jobs", "1", *args])
+
+
+def test_bad_scheduler_address_is_a_usage_error(tmp_path: Path, capsys) -> None:
+    assert main(["sweep", str(write(tmp_path, SWEEP)), "--out", str(tmp_path / "out"),
+                 "--scheduler", "foo"]) == 2
+    err = capsys.readouterr().err
+    assert "not a scheduler address: 'foo'" in err and "(at --scheduler)" in err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("kind", ["file", "proc"])
+def test_unusable_out_is_reported_before_any_run(tmp_path: Path, capsys, kind: str) -> None:
+    out = tmp_path / "taken"
+    out.write_text("x\n", encoding="utf-8")
+    assert sweep(tmp_path, "--out", str(out if kind == "file" else "/proc/hybrid-sweep")) == 2
+    err = capsys.readouterr().err
+    assert "(at --out)" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("kind", ["bytes", "folder"])
+def test_unreadable_results_table_is_located_and_left_alone(tmp_path: Path, capsys,
+                                                            kind: str) -> None:
+    out = tmp_path / "out"
+    table = out / "results.csv"
+    if kind == "bytes":
+        out.mkdir()
+        table.write_bytes(GARBAGE)
+    else:
+        table.mkdir(parents=True)
+    assert sweep(tmp_path, "--out", str(out)) == 2
+    err = capsys.readouterr().err
+    if kind == "bytes":
+        assert err.startswith(f"{table}:2:3: error: not UTF-8 text (byte 0xff)")
+        assert table.read_bytes() == GARBAGE
+    else:
+        assert err.startswith(f"{table}:1:1: error: is a folder; expected a results table")
+    assert sorted(p.name for p in out.iterdir()) == ["results.csv"]
+
+
+def test_full_disk_stops_the_sweep_cleanly_and_a_rerun_continues(tmp_path: Path, capsys,
+                                                                 monkeypatch) -> None:
+    real, calls = hybrid.results.os.fsync, [0]
+
+    def fsync(fd: int) -> None:
+        calls[0] += 1  # 1: the new table's header, 2: the first run, 3: the second run
+        if calls[0] == 3:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real(fd)
+    monkeypatch.setattr(hybrid.results.os, "fsync", fsync)
+    out = tmp_path / "out"
+    assert sweep(tmp_path, "--out", str(out)) == 3
+    err = capsys.readouterr().err
+    table = out / "results.csv"
+    assert (f"error: cannot write {table}: No space left on device; the finished runs are in "
+            f"{table}; rerun to continue") in err
+    assert "Traceback" not in err and sorted(p.name for p in out.iterdir()) == ["results.csv"]
+    monkeypatch.setattr(hybrid.results.os, "fsync", real)
+    assert sweep(tmp_path, "--out", str(out)) == 0
+    assert "3 runs, 2 already done, 1 run now" in capsys.readouterr().out
+
+
+def test_a_failed_rewrite_removes_its_temporary_file(tmp_path: Path, capsys,
+                                                     monkeypatch) -> None:
+    def full(_fd: int) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(hybrid.results.os, "fsync", full)
+    out = tmp_path / "out"
+    assert sweep(tmp_path, "--out", str(out)) == 3
+    assert "results.csv.tmp: No space left on device" in capsys.readouterr().err
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize(("line", "where"), [
+    ("sweep: /tmp/x", "sweep"), ("sweep: ../../etc/x", "sweep"), ("sweep: '..'", "sweep"),
+    ("set: {duration: 2, scenario: /abs}", "scenario"),
+])
+def test_names_that_are_not_simple_are_located_errors(tmp_path: Path, capsys, line: str,
+                                                      where: str) -> None:
+    text = SWEEP.replace("sweep: tiny", line) if line.startswith("sweep") else \
+        SWEEP.replace("set: {duration: 2}", line)
+    assert main(["sweep", str(write(tmp_path, text))]) == 2
+    err = capsys.readouterr().err
+    assert "is not a simple name" in err and f"(at {where})" in err
+
+
+def test_random_integer_ranges_are_drawn_without_being_built(tmp_path: Path) -> None:
+    for hi in (100_000_000, 99999999999999999999999):
+        sw = load_sweep(write(tmp_path, "base: example\nmode: random\nsamples: 3\nvary:\n"
+                              f"  seed: {{from: 1, to: {hi}}}\n"))
+        seeds = [dict(r.params)["seed"] for r in sw.runs]
+        assert len(set(seeds)) == 3 and all(1 <= s <= hi for s in seeds)
+
+
+@pytest.mark.parametrize(("text", "where", "message"), [
+    ("vary:\n  seed: {from: 1, to: 100000000}\n  th: [0.01]\n", "3:3",
+     "the grid has 100,000,000 runs, more than 1,000,000"),
+    ("mode: random\nsamples: 2000000\nvary: {seed: {from: 1, to: 9999999}}\n", "3:10",
+     "2,000,000 samples, more than 1,000,000 runs"),
+    ("vary:\n  N: [100000]\n", "3:7", "a team of 100000 vehicles: at most 1000"),
+    ("set: {duration: 2}\nvary: {duration: [2, 3]}\n", "3:8",
+     "'duration' is both in set: and in vary: (at vary.duration)"),
+])
+def test_absurd_sizes_and_keys_set_twice_are_located(tmp_path: Path, capsys, text: str,
+                                                     where: str, message: str) -> None:
+    p = write(tmp_path, "base: example\n" + text)
+    assert main(["sweep", str(p), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.startswith(f"{p}:{where}: error: {message}")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.fixture
+def table(tmp_path: Path) -> Path:
+    """A one-row results table, as `hybrid sweep` writes it."""
+    head = columns(("seed",))
+    row = {"run": "0", "key": "0123456789ab", "vary.seed": "1", "status": "ok",
+           "scenario": "example", "protocol": "acs.yaml", "strategy": "acs", "n": "3",
+           "th": "0.02", "seed": "1"}
+    p = tmp_path / "runs" / "results.csv"
+    p.parent.mkdir()
+    p.write_text(",".join(head) + "\n" + ",".join(row.get(c, "") for c in head) + "\n",
+                 encoding="utf-8")
+    return p
+
+
+@pytest.mark.parametrize(("extra", "message"), [
+    (["--intro", "{BAD}"], "{BAD}:2:3: error: not UTF-8 text (byte 0xff); expected the --intro"),
+    (["--out", "/proc/r.md"], "error: cannot write /proc/img/metrics_vs_th.png"),
+    (["--out", "/proc/r.md", "--figures", "{FIG}"], "error: cannot write /proc/r.md"),
+    (["--figures", "{FILE}"], "{FILE} exists and is not a folder (at --figures)"),
+    (["--out", "{DIR}"], "{DIR} is a folder (at --out)"),
+])
+def test_report_on_bad_options_is_a_clean_error(tmp_path: Path, capsys, table: Path,
+                                                extra: list[str], message: str) -> None:
+    names = {"BAD": tmp_path / "bad.md", "FILE": tmp_path / "file", "DIR": tmp_path,
+             "FIG": tmp_path / "fig"}
+    names["BAD"].write_bytes(GARBAGE)
+    names["FILE"].write_text("x\n", encoding="utf-8")
+    assert main(["report", str(table), *(a.format(**names) for a in extra)]) == 2
+    err = capsys.readouterr().err
+    assert message.format(**names) in err and "Traceback" not in err
+
+
+def test_report_on_a_table_that_is_not_utf8_is_located(tmp_path: Path, capsys) -> None:
+    p = tmp_path / "results.csv"
+    p.write_bytes(GARBAGE)
+    assert main(["report", str(p)]) == 2
+    assert capsys.readouterr().err.startswith(f"{p}:2:3: error: not UTF-8 text (byte 0xff)")
+    assert main(["report", str(tmp_path)]) == 2
+    assert "is a folder; expected a results table" in capsys.readouterr().err
