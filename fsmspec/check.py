@@ -9,7 +9,9 @@ from typing import TYPE_CHECKING
 import networkx as nx
 
 from verify import Limits, Stats, explore
+from verify.fastbfs import STATES
 
+from .coverage import Coverage
 from .fastcheck import explore_network
 from .model import Protocol
 from .network import Network, compile_network
@@ -40,6 +42,9 @@ class CheckReport:
     cycle_start: int | None = None  # livelock: the trace state where the cycle begins
     components: int | None = None  # livelock: strongly connected components examined
     composition: CompositionReport | None = None  # link by link (fsmspec.compose)
+    # after a search that stored every reachable state: per template, the control states no
+    # instance visits (fsmspec.coverage); None when not known (a cut search, symmetry, ...)
+    unreached: tuple[tuple[str, tuple[str, ...]], ...] | None = None
 
     @property
     def exit_code(self) -> int:
@@ -90,19 +95,23 @@ def check_network(net: Network, limits: Limits | None = None,
         from .symcheck import check_reduced  # it builds on this module
 
         return check_reduced(net, limits, progress, engine, properties)
+    cover = Coverage(net)
     if compiled:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
-                                 invariants=invariants, search=search)
+                                 invariants=invariants, search=search,
+                                 on_stop=lambda store, _p, _t, counters: cover.rows(
+                                     store, int(counters[STATES])))
     else:
         result = explore([net.initial_state], net.successor_states,
                          is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
                          else (lambda s: False),
                          violation=lambda s: net.violation(s, invariants),
-                         limits=limits or Limits(), progress=progress)
+                         limits=limits or Limits(), progress=progress, visit=cover.visit)
     trace = label_trace(net, result.trace) if result.trace else None
     kind = violation_kind(net, result.kind, result.trace)
     return CheckReport(net, result.verdict, kind, result.reason, trace, result.stats,
-                       result.limit, tuple(p for p in SAFETY if p in properties))
+                       result.limit, tuple(p for p in SAFETY if p in properties),
+                       unreached=cover.unreached() if result.verdict == "holds" else None)
 
 
 def violation_kind(net: Network, kind: str, trace) -> str:

@@ -366,6 +366,17 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
         print("link networks, summed: " + _stats_line(report.stats))
         return
     print(_stats_line(report.stats))
+    _print_unreached(report)
+
+
+def _print_unreached(report) -> None:
+    """SPIN's 'unreached in proctype': a verdict that holds says nothing of states no run
+    visits, so they are named (a protocol that never reaches Comm cannot deadlock there)."""
+    for template, states in report.unreached or ():
+        it = "it" if len(states) == 1 else "them"
+        print(f"warning: no reachable state has a '{template}' machine in "
+              f"{', '.join(states)}: the verdict says nothing of {it} (guards, timing, the "
+              f"topology or N may exclude {it})", file=sys.stderr)
 
 
 def _properties(text: str | None, protocol) -> tuple[str, ...]:
@@ -488,6 +499,8 @@ def _result_dict(report) -> dict:
         d.update(report.symmetry.as_dict(report.stats.states))
     if report.composition is not None:
         d["compositional"] = report.composition.as_dict()
+    if report.unreached is not None:
+        d["unreached_states"] = {t: list(states) for t, states in report.unreached}
     return d
 
 

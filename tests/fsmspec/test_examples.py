@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, check, load_protocol
+from fsmspec import build_topology, check, compile_network, load_protocol
 from fsmspec.cli import main
 from verify import Limits
 
@@ -158,3 +158,24 @@ templates:
     assert len(messages) == 2, messages
     assert "capacity must be an integer" in messages[0]
     assert "positive duration" in messages[1]
+
+
+@pytest.mark.parametrize("path, topology, n, time, expected", [
+    ("docs/examples/relay.yaml", "ring", 4, "untimed", (("link", ("Relay",)),)),
+    ("docs/examples/relay.yaml", "star", 4, "untimed", ()),
+    ("examples/protocols/ranging.yaml", "line", 2, "discrete", (("link", ("GaveUp",)),)),
+    ("examples/protocols/acs.yaml", "ring", 3, "untimed", ()),
+])
+def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, time,
+                                                             expected) -> None:
+    """fsmspec.coverage: the compiled breadth- and depth-first searches and the explicit
+    engine name the same control states; a search cut by a limit names none."""
+    from fsmspec.check import check_network
+
+    root = Path(__file__).resolve().parents[2]
+    net = compile_network(load_protocol(root / path), build_topology(topology, n), time)
+    for kw in ({}, {"engine": "python"}, {"search": "dfs"}):
+        report = check_network(net, **kw)
+        assert report.verdict == "holds" and report.unreached == expected, kw
+    cut = check_network(net, Limits(max_states=5))
+    assert cut.verdict == "holds" or cut.unreached is None

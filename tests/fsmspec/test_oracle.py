@@ -25,6 +25,7 @@ from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis.control import currently_in_test_context
 
 from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send
@@ -412,6 +413,17 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
         assert report.verdict == "holds"
         assert report.trace is None
         assert report.stats.states == len(dist)
+        # the control states no reachable state visits, per template (fsmspec.coverage)
+        visited: dict[str, set[str]] = {}
+        for r in dist:
+            for (_, t, _), (c, _, _) in zip(oracle.keys, r[0], strict=True):
+                visited.setdefault(t, set()).add(c)
+        expected = tuple((t.name, tuple(st.name for st in t.states
+                                        if st.name not in visited[t.name]))
+                         for t in protocol.templates if t.name in visited)
+        assert report.unreached == tuple(e for e in expected if e[1]), "unreached states differ"
+        if report.unreached and currently_in_test_context():
+            event("some control state is never reached")
         return f"holds, {size} states"
     assert report.verdict == "violated"
     trace = report.trace
