@@ -95,12 +95,15 @@ def check_network(net: Network, limits: Limits | None = None,
         from .symcheck import check_reduced  # it builds on this module
 
         return check_reduced(net, limits, progress, engine, properties)
-    cover = Coverage(net)
+    cover, stored = Coverage(net), {}
     if compiled:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
                                  invariants=invariants, search=search,
-                                 on_stop=lambda store, _p, _t, counters: cover.rows(
-                                     store, int(counters[STATES])))
+                                 on_stop=lambda store, _p, _t, counters: stored.update(
+                                     store=store, n=int(counters[STATES])))
+        if result.verdict == "holds":  # only a complete search says what is never reached
+            cover.rows(stored["store"], stored["n"])
+        stored.clear()
     else:
         result = explore([net.initial_state], net.successor_states,
                          is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
