@@ -122,6 +122,8 @@ class Scenario:
             if not (duration > 0.0 and math.isfinite(duration)):
                 out.error(None, "--duration",
                           f"expected a positive, finite number of seconds, got {duration:g}")
+            elif (too_many := too_many_samples(duration, self.sample_every)):
+                out.error(None, "--duration", too_many)
             changes["duration"] = duration
         if seed is not None:
             if seed < 0:
@@ -136,6 +138,18 @@ def strategy_of(protocol_file: str | FsPath) -> str | None:
     scs.yaml, scs_*.yaml → "scs" (scs_naive.yaml runs SCS estimators); else None."""
     stem = FsPath(protocol_file).stem
     return next((k for k in ("acs", "scs") if stem == k or stem.startswith(k + "_")), None)
+
+
+MAX_SAMPLES = 10_000_000  # recorded sample times: the arrays are allocated before the run
+
+
+def too_many_samples(duration: float, sample_every: float) -> str:
+    """Why `duration` at `sample_every` cannot be recorded ("" when it can)."""
+    samples = duration / sample_every + 1
+    if samples <= MAX_SAMPLES:
+        return ""
+    return (f"{duration:g} s sampled every {sample_every:g} s is {samples:,.0f} samples, more "
+            f"than {MAX_SAMPLES:,}: raise output.sample_every or shorten the run")
 
 
 def builtin_scenarios() -> dict[str, FsPath]:
@@ -234,6 +248,8 @@ class _Loader:
         if sample < step or abs(sample / step - round(sample / step)) > 1e-6:
             f.err(get(outn, "sample_every") or r, "output.sample_every",
                   f"sample interval {sample:g} s must be a multiple of the step {step:g} s")
+        if (too_many := too_many_samples(duration, sample)):
+            f.err(r.get("duration") or r, "duration", too_many)
         return Scenario(
             name=name, description=f.string(r.get("description"), "description", ""),
             file=str(self.path), protocol_file=protocol_file, vehicles=vehicles, path=path,

@@ -127,3 +127,17 @@ def test_a_protocol_file_named_scs_something_runs_scs_estimators(tmp_path: Path)
     ranging = str(ROOT / "examples" / "protocols" / "ranging.yaml")
     f.write_text(SHORT.replace("protocol: scs", f"protocol: {ranging}"))
     assert load_scenario(f).strategy == "acs"
+
+
+def test_a_run_too_long_to_record_is_refused_before_it_starts(
+        tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    """Regression: duration 1e12 allocated its sample arrays first (a MemoryError traceback)."""
+    f = tmp_path / "long.yaml"
+    f.write_text(SHORT + "duration: 1.0e12\n")
+    assert main(["simulate", str(f), "--no-plots", "--out", str(tmp_path / "a")]) == 2
+    assert "more than 10,000,000: raise output.sample_every" in capsys.readouterr().err
+    assert main(["simulate", "example", "--duration", "1e12", "--no-plots",
+                 "--out", str(tmp_path / "b")]) == 2
+    assert "(at --duration)" in capsys.readouterr().err
+    f.write_text(SHORT + "duration: 1.0e6\noutput: {sample_every: 1}\n")
+    assert load_scenario(f).duration == 1.0e6  # 1,000,001 samples: allowed
