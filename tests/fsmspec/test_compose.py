@@ -178,8 +178,10 @@ def test_livelock_holds_implies_the_full_check_holds(data):
     event(f"compositional {comp.verdict}, full {full.verdict}")
     if comp.verdict == "holds":
         assert full.verdict != "violated", (text, spec, n)
-    if comp.verdict == "violated":  # a graph of one link: the same network
-        assert full.verdict == "violated" and len(full.trace) == len(comp.trace)
+    if comp.verdict == "violated":  # its window (or its one link) is the whole network
+        assert full.verdict == "violated"
+        if full_net.graph.number_of_edges() == 1:  # the same network, machine for machine
+            assert len(full.trace) == len(comp.trace)
 
 
 def _project(full, ln, state):
