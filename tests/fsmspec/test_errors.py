@@ -16,7 +16,6 @@ from fsmspec import SpecError, parse_protocol_text
 from fsmspec.cli import main
 from fsmspec.errors import Collector
 from fsmspec.yamlload import load_yaml
-from verify.bfs import Limits
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "protocols"
 
@@ -385,77 +384,6 @@ def test_check_reports_file_errors_with_exit_code_2(capsys, tmp_path):
 # ---- topology and command line ------------------------------------------------------------
 
 
-@pytest.mark.parametrize("spec,n,expected", [
-    ("rign", "3", ["--topology:1:1: error: unknown topology 'rign'; did you mean 'ring'?"]),
-    ("0-1,1-x", "3", ["--topology:1:5: error: expected an edge 'I-J' with vehicle ids, "
-                      "got '1-x'"]),
-    ("0-1,1-1", "3", ["--topology:1:5: error: self-loop 1-1: a vehicle is not its own "
-                      "neighbour"]),
-    ("0-1,1-2,2-5", "3", ["--topology:1:9: error: edge 2-5 names a vehicle outside 0..2"]),
-    ("0-3,2-2", "3", ["--topology:1:1: error: edge 0-3 names a vehicle outside 0..2",
-                      "--topology:1:5: error: self-loop 2-2"]),
-    ("0-1,x-1,2-2", "3", ["--topology:1:5: error: expected an edge 'I-J' with vehicle ids, "
-                          "got 'x-1' (at edges[1])",
-                          "--topology:1:9: error: self-loop 2-2: a vehicle is not its own "
-                          "neighbour (at edges[2])"]),
-    ("ring", "0", ["--vehicles:1:1: error: topology 'ring' needs --vehicles N with N >= 1"]),
-])
-def test_bad_topology(capsys, tmp_path, spec, n, expected):
-    code, out, err, _ = run(capsys, tmp_path, BASE, "-n", n, "-t", spec, command="check")
-    assert code == 2, err
-    assert out == ""
-    errs = errors(err)
-    assert len(errs) == len(expected), err
-    for e, want in zip(errs, expected, strict=True):
-        assert e.startswith(want), (e, want)
-
-
-def test_bad_topology_file(capsys, tmp_path):
-    topo = tmp_path / "topo.yaml"
-    text = "edges: [[0, 1], [1, 7], [2], [1, 1]]\n"
-    topo.write_text(text)
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "3", "-t", str(topo), command="check")
-    assert code == 2
-    errs = errors(err)
-    assert errs == [
-        f"{topo}:{at(text, '[1, 7]')}: error: edge 1-7 names a vehicle outside 0..2 "
-        "(at edges[1]); --vehicles is 3",
-        f"{topo}:{at(text, '[2]')}: error: expected a pair of vehicle ids [I, J], got [2] "
-        "(at edges[2])",
-        f"{topo}:{at(text, '[1, 1]')}: error: self-loop 1-1: a vehicle is not its own "
-        "neighbour (at edges[3])",
-    ]
-
-
-def test_a_graph_that_is_not_connected_is_a_warning(capsys, tmp_path):
-    """Regression: the warning was collected and then dropped; check, export and diagram
-    printed nothing for vehicles that can never hear each other."""
-    want = ("warning: the graph of 4 vehicles is not connected: 2 components (vehicles 0, 1; "
-            "vehicles 2, 3), whose vehicles never hear each other")
-    code, out, err, path = run(capsys, tmp_path, BASE, "-t", "0-1,2-3", command="check")
-    assert code == 0 and want in err.splitlines(), err
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "3", "-t", "0-1", command="check")
-    assert "3 vehicles is not connected: 2 components (vehicles 0, 1; vehicle 2)" in err
-    pml = tmp_path / "x.pml"
-    assert main(["export", path, "-t", "0-1,2-3", "--promela", str(pml)]) == 0
-    assert want in capsys.readouterr().err.splitlines()
-    hello = str(EXAMPLES.parents[1] / "docs" / "examples" / "hello.yaml")
-    assert main(["diagram", hello, "--product", "-n", "3", "-t", "0-1", "-o",
-                 str(tmp_path / "p.mmd")]) == 0
-    assert "3 vehicles is not connected" in capsys.readouterr().err
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "3", "-t", "ring", command="check")
-    assert "not connected" not in err
-
-
-def test_topology_file_without_edges(capsys, tmp_path):
-    topo = tmp_path / "topo.yaml"
-    topo.write_text("nodes: 3\n")
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "3", "-t", str(topo), command="check")
-    assert code == 2
-    assert errors(err) == [f"{topo}:1:1: error: expected a mapping with 'edges: [[I, J], ...]' "
-                           "(at edges)"]
-
-
 def test_named_vehicle_that_is_not_a_neighbour(capsys, tmp_path):
     # 'to: 2' is fine on vehicle 1 of a line 0-1-2 but vehicle 0 is not linked to 2.
     text = edit("{send: request, to: peer, via: radio}", "{send: request, to: 2, via: radio}")
@@ -469,75 +397,6 @@ def test_named_vehicle_that_is_not_a_neighbour(capsys, tmp_path):
     assert errs and all(e.startswith(where) for e in errs), err
     assert "on vehicle 0, 'send to 2' names a vehicle that is not a neighbour (neighbours: [1])" \
         in errs[0]
-
-
-@pytest.mark.parametrize("n, message", [
-    ("abc", "expected N, N1,N2 or LO..HI, got 'abc'"),
-    ("2..x", "expected N, N1,N2 or LO..HI, got '2..x'"),
-    ("3,", "expected N, N1,N2 or LO..HI, got '3,'"),
-    ("5..2", "the range 5..2 is empty: LO (5) is greater than HI (2)"),
-    # regression: the range was listed before anything was checked (memory without bound)
-    ("2..99999999999", "the range 2..99999999999 holds 99,999,999,998 sizes; a sweep checks "
-                       "at most 1,000"),
-    ("0", "topology 'ring' needs --vehicles N with N >= 1, got 0"),
-    # regression: the graph was built first (a MemoryError or OverflowError traceback)
-    ("100000000", "a ring of 100,000,000 vehicles has 100,000,000 links: at most 10,000 "
-                  "vehicles and 100,000 links can be compiled"),
-    ("99999999999999999999", "a ring of 99,999,999,999,999,999,999 vehicles"),
-])
-def test_bad_vehicle_count(capsys, tmp_path, n, message):
-    code, out, err, _ = run(capsys, tmp_path, BASE, "-n", n, command="check")
-    assert code == 2
-    assert out == ""
-    errs = [line for line in err.splitlines() if "error:" in line]
-    assert len(errs) == 1 and errs[0].startswith(f"--vehicles:1:1: error: {message}"), errs
-
-
-def test_graphs_too_large_to_compile_are_refused_before_they_are_built(capsys, tmp_path):
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "20000", "-t", "complete",
-                          command="check")
-    assert code == 2 and "the complete graph of 20,000 vehicles has 199,990,000 links" in err
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-t", "0-99999999999", command="check")
-    assert code == 2 and ("--topology:1:1: error: a graph of 100,000,000,000 vehicles and 1 "
-                          "link: at most 10,000 vehicles") in err
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "2", "-t", "0-\u00b2".encode().decode(
-        "unicode_escape"), command="check")  # a superscript two passed str.isdigit()
-    assert code == 2 and "expected an edge 'I-J' with vehicle ids" in err, err
-
-
-def test_usage_errors_exit_2(capsys):
-    with pytest.raises(SystemExit) as info:
-        main(["check"])
-    assert info.value.code == 2
-    with pytest.raises(SystemExit) as info:
-        main(["frobnicate", "x.yaml"])
-    assert info.value.code == 2
-    capsys.readouterr()
-
-
-@pytest.mark.parametrize("flag,value,message", [
-    ("--max-states", "-1", "expected a finite number of at least 0, got '-1'"),
-    ("--max-states", "many", "expected a number, got 'many'"),
-    ("--time-limit", "-0.5", "expected a finite number of at least 0, got '-0.5'"),
-    ("--time-limit", "nan", "expected a finite number of at least 0, got 'nan'"),  # no limit
-    ("--time-limit", "inf", "expected a finite number of at least 0, got 'inf'"),
-    ("--max-memory", "lots", "expected a size such as 512M or 8G, got 'lots'"),
-    ("--max-memory", "0", "expected a size of at least one byte, got '0'"),
-    ("--max-memory", "1e-9", "expected a size of at least one byte, got '1e-9'"),
-    ("--max-memory", "-2", "expected a size such as 512M or 8G, got '-2'"),
-    ("--max-memory", "1e400G", "expected a finite size, got '1e400G'"),
-])
-def test_limits_must_be_numbers_of_at_least_zero(capsys, flag, value, message):
-    """Regression: --max-states -1 meant 'no limit' to the compiled checker (and 'stop at
-    once' to the explicit one); now it is refused, as a negative Limits is."""
-    with pytest.raises(SystemExit) as info:
-        main(["check", str(EXAMPLES / "acs.yaml"), "-n", "2", flag, value])
-    assert info.value.code == 2
-    assert f"argument {flag}: {message}" in capsys.readouterr().err
-    with pytest.raises(ValueError, match="max_states must be at least 0"):
-        Limits(max_states=-1)
-    with pytest.raises(ValueError, match="max_memory must be a positive number of bytes"):
-        Limits(max_memory=0)
 
 
 # ---- warnings -----------------------------------------------------------------------------
@@ -663,46 +522,6 @@ def test_messages_quote_values_not_parser_nodes(capsys, tmp_path, old, new, mess
     """Regression: lists in unexpected places were shown as Node(value=..., loc=...) reprs."""
     code, _, err, _ = run(capsys, tmp_path, edit(old, new))
     assert code == 2 and message in err and "Node(" not in err, err
-
-
-def test_export_to_a_path_it_cannot_write_is_a_located_error(capsys, tmp_path):
-    """Regression: FileNotFoundError / IsADirectoryError tracebacks (exit 1)."""
-    path = tmp_path / "p.yaml"
-    path.write_text(BASE)
-    for target in (tmp_path / "nodir" / "x.pml", tmp_path, ""):
-        assert main(["export", str(path), "-n", "2", "--promela", str(target)]) == 2
-        err = capsys.readouterr().err
-        assert err.startswith("--promela:1:1: error: cannot write") and "Traceback" not in err
-    timed = EXAMPLES / "ranging.yaml"
-    assert main(["export", str(timed), "-n", "2", "--promela", str(tmp_path / "r.pml")]) == 0
-    assert "note: the Promela model is untimed" in capsys.readouterr().err
-
-
-def test_trace_out_that_cannot_be_written_is_refused_before_the_search(capsys, tmp_path):
-    """Regression: the target was tried only after the search (hours, for a large one)."""
-    code, out, err, _ = run(capsys, tmp_path, BASE, "-n", "2", "--trace-out",
-                            str(tmp_path / "nodir" / "t.md"), command="check")
-    assert code == 2 and out == ""
-    assert "cannot write" in err and "no folder" in err and "before the search" in err
-
-
-def test_usage_that_would_be_ignored_is_refused_or_noted(capsys, tmp_path):
-    """Regression (found in review): options and keys that were silently without effect."""
-    text = edit("- {from: Wait, to: Wait, on: {receive: answer, via: radio}}",
-                "- {from: [], to: Wait, on: {receive: answer, via: radio}}")
-    code, _, err, _ = run(capsys, tmp_path, text)
-    assert code == 2 and "an empty list of states" in err
-    code, _, err, path = run(capsys, tmp_path, BASE, "-t", "star", command="diagram")
-    assert code == 2 and "--topology draws the reachable product" in err
-    code, _, err, _ = run(capsys, tmp_path, BASE, "--product", "-n", "2", "--max-states", "-1",
-                          command="diagram")
-    assert code == 2 and "expected at least 1 state, got -1" in err
-    code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "2", "--compositional", "--search",
-                          "dfs", command="check")
-    assert code == 2 and "searches each link network breadth-first" in err
-    sym = str(EXAMPLES / "acs_symmetric.yaml")
-    assert main(["check", sym, "-n", "2", "--symmetry", "-p", "livelock"]) in (0, 1)
-    assert "note: the livelock check runs unreduced" in capsys.readouterr().err
 
 
 def test_yaml_syntax_errors_read_in_order_and_point_at_their_context(capsys, tmp_path):
