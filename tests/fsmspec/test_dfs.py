@@ -82,13 +82,13 @@ def test_depth_first_does_not_combine_with_symmetry(capsys):
 
 
 def test_a_full_depth_first_stack_stops_inconclusive(monkeypatch) -> None:
-    """Regression: the stack is sized from the machine's memory, and the store may outgrow it
+    """Regression: the stack is sized from the memory it may reserve, and the store may outgrow it
     (swap, or a RAM size that cannot be read); the search then stops, inconclusive, instead of
     writing past the stack (numba does not check bounds)."""
     import fsmspec.fastcheck as fastcheck
     from fsmspec import load_protocol
     net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 3))
-    monkeypatch.setattr(fastcheck, "ram_bytes", lambda: 8 * 5_000)
+    monkeypatch.setattr(fastcheck, "reservable", lambda _: 4 * 5_000)
     r = fastcheck.explore_network(net, Limits(), search="dfs")
     assert r.verdict == "inconclusive" and r.limit.startswith("state store full")
     assert r.stats.states <= 5_000
