@@ -1,5 +1,6 @@
 """What does naming the states no run reaches (`fsmspec.coverage`) cost after a search that
-holds? The pass reads every stored state once; this times it beside the search itself.
+holds? The pass reads every stored state once; this times it beside the search itself, and the
+pass of `--coverage` (the transitions no step takes: every stored state expanded again).
 
     python benchmarks/bench_coverage.py [--quick]
 
@@ -29,8 +30,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
     print(f"machine: {platform.machine()}, {platform.python_version()}")
-    print("| ring | time | states | search [s] | coverage pass [s] | share |")
-    print("|---|---|---|---|---|---|")
+    print("| ring | time | states | search [s] | states pass [s] | share | --coverage pass [s] "
+          "| share |")
+    print("|---|---|---|---|---|---|---|---|")
     sizes = (3,) if args.quick else (3, 4)
     for n in sizes:
         for time_ in ("untimed", "discrete"):
@@ -46,8 +48,14 @@ def main() -> None:
             cover.rows(stored["store"], stored["n"])
             unreached = cover.unreached()
             pass_s = time.perf_counter() - t0
+            full = Coverage(net, transitions=True)
+            t0 = time.perf_counter()
+            full.rows(stored["store"], stored["n"])
+            untaken = full.untaken()
+            full_s = time.perf_counter() - t0
             print(f"| {n} | {time_} | {stored['n']:,} | {search:.2f} | {pass_s:.3f} | "
-                  f"{pass_s / search:.1%} |  unreached: {unreached or 'none'}")
+                  f"{pass_s / search:.1%} | {full_s:.2f} | {full_s / search:.0%} |  "
+                  f"unreached: {unreached or 'none'}, untaken: {untaken or 'none'}")
 
 
 if __name__ == "__main__":

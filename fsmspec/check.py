@@ -45,6 +45,8 @@ class CheckReport:
     # after a search that stored every reachable state: per template, the control states no
     # instance visits (fsmspec.coverage); None when not known (a cut search, symmetry, ...)
     unreached: tuple[tuple[str, tuple[str, ...]], ...] | None = None
+    # the same for transitions (indices in the template), when asked for (coverage=True)
+    untaken: tuple[tuple[str, tuple[int, ...]], ...] | None = None
 
     @property
     def exit_code(self) -> int:
@@ -62,7 +64,8 @@ def check_network(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
                   engine: str = "auto",
                   properties: tuple[str, ...] = SAFETY, symmetry: bool = False,
-                  compositional: bool = False, search: str = "bfs") -> CheckReport:
+                  compositional: bool = False, search: str = "bfs",
+                  coverage: bool = False) -> CheckReport:
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
@@ -74,7 +77,10 @@ def check_network(net: Network, limits: Limits | None = None,
     its invariants (`fsmspec.symcheck.check_reduced`). compositional: prove the properties
     link by link (`fsmspec.compose`; holds or inconclusive, or violated when a link's own path
     is a counterexample). search: "bfs" (shortest counterexamples) or "dfs" (depth-first, as
-    SPIN; compiled engine, no symmetry; the counterexample need not be shortest).
+    SPIN; compiled engine, no symmetry; the counterexample need not be shortest). A search
+    that holds reports the control states no reachable state visits (`unreached`) and, with
+    `coverage`, the transitions no reachable step takes (`untaken`; one more pass over the
+    states, `fsmspec.coverage`).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
@@ -95,7 +101,7 @@ def check_network(net: Network, limits: Limits | None = None,
         from .symcheck import check_reduced  # it builds on this module
 
         return check_reduced(net, limits, progress, engine, properties)
-    cover, stored = Coverage(net), {}
+    cover, stored = Coverage(net, coverage), {}
     if compiled:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
                                  invariants=invariants, search=search,
@@ -114,7 +120,8 @@ def check_network(net: Network, limits: Limits | None = None,
     kind = violation_kind(net, result.kind, result.trace)
     return CheckReport(net, result.verdict, kind, result.reason, trace, result.stats,
                        result.limit, tuple(p for p in SAFETY if p in properties),
-                       unreached=cover.unreached() if result.verdict == "holds" else None)
+                       unreached=cover.unreached() if result.verdict == "holds" else None,
+                       untaken=cover.untaken() if result.verdict == "holds" else None)
 
 
 def violation_kind(net: Network, kind: str, trace) -> str:
@@ -128,7 +135,7 @@ def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None, engine: str = "auto",
           properties: tuple[str, ...] = SAFETY, time: str = "untimed",
           symmetry: bool = False, compositional: bool = False,
-          search: str = "bfs") -> CheckReport:
+          search: str = "bfs", coverage: bool = False) -> CheckReport:
     """Compile `protocol` on `graph` under `time` ("untimed" or "discrete") and check it."""
     return check_network(compile_network(protocol, graph, time), limits, progress, engine,
-                         properties, symmetry, compositional, search)
+                         properties, symmetry, compositional, search, coverage)

@@ -120,6 +120,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time", choices=TIMES, default="untimed",
                    help="untimed (default): timeouts and inputs may happen whenever enabled; "
                         "discrete: clocks count ticks of the protocol's 'time: {tick: ...}'")
+    c.add_argument("--coverage", action="store_true",
+                   help="after a search that holds, also name the transitions no reachable "
+                        "step takes (one more pass over the states)")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     c.add_argument("--symmetry", action="store_true",
@@ -244,7 +247,8 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
     if safety:
         reports.append(check(protocol, graph, limits, progress, properties=safety,
                              time=args.time, symmetry=args.symmetry,
-                             compositional=args.compositional, search=args.search))
+                             compositional=args.compositional, search=args.search,
+                             coverage=args.coverage))
     if "livelock" in args.properties:
         if args.symmetry and not args.quiet:
             print("note: the livelock check runs unreduced (--symmetry applies to deadlocks "
@@ -377,6 +381,16 @@ def _print_unreached(report) -> None:
         print(f"warning: no reachable state has a '{template}' machine in "
               f"{', '.join(states)}: the verdict says nothing of {it} (guards, timing, the "
               f"topology or N may exclude {it})", file=sys.stderr)
+    protocol = report.network.protocol
+    for template, indices in report.untaken or ():
+        for i in indices:
+            tr = protocol.template(template).transitions[i]
+            where = f"{tr.loc}: " if tr.loc else ""
+            print(f"{where}warning: no reachable step takes '{template}' transition "
+                  f"{tr.src}->{tr.dst}: {tr.label()}", file=sys.stderr)
+    if report.untaken == ():
+        print("coverage: every control state is reached and every transition taken",
+              file=sys.stderr)
 
 
 def _properties(text: str | None, protocol) -> tuple[str, ...]:
@@ -501,6 +515,13 @@ def _result_dict(report) -> dict:
         d["compositional"] = report.composition.as_dict()
     if report.unreached is not None:
         d["unreached_states"] = {t: list(states) for t, states in report.unreached}
+    if report.untaken is not None:
+        protocol = report.network.protocol
+        d["untaken_transitions"] = {
+            t: [{"index": i, "from": tr.src, "to": tr.dst, "label": tr.label(),
+                 "line": tr.loc.line if tr.loc else None}
+                for i in indices for tr in [protocol.template(t).transitions[i]]]
+            for t, indices in report.untaken}
     return d
 
 

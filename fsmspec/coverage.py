@@ -1,10 +1,13 @@
-"""Control states that no reachable global state visits, after a complete search.
+"""Control states that no reachable global state visits, and transitions that no reachable
+step takes, after a complete search.
 
 A verdict is only as good as the behaviour it covers: a protocol whose `Comm` state is never
 reached is trivially free of deadlocks in `Comm`. SPIN reports "unreached in proctype" after a
 full search; `check_network` does the same per template (a state counts as reached when some
-instance of the template is in it in some reachable global state). Computed from the states
-the search stored, so it costs one pass over them and no more exploration.
+instance of the template is in it in some reachable global state; a transition as taken when
+some instance takes it in some step between reachable states). States come from one pass over
+the states the search stored; transitions (asked for: `fsmspec check --coverage`) expand every
+stored state once more, about the search's own time.
 """
 
 from __future__ import annotations
@@ -16,9 +19,10 @@ from verify import fastbfs
 from verify.fastbfs import packed_width, slot_bits, unpack
 from verify.jitcache import refresh
 
+from . import kernel
 from .network import Network, State
 
-refresh(__file__, fastbfs.__file__)
+refresh(__file__, fastbfs.__file__, kernel.__file__)
 
 
 @njit(cache=True)
@@ -33,18 +37,40 @@ def _seen(store, n, bits, nm, radix):
     return seen
 
 
-class Coverage:
-    """Collects the local states of every machine over the states of a search."""
+@njit(cache=True)
+def _taken(store, n, bits, prog, out, desc, entry_transition, taken):
+    """taken[m, t]: machine m takes its template's transition t in a step from a stored row."""
+    state = np.zeros(prog[kernel.H_W], np.uint8)
+    for s in range(n):
+        unpack(store[s], bits, state)
+        k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
+        for i in range(k):
+            if desc[i, 0] == kernel.LOCAL or desc[i, 0] == kernel.RV:
+                taken[desc[i, 1], entry_transition[desc[i, 2]]] = True
+            if desc[i, 0] == kernel.RV:
+                taken[desc[i, 3], entry_transition[desc[i, 4]]] = True
 
-    def __init__(self, net: Network) -> None:
+
+class Coverage:
+    """Collects the local states of every machine over the states of a search, and with
+    `transitions` the transitions taken in their steps."""
+
+    def __init__(self, net: Network, transitions: bool = False) -> None:
         self.net = net
         self.seen = np.zeros((len(net.machines), max(
             [mi.size for mi in net._minfo] or [1])), bool)
+        self.taken = np.zeros((len(net.machines), max(
+            [len(m.template.transitions) for m in net.machines] or [1])), bool) \
+            if transitions else None
 
     def visit(self, state: State) -> None:
         """One stored state (the explicit engine's `visit`)."""
         for m in range(len(self.net.machines)):
             self.seen[m, state[m]] = True
+        if self.taken is not None:
+            for step, _ in self.net.successors(state):
+                for move in step.moves:
+                    self.taken[move.machine, move.transition] = True
 
     def rows(self, store: np.ndarray, n: int) -> None:
         """The first n rows of a compiled store (packed as `fsmspec.fastcheck` packs them)."""
@@ -53,6 +79,10 @@ class Coverage:
         assert store.shape[1] == packed_width(bits)
         nm = len(self.net.machines)
         self.seen[:, :] |= _seen(store, n, bits, nm, self.seen.shape[1])
+        if self.taken is not None:
+            out, desc = flat.buffers()
+            entry_transition = np.array([e.transition for e in flat.entries] or [0], np.int64)
+            _taken(store, n, bits, flat.prog, out, desc, entry_transition, self.taken)
 
     def unreached(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
         """(template, control states no instance ever visits), for templates with instances
@@ -66,6 +96,23 @@ class Coverage:
         for t in self.net.protocol.templates:
             if t.name in reached:
                 missing = tuple(s.name for k, s in enumerate(t.states) if k not in reached[t.name])
+                if missing:
+                    out.append((t.name, missing))
+        return tuple(out)
+
+    def untaken(self) -> tuple[tuple[str, tuple[int, ...]], ...] | None:
+        """(template, indices of the transitions no instance takes), as `unreached`; None
+        when transitions were not collected."""
+        if self.taken is None:
+            return None
+        taken: dict[str, set[int]] = {}
+        for m, machine in enumerate(self.net.machines):
+            taken.setdefault(machine.template.name, set()).update(
+                int(t) for t in np.flatnonzero(self.taken[m]))
+        out = []
+        for t in self.net.protocol.templates:
+            if t.name in taken:
+                missing = tuple(tr.index for tr in t.transitions if tr.index not in taken[t.name])
                 if missing:
                     out.append((t.name, missing))
         return tuple(out)

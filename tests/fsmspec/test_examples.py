@@ -174,8 +174,14 @@ def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, 
 
     root = Path(__file__).resolve().parents[2]
     net = compile_network(load_protocol(root / path), build_topology(topology, n), time)
+    untaken = set()
     for kw in ({}, {"engine": "python"}, {"search": "dfs"}):
-        report = check_network(net, **kw)
+        report = check_network(net, coverage=True, **kw)
         assert report.verdict == "holds" and report.unreached == expected, kw
+        untaken.add(report.untaken)
+        assert check_network(net, **kw).untaken is None  # transitions only when asked for
+    assert len(untaken) == 1  # the same transitions, whichever engine
+    (taken_not,) = untaken
+    assert taken_not or not expected  # the ways into an unreached state are never taken
     cut = check_network(net, Limits(max_states=5))
     assert cut.verdict == "holds" or cut.unreached is None

@@ -75,6 +75,7 @@ class Oracle:
                        for i in range(n) for j in self.nb[i]]
         self.slots = [(v, r) for v in range(n) for r in protocol.resources]
         self.urgent = False  # whether an urgent step was found while expanding a state
+        self.taken: set[tuple[str, int]] = set()  # (template, transition) of a step found
 
     # -- clocks (discrete time) -----------------------------------------------------------
     def ticks(self, seconds: float) -> int:
@@ -217,6 +218,7 @@ class Oracle:
                 flags["violation"] = True
             else:
                 succ.add(self.freeze(w))
+                self.taken.add((key[1], tr.index))
                 self.urgent = self.urgent or flags["urgent"]
             return
         a = rv[0]
@@ -241,6 +243,7 @@ class Oracle:
                     flags["violation"] = True
                 else:
                     succ.add(self.freeze(w2))
+                    self.taken |= {(key[1], tr.index), (key2[1], tr2.index)}
                     self.urgent = self.urgent or flags["urgent"]
 
     def env(self, key, values) -> dict:
@@ -408,7 +411,7 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
 
     deadlocks = {r for r, succ in ograph.items() if not succ and not oracle.all_end(r)}
     bad = deadlocks | oviolating
-    report = check(protocol, graph, time=time)
+    report = check(protocol, graph, time=time, coverage=True)
     if not bad:
         assert report.verdict == "holds"
         assert report.trace is None
@@ -422,6 +425,10 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
                                         if st.name not in visited[t.name]))
                          for t in protocol.templates if t.name in visited)
         assert report.unreached == tuple(e for e in expected if e[1]), "unreached states differ"
+        untaken = tuple((t.name, tuple(tr.index for tr in t.transitions
+                                       if (t.name, tr.index) not in oracle.taken))
+                        for t in protocol.templates if t.name in visited)
+        assert report.untaken == tuple(e for e in untaken if e[1]), "untaken transitions differ"
         if report.unreached and currently_in_test_context():
             event("some control state is never reached")
         return f"holds, {size} states"
