@@ -214,6 +214,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     if args.search == "dfs" and args.symmetry:
         raise SpecError([Diagnostic("error", None, "--search",
                                     "--search dfs runs unreduced", "drop --symmetry")])
+    if args.coverage and (args.symmetry or args.compositional):
+        raise SpecError([Diagnostic("error", None, "--coverage",
+                                    "--coverage reads every reachable state of the full search",
+                                    "drop --symmetry or --compositional")])
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     topology_warnings: list[Diagnostic] = []
@@ -371,6 +375,9 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
         return
     print(_stats_line(report.stats))
     _print_unreached(report)
+    if getattr(args, "coverage", False) and report.untaken is None:
+        print(f"note: --coverage reports after a search that holds; this one is "
+              f"{report.verdict}", file=sys.stderr)
 
 
 def _print_unreached(report) -> None:
