@@ -380,12 +380,12 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
               f"{report.verdict}", file=sys.stderr)
 
 
-def _print_unreached(report) -> None:
+def _print_unreached(report, prefix: str = "") -> None:
     """SPIN's 'unreached in proctype': a verdict that holds says nothing of states no run
     visits, so they are named (a protocol that never reaches Comm cannot deadlock there)."""
     for template, states in report.unreached or ():
         it = "it" if len(states) == 1 else "them"
-        print(f"warning: no reachable state has a '{template}' machine in "
+        print(f"{prefix}warning: no reachable state has a '{template}' machine in "
               f"{', '.join(states)}: the verdict says nothing of {it} (guards, timing, the "
               f"topology or N may exclude {it})", file=sys.stderr)
     protocol = report.network.protocol
@@ -393,10 +393,10 @@ def _print_unreached(report) -> None:
         for i in indices:
             tr = protocol.template(template).transitions[i]
             where = f"{tr.loc}: " if tr.loc else ""
-            print(f"{where}warning: no reachable step takes '{template}' transition "
+            print(f"{prefix}{where}warning: no reachable step takes '{template}' transition "
                   f"{tr.src}->{tr.dst}: {tr.label()}", file=sys.stderr)
-    if report.untaken == ():
-        print("coverage: every control state is reached and every transition taken",
+    if report.untaken == () and not report.unreached:
+        print(f"{prefix}coverage: every control state is reached and every transition taken",
               file=sys.stderr)
 
 
@@ -505,6 +505,8 @@ def _print_sweep(args, name: str, reports) -> None:
                    f"{r.composition.largest:,} states)"
         print(f"{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} {r.stats.depth:>6} "
               f"{r.stats.elapsed:>7.2f}s{full}")
+    for n, t, r in reports:  # what a verdict that holds says nothing of, per run
+        _print_unreached(r, f"N={n} {t}: ")
 
 
 def _result_dict(report) -> dict:

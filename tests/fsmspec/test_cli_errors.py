@@ -197,3 +197,13 @@ def test_coverage_says_when_it_cannot_report(capsys):
     assert main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "2", "--coverage"]) == 1
     assert "note: --coverage reports after a search that holds; this one is violated" \
         in capsys.readouterr().err
+
+
+def test_a_sweep_names_what_each_run_never_reaches(capsys):
+    relay = str(EXAMPLES.parents[1] / "docs" / "examples" / "relay.yaml")
+    assert main(["check", relay, "-n", "3..4", "-t", "ring,star", "--coverage"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert "N=4 ring: warning: no reachable state has a 'link' machine in Relay: the verdict " \
+           "says nothing of it (guards, timing, the topology or N may exclude it)" in err
+    assert not any(line.startswith("N=4 star: warning: no reachable state") for line in err)
+    assert any(line.startswith("N=4 star: ") and "Relay->Idle" in line for line in err), err
