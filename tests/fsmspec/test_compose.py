@@ -179,9 +179,10 @@ def test_livelock_holds_implies_the_full_check_holds(data):
     if comp.verdict == "holds":
         assert full.verdict != "violated", (text, spec, n)
     if comp.verdict == "violated":  # its window (or its one link) is the whole network
-        assert full.verdict == "violated"
-        if full_net.graph.number_of_edges() == 1:  # the same network, machine for machine
-            assert len(full.trace) == len(comp.trace)
+        # the full check, cut at FULL_CAP states, may not store the lasso (inconclusive)
+        assert full.verdict == "violated" or full.limit, (text, spec, n)
+        if full.verdict == "violated" and full_net.graph.number_of_edges() == 1:
+            assert len(full.trace) == len(comp.trace)  # the same network, machine for machine
 
 
 def _project(full, ln, state):
