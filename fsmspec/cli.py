@@ -214,6 +214,10 @@ def cmd_check(args: argparse.Namespace) -> int:
     if args.search == "dfs" and args.symmetry:
         raise SpecError([Diagnostic("error", None, "--search",
                                     "--search dfs runs unreduced", "drop --symmetry")])
+    if args.coverage and not set(args.properties) & set(SAFETY):
+        raise SpecError([Diagnostic("error", None, "--coverage",
+                                    "--coverage reports with the search for deadlocks and "
+                                    "invariants", "add -p deadlock")])
     if args.coverage and (args.symmetry or args.compositional):
         raise SpecError([Diagnostic("error", None, "--coverage",
                                     "--coverage reads every reachable state of the full search",
@@ -507,6 +511,9 @@ def _print_sweep(args, name: str, reports) -> None:
               f"{r.stats.elapsed:>7.2f}s{full}")
     for n, t, r in reports:  # what a verdict that holds says nothing of, per run
         _print_unreached(r, f"N={n} {t}: ")
+        if getattr(args, "coverage", False) and r.untaken is None and r.kind != "livelock":
+            print(f"N={n} {t}: note: --coverage reports after a search that holds; this one "
+                  f"is {r.verdict}", file=sys.stderr)
 
 
 def _result_dict(report) -> dict:

@@ -85,8 +85,8 @@ class Coverage:
             _taken(store, n, bits, flat.prog, out, desc, entry_transition, self.taken)
 
     def unreached(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
-        """(template, control states no instance ever visits), for templates with instances
-        and such states, in declaration order."""
+        """(template, control states no instance ever visits), for templates with such states,
+        in declaration order; a template with no instance on this topology has all of them."""
         reached: dict[str, set[int]] = {}
         for m, machine in enumerate(self.net.machines):
             mi = self.net._minfo[m]
@@ -94,10 +94,10 @@ class Coverage:
             got.update(mi.split(int(v))[0] for v in np.flatnonzero(self.seen[m]))
         out = []
         for t in self.net.protocol.templates:
-            if t.name in reached:
-                missing = tuple(s.name for k, s in enumerate(t.states) if k not in reached[t.name])
-                if missing:
-                    out.append((t.name, missing))
+            got = reached.get(t.name, set())
+            missing = tuple(s.name for k, s in enumerate(t.states) if k not in got)
+            if missing:
+                out.append((t.name, missing))
         return tuple(out)
 
     def untaken(self) -> tuple[tuple[str, tuple[int, ...]], ...] | None:
@@ -111,8 +111,8 @@ class Coverage:
                 int(t) for t in np.flatnonzero(self.taken[m]))
         out = []
         for t in self.net.protocol.templates:
-            if t.name in taken:
-                missing = tuple(tr.index for tr in t.transitions if tr.index not in taken[t.name])
-                if missing:
-                    out.append((t.name, missing))
+            got = taken.get(t.name, set())
+            missing = tuple(tr.index for tr in t.transitions if tr.index not in got)
+            if missing:
+                out.append((t.name, missing))
         return tuple(out)

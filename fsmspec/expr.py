@@ -63,7 +63,7 @@ class Expr:
     evaluate: Evaluator
 
 
-MAX_DEPTH = 100  # nesting of an expression's syntax tree (evaluation recurses as deep)
+MAX_DEPTH = 200  # nested subexpressions (parsing, checking and evaluating recurse as deep)
 
 
 def parse_bounded(src: str) -> ast.Expression:
@@ -76,12 +76,13 @@ def parse_bounded(src: str) -> ast.Expression:
     except (RecursionError, MemoryError):
         tree = None
     stack = [] if tree is None else [(tree.body, 1)]
-    while stack:
+    while stack:  # depth counts subexpressions, not operators or contexts
         node, depth = stack.pop()
         if depth > MAX_DEPTH:
             tree = None
             break
-        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+        stack.extend((child, depth + isinstance(child, ast.expr))
+                     for child in ast.iter_child_nodes(node))
     if tree is None:
         raise ExprError(f"the expression is nested more than {MAX_DEPTH} levels deep",
                         hint="split it, e.g. into several invariants or guards")
@@ -95,7 +96,10 @@ def compile_expr(text: str, scope: Mapping[str, Type]) -> Expr:
         raise ExprError("empty expression")
     tree = parse_bounded(src)
     checker = _Checker(scope)
-    typ, ev = checker.visit(tree.body)
+    try:
+        typ, ev = checker.visit(tree.body)
+    except RecursionError:  # pragma: no cover - parse_bounded keeps the depth far below
+        raise ExprError(f"the expression is nested more than {MAX_DEPTH} levels deep") from None
     return Expr(src, typ, frozenset(checker.used), ev)
 
 

@@ -414,15 +414,17 @@ def cmd_export(args) -> int:
     for w in (*warnings, *topology_warnings):
         print(w, file=sys.stderr)
     net = compile_network(protocol, graph)
+    text = export_promela(net, args.livelock)
     try:
-        write_promela(net, args.promela, livelock=args.livelock)
+        f = open(args.promela, "w", encoding="utf-8")  # noqa: SIM115 (a failed open truncates nothing)
     except (OSError, ValueError) as exc:  # ValueError: an empty or NUL-bearing path
-        from .errors import Diagnostic, Location, SpecError
-        reason = getattr(exc, "strerror", None) or str(exc)
-        if os.path.isfile(args.promela):  # a partial model (a full disk) is no model
-            os.unlink(args.promela)
-        raise SpecError([Diagnostic("error", Location("--promela", 1, 1), "",
-                                    f"cannot write {args.promela!r}: {reason}")]) from None
+        raise _cannot_write(args.promela, exc) from None
+    try:
+        with f:
+            f.write(text)
+    except OSError as exc:  # a full disk: the partial model this run wrote is no model
+        os.unlink(args.promela)
+        raise _cannot_write(args.promela, exc) from None
     if protocol.time is not None:
         print(f"note: the Promela model is untimed (SPIN has no such clocks): the time: section "
               f"of '{protocol.name}' is not exported; check it with fsmspec check --time "
@@ -433,3 +435,10 @@ def cmd_export(args) -> int:
           f"{len(net.machines)} machine processes; verify with: spin -o2 -a {args.promela} && "
           f"gcc -O2 -DNOREDUCE {build} -o pan pan.c && ./pan {search}-m100000")
     return EXIT_HOLDS
+
+
+def _cannot_write(path: str, exc: Exception):
+    from .errors import Diagnostic, Location, SpecError
+    reason = getattr(exc, "strerror", None) or str(exc)
+    return SpecError([Diagnostic("error", Location("--promela", 1, 1), "",
+                                 f"cannot write {path!r}: {reason}")])

@@ -111,10 +111,15 @@ def _team_size(root: Node, value: Node, out: Collector, where: str) -> Node:
     offsets = [abs(float(v.plain().get("offset", 0.0))) for v in veh.value
                if isinstance(v.plain(), dict)]
     spacing = min((o for o in offsets if o > 0.0), default=5.0)
+    taken = {str(v.plain().get("name")) for v in veh.value if isinstance(v.plain(), dict)}
     for k in range(len(items), n):
         extra = dict(last) if isinstance(last, dict) else {}
         side = -1.0 if k % 2 else 1.0
-        extra.update(name=f"v{k}", offset=side * spacing * math.ceil(k / 2), start={"s": 0.0})
+        name = f"v{k}"
+        while name in taken:  # a base list named v1, v2, ... keeps its names
+            name += "'"
+        taken.add(name)
+        extra.update(name=name, offset=side * spacing * math.ceil(k / 2), start={"s": 0.0})
         items.append(to_node(extra, value.loc))
     d = dict(root.value)
     d["vehicles"] = Node(items, veh.loc)

@@ -207,3 +207,24 @@ def test_a_sweep_names_what_each_run_never_reaches(capsys):
            "says nothing of it (guards, timing, the topology or N may exclude it)" in err
     assert not any(line.startswith("N=4 star: warning: no reachable state") for line in err)
     assert any(line.startswith("N=4 star: ") and "Relay->Idle" in line for line in err), err
+
+
+def test_export_that_cannot_open_its_file_leaves_the_file_alone(capsys, tmp_path, monkeypatch):
+    """Regression: a model that could not be opened (read-only, busy) was deleted."""
+    import builtins
+
+    import fsmspec.promela as promela
+
+    path = tmp_path / "p.yaml"
+    path.write_text(BASE)
+    old = tmp_path / "old.pml"
+    old.write_text("an earlier model\n")
+
+    def refuse(file, *args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(promela, "open", refuse, raising=False)
+    assert main(["export", str(path), "-n", "2", "--promela", str(old)]) == 2
+    assert "cannot write" in capsys.readouterr().err
+    assert old.read_text() == "an earlier model\n"
+    monkeypatch.setattr(promela, "open", builtins.open, raising=False)

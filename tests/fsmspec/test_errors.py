@@ -503,8 +503,12 @@ def test_nesting_past_the_limits_is_a_located_error(capsys, tmp_path):
         text = edit('guard: "count < 2"', f"guard: '{guard}'")
         code, _, err, path = run(capsys, tmp_path, text)
         assert code == 2 and "Traceback" not in err
-        assert "the expression is nested more than 100 levels deep" in err, err[:300]
+        assert "the expression is nested more than 200 levels deep" in err, err[:300]
         assert len(max(err.splitlines(), key=len)) < 400  # the text is not echoed whole
+    # a flat sum of 150 terms is 150 levels of subexpressions, not 300 nodes: accepted
+    text = edit('guard: "count < 2"', "guard: '" + "+".join(["count"] * 150) + " < 2'")
+    code, _, err, _ = run(capsys, tmp_path, text, "-n", "2", command="check")
+    assert code == 0, err
 
 
 @pytest.mark.parametrize("old, new, message", [

@@ -422,12 +422,12 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
             for (_, t, _), (c, _, _) in zip(oracle.keys, r[0], strict=True):
                 visited.setdefault(t, set()).add(c)
         expected = tuple((t.name, tuple(st.name for st in t.states
-                                        if st.name not in visited[t.name]))
-                         for t in protocol.templates if t.name in visited)
+                                        if st.name not in visited.get(t.name, ())))
+                         for t in protocol.templates)
         assert report.unreached == tuple(e for e in expected if e[1]), "unreached states differ"
         untaken = tuple((t.name, tuple(tr.index for tr in t.transitions
                                        if (t.name, tr.index) not in oracle.taken))
-                        for t in protocol.templates if t.name in visited)
+                        for t in protocol.templates)
         assert report.untaken == tuple(e for e in untaken if e[1]), "untaken transitions differ"
         if report.unreached and currently_in_test_context():
             event("some control state is never reached")

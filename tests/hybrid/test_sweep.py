@@ -151,3 +151,21 @@ def test_all_errors_of_a_file_at_once(tmp_path: Path) -> None:
 def test_example_sweeps_load(name: str, size: int) -> None:
     sw = load_sweep(ROOT / "examples" / "sweeps" / f"{name}.yaml")
     assert sw.name == name and len(sw.runs) == size and len({r.key for r in sw.runs}) == size
+
+
+def test_a_grown_team_keeps_vehicle_names_unique(tmp_path: Path) -> None:
+    """Regression: the copies were named v{k}, which clashed with a base list named v1, v2, v3
+    once duplicate names became an error."""
+    base = (ROOT / "hybrid" / "data" / "example.scenario.yaml").read_text()
+    for old, new in (("leader", "v1"), ("port", "v2"), ("starboard", "v3")):
+        base = base.replace(f"name: {old}", f"name: {new}")
+    base = base.replace("protocol: acs", f"protocol: {ROOT / 'examples/protocols/acs.yaml'}")
+    write(tmp_path, base, "named.scenario.yaml")
+    sw = load_sweep(write(tmp_path, """\
+sweep: grown
+base: named.scenario.yaml
+set: {duration: 5}
+vary: {N: [3, 5]}
+"""))
+    names = [v.name for v in sw.runs[1].scenario.vehicles]
+    assert len(names) == 5 and len(set(names)) == 5 and names[:3] == ["v1", "v2", "v3"]
