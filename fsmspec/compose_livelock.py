@@ -132,7 +132,9 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
                     continue
                 ln, graph, found = wn, wgraph, wfound
         trace, reason = lasso_trace(ln.net, graph, found.lasso)
-        if whole and not ln.stand_ins:  # the window (or the one link) is the network
+        if len(ln.links or (ln.link,)) == len(links) and not ln.stand_ins:
+            # the window searched (or the one link) is the network itself: a livelock. A link
+            # network without stand-ins is not, when other links exist: they must move too
             return report("violated", reason, trace, found.lasso.cycle_start)
         kept = ", even with the links that share its vehicles kept whole" if ln.links else ""
         comp = CompositionReport(done, *largest, f"on link v{i}-v{j}{kept}: {reason}{note}", ln,

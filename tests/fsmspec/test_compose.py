@@ -179,6 +179,7 @@ def test_livelock_holds_implies_the_full_check_holds(data):
     if comp.verdict == "holds":
         assert full.verdict != "violated", (text, spec, n)
     if comp.verdict == "violated":  # its window (or its one link) is the whole network
+        assert_lasso(full_net, comp, shortest=False)  # a livelock of the network itself
         # the full check, cut at FULL_CAP states, may not store the lasso (inconclusive)
         assert full.verdict == "violated" or full.limit, (text, spec, n)
         if full.verdict == "violated" and full_net.graph.number_of_edges() == 1:
@@ -563,3 +564,36 @@ def test_a_link_path_with_ticks_is_not_claimed_when_other_links_forbid_them(tmp_
     assert "cannot conclude on link v0-v1: invariant 'never-s2' is violated" in out
     assert "tick 2" in out
     assert _run(capsys, str(f), "-n", "3", "--time", "discrete")[0] == 1  # the full check
+
+
+SPIN01 = """\
+protocol: spin01
+signals: []
+templates:
+  T:
+    per: link
+    states:
+      S0: {initial: true}
+      Done: {progress: true, end: true}
+    transitions:
+      - {from: S0, to: S0, guard: "self + peer == 1"}
+      - {from: S0, to: Done, guard: "self + peer != 1"}
+"""
+
+
+@pytest.mark.parametrize("max_states", ["6", "12"])
+def test_a_link_without_stand_ins_is_no_livelock_while_other_links_must_move(
+        tmp_path, capsys, max_states):
+    """Regression (found reviewing this session's diff, from the windows of the session before):
+    when a window was cut by its states cap, the link's own cycle was reported as a LIVELOCK of
+    the network if the link had no stand-ins (no resource taken) — but the other links' machines
+    must move too, and here they reach a progress state for good: the network holds."""
+    path = tmp_path / "spin01.yaml"
+    path.write_text(SPIN01)
+    assert main(["check", str(path), "-n", "3", "-p", "livelock", "-q"]) == 0  # the truth
+    capsys.readouterr()
+    code = main(["check", str(path), "-n", "3", "-p", "livelock", "--compositional",
+                 "--max-states", max_states, "-q"])
+    out = capsys.readouterr().out
+    assert code == 3 and "INCONCLUSIVE" in out and "was not searched to the end" in out, out
+    assert main(["check", str(path), "-n", "3", "-p", "livelock", "--compositional"]) == 0
