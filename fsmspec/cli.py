@@ -185,20 +185,17 @@ def _vehicle_counts(text: str | None, parser_hint: str) -> list[int | None]:
         return SpecError([Diagnostic("error", Location("--vehicles", 1, 1), "", message,
                                      parser_hint)])
     try:
-        if ".." in text:
-            lo, hi = (int(x) for x in text.split("..", 1))
-        else:
-            counts = [int(x) for x in text.split(",")]
+        if ".." not in text:
+            return [int(x) for x in text.split(",")]
+        lo, hi = (int(x) for x in text.split("..", 1))
     except ValueError:
         raise bad(f"expected N, N1,N2 or LO..HI, got {text!r}") from None
-    if ".." in text:
-        if lo > hi:
-            raise bad(f"the range {text} is empty: LO ({lo}) is greater than HI ({hi})")
-        if hi - lo >= MAX_SIZES:
-            raise bad(f"the range {text} holds {hi - lo + 1:,} sizes; a sweep checks at most "
-                      f"{MAX_SIZES:,}")
-        counts = list(range(lo, hi + 1))
-    return counts  # type: ignore[return-value]
+    if lo > hi:
+        raise bad(f"the range {text} is empty: LO ({lo}) is greater than HI ({hi})")
+    if hi - lo >= MAX_SIZES:
+        raise bad(f"the range {text} holds {hi - lo + 1:,} sizes; a sweep checks at most "
+                  f"{MAX_SIZES:,}")
+    return list(range(lo, hi + 1))
 
 
 def cmd_check(args: argparse.Namespace) -> int:

@@ -84,35 +84,32 @@ class Coverage:
             entry_transition = np.array([e.transition for e in flat.entries] or [0], np.int64)
             _taken(store, n, bits, flat.prog, out, desc, entry_transition, self.taken)
 
-    def unreached(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
-        """(template, control states no instance ever visits), for templates with such states,
-        in declaration order; a template with no instance on this topology has all of them."""
-        reached: dict[str, set[int]] = {}
+    def _missing(self, used, items) -> tuple:
+        """(template, what of `items(template)` no instance used), for templates missing any:
+        `used(m)` gives machine m's used item numbers (state or transition indices)."""
+        got: dict[str, set[int]] = {}
         for m, machine in enumerate(self.net.machines):
-            mi = self.net._minfo[m]
-            got = reached.setdefault(machine.template.name, set())
-            got.update(mi.split(int(v))[0] for v in np.flatnonzero(self.seen[m]))
+            got.setdefault(machine.template.name, set()).update(used(m))
         out = []
         for t in self.net.protocol.templates:
-            got = reached.get(t.name, set())
-            missing = tuple(s.name for k, s in enumerate(t.states) if k not in got)
+            missing = tuple(x for k, x in items(t) if k not in got.get(t.name, ()))
             if missing:
                 out.append((t.name, missing))
         return tuple(out)
+
+    def unreached(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
+        """(template, control states no instance ever visits), for templates with such states,
+        in declaration order; a template with no instance on this topology has all of them."""
+        minfo = self.net._minfo
+        return self._missing(
+            lambda m: {minfo[m].split(int(v))[0] for v in np.flatnonzero(self.seen[m])},
+            lambda t: ((k, s.name) for k, s in enumerate(t.states)))
 
     def untaken(self) -> tuple[tuple[str, tuple[int, ...]], ...] | None:
         """(template, indices of the transitions no instance takes), as `unreached`; None
         when transitions were not collected."""
         if self.taken is None:
             return None
-        taken: dict[str, set[int]] = {}
-        for m, machine in enumerate(self.net.machines):
-            taken.setdefault(machine.template.name, set()).update(
-                int(t) for t in np.flatnonzero(self.taken[m]))
-        out = []
-        for t in self.net.protocol.templates:
-            got = taken.get(t.name, set())
-            missing = tuple(tr.index for tr in t.transitions if tr.index not in got)
-            if missing:
-                out.append((t.name, missing))
-        return tuple(out)
+        taken = self.taken
+        return self._missing(lambda m: {int(t) for t in np.flatnonzero(taken[m])},
+                             lambda t: ((tr.index, tr.index) for tr in t.transitions))

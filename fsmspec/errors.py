@@ -53,6 +53,17 @@ class SpecError(Exception):
         return tuple(d for d in self.diagnostics if d.severity == "error")
 
 
+def quote(text: object, limit: int = 80) -> str:
+    """`text` for a message, cut to `limit` characters (a generated guard can be huge)."""
+    s = str(text)
+    return s if len(s) <= limit else s[:limit - 3] + "..."
+
+
+def article(word: str) -> str:
+    """'a word' or 'an word', for messages."""
+    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
+
+
 def did_you_mean(name: str, known: Iterable[str]) -> str:
     """A 'did you mean …' hint when a known name is close to the unknown one."""
     close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)

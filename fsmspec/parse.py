@@ -11,7 +11,7 @@ import math
 import re
 from pathlib import Path
 
-from .errors import Collector, Location, SpecError, did_you_mean
+from .errors import Collector, Location, SpecError, article, did_you_mean, quote
 from .expr import BOOL, INT, ExprError, Type
 from .invariants import Context, check_text
 from .model import (
@@ -23,7 +23,7 @@ from .model import (
     Template,
     VarDecl,
 )
-from .parse_reader import IDENT, RESERVED, is_int, node_text, quote
+from .parse_reader import IDENT, RESERVED, is_int, node_text
 from .parse_time import check_multiple, parse_inputs, parse_time
 from .parse_transitions import TransitionReader
 from .yamlload import Node, load_yaml, read_yaml_file
@@ -166,7 +166,7 @@ class _Parser(TransitionReader):
             for n in names:
                 if n in seen:
                     self.err(_declared_at(root.get(f"{kind}s"), n), f"{kind}s",
-                             f"'{n}' is declared both as {_a(seen[n])} and as {_a(kind)}")
+                             f"'{n}' is declared both as {article(seen[n])} and as {article(kind)}")
                 seen[n] = kind
 
     def channel(self, name: str, node: Node, kloc: Location) -> Channel | None:
@@ -391,9 +391,6 @@ class _Parser(TransitionReader):
                 self.out.warning(_declared_at(signals, s), "signals",
                                  f"signal '{s}' is sent but never received")
 
-
-def _a(word: str) -> str:
-    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
 
 
 def _declared_at(listing: Node | None, name: str) -> Location | None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable
 
-from .errors import Collector, Location, did_you_mean
+from .errors import Collector, Location, article, did_you_mean
 from .model import ALL, ANY, PEER, SENDER, Channel, InputDelay, TimeDecl
 from .yamlload import Node, unknown_keys
 
@@ -91,7 +91,7 @@ class Reader:
             return None
         known = tuple(known)
         if not isinstance(node.value, str | int | float) or isinstance(node.value, bool):
-            self.err(node, path, f"expected {_a(what)} name, got {node.show()}")
+            self.err(node, path, f"expected {article(what)} name, got {node.show()}")
             return None
         if not isinstance(node.value, str) or node.value not in known:
             hint = did_you_mean(str(node.value), known)
@@ -109,13 +109,3 @@ def node_text(node: Node | None) -> str:
 
 def is_int(v: object) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _a(word: str) -> str:
-    return f"an {word}" if word[0] in "aeiou" else f"a {word}"
-
-
-def quote(text: object, limit: int = 80) -> str:
-    """`text` for a message, cut to `limit` characters (a generated guard can be huge)."""
-    s = str(text)
-    return s if len(s) <= limit else s[:limit - 3] + "..."

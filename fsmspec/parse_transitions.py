@@ -6,7 +6,7 @@ docs/language.md, sections "Transitions", "Triggers", "Guards and expressions" a
 
 from __future__ import annotations
 
-from .errors import Location, did_you_mean
+from .errors import Location, did_you_mean, quote
 from .expr import ExprError, Type, assignable, compile_expr
 from .model import (
     ALL,
@@ -23,7 +23,7 @@ from .model import (
     Trigger,
     VarDecl,
 )
-from .parse_reader import BUILTINS, Reader, is_int, node_text, quote
+from .parse_reader import BUILTINS, Reader, is_int, node_text
 from .yamlload import Node
 
 TRANSITION_KEYS = ("name", "from", "to", "on", "guard", "do")

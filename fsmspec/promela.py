@@ -59,7 +59,6 @@ Not mapped: a division by zero (a violation in fsmspec) evaluates to 0 in the Pr
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
 
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Release, Send, Transition
 from .network import Network
@@ -377,12 +376,6 @@ def export_promela(net: Network, livelock: bool = False) -> str:
         raise ValueError("the Promela export is untimed: compile the network with "
                          "time='untimed' (SPIN would not see the clocks or the tick)")
     return _Exporter(net, livelock).export()
-
-
-def write_promela(net: Network, path: str, opener: Callable = open,
-                  livelock: bool = False) -> None:
-    with opener(path, "w", encoding="utf-8") as f:
-        f.write(export_promela(net, livelock))
 
 
 # ---- the `fsmspec export` subcommand (hooked into fsmspec.cli) -----------------------------

@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-from .errors import Collector, Location, did_you_mean
+from .errors import Collector, Location, did_you_mean, quote
 
 
 @dataclass(frozen=True)
@@ -53,8 +53,7 @@ class Node:
         v = self.value
         if isinstance(v, dict | list) or v is None:
             return self.kind()
-        text = repr(v)
-        return text if len(text) <= 60 else text[:57] + "..."
+        return quote(repr(v), 60)
 
     def plain(self) -> Any:
         """The value without positions (for JSON-schema validation and tests)."""
@@ -85,27 +84,32 @@ _IMPLICIT = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "
                                   "timestamp")}
 
 
-def _scalar(file: str, node: yaml.Node, out: Collector, path: str) -> Any:
-    """A scalar's value; an explicit tag (`!custom`, `!!python/...`) or a value its tag
-    cannot hold (`!!int x`) is a located error, and the value is None."""
-    explicit = node.tag not in _IMPLICIT
-    try:
-        if not explicit:
-            return _CONSTRUCTOR.construct_object(node)  # type: ignore[arg-type]
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
-        out.error(_loc(file, node.start_mark), path, f"cannot read this value: {exc}")
-        return node.value
+def _tagged(file: str, node: yaml.Node, out: Collector, path: str) -> bool:
+    """Whether `node` carries an explicit tag (`!custom`, `!!python/...`): a located error."""
+    if node.tag in _IMPLICIT:
+        return False
     out.error(_loc(file, node.start_mark), path,
               f"YAML tags are not supported: {node.tag.replace(_CORE, '!!')}",
               "write the plain value, without the tag")
-    return node.value  # the text, so that only the tag is reported
+    return True
+
+
+def _scalar(file: str, node: yaml.Node, out: Collector, path: str) -> Any:
+    """A scalar's value; an explicit tag, or a value its tag cannot hold (`!!int x`), is a
+    located error, and the value is the text (so that only that is reported)."""
+    if _tagged(file, node, out, path):
+        return node.value
+    try:
+        return _CONSTRUCTOR.construct_object(node)  # type: ignore[arg-type]
+    except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
+        out.error(_loc(file, node.start_mark), path, f"cannot read this value: {exc}")
+        return node.value
 
 
 def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
     loc = _loc(file, node.start_mark)
-    if not isinstance(node, yaml.ScalarNode) and node.tag not in _IMPLICIT:
-        out.error(loc, path, f"YAML tags are not supported: {node.tag.replace(_CORE, '!!')}",
-                  "write the plain value, without the tag")
+    if not isinstance(node, yaml.ScalarNode):
+        _tagged(file, node, out, path)
     if isinstance(node, yaml.MappingNode):
         result: dict[str, Node] = {}
         key_locs: dict[str, Location] = {}
