@@ -100,7 +100,7 @@ def check_network(net: Network, limits: Limits | None = None,
     if symmetry:
         from .symcheck import check_reduced  # it builds on this module
 
-        return check_reduced(net, limits, progress, engine, properties)
+        return check_reduced(net, limits, progress, engine, properties, coverage)
     cover, stored = Coverage(net, coverage), {}
     if compiled:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,

@@ -215,10 +215,10 @@ def cmd_check(args: argparse.Namespace) -> int:
         raise SpecError([Diagnostic("error", None, "--coverage",
                                     "--coverage reports with the search for deadlocks and "
                                     "invariants", "add -p deadlock")])
-    if args.coverage and (args.symmetry or args.compositional):
+    if args.coverage and args.compositional:
         raise SpecError([Diagnostic("error", None, "--coverage",
                                     "--coverage reads every reachable state of the full search",
-                                    "drop --symmetry or --compositional")])
+                                    "drop --compositional")])
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     topology_warnings: list[Diagnostic] = []
@@ -366,15 +366,15 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
         stuck = [net.machines[m].full_name for m in net.not_at_end(report.trace.states[-1])]
         note = f"not in a valid end state: {', '.join(stuck)}" if report.kind == "deadlock" else ""
         print(format_table(report.network, report.trace, note))
-    if report.symmetry is not None:
-        print(report.symmetry.group.describe())
-        print(symmetry_stats_line(report.symmetry, _stats_line(report.stats)))
-        return
     if comp is not None:
         print(comp.line())
         print("link networks, summed: " + _stats_line(report.stats))
         return
-    print(_stats_line(report.stats))
+    if report.symmetry is not None:
+        print(report.symmetry.group.describe())
+        print(symmetry_stats_line(report.symmetry, _stats_line(report.stats)))
+    else:
+        print(_stats_line(report.stats))
     _print_unreached(report)
     if getattr(args, "coverage", False) and report.untaken is None:
         print(f"note: --coverage reports after a search that holds; this one is "

@@ -16,8 +16,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from verify import Limits, Stats, explore
+from verify.fastbfs import STATES
 
 from .check import SAFETY, CheckReport, check_network, violation_kind
+from .coverage import Coverage
 from .fastcheck import explore_network
 from .network import Network, State
 from .symmetry import Symmetry, symmetry_group
@@ -52,7 +54,8 @@ def symmetry_stats_line(report: SymmetryReport, stats_line: str) -> str:
 
 def check_reduced(net: Network, limits: Limits | None = None,
                   progress: Callable[[Stats], None] | None = None,
-                  engine: str = "auto", properties: tuple[str, ...] = SAFETY) -> CheckReport:
+                  engine: str = "auto", properties: tuple[str, ...] = SAFETY,
+                  coverage: bool = False) -> CheckReport:
     """`check_network` over the orbits of the valid symmetry group of `net` (the permutations
     that preserve its compiled transitions and its invariants).
 
@@ -60,23 +63,35 @@ def check_reduced(net: Network, limits: Limits | None = None,
     `report.symmetry.group.reason`). The report's trace is a concrete trace of `net`; its
     statistics count representatives, and `report.symmetry.states_full` the states they stand
     for (for a complete search: every reachable state).
+
+    Coverage (`unreached`, and `untaken` with `coverage`) is read off the representatives: a
+    permutation in the group moves a machine to one of the same template in the same local
+    state, and a step of machine m by transition t to a step of its image by the same t, so
+    every control state and transition used in some orbit is used by its representative.
     """
     group = symmetry_group(net)
     if group.trivial:
-        report = check_network(net, limits, progress, engine, properties)
+        report = check_network(net, limits, progress, engine, properties, coverage=coverage)
         return replace(report, symmetry=SymmetryReport(group, report.stats.states))
     deadlocks, invariants = "deadlock" in properties, "invariants" in properties
     limits = limits or Limits()
+    cover, stored = Coverage(net, coverage), {}
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
         full = np.zeros(1, np.int64)
         result = explore_network(net, limits, progress, deadlocks=deadlocks,
-                                 invariants=invariants, symmetry=group, full=full)
+                                 invariants=invariants, symmetry=group, full=full,
+                                 on_stop=lambda store, _p, _t, counters: stored.update(
+                                     store=store, n=int(counters[STATES])))
         states_full = int(full[0])
+        if result.verdict == "holds":
+            cover.rows(stored["store"], stored["n"])
+        stored.clear()
     else:
         total = [0]
 
         def visit(state: State) -> None:
             total[0] += group.orbit_size(state)
+            cover.visit(state)
 
         result = explore([net.initial_state], net.successor_states,
                          is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
@@ -93,4 +108,6 @@ def check_reduced(net: Network, limits: Limits | None = None,
     kind = violation_kind(net, result.kind, trace.states if trace is not None else ())
     return CheckReport(net, result.verdict, kind, reason, trace, result.stats,
                        result.limit, tuple(p for p in SAFETY if p in properties),
-                       SymmetryReport(group, states_full))
+                       SymmetryReport(group, states_full),
+                       unreached=cover.unreached() if result.verdict == "holds" else None,
+                       untaken=cover.untaken() if result.verdict == "holds" else None)

@@ -109,13 +109,17 @@ def test_reduced_check_agrees_with_unreduced(text, topo):
             assert sorted(net.successor_states(gs)) == sorted(group.apply(g, t) for t in succ)
             assert net.is_valid_end(gs) == net.is_valid_end(s)
             assert (net.violation(gs) is None) == (net.violation(s) is None)
-    plain = check_network(net)
+    plain = check_network(net, coverage=True)
     for engine in ("compiled", "python"):
-        reduced = check_network(net, engine=engine, symmetry=True)
+        reduced = check_network(net, engine=engine, symmetry=True, coverage=True)
         assert (reduced.verdict, reduced.kind) == (plain.verdict, plain.kind)
         if plain.verdict == "holds":
             assert reduced.symmetry.states_full == plain.stats.states == len(states)
             assert reduced.stats.states == len({group.canon(s) for s in states})
+            # what no run reaches, read off the representatives, is what the full search names
+            assert (reduced.unreached, reduced.untaken) == (plain.unreached, plain.untaken)
+            if plain.unreached:
+                event("unreached states")
         else:
             assert len(reduced.trace) == len(plain.trace)
             assert_replays(net, reduced)
@@ -250,6 +254,31 @@ def test_cli_reports_both_counts(capsys):
     assert f"states: {reduced['states_reduced']:,} (reduced; {reduced['states_full']:,} " \
            "unreduced)" in out
     assert "symmetry: a group of 6 vehicle permutations" in out
+
+
+def test_cli_names_what_no_run_reaches_with_symmetry(capsys):
+    """--coverage under --symmetry: read off the representatives, the same states and
+    transitions as the unreduced search (relay on a star: the hub relays, nobody hears back)."""
+    relay = str(EXAMPLES.parents[1] / "docs" / "examples" / "relay.yaml")
+    runs = {}
+    for extra in ([], ["--symmetry"]):
+        assert main(["check", relay, "-n", "4", "-t", "star,ring", "--coverage", "--json",
+                     *extra]) == 0
+        runs[bool(extra)] = json.loads(capsys.readouterr().out)["runs"]
+    for plain, reduced in zip(runs[False], runs[True], strict=True):
+        assert reduced["states_reduced"] < plain["statistics"]["states"] or \
+            plain["statistics"]["states"] == 1
+        for key in ("unreached_states", "untaken_transitions"):
+            assert reduced[key] == plain[key]
+    star = runs[True][0]
+    assert star["group_size"] == 6 and star["unreached_states"] == {}
+    assert [t["from"] + "->" + t["to"] for t in star["untaken_transitions"]["link"]] == \
+        ["Relay->Idle"]
+    assert main(["check", relay, "-n", "4", "-t", "ring", "--symmetry", "--coverage"]) == 0
+    err = capsys.readouterr().err
+    assert "no reachable state has a 'link' machine in Relay" in err
+    assert "relay.yaml:14:9: warning: no reachable step takes 'link' transition Idle->Relay" \
+        in err
 
 
 def test_cli_says_when_no_symmetry_applies(capsys):
