@@ -93,7 +93,7 @@ def check_network(net: Network, limits: Limits | None = None,
             raise ValueError("choose symmetry or compositional, not both")
         from .compose import check_compositional
 
-        return check_compositional(net, properties, limits, progress)
+        return check_compositional(net, properties, limits, progress, coverage)
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if search == "dfs" and (symmetry or not compiled):
         raise ValueError("the depth-first search runs on the compiled engine, unreduced")

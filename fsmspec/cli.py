@@ -215,10 +215,6 @@ def cmd_check(args: argparse.Namespace) -> int:
         raise SpecError([Diagnostic("error", None, "--coverage",
                                     "--coverage reports with the search for deadlocks and "
                                     "invariants", "add -p deadlock")])
-    if args.coverage and args.compositional:
-        raise SpecError([Diagnostic("error", None, "--coverage",
-                                    "--coverage reads every reachable state of the full search",
-                                    "drop --compositional")])
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     topology_warnings: list[Diagnostic] = []
@@ -369,8 +365,7 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     if comp is not None:
         print(comp.line())
         print("link networks, summed: " + _stats_line(report.stats))
-        return
-    if report.symmetry is not None:
+    elif report.symmetry is not None:
         print(report.symmetry.group.describe())
         print(symmetry_stats_line(report.symmetry, _stats_line(report.stats)))
     else:
@@ -397,8 +392,13 @@ def _print_unreached(report, prefix: str = "") -> None:
             print(f"{prefix}{where}warning: no reachable step takes '{template}' transition "
                   f"{tr.src}->{tr.dst}: {tr.label()}", file=sys.stderr)
     if report.untaken == () and not report.unreached:
-        print(f"{prefix}coverage: every control state is reached and every transition taken",
-              file=sys.stderr)
+        if report.composition is not None:  # one-sided: the stand-ins do more than links do
+            print(f"{prefix}coverage: every control state is reached and every transition "
+                  f"taken in some link network (the full network may use less)",
+                  file=sys.stderr)
+        else:
+            print(f"{prefix}coverage: every control state is reached and every transition "
+                  f"taken", file=sys.stderr)
 
 
 def _properties(text: str | None, protocol) -> tuple[str, ...]:
@@ -528,6 +528,8 @@ def _result_dict(report) -> dict:
         d["compositional"] = report.composition.as_dict()
     if report.unreached is not None:
         d["unreached_states"] = {t: list(states) for t, states in report.unreached}
+        # compositional: what is named is unused, what is not may still be unused
+        d["coverage_exact"] = report.composition is None
     if report.untaken is not None:
         protocol = report.network.protocol
         d["untaken_transitions"] = {

@@ -300,11 +300,18 @@ def _fails_somewhere(inst: _Instance, choices: list[tuple[int, list[int]]],
 
 def check_compositional(net: Network, properties: tuple[str, ...],
                         limits: Limits | None = None,
-                        progress: Callable[[Stats], None] | None = None):
+                        progress: Callable[[Stats], None] | None = None,
+                        coverage: bool = False):
     """Check `properties` (deadlock, invariants) of `net` link by link (module doc); the
     report's `composition` says what was done. Raises SpecError when the protocol is not
-    made of links that meet only through resources."""
+    made of links that meet only through resources.
+
+    When it holds, the report names the control states (and with `coverage` the transitions)
+    that no link network uses. A step of the full network projects onto a step of each link
+    network by the same transitions, so what is named is never used by the full network
+    either; what a link network uses, the full network may not (its stand-ins do more)."""
     from .check import CheckReport, violation_kind  # check.py dispatches here
+    from .coverage import Coverage, unreached, untaken
 
     problems = applicability(net.protocol)
     if problems:
@@ -321,6 +328,7 @@ def check_compositional(net: Network, properties: tuple[str, ...],
     seen: dict[frozenset[int], tuple[LinkNetwork, np.ndarray]] = {}  # states kept for joins
     largest = (0, links[0] if links else (0, 0))
     props = tuple(p for p in ("deadlock", "invariants") if p in properties)
+    covers: list[Coverage] = []
 
     def stats() -> Stats:
         return Stats(totals[0], totals[1], totals[2], time.perf_counter() - start, peak_rss())
@@ -328,8 +336,11 @@ def check_compositional(net: Network, properties: tuple[str, ...],
     def report(verdict: str, kind: str = "", reason: str = "", trace=None, limit: str = "",
                comp: CompositionReport | None = None) -> CheckReport:
         comp = comp or CompositionReport(len(seen), largest[0], largest[1])
+        holds = verdict == "holds"
         return CheckReport(net, verdict, kind, reason, trace, stats(), limit, props,
-                           composition=comp)
+                           composition=comp,
+                           unreached=unreached(net.protocol, covers) if holds else None,
+                           untaken=untaken(net.protocol, covers) if holds else None)
 
     for i, j in links:
         ln = link_network(net, i, j)
@@ -337,9 +348,17 @@ def check_compositional(net: Network, properties: tuple[str, ...],
         local = [inst for inst in instances if inst.within(key)]
         predicate = _LinkPredicate(net, ln, local, deadlocks)
         states: list[State] = []
+        cover = Coverage(ln.net, coverage)
+        covers.append(cover)
+
+        def visit(s: State, cover=cover, states=states) -> None:
+            cover.visit(s)
+            if joined:
+                states.append(s)
+
         result = explore([ln.net.initial_state], predicate.successors, is_deadlock=lambda s: False,
                          violation=predicate, limits=_left(limits, totals[0], start),
-                         visit=states.append if joined else None, progress=progress)
+                         visit=visit, progress=progress)
         totals[0] += result.stats.states
         totals[1] += result.stats.transitions
         totals[2] = max(totals[2], result.stats.depth)

@@ -20,6 +20,7 @@ from verify.fastbfs import packed_width, slot_bits, unpack
 from verify.jitcache import refresh
 
 from . import kernel
+from .model import Protocol
 from .network import Network, State
 
 refresh(__file__, fastbfs.__file__, kernel.__file__)
@@ -84,32 +85,62 @@ class Coverage:
             entry_transition = np.array([e.transition for e in flat.entries] or [0], np.int64)
             _taken(store, n, bits, flat.prog, out, desc, entry_transition, self.taken)
 
-    def _missing(self, used, items) -> tuple:
-        """(template, what of `items(template)` no instance used), for templates missing any:
-        `used(m)` gives machine m's used item numbers (state or transition indices)."""
+    def _used(self, used) -> dict[str, set[int]]:
+        """Per template name, what its instances used: `used(m)` gives machine m's used item
+        numbers (state or transition indices)."""
         got: dict[str, set[int]] = {}
         for m, machine in enumerate(self.net.machines):
             got.setdefault(machine.template.name, set()).update(used(m))
-        out = []
-        for t in self.net.protocol.templates:
-            missing = tuple(x for k, x in items(t) if k not in got.get(t.name, ()))
-            if missing:
-                out.append((t.name, missing))
-        return tuple(out)
+        return got
+
+    def states_used(self) -> dict[str, set[int]]:
+        """Per template name, the indices of the control states some instance visits."""
+        minfo = self.net._minfo
+        return self._used(
+            lambda m: {minfo[m].split(int(v))[0] for v in np.flatnonzero(self.seen[m])})
+
+    def transitions_used(self) -> dict[str, set[int]] | None:
+        """Per template name, the indices of the transitions some instance takes (None when
+        transitions were not collected)."""
+        if self.taken is None:
+            return None
+        return self._used(lambda m: {int(t) for t in np.flatnonzero(self.taken[m])})
 
     def unreached(self) -> tuple[tuple[str, tuple[str, ...]], ...]:
         """(template, control states no instance ever visits), for templates with such states,
         in declaration order; a template with no instance on this topology has all of them."""
-        minfo = self.net._minfo
-        return self._missing(
-            lambda m: {minfo[m].split(int(v))[0] for v in np.flatnonzero(self.seen[m])},
-            lambda t: ((k, s.name) for k, s in enumerate(t.states)))
+        return unreached(self.net.protocol, [self])
 
     def untaken(self) -> tuple[tuple[str, tuple[int, ...]], ...] | None:
         """(template, indices of the transitions no instance takes), as `unreached`; None
         when transitions were not collected."""
-        if self.taken is None:
-            return None
-        taken = self.taken
-        return self._missing(lambda m: {int(t) for t in np.flatnonzero(taken[m])},
-                             lambda t: ((tr.index, tr.index) for tr in t.transitions))
+        return untaken(self.net.protocol, [self])
+
+
+def _missing(protocol: Protocol, used: list[dict[str, set[int]]], items) -> tuple:
+    """(template, what of `items(template)` no instance used in any of `used`), for the
+    protocol's templates missing any (templates not in the protocol, such as the compositional
+    check's stand-ins, are not reported)."""
+    out = []
+    for t in protocol.templates:
+        got = set().union(*(u.get(t.name, set()) for u in used))
+        missing = tuple(x for k, x in items(t) if k not in got)
+        if missing:
+            out.append((t.name, missing))
+    return tuple(out)
+
+
+def unreached(protocol: Protocol, covers: list[Coverage]) -> tuple:
+    """`Coverage.unreached` over several searches (the compositional check's link networks):
+    a state counts as reached when one of them reaches it."""
+    return _missing(protocol, [c.states_used() for c in covers],
+                    lambda t: ((k, s.name) for k, s in enumerate(t.states)))
+
+
+def untaken(protocol: Protocol, covers: list[Coverage]) -> tuple | None:
+    """`Coverage.untaken` over several searches, as `unreached`."""
+    used = [c.transitions_used() for c in covers]
+    if any(u is None for u in used):
+        return None
+    return _missing(protocol, used,  # type: ignore[arg-type]
+                    lambda t: ((tr.index, tr.index) for tr in t.transitions))

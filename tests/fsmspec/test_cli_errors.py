@@ -191,9 +191,6 @@ def test_usage_that_would_be_ignored_is_refused_or_noted(capsys, tmp_path):
 
 
 def test_coverage_says_when_it_cannot_report(capsys):
-    acs = str(EXAMPLES / "acs.yaml")
-    assert main(["check", acs, "-n", "2", "--compositional", "--coverage"]) == 2
-    assert "--coverage reads every reachable state of the full search" in capsys.readouterr().err
     assert main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "2", "--coverage"]) == 1
     assert "note: --coverage reports after a search that holds; this one is violated" \
         in capsys.readouterr().err

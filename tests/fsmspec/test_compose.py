@@ -108,7 +108,18 @@ def link_protocol(draw, timed: bool = False) -> str:
 def _full_check(protocol, graph, time):
     return check(protocol, graph, Limits(max_states=FULL_CAP),
                  properties=("deadlock", "invariants") if protocol.invariants else ("deadlock",),
-                 time=time)
+                 time=time, coverage=True)
+
+
+def _named_is_unused(comp, full) -> None:
+    """What the link networks never use (named by the compositional check), the full network
+    never uses either: the names are a subset of the full search's."""
+    for mine, theirs in ((comp.unreached, full.unreached), (comp.untaken, full.untaken)):
+        exact = dict(theirs)
+        for template, items in mine:
+            assert set(items) <= set(exact.get(template, ())), (template, items, exact)
+    if comp.unreached or comp.untaken:
+        event("compositional names unused states or transitions")
 
 
 def _sound(text: str, spec: str, n: int, time: str) -> None:
@@ -118,13 +129,15 @@ def _sound(text: str, spec: str, n: int, time: str) -> None:
     props = ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
     try:
         comp = check(protocol, graph, Limits(max_states=FULL_CAP), properties=props, time=time,
-                     compositional=True)
+                     compositional=True, coverage=True)
     except SpecError:
         return  # an invariant instance too large for its truth table on this topology
     full = _full_check(protocol, graph, time)
     event(f"compositional {comp.verdict}, full {full.verdict}")
     if comp.verdict == "holds":
         assert full.verdict != "violated", (text, spec, n, full.kind, full.reason)
+        if full.verdict == "holds":
+            _named_is_unused(comp, full)
     if comp.verdict == "violated":
         net = compile_network(protocol, graph, time)
         states = comp.trace.states
@@ -597,3 +610,25 @@ def test_a_link_without_stand_ins_is_no_livelock_while_other_links_must_move(
     out = capsys.readouterr().out
     assert code == 3 and "INCONCLUSIVE" in out and "was not searched to the end" in out, out
     assert main(["check", str(path), "-n", "3", "-p", "livelock", "--compositional"]) == 0
+
+
+def test_cli_names_what_no_link_network_uses(capsys):
+    """--compositional names the states and transitions no link network uses (one-sided:
+    `coverage_exact` is false), which the full search names too; relay.yaml on a ring never
+    relays, whatever N."""
+    relay = str(EXAMPLES.parents[1] / "docs" / "examples" / "relay.yaml")
+    assert main(["check", relay, "-n", "4", "-t", "ring", "--coverage", "--json"]) == 0
+    full = json.loads(capsys.readouterr().out)
+    assert main(["check", relay, "-n", "4", "-t", "ring", "--coverage", "--json",
+                 "--compositional"]) == 0
+    comp = json.loads(capsys.readouterr().out)
+    assert comp["unreached_states"] == full["unreached_states"] == {"link": ["Relay"]}
+    assert comp["untaken_transitions"] == full["untaken_transitions"]
+    assert (comp["coverage_exact"], full["coverage_exact"]) == (False, True)
+    assert main(["check", relay, "-n", "12", "-t", "ring", "--compositional", "-q"]) == 0
+    assert "no reachable state has a 'link' machine in Relay" in capsys.readouterr().err
+    acs = str(EXAMPLES / "acs.yaml")
+    assert main(["check", acs, "-n", "6", "-t", "ring", "--compositional", "--coverage",
+                 "-q"]) == 0
+    assert "every transition taken in some link network (the full network may use less)" in \
+        capsys.readouterr().err
