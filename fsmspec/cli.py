@@ -222,16 +222,23 @@ def cmd_check(args: argparse.Namespace) -> int:
     _print_diagnostics(list(dict.fromkeys(topology_warnings)))
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
-    for t, g in graphs:
+    for k, (t, g) in enumerate(graphs):
         progress = _progress_printer(f"N={g.number_of_nodes()} {t}", limits.memory) \
             if show_progress else None
         for report in _run_checks(args, protocol, g, limits, progress):
             if show_progress:
                 print(file=sys.stderr)
             reports.append((g.number_of_nodes(), t, report))
-    if len(reports) > len(graphs):
+        if reports[-1][2].limit == "interrupted":  # Ctrl-C stops the sweep, not one run
+            args.not_checked = [{"vehicles": g.number_of_nodes(), "topology": t}
+                                for t, g in graphs[k + 1:]]
+            if args.not_checked:
+                left = ", ".join(f"N={r['vehicles']} {r['topology']}" for r in args.not_checked)
+                print(f"stopped by Ctrl-C: not checked: {left}", file=sys.stderr)
+            break
+    if "livelock" in args.properties and set(args.properties) & set(SAFETY):
         return _print_properties(args, protocol.name, reports)
-    if len(reports) == 1:
+    if len(graphs) == 1:
         n, t, report = reports[0]
         _print_single(args, protocol.name, n, t, report)
         write_trace_out(args, protocol.name, n, t, report)
@@ -250,6 +257,8 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
                              time=args.time, symmetry=args.symmetry,
                              compositional=args.compositional, search=args.search,
                              coverage=args.coverage))
+    if reports and reports[-1].limit == "interrupted":
+        return reports  # Ctrl-C: the livelock check is not started
     if "livelock" in args.properties:
         if args.symmetry and not args.quiet:
             print("note: the livelock check runs unreduced (--symmetry applies to deadlocks "
@@ -301,7 +310,7 @@ def _print_properties(args, name: str, reports) -> int:
             {"vehicles": n, "topology": t, **_result_dict(r),
              **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
              **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
-            for n, t, r in reports]}, indent=2))
+            for n, t, r in reports], **_not_checked(args)}, indent=2))
     elif len({(n, t) for n, t, _ in reports}) == 1:
         for n, t, r in reports:
             _print_single(args, name, n, t, r)
@@ -488,8 +497,8 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
 def _print_sweep(args, name: str, reports) -> None:
     if args.json:
         print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
-            {"vehicles": n, "topology": t, **_result_dict(r)} for n, t, r in reports]},
-            indent=2))
+            {"vehicles": n, "topology": t, **_result_dict(r)} for n, t, r in reports],
+            **_not_checked(args)}, indent=2))
         return
     semantics = time_label(reports[0][2].network.protocol, args.time)
     print(f"{args.file}: protocol '{name}', {semantics}")
@@ -511,6 +520,12 @@ def _print_sweep(args, name: str, reports) -> None:
         if getattr(args, "coverage", False) and r.untaken is None and r.kind != "livelock":
             print(f"N={n} {t}: note: --coverage reports after a search that holds; this one "
                   f"is {r.verdict}", file=sys.stderr)
+
+
+def _not_checked(args) -> dict:
+    """The runs of a sweep that Ctrl-C stopped before they started (JSON: `not_checked`)."""
+    left = getattr(args, "not_checked", [])
+    return {"not_checked": left} if left else {}
 
 
 def _result_dict(report) -> dict:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import signal
 import subprocess
 import sys
@@ -39,3 +40,18 @@ def test_ctrl_c_stops_with_the_statistics_and_exit_3(args, verdict) -> None:
     assert verdict in line, out
     stats = next(x for x in out.splitlines() if x.startswith("states: "))
     assert int(stats.split()[1].replace(",", "")) > 10_000, stats
+
+
+def test_ctrl_c_stops_a_sweep_with_the_runs_done_and_names_the_rest() -> None:
+    """Ctrl-C in a sweep stops it, not only the run in progress: the rows done so far are
+    printed (the interrupted one inconclusive), the runs left are named, exit 3 (the ring of 4
+    alone takes over 10 s, so some are left)."""
+    code, out, err = interrupted("-n", "2..6", "-t", "ring,complete", "-q", "--json", after=4.0)
+    assert code == 3 and "Traceback" not in err, err
+    result = json.loads(out)
+    done = [(r["vehicles"], r["topology"]) for r in result["runs"]]
+    assert result["runs"][-1]["limit"] == "interrupted"
+    assert all(r["verdict"] == "holds" for r in result["runs"][:-1])
+    left = [(r["vehicles"], r["topology"]) for r in result["not_checked"]]
+    assert done + left == [(n, t) for t in ("ring", "complete") for n in range(2, 7)]
+    assert "stopped by Ctrl-C: not checked: " in err and "N=6 complete" in err
