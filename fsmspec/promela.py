@@ -426,7 +426,7 @@ def cmd_export(args) -> int:
     search = "-l -f " if args.livelock else ""
     print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
           f"{len(net.machines)} machine processes; verify with: spin -o2 -a {args.promela} && "
-          f"gcc -O2 -DNOREDUCE {build} -o pan pan.c && ./pan {search}-m100000")
+          f"gcc -O2 -DNOREDUCE {build} -o pan pan.c && ./pan {search}-m10000000")
     return EXIT_HOLDS
 
 

@@ -2,22 +2,19 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-import pytest
-
 from fsmspec.cli import main
+from tests.tools import needs
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples" / "protocols").glob("*.yaml"))
 ACS = ROOT / "examples" / "protocols" / "acs.yaml"
 NAIVE = ROOT / "examples" / "protocols" / "acs_naive.yaml"
 
-needs_dot = pytest.mark.skipif(shutil.which("dot") is None,
-                               reason="Graphviz 'dot' is not installed (apt-get install graphviz)")
+needs_dot = needs("dot", reason="Graphviz 'dot' is not installed (apt-get install graphviz)")
 
 
 def run_cli(capsys, *argv: str) -> tuple[int, str, str]:

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
 import subprocess
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
@@ -30,10 +29,10 @@ from fsmspec import (
 )
 from fsmspec.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
+from tests.tools import did_not_run, needs
 
-pytestmark = pytest.mark.skipif(
-    shutil.which("spin") is None or shutil.which("gcc") is None,
-    reason="SPIN (apt-get install spin) and gcc are needed to cross-check the Promela export")
+pytestmark = needs("spin", "gcc", reason="SPIN (apt-get install spin) and gcc are needed to "
+                   "cross-check the Promela export")
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
 JOBS = max(os.cpu_count() or 1, 1)
@@ -134,5 +133,5 @@ def test_random_protocols_agree_with_spin(cases):
 
 def test_enough_random_protocols_were_checked():
     if not CHECKED:
-        pytest.skip("the random cross-check did not run in this session")
+        did_not_run("the random cross-check")
     assert len(CHECKED) >= 200, f"only {len(CHECKED)} random protocols cross-checked"

@@ -21,6 +21,7 @@ from fsmspec.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.fsmspec.test_invariants import BASE, invariant, with_invariants
 from tests.promela.test_spin import JOBS, ours, pytestmark, spin, verdict
+from tests.tools import did_not_run
 
 __all__ = ["pytestmark"]
 BATCH = 20
@@ -60,8 +61,7 @@ def test_random_invariants_agree_with_spin(data):
 
 def test_enough_invariants_were_cross_checked():
     if not CHECKED:
-        import pytest
-        pytest.skip("the random cross-check did not run in this session")
+        did_not_run("the random invariant cross-check")
     assert len(CHECKED) >= 100, f"only {len(CHECKED)} random invariants cross-checked"
     assert sum("violation" in v for v in CHECKED) >= 20, "too few violated invariants drawn"
     assert sum("violation" not in v for v in CHECKED) >= 20, "too few holding invariants drawn"

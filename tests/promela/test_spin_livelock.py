@@ -14,7 +14,6 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
@@ -24,6 +23,7 @@ from fsmspec.promela import export_promela
 from tests.fsmspec.strategies import generated_network, topologies
 from tests.fsmspec.test_liveness import livelock_protocol_yaml
 from tests.promela.test_spin import EXAMPLES, JOBS, pytestmark  # noqa: F401  (skip without SPIN)
+from tests.tools import did_not_run
 from verify import Limits
 
 
@@ -91,7 +91,7 @@ def test_random_protocols_agree_with_spin(cases):
 
 def test_enough_random_protocols_of_both_verdicts():
     if not VERDICTS:
-        pytest.skip("the random cross-check did not run in this session")
+        did_not_run("the random livelock cross-check")
     assert len(VERDICTS) >= 200, f"only {len(VERDICTS)} random protocols cross-checked"
     share = VERDICTS.count("violated") / len(VERDICTS)
     print(f"livelock in {share:.0%} of {len(VERDICTS)} random protocols")
