@@ -26,7 +26,8 @@ ACS = str(ROOT / "examples" / "protocols" / "acs.yaml")
 
 
 def cases(quick: bool) -> list[tuple[str, list[str]]]:
-    out = [("safety, complete 4, discrete", ["-n", "4", "-t", "complete", "--time", "discrete"]),
+    out = [("safety, complete 4, discrete", ["-n", "4", "-t", "complete", "--time", "discrete",
+                                             "-p", "deadlock,invariants"]),
            ("livelock, complete 4, discrete", ["-n", "4", "-t", "complete", "--time", "discrete",
                                                "-p", "livelock"]),
            ("livelock, ring 4, untimed", ["-n", "4", "-t", "ring", "-p", "livelock"])]

@@ -54,10 +54,12 @@ class CheckReport:
 
 
 def default_properties(protocol: Protocol) -> tuple[str, ...]:
-    """What `fsmspec check` verifies when no --property is given: deadlocks and the file's
-    invariants. The livelock check is asked for (`--property livelock`): it searches the
-    reachable states a second time, for strongly connected components."""
-    return ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
+    """What `fsmspec check` verifies when no --property is given: everything the file
+    declares. Deadlocks always; the invariants if it declares any; livelock if it declares a
+    progress state (a file that says what progress is asks whether it can be avoided forever)."""
+    declares_progress = any(s.progress for t in protocol.templates for s in t.states)
+    return (("deadlock",) + (("invariants",) if protocol.invariants else ())
+            + (("livelock",) if declares_progress else ()))
 
 
 def check_network(net: Network, limits: Limits | None = None,

@@ -206,6 +206,11 @@ def cmd_check(args: argparse.Namespace) -> int:
         if "-" not in args.topology else [args.topology]
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
     args.properties = _properties(args.property, protocol)
+    if args.property is None and args.symmetry and "livelock" in args.properties:
+        args.properties = tuple(p for p in args.properties if p != "livelock")
+        print("note: the livelock check (the file declares progress states) is not run with "
+              "--symmetry, which reduces the deadlock and invariant search only; add "
+              "-p livelock to run it unreduced", file=sys.stderr)
     if args.compositional:
         _compositional_usage(args, protocol)
     if args.search == "dfs" and args.symmetry:
@@ -306,7 +311,7 @@ def worst_exit_code(codes) -> int:
 def _print_properties(args, name: str, reports) -> int:
     """Several properties: each run's report in turn (JSON: a list of them)."""
     if args.json:
-        print(json.dumps({"protocol": name, "file": args.file, "runs": [
+        print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
             {"vehicles": n, "topology": t, **_result_dict(r),
              **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
              **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
@@ -317,16 +322,18 @@ def _print_properties(args, name: str, reports) -> int:
         write_trace_out(args, name, reports[0][0], reports[0][1],
                         next((r for _, _, r in reports if r.trace), reports[0][2]))
     else:
-        print(f"{args.file}: protocol '{name}'")
+        semantics = time_label(reports[0][2].network.protocol, args.time)
+        print(f"{args.file}: protocol '{name}', {semantics}")
         header = f"{'N':>3}  {'topology':<10} {'property':<19} {'verdict':<13} " \
-                 f"{'states':>10} {'time':>8}"
+                 f"{'states':>10} {'depth':>6} {'time':>8}"
         print(header)
         print("-" * len(header))
         for n, t, r in reports:
             prop = "/".join(r.properties)
             verdict = r.kind if r.verdict == "violated" else r.verdict
             print(f"{n:>3}  {t:<10} {prop:<19} {verdict:<13} {r.stats.states:>10} "
-                  f"{r.stats.elapsed:>7.2f}s")
+                  f"{r.stats.depth:>6} {r.stats.elapsed:>7.2f}s")
+        _print_run_notes(args, reports)
     return worst_exit_code(r.exit_code for _, _, r in reports)
 
 
@@ -515,9 +522,16 @@ def _print_sweep(args, name: str, reports) -> None:
                    f"{r.composition.largest:,} states)"
         print(f"{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} {r.stats.depth:>6} "
               f"{r.stats.elapsed:>7.2f}s{full}")
-    for n, t, r in reports:  # what a verdict that holds says nothing of, per run
+    _print_run_notes(args, reports)
+
+
+def _print_run_notes(args, reports) -> None:
+    """Per run of a table: what a verdict that holds says nothing of (stderr)."""
+    for n, t, r in reports:
+        if "livelock" in r.properties:
+            continue  # the livelock search reports no coverage
         _print_unreached(r, f"N={n} {t}: ")
-        if getattr(args, "coverage", False) and r.untaken is None and r.kind != "livelock":
+        if getattr(args, "coverage", False) and r.untaken is None:
             print(f"N={n} {t}: note: --coverage reports after a search that holds; this one "
                   f"is {r.verdict}", file=sys.stderr)
 

@@ -110,7 +110,8 @@ def test_trace_out_svg_and_json(capsys, tmp_path) -> None:
 
 def test_trace_out_when_the_property_holds(capsys, tmp_path) -> None:
     out = tmp_path / "t.md"
-    code, _, err = run_cli(capsys, "check", ACS, "-n", "2", "--trace-out", out)
+    code, _, err = run_cli(capsys, "check", ACS, "-n", "2", "--trace-out", out,
+                             "-p", "deadlock,invariants")
     assert code == 0 and "no counterexample" in err and not out.exists()
 
 

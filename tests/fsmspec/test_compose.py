@@ -259,7 +259,8 @@ def _run(capsys, *args: str) -> tuple[int, str, str]:
 @pytest.mark.parametrize("time", ["untimed", "discrete"])
 def test_acs_and_scs_hold_for_n_up_to_6(capsys, name, time):
     code, out, _ = _run(capsys, str(EXAMPLES / f"{name}.yaml"), "-n", "2..6",
-                        "-t", "ring,complete", "--time", time, "--compositional", "--json")
+                        "-t", "ring,complete", "--time", time, "--compositional", "--json",
+                        "-p", "deadlock,invariants")
     assert code == 0
     runs = json.loads(out)["runs"]
     assert [(r["vehicles"], r["topology"]) for r in runs] == \
@@ -617,10 +618,11 @@ def test_cli_names_what_no_link_network_uses(capsys):
     `coverage_exact` is false), which the full search names too; relay.yaml on a ring never
     relays, whatever N."""
     relay = str(EXAMPLES.parents[1] / "docs" / "examples" / "relay.yaml")
-    assert main(["check", relay, "-n", "4", "-t", "ring", "--coverage", "--json"]) == 0
+    assert main(["check", relay, "-n", "4", "-t", "ring", "--coverage", "--json",
+                 "-p", "deadlock"]) == 0
     full = json.loads(capsys.readouterr().out)
     assert main(["check", relay, "-n", "4", "-t", "ring", "--coverage", "--json",
-                 "--compositional"]) == 0
+                 "--compositional", "-p", "deadlock"]) == 0
     comp = json.loads(capsys.readouterr().out)
     assert comp["unreached_states"] == full["unreached_states"] == {"link": ["Relay"]}
     assert comp["untaken_transitions"] == full["untaken_transitions"]
@@ -629,6 +631,6 @@ def test_cli_names_what_no_link_network_uses(capsys):
     assert "no reachable state has a 'link' machine in Relay" in capsys.readouterr().err
     acs = str(EXAMPLES / "acs.yaml")
     assert main(["check", acs, "-n", "6", "-t", "ring", "--compositional", "--coverage",
-                 "-q"]) == 0
+                 "-q", "-p", "deadlock,invariants"]) == 0
     assert "every transition taken in some link network (the full network may use less)" in \
         capsys.readouterr().err

@@ -58,7 +58,7 @@ def test_naive_acs_ring2_counterexample_is_the_lost_answer(capsys) -> None:
 
 
 def test_json_output_carries_the_counterexample(capsys) -> None:
-    code = main(["check", _file("scs_naive"), "-n", "2", "-t", "ring", "--json"])
+    code = main(["check", _file("scs_naive"), "-n", "2", "-t", "ring", "--json", "-p", "deadlock"])
     data = json.loads(capsys.readouterr().out)
     assert code == 1
     assert data["verdict"] == "violated" and data["property"] == "deadlock"
@@ -69,15 +69,18 @@ def test_json_output_carries_the_counterexample(capsys) -> None:
 
 
 def test_limits_give_inconclusive_exit_3(capsys) -> None:
-    code = main(["check", _file("acs"), "-n", "3", "-t", "ring", "--max-states", "500"])
+    code = main(["check", _file("acs"), "-n", "3", "-t", "ring", "--max-states", "500",
+                 "-p", "deadlock,invariants"])
     out = capsys.readouterr().out
     assert code == 3
     assert "INCONCLUSIVE" in out and "max states 500" in out
     assert "to go further: --search dfs" in out and "--compositional proves" in out
-    main(["check", _file("acs"), "-n", "3", "--max-states", "500", "--search", "dfs"])
+    main(["check", _file("acs"), "-n", "3", "--max-states", "500", "--search", "dfs",
+          "-p", "deadlock,invariants"])
     out = capsys.readouterr().out
     assert "--search dfs" not in out and "--compositional proves" in out
-    main(["check", _file("ranging"), "-n", "3", "--max-states", "500", "--symmetry"])
+    main(["check", _file("ranging"), "-n", "3", "--max-states", "500", "--symmetry",
+          "-p", "deadlock"])
     out = capsys.readouterr().out
     assert "INCONCLUSIVE" in out and "--search dfs" not in out
     report = check(load_protocol(_file("acs")), build_topology("ring", 3),
@@ -87,7 +90,7 @@ def test_limits_give_inconclusive_exit_3(capsys) -> None:
 
 def test_sweep_prints_one_table(capsys) -> None:
     code = main(["check", _file("acs_naive"), "--vehicles", "2..3",
-                 "--topology", "ring,line", "--json"])
+                 "--topology", "ring,line", "--json", "-p", "deadlock"])
     runs = json.loads(capsys.readouterr().out)["runs"]
     assert code == 1
     assert [(r["vehicles"], r["topology"]) for r in runs] == [
@@ -96,7 +99,7 @@ def test_sweep_prints_one_table(capsys) -> None:
 
 
 def test_holds_exit_0_and_statistics(capsys) -> None:
-    code = main(["check", _file("acs"), "-n", "2", "-t", "ring"])
+    code = main(["check", _file("acs"), "-n", "2", "-t", "ring", "-p", "deadlock,invariants"])
     out = capsys.readouterr().out
     assert code == 0
     assert "HOLDS" in out
@@ -106,7 +109,7 @@ def test_holds_exit_0_and_statistics(capsys) -> None:
 
 def test_custom_topology_file_and_inline_edges(capsys) -> None:
     topo = str(EXAMPLES.parent / "topologies" / "triangle_tail.yaml")
-    assert main(["check", _file("scs_naive"), "--topology", topo, "--json"]) == 1
+    assert main(["check", _file("scs_naive"), "--topology", topo, "--json", "-p", "deadlock"]) == 1
     data = json.loads(capsys.readouterr().out)
     assert data["vehicles"] == 4 and data["property"] == "deadlock"
     graph = build_topology(topo, None)
@@ -185,3 +188,25 @@ def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, 
     assert taken_not or not expected  # the ways into an unreached state are never taken
     cut = check_network(net, Limits(max_states=5))
     assert cut.verdict == "holds" or cut.unreached is None
+
+
+def test_the_default_checks_everything_the_file_declares(capsys) -> None:
+    """No --property: deadlocks, the invariants if declared, livelock if a progress state is
+    declared (the issue: "the default checks all that the file declares")."""
+    from fsmspec.check import default_properties
+
+    modem = EXAMPLES.parent.parent / "docs" / "examples" / "modem.yaml"
+    assert default_properties(load_protocol(modem)) == ("deadlock", "invariants")
+    assert default_properties(load_protocol(_file("ranging"))) == ("deadlock", "livelock")
+    assert default_properties(load_protocol(_file("acs"))) == (
+        "deadlock", "invariants", "livelock")
+    # untimed, a timer may expire before the answer already on its way: ACS livelocks
+    assert main(["check", _file("acs"), "-n", "3", "-t", "line", "--json"]) == 1
+    runs = json.loads(capsys.readouterr().out)["runs"]
+    assert [(r["properties"], r["verdict"]) for r in runs] == [
+        (["deadlock", "invariants"], "holds"), (["livelock"], "violated")]
+    # under discrete time it holds, all three
+    assert main(["check", _file("acs"), "-n", "3", "-t", "line", "--time", "discrete"]) == 0
+    out = capsys.readouterr().out
+    assert "no deadlock is reachable and the 3 invariants hold" in out
+    assert "no weakly fair cycle without progress" in out

@@ -46,7 +46,8 @@ def test_ctrl_c_stops_a_sweep_with_the_runs_done_and_names_the_rest() -> None:
     """Ctrl-C in a sweep stops it, not only the run in progress: the rows done so far are
     printed (the interrupted one inconclusive), the runs left are named, exit 3 (the ring of 4
     alone takes over 10 s, so some are left)."""
-    code, out, err = interrupted("-n", "2..6", "-t", "ring,complete", "-q", "--json", after=4.0)
+    code, out, err = interrupted("-n", "2..6", "-t", "ring,complete", "-q", "--json",
+                                 "-p", "deadlock,invariants", after=4.0)
     assert code == 3 and "Traceback" not in err, err
     result = json.loads(out)
     done = [(r["vehicles"], r["topology"]) for r in result["runs"]]

@@ -242,7 +242,7 @@ def test_max_states_counts_representatives():
 
 def test_cli_reports_both_counts(capsys):
     path = str(EXAMPLES / "acs.yaml")
-    assert main(["check", path, "-n", "4", "-t", "star", "--json"]) == 0
+    assert main(["check", path, "-n", "4", "-t", "star", "--json", "-p", "deadlock"]) == 0
     plain = json.loads(capsys.readouterr().out)
     assert main(["check", path, "-n", "4", "-t", "star", "--json", "--symmetry"]) == 0
     reduced = json.loads(capsys.readouterr().out)
@@ -263,7 +263,7 @@ def test_cli_names_what_no_run_reaches_with_symmetry(capsys):
     runs = {}
     for extra in ([], ["--symmetry"]):
         assert main(["check", relay, "-n", "4", "-t", "star,ring", "--coverage", "--json",
-                     *extra]) == 0
+                     "-p", "deadlock", *extra]) == 0
         runs[bool(extra)] = json.loads(capsys.readouterr().out)["runs"]
     for plain, reduced in zip(runs[False], runs[True], strict=True):
         assert reduced["states_reduced"] < plain["statistics"]["states"] or \
@@ -276,6 +276,9 @@ def test_cli_names_what_no_run_reaches_with_symmetry(capsys):
         ["Relay->Idle"]
     assert main(["check", relay, "-n", "4", "-t", "ring", "--symmetry", "--coverage"]) == 0
     err = capsys.readouterr().err
+    # the file declares progress states: by default livelock too, which --symmetry leaves out
+    assert "note: the livelock check (the file declares progress states) is not run with " \
+        "--symmetry" in err
     assert "no reachable state has a 'link' machine in Relay" in err
     assert "relay.yaml:14:9: warning: no reachable step takes 'link' transition Idle->Relay" \
         in err
@@ -291,7 +294,8 @@ def test_cli_says_when_no_symmetry_applies(capsys):
 
 
 def test_cli_counterexample_is_concrete(capsys):
-    args = ["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-t", "ring", "--json"]
+    args = ["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-t", "ring", "--json",
+            "-p", "deadlock"]
     assert main(args) == 1
     plain = json.loads(capsys.readouterr().out)
     assert main([*args, "--symmetry"]) == 1

@@ -178,12 +178,13 @@ def test_the_ranging_example_deadlocks_untimed_and_holds_in_discrete_time(capsys
 def test_a_discrete_counterexample_shows_runs_of_ticks_and_clocks(tmp_path, capsys):
     short = tmp_path / "short.yaml"
     short.write_text(Path(RANGING).read_text().replace("timeout: 10", "timeout: 5"))
-    assert main(["check", str(short), "-n", "2", "-t", "line", "--time", "discrete"]) == 1
+    assert main(["check", str(short), "-n", "2", "-t", "line", "--time", "discrete",
+                 "-p", "deadlock"]) == 1
     out = capsys.readouterr().out
     assert "ticks 4-8 | link->1@5" in out
     assert "link->1: Wait->GaveUp [timeout]" in out
     assert main(["check", str(short), "-n", "2", "-t", "line", "--time", "discrete",
-                 "--json"]) == 1
+                 "--json", "-p", "deadlock"]) == 1
     data = json.loads(capsys.readouterr().out)
     assert data["time"] == "discrete"
     ticks = [s for s in data["counterexample"] if s.get("kind") == "tick"]
@@ -192,7 +193,8 @@ def test_a_discrete_counterexample_shows_runs_of_ticks_and_clocks(tmp_path, caps
 
 
 def test_a_sweep_names_the_semantics(capsys):
-    assert main(["check", RANGING, "-n", "2..3", "-t", "line", "--time", "discrete"]) == 0
+    assert main(["check", RANGING, "-n", "2..3", "-t", "line", "--time", "discrete",
+                 "-p", "deadlock"]) == 0
     out = capsys.readouterr().out
     assert out.splitlines()[0].endswith("protocol 'ranging', discrete time, tick 1 s")
     assert out.count("holds") == 2

@@ -23,7 +23,7 @@ ACS_RING_3_DISCRETE = 305_419  # states (README)
 def test_the_cli_stops_at_the_memory_limit_with_its_statistics(capsys, engine_args) -> None:
     """1 MiB is below what the process already occupies: the first check stops the search."""
     code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "--time", "discrete",
-                 "--max-memory", "1M", "--json", *engine_args])
+                 "--max-memory", "1M", "--json", "-p", "deadlock,invariants", *engine_args])
     out = json.loads(capsys.readouterr().out)
     assert code == 3 and out["verdict"] == "inconclusive"
     # the livelock check stores at most what fits (at least 1,000 states) and searches them
@@ -180,7 +180,7 @@ def test_a_check_runs_under_an_address_space_limit(args) -> None:
     acs = str(Path(__file__).resolve().parents[2] / "examples" / "protocols" / "acs.yaml")
     done = subprocess.run(
         [sys.executable, "-c", "import sys; from fsmspec.cli import main; sys.exit(main("
-         "sys.argv[1:]))", "check", acs, "-n", "3", "-q", *args],
+         "sys.argv[1:]))", "check", acs, "-n", "3", "-q", "-p", "deadlock,invariants", *args],
         preexec_fn=cap, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "HOLDS" in done.stdout
