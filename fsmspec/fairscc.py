@@ -53,12 +53,13 @@ def movers(desc, i, loss_agent, out2) -> None:
 
 
 @njit(cache=True, inline="always")
-def _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm) -> int:
+def _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm, n) -> int:
     """The stored index of step i's target when the step belongs to the searched graph (not a
-    loss step, target not a progress state), else -1."""
+    loss step, target not a progress state, among the first n states stored), else -1."""
     if desc[i, 0] == kernel.LOSS or is_progress(out[i], ptab, locbase, nm):
         return -1
-    return find(store, table, packed, pack(out[i], bits, packed))
+    w = find(store, table, packed, pack(out[i], bits, packed))
+    return w if w < n else -1  # a search still running stores more than the n searched
 
 
 @njit(cache=True)
@@ -82,7 +83,8 @@ def _examine(c, members, count, store, table, bits, prog, ptab, locbase, rindex,
             for a in ag:
                 if a >= 0:
                     here[a] = True
-            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm)
+            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm,
+                              rindex.shape[0])
             if w >= 0 and rindex[w] == c:
                 inner = True
                 for a in ag:
@@ -152,7 +154,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         down = False
         for i in range(fnext[top - 1], k):
-            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm)
+            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm, n)
             if w < 0:
                 continue
             if w == v:
@@ -212,7 +214,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
 def component_edges(c, members, store, table, bits, prog, rindex, out, desc, packed,
                     bound) -> tuple:
     """Every step leaving the states `members` (in that order, each state's steps in
-    expansion order): source, target (-1: not stored, after a states limit), agents, and
+    expansion order): source, target (-1: not among the states searched), agents, and
     whether it is inside component c (not a loss step, target in c: the component's own
     states are non-progress)."""
     nm = prog[kernel.H_NM]
@@ -227,6 +229,8 @@ def component_edges(c, members, store, table, bits, prog, rindex, out, desc, pac
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         for i in range(k):
             w = find(store, table, packed, pack(out[i], bits, packed))
+            if w >= rindex.shape[0]:  # stored after the states searched: not in the graph
+                w = -1
             movers(desc, i, nm, ag)
             src[e], dst[e], mov[e, 0], mov[e, 1] = u, w, ag[0], ag[1]
             inner[e] = desc[i, 0] != kernel.LOSS and w >= 0 and rindex[w] == c

@@ -10,7 +10,9 @@ on which every agent enabled in all of its states moves somewhere (weak fairness
 
 When states are bytes (the compiled engine), only the states are stored, as the safety check
 stores them (`fsmspec.fastcheck`), and `fsmspec.fairscc` searches them for a fair component,
-expanding states again instead of keeping edges (about 23 bytes a state in all). Otherwise, and
+expanding states again instead of keeping edges (about 23 bytes a state in all); the states
+stored so far are searched the same way at 1 M, 8 M, ... states, so that a livelock near the
+initial state ends the check early (`EARLY_FIRST`). Otherwise, and
 for the link networks of `fsmspec.compose`, the whole reachable graph is built — through
 `Network._expand`, or by the same compiled search followed by a listing of every stored
 state's steps and who moves on them — and handed to `verify.liveness`, which knows nothing of
@@ -236,6 +238,14 @@ SCC_CHUNK = 1 << 16  # expansions of the component search between two returns to
 STATES_LIMITS = ("max states", "state store full")  # stops after which the stored are searched
 
 
+# While the states are being stored, those stored so far are searched at 1 M, 8 M, 64 M ...
+# states (a fair component among them is a livelock of the network, as after a states limit),
+# so a livelock near the initial state is reported without storing the whole state space, as
+# SPIN's nested search does; when none is found, the overhead is a search of at most 1/7 of
+# the states more than the last one.
+EARLY_FIRST, EARLY_FACTOR = 1_000_000, 8
+
+
 def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckReport:
     """The livelock check without the graph: the states are stored as by the safety check,
     then searched for a fair component by `fsmspec.fairscc` (see there).
@@ -245,32 +255,62 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     states left out): a fair component there is a livelock of the whole network (its steps
     are steps of it, and an agent counts as enabled wherever the full expansion enables it),
     so the verdict is "violated" with a genuine lasso; otherwise it stays "inconclusive",
-    with the components searched counted."""
-    flat = net._flat
-    bits = slot_bits(flat.radix)
-    out, desc = flat.buffers()
-    width = packed_width(bits)
+    with the components searched counted. The same search runs on the first EARLY_FIRST,
+    EARLY_FIRST * EARLY_FACTOR, ... states while the exploration goes on, and a livelock
+    found there ends the check."""
     last: dict = {}
+    early: list[CheckReport] = []
+    watch = Watch(limits, progress, 0.5, time.perf_counter, t0)
+    checkpoint = [EARLY_FIRST]
 
     def keep(store, parent, table, counters) -> None:
         last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
 
+    def search_so_far(store, parent, table, counters) -> bool:
+        n = int(counters[STATES])
+        if n < checkpoint[0]:
+            return False
+        k = checkpoint[0]
+        while checkpoint[0] <= n:
+            k, checkpoint[0] = checkpoint[0], checkpoint[0] * EARLY_FACTOR
+        base = Stats(k, int(counters[_fastbfs.TRANSITIONS]), int(counters[_fastbfs.DEPTH]),
+                     0.0, 0)
+        report = _search_stored(net, store, parent, table, k, "", base, watch, t0)
+        if report.verdict == "violated":
+            early.append(replace(report, reason=report.reason + f" (found among the first "
+                                 f"{k:,} states, searched while the exploration went on)"))
+        elif report.verdict == "inconclusive" and report.limit:  # a limit passed, or Ctrl-C
+            early.append(report)
+        return bool(early)
+
     result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
-                                       semantic=False, on_stop=keep)
-    props = ("livelock",)
+                                       semantic=False, on_stop=keep, on_chunk=search_so_far)
+    if early:
+        return early[0]
     partial = result.verdict == "inconclusive"
     if partial and not result.limit.startswith(STATES_LIMITS):
         return CheckReport(net, "inconclusive", "livelock", "", None, result.stats,
-                           result.limit, props)
-    store, parent, table, n = last["store"], last["parent"], last["table"], last["n"]
+                           result.limit, ("livelock",))
+    return _search_stored(net, last["store"], last["parent"], last["table"], last["n"],
+                          result.limit if partial else "", result.stats, watch, t0)
+
+
+def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: Stats,
+                   watch: Watch, t0: float) -> CheckReport:
+    """The component search over the first n states stored, and the lasso through the fair
+    component it finds (`cut`: the states limit that ended the exploration, "" if none; `base`:
+    the exploration's statistics). "holds" is only said when `cut` is "" and n is every
+    reachable state; a search of the states stored so far asks for "violated" only."""
+    flat = net._flat
+    bits = slot_bits(flat.radix)
+    out, desc = flat.buffers()
+    props = ("livelock",)
     ptab, locbase = _progress_arrays(net)
     counters, arrays = fairscc.new_search(n, len(net.machines), flat.width)
-    packed = np.zeros(width, np.uint8)
-    watch = Watch(limits, progress, 0.5, time.perf_counter, t0)
+    packed = np.zeros(packed_width(bits), np.uint8)
 
     def stats() -> Stats:
-        return Stats(n, result.stats.transitions, result.stats.depth,
-                     time.perf_counter() - t0, peak_rss())
+        return Stats(n, base.transitions, base.depth, time.perf_counter() - t0, peak_rss())
 
     try:
         while not fairscc.scc_chunk(SCC_CHUNK, counters, store, table, n, bits, flat.prog,
@@ -282,7 +322,6 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
         return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
                            props)
     components, c = int(counters[fairscc.COMPONENTS]), int(counters[fairscc.BEST_C])
-    cut = result.limit if partial else ""
     if c < 0:
         return _report(net, cut, stats(), components)
     rindex = arrays[0]
@@ -321,7 +360,7 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
                        len(net.machines) + 1, [int(a) for a in np.flatnonzero(enabled.all(0))],
                        parent, enabled=enabled)
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
-                  result.stats.depth, decode)
+                  base.depth, decode)
     found = (*lasso_trace(net, graph, lasso), lasso.cycle_start)
     return _report(net, cut, stats(), components, found)
 

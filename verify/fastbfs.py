@@ -304,15 +304,17 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                  limits: Limits | None = None, progress: Callable[[Stats], None] | None = None,
                  progress_every: float = 0.5,
                  clock: Callable[[], float] = time.perf_counter,
-                 on_chunk: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
-                 = None,
+                 on_chunk: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+                                    bool | None] | None = None,
                  on_stop: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
                  = None,
                  ) -> Result:
     """Explore from one initial row (slot i in bits[i] bits in the store); `reason(state)`
     explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`.
     `on_chunk(store, parent, table, counters)`, when given, is called after every chunk (e.g.
-    to collect what the chunk recorded besides states); `on_stop`, the same once, with the final
+    to collect what the chunk recorded besides states, or to search the states stored so far);
+    when it returns True the search ends there, inconclusive with the limit "stopped" (the
+    caller has its answer); `on_stop`, the same once, with the final
     arrays, whatever the outcome but Ctrl-C (e.g. to search the stored states further)."""
     start = clock()
     width = packed_width(bits)
@@ -358,8 +360,8 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                 return stop
             while True:
                 code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
-                if on_chunk is not None:
-                    on_chunk(store, parent, table, counters)
+                if on_chunk is not None and on_chunk(store, parent, table, counters):
+                    return Result("inconclusive", limit="stopped", stats=stats())
                 if code == GROW:
                     n = int(counters[STATES])
                     if n + margin > MAX_ROWS:

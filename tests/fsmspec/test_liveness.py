@@ -488,3 +488,69 @@ def test_the_lasso_does_not_depend_on_how_the_component_is_listed(name, time,
     split = check_livelock(net, engine="compiled")
     assert [getattr(split, k) for k in key] == [getattr(whole, k) for k in key]
     assert_lasso(net, split)
+
+
+@pytest.mark.parametrize("name,time", SEMANTICS)
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_the_states_stored_so_far_are_searched_while_the_search_goes_on(
+        name, time, threads, monkeypatch) -> None:
+    """Early checks (EARLY_FIRST, EARLY_FACTOR: here at 40, 80, 160 ... states): the verdict
+    is the full search's; a livelock found early is genuine (its lasso replays), found among
+    the first checkpoint's states, no more; a network without livelocks is searched to the
+    end and reported as without them (the same components)."""
+    monkeypatch.setenv("FSMSPEC_THREADS", threads)
+    protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
+    net = compile_network(protocol, build_topology("ring", 3), time)
+    full = check_livelock(net, Limits(max_states=3_000_000))
+    assume_fits = full.verdict != "inconclusive"
+    monkeypatch.setattr("fsmspec.liveness.EARLY_FIRST", 40)
+    monkeypatch.setattr("fsmspec.liveness.EARLY_FACTOR", 2)
+    early = check_livelock(net, Limits(max_states=3_000_000))
+    if not assume_fits:
+        assert early.verdict in ("violated", "inconclusive")
+    else:
+        assert early.verdict == full.verdict, (name, time)
+    if early.verdict == "violated":
+        assert_lasso(net, early, shortest=False)
+        k = early.stats.states
+        assert k < full.stats.states and k >= 40 and (k // 40) & (k // 40 - 1) == 0  # 40 * 2^i
+        assert f"found among the first {k:,} states" in early.reason
+    elif early.verdict == "holds":
+        assert (early.stats.states, early.components) == (full.stats.states, full.components)
+
+
+@settings(max_examples=100, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(livelock_protocol_yaml(), topologies(), st.integers(1, 200))
+def test_early_checks_agree_with_the_full_search(text, topo, first) -> None:
+    """Random protocols, early checks from a random first checkpoint: the same verdict as the
+    search without them, and every lasso found early replays on the network."""
+    import fsmspec.liveness as liveness
+
+    spec, n, _ = topo
+    net = generated_network(text, spec, n)
+    if net is None:
+        return
+    full = check_livelock(net, Limits(max_states=5000))
+    saved = liveness.EARLY_FIRST, liveness.EARLY_FACTOR
+    liveness.EARLY_FIRST, liveness.EARLY_FACTOR = first, 2
+    try:
+        early = check_livelock(net, Limits(max_states=5000))
+    finally:
+        liveness.EARLY_FIRST, liveness.EARLY_FACTOR = saved
+    event(f"full {full.verdict}, early found it: {early.stats.states < full.stats.states}")
+    if full.verdict != "inconclusive":
+        assert early.verdict == full.verdict
+    if early.verdict == "violated":
+        assert_lasso(net, early, shortest=False)
+
+
+def test_a_livelock_of_a_large_network_is_found_without_storing_it_all() -> None:
+    """acs_v1 on a ring of 3 under discrete time has 26.4 M states; with no limit given, the
+    first early check (1 M states) finds its livelock."""
+    net = compile_network(load_protocol(ROOT / "examples/protocols/acs_v1.yaml"),
+                          build_topology("ring", 3), "discrete")
+    report = check_livelock(net)
+    assert report.verdict == "violated" and report.stats.states == 1_000_000
+    assert "found among the first 1,000,000 states" in report.reason and report.limit == ""
+    assert_lasso(net, report, shortest=False)
