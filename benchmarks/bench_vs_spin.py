@@ -1,7 +1,7 @@
 """Time to verdict: fsmspec (compiled engine) against SPIN on the exported Promela model.
 
     PYTHONPATH=. python benchmarks/bench_vs_spin.py [--examples acs,scs,...] [--max-n 6]
-        [--limit 300] [--ours-limit 60] [--topologies ring,complete]
+        [--limit 300] [--ours-limit 60] [--topologies ring,complete] [--property livelock]
 
 For each example (default: every examples/protocols/*.yaml, untimed semantics) and topology,
 N grows from 2 until SPIN needs over --limit s (that row is printed, then the next topology)
@@ -13,6 +13,10 @@ show SPIN > --limit); it reports "inconclusive" with the states stored and the l
 (T, or the state store full at 2^31 - 2 states, verify/fastbfs.py MAX_ROWS). fsmspec's
 time includes loading the protocol and compiling the network (the numba kernels are loaded by a
 warm-up check first). The last column is SPIN time / fsmspec time where both finished.
+
+With `--property livelock` both search for weakly fair non-progress cycles instead: the model is
+exported with `livelock=True`, built with `gcc -O2 -DNOREDUCE -DNP -DNFAIR=<processes + 3>`
+and searched with `./pan -l -f` (stops at the first cycle); fsmspec runs `check_livelock`.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ import time
 from pathlib import Path
 
 from fsmspec import build_topology, check_network, compile_network, load_protocol
+from fsmspec.liveness import check_livelock
 from fsmspec.promela import export_promela
 from verify import Limits
 
@@ -37,23 +42,29 @@ EXAMPLES = ("acs", "scs", "acs_naive", "scs_naive", "acs_v1", "scs_v1", "acs_sym
             "ranging")
 
 
-def spin_verdict(net, limit: float) -> tuple[str, int, float]:
+def spin_verdict(net, limit: float, livelock: bool = False) -> tuple[str, int, float]:
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
-        Path(tmp, "model.pml").write_text(export_promela(net))
+        text = export_promela(net, livelock=livelock)
+        Path(tmp, "model.pml").write_text(text)
         subprocess.run(["spin", "-o2", "-a", "model.pml"], cwd=tmp, check=True,
                        capture_output=True)
-        subprocess.run(["gcc", "-O2", "-DNOREDUCE", "-DSAFETY", "-DMEMLIM=16000", "-o", "pan",
+        build = ["-DNP", f"-DNFAIR={text.count('active proctype') + 3}"] if livelock \
+            else ["-DSAFETY"]
+        subprocess.run(["gcc", "-O2", "-DNOREDUCE", *build, "-DMEMLIM=16000", "-o", "pan",
                         "pan.c"], cwd=tmp, check=True, capture_output=True)
         left = limit - (time.perf_counter() - start)
         try:
-            out = subprocess.run(["./pan", "-m10000000"], cwd=tmp, capture_output=True,
-                                 text=True, timeout=max(left, 0.01)).stdout
+            out = subprocess.run(["./pan", "-m10000000", *(["-l", "-f"] if livelock else [])],
+                                 cwd=tmp, capture_output=True, text=True,
+                                 timeout=max(left, 0.01)).stdout
         except subprocess.TimeoutExpired:
             return "timeout", 0, time.perf_counter() - start
     elapsed = time.perf_counter() - start
     m = re.search(r"([\d.e+]+) states, stored", out)
     states = int(float(m.group(1))) if m else 0
+    if re.search(r"^pan:\d+: non-progress cycle", out, re.M):
+        return "livelock", states, elapsed
     if re.search(r"^pan:\d+: invalid end state", out, re.M):
         return "deadlock", states, elapsed
     if re.search(r"^pan:\d+: assertion violated", out, re.M):
@@ -68,10 +79,11 @@ def spin_verdict(net, limit: float) -> tuple[str, int, float]:
 
 
 def ours(path: str, topo: str, n: int, limit: float,
-         search: str = "bfs") -> tuple[str, int, float]:
+         search: str = "bfs", livelock: bool = False) -> tuple[str, int, float]:
     start = time.perf_counter()
     net = compile_network(load_protocol(path), build_topology(topo, n))
-    r = check_network(net, Limits(time_limit=limit), search=search)
+    r = check_livelock(net, Limits(time_limit=limit)) if livelock else \
+        check_network(net, Limits(time_limit=limit), search=search)
     verdict = r.kind if r.verdict == "violated" else r.verdict
     if r.verdict == "inconclusive":  # which limit: the time limit, or the state store full
         verdict = f"inconclusive ({r.limit})"
@@ -89,29 +101,33 @@ def main() -> None:
     ap.add_argument("--topologies", default="ring,complete")
     ap.add_argument("--search", choices=("bfs", "dfs"), default="bfs",
                     help="fsmspec's search order (SPIN's pan searches depth-first)")
+    ap.add_argument("--property", choices=("safety", "livelock"), default="safety",
+                    help="deadlocks and invariants (default), or weakly fair non-progress "
+                         "cycles")
     args = ap.parse_args()
+    livelock = args.property == "livelock"
     if shutil.which("spin") is None:
         sys.exit("spin is not installed (apt-get install spin)")
     print(f"# machine: {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}; SPIN limit {args.limit:g} s, fsmspec limit "
-          f"{args.limit:g} s ({args.ours_limit:g} s where SPIN timed out); fsmspec search "
-          f"{args.search}; load average "
+          f"{args.limit:g} s ({args.ours_limit:g} s where SPIN timed out); property "
+          f"{args.property}; fsmspec search {args.search}; load average "
           f"{os.getloadavg()[0]:.2f}")
     print("| protocol | topology | N | fsmspec verdict | fsmspec states | fsmspec [s] | "
           "SPIN verdict | SPIN states | SPIN [s] | SPIN / fsmspec |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    check_network(compile_network(load_protocol(str(ROOT / "acs.yaml")),
-                                  build_topology("ring", 2)), search=args.search)  # warm-up
+    warm = compile_network(load_protocol(str(ROOT / "acs.yaml")), build_topology("ring", 2))
+    check_livelock(warm) if livelock else check_network(warm, search=args.search)  # warm-up
     for name in args.examples.split(","):
         path = str(ROOT / f"{name}.yaml")
         for topo in args.topologies.split(","):
             for n in range(2, args.max_n + 1):
                 net = compile_network(load_protocol(path), build_topology(topo, n))
-                sv, sst, stime = spin_verdict(net, args.limit)
+                sv, sst, stime = spin_verdict(net, args.limit, livelock)
                 del net
                 spin_done = sv != "timeout"
                 v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit,
-                                args.search)
+                                args.search, livelock)
                 ratio = f"{stime / t:.1f}" if spin_done and "inconclusive" not in v else ""
                 spin_states = f"{sst:,}" if spin_done else ""
                 spin_v = f"> {args.limit:g} s" if not spin_done else sv
