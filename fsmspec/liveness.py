@@ -11,8 +11,8 @@ on which every agent enabled in all of its states moves somewhere (weak fairness
 When states are bytes (the compiled engine), only the states are stored, as the safety check
 stores them (`fsmspec.fastcheck`), and `fsmspec.fairscc` searches them for a fair component,
 expanding states again instead of keeping edges (about 23 bytes a state in all); the states
-stored so far are searched the same way at 1 M, 8 M, ... states, so that a livelock near the
-initial state ends the check early (`EARLY_FIRST`). Otherwise, and
+stored so far are searched the same way at 65,536, 524,288, ... states, so that a livelock
+near the initial state ends the check early (`EARLY_FIRST`). Otherwise, and
 for the link networks of `fsmspec.compose`, the whole reachable graph is built — through
 `Network._expand`, or by the same compiled search followed by a listing of every stored
 state's steps and who moves on them — and handed to `verify.liveness`, which knows nothing of
@@ -238,12 +238,12 @@ SCC_CHUNK = 1 << 16  # expansions of the component search between two returns to
 STATES_LIMITS = ("max states", "state store full")  # stops after which the stored are searched
 
 
-# While the states are being stored, those stored so far are searched at 1 M, 8 M, 64 M ...
-# states (a fair component among them is a livelock of the network, as after a states limit),
-# so a livelock near the initial state is reported without storing the whole state space, as
-# SPIN's nested search does; when none is found, the overhead is a search of at most 1/7 of
-# the states more than the last one.
-EARLY_FIRST, EARLY_FACTOR = 1_000_000, 8
+# While the states are being stored, those stored so far are searched at 65,536, 524,288,
+# 4,194,304 ... states (8 times more each time; a fair component among them is a livelock of
+# the network, as after a states limit), so a livelock near the initial state is reported
+# without storing the whole state space, as SPIN's nested search does; when none is found, the
+# overhead is a search of at most 1/7 of the states more than the last one.
+EARLY_FIRST, EARLY_FACTOR = 1 << 16, 8
 
 
 def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckReport:

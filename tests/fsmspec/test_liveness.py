@@ -547,10 +547,10 @@ def test_early_checks_agree_with_the_full_search(text, topo, first) -> None:
 
 def test_a_livelock_of_a_large_network_is_found_without_storing_it_all() -> None:
     """acs_v1 on a ring of 3 under discrete time has 26.4 M states; with no limit given, the
-    first early check (1 M states) finds its livelock."""
+    second early check (524,288 states) finds its livelock."""
     net = compile_network(load_protocol(ROOT / "examples/protocols/acs_v1.yaml"),
                           build_topology("ring", 3), "discrete")
     report = check_livelock(net)
-    assert report.verdict == "violated" and report.stats.states == 1_000_000
-    assert "found among the first 1,000,000 states" in report.reason and report.limit == ""
+    assert report.verdict == "violated" and report.stats.states == 524_288
+    assert "found among the first 524,288 states" in report.reason and report.limit == ""
     assert_lasso(net, report, shortest=False)
