@@ -280,7 +280,9 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
             early.append(replace(report, reason=report.reason + f" (found among the first "
                                  f"{k:,} states, searched while the exploration went on)"))
         elif report.verdict == "inconclusive" and report.limit:  # a limit passed, or Ctrl-C
-            early.append(report)
+            stored = Stats(n, base.transitions, base.depth, report.stats.elapsed,
+                           report.stats.peak_rss)
+            early.append(replace(report, stats=stored))  # the states stored, not k searched
         return bool(early)
 
     result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,

@@ -554,3 +554,22 @@ def test_a_livelock_of_a_large_network_is_found_without_storing_it_all() -> None
     assert report.verdict == "violated" and report.stats.states == 524_288
     assert "found among the first 524,288 states" in report.reason and report.limit == ""
     assert_lasso(net, report, shortest=False)
+
+
+def test_a_limit_during_an_early_search_reports_the_states_stored(monkeypatch) -> None:
+    """Regression: a time limit that passed while the states stored so far were searched
+    reported the checkpoint's count (33,554,432 for ranging on the complete graph of 5) as the
+    states explored; it is the count stored."""
+    import fsmspec.liveness as liveness
+
+    net = compile_network(load_protocol(ROOT / "examples/protocols/acs_naive.yaml"),
+                          build_topology("ring", 4))
+    monkeypatch.setattr(liveness, "EARLY_FIRST", 1000)
+    monkeypatch.setattr(liveness, "SCC_CHUNK", 10)  # the search polls its watch at once
+    real = liveness.Watch
+    # the component search's watch is out of time at once (the exploration keeps its own)
+    monkeypatch.setattr(liveness, "Watch", lambda limits, *a: real(Limits(time_limit=0.0), *a))
+    report = liveness.check_livelock(net, Limits(time_limit=600))
+    assert report.verdict == "inconclusive" and report.limit.startswith("time limit")
+    checkpoints = {1000 * 8**i for i in range(6)}  # what the searches covered
+    assert 1000 < report.stats.states < 133_055 and report.stats.states not in checkpoints
