@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING
 import networkx as nx
 
 from verify import Limits, Stats, explore
-from verify.fastbfs import STATES
 
 from .coverage import Coverage
 from .fastcheck import explore_network
@@ -43,7 +42,8 @@ class CheckReport:
     components: int | None = None  # livelock: strongly connected components examined
     composition: CompositionReport | None = None  # link by link (fsmspec.compose)
     # after a search that stored every reachable state: per template, the control states no
-    # instance visits (fsmspec.coverage); None when not known (a cut search, symmetry, ...)
+    # instance visits (fsmspec.coverage); None when not known (a search cut short; with
+    # --compositional, those no link network visits)
     unreached: tuple[tuple[str, tuple[str, ...]], ...] | None = None
     # the same for transitions (indices in the template), when asked for (coverage=True)
     untaken: tuple[tuple[str, tuple[int, ...]], ...] | None = None
@@ -103,15 +103,10 @@ def check_network(net: Network, limits: Limits | None = None,
         from .symcheck import check_reduced  # it builds on this module
 
         return check_reduced(net, limits, progress, engine, properties, coverage)
-    cover, stored = Coverage(net, coverage), {}
+    cover = Coverage(net, coverage)
     if compiled:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
-                                 invariants=invariants, search=search,
-                                 on_stop=lambda store, _p, _t, counters: stored.update(
-                                     store=store, n=int(counters[STATES])))
-        if result.verdict == "holds":  # only a complete search says what is never reached
-            cover.rows(stored["store"], stored["n"])
-        stored.clear()
+                                 invariants=invariants, search=search, on_stop=cover.keep)
     else:
         result = explore([net.initial_state], net.successor_states,
                          is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
@@ -122,8 +117,7 @@ def check_network(net: Network, limits: Limits | None = None,
     kind = violation_kind(net, result.kind, result.trace)
     return CheckReport(net, result.verdict, kind, result.reason, trace, result.stats,
                        result.limit, tuple(p for p in SAFETY if p in properties),
-                       unreached=cover.unreached() if result.verdict == "holds" else None,
-                       untaken=cover.untaken() if result.verdict == "holds" else None)
+                       **cover.fields(result.verdict))
 
 
 def violation_kind(net: Network, kind: str, trace) -> str:

@@ -386,15 +386,16 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
         print(symmetry_stats_line(report.symmetry, _stats_line(report.stats)))
     else:
         print(_stats_line(report.stats))
-    _print_unreached(report)
-    if getattr(args, "coverage", False) and report.untaken is None:
-        print(f"note: --coverage reports after a search that holds; this one is "
-              f"{report.verdict}", file=sys.stderr)
+    _print_unreached(report, coverage=getattr(args, "coverage", False))
 
 
-def _print_unreached(report, prefix: str = "") -> None:
+def _print_unreached(report, prefix: str = "", coverage: bool = False) -> None:
     """SPIN's 'unreached in proctype': a verdict that holds says nothing of states no run
-    visits, so they are named (a protocol that never reaches Comm cannot deadlock there)."""
+    visits, so they are named (a protocol that never reaches Comm cannot deadlock there);
+    with `coverage` (asked for), the transitions no step takes, or why they are not known."""
+    if coverage and report.untaken is None:
+        print(f"{prefix}note: --coverage reports after a search that holds; this one is "
+              f"{report.verdict}", file=sys.stderr)
     for template, states in report.unreached or ():
         it = "it" if len(states) == 1 else "them"
         print(f"{prefix}warning: no reachable state has a '{template}' machine in "
@@ -408,13 +409,11 @@ def _print_unreached(report, prefix: str = "") -> None:
             print(f"{prefix}{where}warning: no reachable step takes '{template}' transition "
                   f"{tr.src}->{tr.dst}: {tr.label()}", file=sys.stderr)
     if report.untaken == () and not report.unreached:
-        if report.composition is not None:  # one-sided: the stand-ins do more than links do
-            print(f"{prefix}coverage: every control state is reached and every transition "
-                  f"taken in some link network (the full network may use less)",
-                  file=sys.stderr)
-        else:
-            print(f"{prefix}coverage: every control state is reached and every transition "
-                  f"taken", file=sys.stderr)
+        # compositional: one-sided, the stand-ins do more than the links do
+        where = " in some link network (the full network may use less)" \
+            if report.composition is not None else ""
+        print(f"{prefix}coverage: every control state is reached and every transition "
+              f"taken{where}", file=sys.stderr)
 
 
 def _properties(text: str | None, protocol) -> tuple[str, ...]:
@@ -530,10 +529,7 @@ def _print_run_notes(args, reports) -> None:
     for n, t, r in reports:
         if "livelock" in r.properties:
             continue  # the livelock search reports no coverage
-        _print_unreached(r, f"N={n} {t}: ")
-        if getattr(args, "coverage", False) and r.untaken is None:
-            print(f"N={n} {t}: note: --coverage reports after a search that holds; this one "
-                  f"is {r.verdict}", file=sys.stderr)
+        _print_unreached(r, f"N={n} {t}: ", getattr(args, "coverage", False))
 
 
 def _not_checked(args) -> dict:

@@ -63,6 +63,7 @@ class Coverage:
         self.taken = np.zeros((len(net.machines), max(
             [len(m.template.transitions) for m in net.machines] or [1])), bool) \
             if transitions else None
+        self._stored: tuple[np.ndarray, int] | None = None  # a compiled search's store (keep)
 
     def visit(self, state: State) -> None:
         """One stored state (the explicit engine's `visit`)."""
@@ -72,6 +73,20 @@ class Coverage:
             for step, _ in self.net.successors(state):
                 for move in step.moves:
                     self.taken[move.machine, move.transition] = True
+
+    def keep(self, store: np.ndarray, _parent, _table, counters: np.ndarray) -> None:
+        """The `on_stop` of a compiled search: its store, read by `fields` if it holds."""
+        self._stored = (store, int(counters[fastbfs.STATES]))
+
+    def fields(self, verdict: str) -> dict:
+        """`CheckReport`'s `unreached` and `untaken` for a search that ended with `verdict`:
+        known only when it holds (it stored every reachable state), else None."""
+        stored, self._stored = self._stored, None  # the store is let go
+        if verdict != "holds":
+            return {"unreached": None, "untaken": None}
+        if stored is not None:
+            self.rows(*stored)
+        return {"unreached": self.unreached(), "untaken": self.untaken()}
 
     def rows(self, store: np.ndarray, n: int) -> None:
         """The first n rows of a compiled store (packed as `fsmspec.fastcheck` packs them)."""

@@ -16,7 +16,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from verify import Limits, Stats, explore
-from verify.fastbfs import STATES
 
 from .check import SAFETY, CheckReport, check_network, violation_kind
 from .coverage import Coverage
@@ -75,17 +74,13 @@ def check_reduced(net: Network, limits: Limits | None = None,
         return replace(report, symmetry=SymmetryReport(group, report.stats.states))
     deadlocks, invariants = "deadlock" in properties, "invariants" in properties
     limits = limits or Limits()
-    cover, stored = Coverage(net, coverage), {}
+    cover = Coverage(net, coverage)
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
         full = np.zeros(1, np.int64)
         result = explore_network(net, limits, progress, deadlocks=deadlocks,
                                  invariants=invariants, symmetry=group, full=full,
-                                 on_stop=lambda store, _p, _t, counters: stored.update(
-                                     store=store, n=int(counters[STATES])))
+                                 on_stop=cover.keep)
         states_full = int(full[0])
-        if result.verdict == "holds":
-            cover.rows(stored["store"], stored["n"])
-        stored.clear()
     else:
         total = [0]
 
@@ -108,6 +103,4 @@ def check_reduced(net: Network, limits: Limits | None = None,
     kind = violation_kind(net, result.kind, trace.states if trace is not None else ())
     return CheckReport(net, result.verdict, kind, reason, trace, result.stats,
                        result.limit, tuple(p for p in SAFETY if p in properties),
-                       SymmetryReport(group, states_full),
-                       unreached=cover.unreached() if result.verdict == "holds" else None,
-                       untaken=cover.untaken() if result.verdict == "holds" else None)
+                       SymmetryReport(group, states_full), **cover.fields(result.verdict))
