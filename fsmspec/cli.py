@@ -116,7 +116,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "container's memory)")
     c.add_argument("--property", "-p", default=None,
                    help="comma-separated properties to check: deadlock, invariants, "
-                        "livelock (default: deadlock and the invariants the file declares)")
+                        "livelock (default: what the file declares: deadlock, its invariants if "
+                        "any, livelock if it has a progress state)")
     c.add_argument("--time", choices=TIMES, default="untimed",
                    help="untimed (default): timeouts and inputs may happen whenever enabled; "
                         "discrete: clocks count ticks of the protocol's 'time: {tick: ...}'")

@@ -34,22 +34,26 @@ from .network import Network
 WINDOW_STATES = 5_000_000  # a window's states when no --max-states bounds it
 
 
-def _own_cycle(ln: LinkNetwork, own_links: set[frozenset[int]], limits: Limits, progress):
+def _own_cycle(ln: LinkNetwork, own_links: set[frozenset[int]], limits: Limits, progress,
+               exact: bool = False):
     """(graph, fair cycle search, stop) of `ln`: a weakly fair cycle without progress that
     takes a step of the machines of `own_links` (stand-ins are not held to fairness, and
-    their steps alone do not count)."""
-    from .liveness import build_graph
+    their steps alone do not count). Time is held to fairness only when `ln` is `exact`, the
+    network itself: elsewhere the missing links' urgent steps could stop time where `ln`
+    lets it pass, so a cycle that never ticks is kept."""
+    from .liveness import agents, build_graph
 
     graph, stop = build_graph(ln.net, limits, progress)
     if graph is None:
         return None, None, stop
     movers = graph.movers.copy()
     movers[np.isin(movers, list(ln.stand_ins))] = -1
-    nm = len(ln.net.machines)
+    if not exact:
+        movers[movers == agents(ln.net) - 1] = -1
     mine = [k for k, m in enumerate(ln.net.machines)
             if k not in ln.stand_ins and frozenset((m.vehicle, m.peer)) in own_links]
     own = np.isin(movers, mine).any(axis=1)
-    return graph, fair_cycles(graph.states, graph.src, graph.dst, movers, nm + 1,
+    return graph, fair_cycles(graph.states, graph.src, graph.dst, movers, agents(ln.net),
                               graph.progress, graph.loss, graph.parent, own), None
 
 
@@ -99,7 +103,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     for i, j in links:
         ln = link_network(net, i, j)
         graph, found, stop = _own_cycle(ln, {frozenset((i, j))}, _left(limits, totals[0], start),
-                                        progress)
+                                        progress, len(links) == 1 and not ln.stand_ins)
         if graph is None:
             totals[0] += stop.stats.states
             return report("inconclusive", limit=stop.limit)
@@ -118,7 +122,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
             cap = WINDOW_STATES if left.max_states is None else left.max_states
             mine = {frozenset(e) for e in (window if whole else ((i, j),))}
             wgraph, wfound, wstop = _own_cycle(wn, mine, replace(left, max_states=cap),
-                                               progress)
+                                               progress, whole and not wn.stand_ins)
             if wgraph is None:
                 totals[0] += wstop.stats.states
                 note = (f" (its window, {wn.names()}, was not searched to the end: "

@@ -45,9 +45,12 @@ def is_progress(row, ptab, locbase, nm) -> bool:
 
 @njit(cache=True, inline="always")
 def movers(desc, i, loss_agent, out2) -> None:
-    """The agents of step i into out2 (-1: none; loss_agent for a loss step)."""
+    """The agents of step i into out2 (-1: none; loss_agent for a loss step, the time agent
+    loss_agent + 1 for a tick)."""
     if desc[i, 0] == kernel.LOSS:
         out2[0], out2[1] = loss_agent, -1
+    elif desc[i, 0] == kernel.TICK:
+        out2[0], out2[1] = loss_agent + 1, -1
     else:
         out2[0], out2[1] = desc[i, 1], desc[i, 3]
 
@@ -104,14 +107,15 @@ S0, TOP, INDEX, COMP, SP, COMPONENTS, FAIR, BEST, BEST_C = range(9)  # scc_chunk
 
 
 def new_search(n: int, nm: int, width: int) -> tuple:
-    """The counters and arrays of a component search over n states (nm machines)."""
+    """The counters and arrays of a component search over n states (nm machines, and the
+    loss and time agents)."""
     counters = np.zeros(9, np.int64)
     counters[INDEX], counters[COMP], counters[BEST], counters[BEST_C] = 1, n, n, -1
     arrays = (np.zeros(n, np.int32),  # rindex
               np.empty(n, np.int32), np.empty(n, np.int32), np.empty(n, np.uint8),  # DFS path
               np.empty(n, np.int32),  # Pearce's S (untouched pages of these cost nothing)
-              np.zeros(width, np.uint8), np.zeros(nm + 1, np.bool_),
-              np.zeros(nm + 1, np.bool_), np.zeros(nm + 1, np.bool_))
+              np.zeros(width, np.uint8), np.zeros(nm + 2, np.bool_),
+              np.zeros(nm + 2, np.bool_), np.zeros(nm + 2, np.bool_))
     return counters, arrays
 
 

@@ -2,11 +2,13 @@
 
 Semantics (docs/language.md, "Valid end states and deadlock"): a global state is a progress
 state when some machine is in a control state flagged `progress: true`. The agents of weak
-fairness are the machines plus one *loss agent*, which moves on loss steps (enabled when some
-lossy queue is non-empty). A step involves the machines that move in it (sender and receiver
-of a rendezvous) or the loss agent; an agent is enabled in a state when it takes part in some
-step enabled there. A livelock is a reachable cycle through no progress state and no loss step
-on which every agent enabled in all of its states moves somewhere (weak fairness).
+fairness are the machines, one *loss agent*, which moves on loss steps (enabled when some
+lossy queue is non-empty), and *time*, which moves on ticks (discrete time: a cycle on which
+time could pass everywhere but never does is not fair). A step involves the machines that
+move in it (sender and receiver of a rendezvous), the loss agent or time; an agent is
+enabled in a state when it takes part in some step enabled there. A livelock is a reachable
+cycle through no progress state and no loss step on which every agent enabled in all of its
+states moves somewhere (weak fairness).
 
 When states are bytes (the compiled engine), only the states are stored, as the safety check
 stores them (`fsmspec.fastcheck`), and `fsmspec.fairscc` searches them for a fair component,
@@ -56,7 +58,7 @@ EDGE_STATES = 1 << 16  # states whose steps `_graph_compiled` lists in one compi
 @dataclass(frozen=True)
 class Graph:
     """The reachable graph: states in BFS order, edges with their movers (-1: none; the loss
-    agent is number len(net.machines)) and whether they are loss steps."""
+    agent is number len(net.machines), time the next) and whether they are loss steps."""
 
     states: int
     src: np.ndarray
@@ -173,8 +175,9 @@ def _graph_python(net: Network, limits: Limits, progress,
                 j = index.get(succ, len(order))
             src.append(cursor)
             dst.append(j)
-            m1.append(loss_agent if info[0] == "loss" else -1 if info[0] == "tick" else info[1])
-            m2.append(info[3] if info[0] == "rv" else -1)  # a tick moves no machine
+            m1.append(loss_agent if info[0] == "loss" else loss_agent + 1 if info[0] == "tick"
+                      else info[1])
+            m2.append(info[3] if info[0] == "rv" else -1)  # a tick moves the time agent
         cursor += 1
         if stop is not None:
             continue
@@ -211,13 +214,23 @@ def build_graph(net: Network, limits: Limits | None = None,
 
 
 def step_movers(net: Network, step: Step) -> frozenset[int]:
-    """The agents taking part in a step (the loss agent is len(net.machines))."""
+    """The agents taking part in a step (the loss agent is len(net.machines), the time agent,
+    which moves on ticks, the one after it)."""
     if step.kind == "loss":
         return frozenset({len(net.machines)})
+    if step.kind == "tick":
+        return frozenset({len(net.machines) + 1})
     return frozenset(mv.machine for mv in step.moves)
 
 
+def agents(net: Network) -> int:
+    """The number of agents of weak fairness: the machines, the loss agent and time."""
+    return len(net.machines) + 2
+
+
 def agent_name(net: Network, agent: int) -> str:
+    if agent == len(net.machines) + 1:
+        return "time"
     return "the loss of messages" if agent == len(net.machines) else net.machines[agent].full_name
 
 
@@ -330,7 +343,7 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
     members = np.flatnonzero(rindex == c)
     # The component's steps, EDGE_STATES states per call: who is enabled where (any step), and
     # the steps inside it (all the lasso needs), so memory and Ctrl-C wait for one call only.
-    enabled = np.zeros((len(members), len(net.machines) + 1), bool)
+    enabled = np.zeros((len(members), agents(net)), bool)
     kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     no_room = CheckReport(
         net, "inconclusive", "livelock", f"a weakly fair cycle without progress lies among the "
@@ -359,7 +372,7 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
         return row.tobytes()
 
     lasso = fair_lasso(int(counters[fairscc.BEST]), np.arange(len(src)), src, dst, mov,
-                       len(net.machines) + 1, [int(a) for a in np.flatnonzero(enabled.all(0))],
+                       agents(net), [int(a) for a in np.flatnonzero(enabled.all(0))],
                        parent, enabled=enabled)
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
                   base.depth, decode)
@@ -407,7 +420,7 @@ def _check(net: Network, limits: Limits, progress: Callable[[Stats], None] | Non
     if graph is None:
         return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats, stop.limit,
                            ("livelock",))
-    found = fair_cycles(graph.states, graph.src, graph.dst, graph.movers, len(net.machines) + 1,
+    found = fair_cycles(graph.states, graph.src, graph.dst, graph.movers, agents(net),
                         graph.progress, graph.loss, graph.parent)
     # After a states limit: counts as at the cut, less the extra state standing for the rest.
     states, edges = (graph.states, len(graph.src)) if stop is None else \
@@ -445,7 +458,8 @@ def lasso_trace(net: Network, graph: Graph, lasso) -> tuple[Trace, str]:
         want = None if e < 0 else frozenset(int(x) for x in graph.movers[e] if x >= 0)
         steps.append(next(st for st, t in net.successors(a)
                           if t == b and (want is None or step_movers(net, st) == want)))
-    cycling = sorted(set().union(*(step_movers(net, s) for s in steps[lasso.cycle_start:])))
+    cycling = sorted(set().union(*(step_movers(net, s) for s in steps[lasso.cycle_start:]))
+                     - {len(net.machines) + 1})  # time passing is no machine's doing
     reason = ("a weakly fair cycle without progress: " +
               ", ".join(agent_name(net, a) for a in cycling) + " move forever, no machine "
               "reaches a progress state and no message is lost")

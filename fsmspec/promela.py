@@ -11,12 +11,13 @@ The mapping (also in docs/promela.md):
   that a rendezvous sender can test whether its partner is ready.
 - Transitions. Every transition is one option of the location's `if`, one `d_step` (one SPIN
   step, no intermediate state): its first statement is the whole enabling condition — the
-  trigger (internal, input and timeout triggers are plain nondeterministic options: the model is
-  untimed, and SPIN's `timeout` keyword is *not* used since it means "everything is blocked"),
-  the guard, room in every FIFO it sends into, every resource it acquires free and every
-  resource it releases its own, and the range of every int it assigns. A receive from `any`
-  neighbour is one option per neighbour. Then come the effects in order, then `goto` the target
-  location (SPIN follows jump chains, so the `goto` is no step).
+  trigger (untimed, internal, input and timeout triggers are plain nondeterministic options;
+  SPIN's `timeout` keyword is *not* used since it means "everything is blocked"), the clock
+  condition under discrete time (below), the guard, room in every FIFO it sends into, every
+  resource it acquires free and every resource it releases its own, and the range of every
+  int it assigns. A receive from `any` neighbour is one option per neighbour. Then come the
+  effects in order, then `goto` the target location (SPIN follows jump chains, so the `goto`
+  is no step).
 - Channels. A FIFO channel is one Promela channel `q_<chan>_<i>_<j>` of the declared capacity per
   directed edge (i, j), of `mtype` signals; a receive is a head match: `q?[sig]` in the
   condition and `q?sig` among the effects. A lossy FIFO may lose its head message at any time:
@@ -28,6 +29,16 @@ The mapping (also in docs/promela.md):
   which does `atomic { rv?sig,tid -> effects_receiver }`. The handshake passes control straight
   to the receiver, and SPIN stores neither the states inside the atomic sequences nor the
   handshake state: one stored state per joint step, sender effects first.
+- Discrete time (a network compiled with `time="discrete"`, `fsmspec export --time discrete`).
+  A machine whose control states compare a clock has a global `byte c_<k>`: a timeout option
+  needs `c_<k> >= ticks`, a delayed input `c_<k> >= MIN`, and a transition to another control
+  state sets `c_<k> = 0`. A process `tick` has one `d_step`: when no urgent option is
+  executable (`URGENT`: the disjunction, over machines and locations, of `st_<k> == loc` and
+  the option's condition — internal transitions, receives and due timeouts, a delayed input
+  once `c_<k> >= MAX`, a joint step when its sender's trigger is urgent) and some clock is
+  below its control state's cap (`CAP_<k>`), every clock below its cap advances by one. So
+  SPIN's states are fsmspec's (a clock is part of a machine's local state, `tick` has one
+  location), and under `-f` the `tick` process is the time agent of `fsmspec.liveness`.
 - Resources. One global owner `own_<vehicle>_<resource>` (0 free, else machine index + 1).
 - Violations. An assignment out of an int variable's range is a separate option, with the same
   condition except that the range fails, doing `assert(false)` and staying put; so a violation is
@@ -40,7 +51,7 @@ The mapping (also in docs/promela.md):
   out-of-range assignments are left out too: with `-A` they would be self-loops, while an
   out-of-range assignment is no step (violations are the deadlock check's business).
   `gcc -DNP -DNFAIR=<processes + 3>` and `./pan -l -f` (weak fairness, process by process:
-  SPIN's processes are fsmspec's agents, the daemon being the loss agent) report a
+  SPIN's processes are fsmspec's agents, the daemon being the loss agent, `tick` time) report a
   non-progress cycle exactly when `check_livelock` reports a livelock
   (tests/promela/test_spin_livelock.py).
 - Deadlocks. Every process rests at a location; SPIN's "invalid end state" is a state where no
@@ -60,6 +71,7 @@ from __future__ import annotations
 
 import itertools
 
+from .clocks import ClockPlan, clock_plan
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Release, Send, Transition
 from .network import Network
 from .promela_expr import Expr, InvariantExpr, conj, ident
@@ -86,6 +98,11 @@ class _Exporter:
         self.enum_ids = {v: i for i, v in enumerate(enum_values)}
         self.mindex = {(m.vehicle, m.template.name, m.peer): m.index for m in net.machines}
         self.tids: dict[tuple[int, int, int], int] = {}  # (machine, transition, source) -> tid
+        self.plans: list[ClockPlan] = [clock_plan(self.p, m.template, net.time)
+                                       for m in net.machines]
+        # discrete time: per machine, (location, condition) of each option that is urgent
+        # when its condition holds (keeps the tick from happening; `fsmspec.clocks`)
+        self.urgent: list[list[tuple[int, str]]] = [[] for _ in net.machines]
 
     # ---- names ---------------------------------------------------------------------------
     def proc(self, k: int) -> str:
@@ -104,6 +121,11 @@ class _Exporter:
     @staticmethod
     def rv(chan: str, i: int, j: int) -> str:
         return f"rv_{ident(chan)}_{i}_{j}"
+
+    def clock(self, k: int) -> str | None:
+        """The clock variable of machine k under discrete time (None: it has none, untimed
+        or no control state of its template compares it)."""
+        return f"c_{k}" if self.plans[k].size > 1 else None
 
     @staticmethod
     def sig(s: str) -> str:
@@ -161,6 +183,24 @@ class _Exporter:
             q = self.queue(trig.channel, sender, m.vehicle)
             cond.append(f"{q}?[{self.sig(trig.name)}]")
             effects.append(f"{q}?{self.sig(trig.name)}")
+        clock, plan = self.clock(k), self.plans[k]
+        urgent: str | None = "true"  # the clock condition under which the step is urgent
+        if clock is not None:
+            control = [st.name for st in m.template.states].index(tr.src)
+            if trig.kind == "timeout" and plan.timeouts[control]:
+                cond.append(f"{clock} >= {plan.timeouts[control]}")
+            elif trig.kind == "input":
+                delay = plan.delay(trig.name)
+                if delay is None:
+                    urgent = None  # an input without a declared delay never forces itself
+                else:
+                    if delay[0]:
+                        cond.append(f"{clock} >= {delay[0]}")
+                    urgent = f"{clock} >= {delay[1]}" if delay[1] else "true"
+            if tr.src != tr.dst:  # entering another control state restarts the clock
+                effects.append(f"{clock} = 0")
+        elif plan.timed and trig.kind == "input" and plan.delay(trig.name) is None:
+            urgent = None
         if tr.guard is not None:
             cond.append(expr(tr.guard.text))
         # assignments: the range of each value, substituting earlier assignments
@@ -215,7 +255,7 @@ class _Exporter:
         if blocked:
             cond = ["false"]
         return {"cond": conj(cond), "range": conj(ranges), "effects": effects,
-                "rendezvous": rendezvous}
+                "rendezvous": rendezvous, "urgent": urgent}
 
     def chan_capacity(self, q: str) -> int:
         return self.qcap[q]
@@ -247,6 +287,9 @@ class _Exporter:
             t = m.template
             out.append(f"byte st_{m.index} = {[s.name for s in t.states].index(t.initial.name)};"
                        f"  /* control state of {m.full_name} */")
+            if (clock := self.clock(m.index)) is not None:
+                out.append(f"byte {clock} = 0;  /* clock of {m.full_name}: ticks in its control "
+                           f"state, up to the state's cap */")
             for d in t.variables:
                 typ = {"bool": "bool", "int": "int", "enum": "byte"}[d.type.kind]
                 init = ("true" if d.init else "false") if d.type.kind == "bool" else \
@@ -277,9 +320,39 @@ class _Exporter:
             else:
                 out += [f"  :: {self.queue(c, i, j)}?_" for c, i, j in lossy]
                 out += ["  od", "}"]
+        if net.timed:
+            out += self.tick_process()
         if not self.livelock:  # SPIN's non-progress search would stop at the assert
             out += self.invariant_monitor()
         return "\n".join(out) + "\n"
+
+    def tick_process(self) -> list[str]:
+        """Discrete time: a process whose one step is the tick — every clock advances by one up
+        to its control state's cap — when no urgent step is enabled and some clock changes
+        (`fsmspec.network`, the tick step). Written after the machines, whose options fill
+        `self.urgent`."""
+        defines, advance, update = [], [], []
+        for m in self.net.machines:
+            k, clock = m.index, self.clock(m.index)
+            if clock is None:
+                continue
+            caps = self.plans[k].caps
+            cap = str(caps[-1])
+            for si in range(len(caps) - 2, -1, -1):
+                if caps[si] != caps[-1]:
+                    cap = f"(st_{k} == {si} -> {caps[si]} : {cap})"
+            defines.append(f"#define CAP_{k} {cap}")
+            advance.append(f"{clock} < CAP_{k}")
+            update.append(f"{clock} = ({clock} < CAP_{k} -> {clock} + 1 : {clock})")
+        if not advance:  # no clock ever changes: there is no tick
+            return []
+        urgent = [f"(st_{k} == {loc} && {cond})" for k, options in enumerate(self.urgent)
+                  for loc, cond in options]
+        defines.append(f"#define URGENT ({' || '.join(urgent) or 'false'})")
+        return ["", "/* discrete time: time passes when no urgent step is enabled */", *defines,
+                "active proctype tick() {", "end_tick:", "  do",
+                f"  :: d_step {{ !URGENT && ({' || '.join(advance)}) -> {'; '.join(update)} }}",
+                "  od", "}"]
 
     def invariant_monitor(self) -> list[str]:
         """A monitor process that asserts the conjunction of the declared invariants. It waits
@@ -340,7 +413,10 @@ class _Exporter:
         there = f"goto S_{ident(tr.dst)}"
         label = tr.label().replace("*/", "* /")
         st_set = f"st_{k} = {names.index(tr.dst)}"
+        loc = names.index(tr.src)
         if pt["rendezvous"] is None:
+            if pt["urgent"] is not None:
+                self.urgent[k].append((loc, conj([pt["cond"], pt["range"], pt["urgent"]])))
             effects = "; ".join([*pt["effects"], st_set])
             opts = [f":: d_step {{ {conj([pt['cond'], pt['range']])} -> {effects} }}; {there}"
                     f"  /* {label} */"]
@@ -358,6 +434,8 @@ class _Exporter:
             effects = "; ".join([*pt["effects"], st_set,
                                  f"{self.rv(chan, m.vehicle, dst)}!{self.sig(sig)},{tid}"])
             ok = conj([pt["range"], p2["range"]])
+            if pt["urgent"] is not None:  # a joint step is as urgent as its sender's trigger
+                self.urgent[k].append((loc, conj([ready, ok, pt["urgent"]])))
             opts.append(f":: atomic {{ {conj([ready, ok])} -> {effects} }}; {there}"
                         f"  /* {label} with {self.net.machines[m2].full_name} */")
             if ok != "true" and not self.livelock:
@@ -368,13 +446,9 @@ class _Exporter:
 
 
 def export_promela(net: Network, livelock: bool = False) -> str:
-    """The Promela text of a compiled network (see the module docstring for the mapping);
-    `livelock`: for SPIN's non-progress search, a loss step passes a `progress` label (and the
-    invariant monitor is left out). Only the untimed semantics is exported: SPIN has no
-    discrete clocks of this kind."""
-    if net.timed:
-        raise ValueError("the Promela export is untimed: compile the network with "
-                         "time='untimed' (SPIN would not see the clocks or the tick)")
+    """The Promela text of a compiled network, untimed or under discrete time (see the module
+    docstring for the mapping); `livelock`: for SPIN's non-progress search, a loss step passes
+    a `progress` label (and the invariant monitor is left out)."""
     return _Exporter(net, livelock).export()
 
 
@@ -390,6 +464,9 @@ def add_export_parser(sub, epilog: str) -> None:
                    help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file")
     e.add_argument("--livelock", action="store_true",
                    help="for SPIN's non-progress-cycle search: a loss passes a progress label")
+    e.add_argument("--time", choices=("untimed", "discrete"), default="untimed",
+                   help="untimed (default), or discrete: each machine's clock is a byte, and a "
+                   "process 'tick' advances the clocks when no urgent step is enabled")
     e.set_defaults(func=cmd_export)
 
 
@@ -406,7 +483,7 @@ def cmd_export(args) -> int:
     graph = build_topology(args.topology, args.vehicles, topology_warnings)
     for w in (*warnings, *topology_warnings):
         print(w, file=sys.stderr)
-    net = compile_network(protocol, graph)
+    net = compile_network(protocol, graph, args.time)
     text = export_promela(net, args.livelock)
     try:
         f = open(args.promela, "w", encoding="utf-8")  # noqa: SIM115 (a failed open truncates nothing)
@@ -418,14 +495,15 @@ def cmd_export(args) -> int:
     except OSError as exc:  # a full disk: the partial model this run wrote is no model
         os.unlink(args.promela)
         raise _cannot_write(args.promela, exc) from None
-    if protocol.time is not None:
-        print(f"note: the Promela model is untimed (SPIN has no such clocks): the time: section "
-              f"of '{protocol.name}' is not exported; check it with fsmspec check --time "
-              f"discrete", file=sys.stderr)
-    build = f"-DNP -DNFAIR={len(net.machines) + 3}" if args.livelock else "-DSAFETY"
+    if protocol.time is not None and args.time == "untimed":
+        print(f"note: the Promela model is untimed: the time: section of '{protocol.name}' is "
+              f"exported with --time discrete", file=sys.stderr)
+    processes = text.count("active proctype")
+    build = f"-DNP -DNFAIR={processes + 3}" if args.livelock else "-DSAFETY"
     search = "-l -f " if args.livelock else ""
     print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
-          f"{len(net.machines)} machine processes; verify with: spin -o2 -a {args.promela} && "
+          f"{len(net.machines)} machine processes{', discrete time' if net.timed else ''}; "
+          f"verify with: spin -o2 -a {args.promela} && "
           f"gcc -O2 -DNOREDUCE {build} -o pan pan.c && ./pan {search}-m10000000")
     return EXIT_HOLDS
 

@@ -210,3 +210,7 @@ def test_the_default_checks_everything_the_file_declares(capsys) -> None:
     out = capsys.readouterr().out
     assert "no deadlock is reachable and the 3 invariants hold" in out
     assert "no weakly fair cycle without progress" in out
+    # and --help says so (it used to name deadlock and invariants only)
+    with pytest.raises(SystemExit):
+        main(["check", "--help"])
+    assert "livelock if it has a progress state" in " ".join(capsys.readouterr().out.split())

@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import build_topology, compile_network, load_protocol, parse_protocol_text
+from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
 from fsmspec.cli import main
 from fsmspec.liveness import build_graph, check_livelock, step_movers
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
@@ -32,12 +32,13 @@ MAX_CYCLES = 12
 
 
 @st.composite
-def livelock_protocol_yaml(draw) -> str:
-    """A random protocol (tests.fsmspec.strategies) where, half of the time, every template
-    also goes back from S1 to S0 (more cycles), and half of the time only S0 of the first
-    template may be a progress state (a global state is a progress state when *some* machine
-    is in one, so with several machines most are): both verdicts are then common."""
-    text = draw(protocol_yaml())
+def livelock_protocol_yaml(draw, timed: bool = False) -> str:
+    """A random protocol (tests.fsmspec.strategies; `timed`: with a `time:` section) where,
+    half of the time, every template also goes back from S1 to S0 (more cycles), and half of
+    the time only S0 of the first template may be a progress state (a global state is a
+    progress state when *some* machine is in one, so with several machines most are): both
+    verdicts are then common."""
+    text = draw(protocol_yaml(timed))
     if draw(st.booleans()):
         text = text.replace("    transitions:\n", "    transitions:\n      - {from: S1, to: S0}\n")
     if draw(st.booleans()):
@@ -156,6 +157,30 @@ def test_livelock_agrees_with_brute_force(text, topo) -> None:
     if report.verdict == "violated":
         assert_lasso(net, report)
     expected = brute_force(net)
+    event(f"verdict {report.verdict}, oracle {'ran' if expected is not None else 'skipped'}")
+    if expected is not None:
+        assert (report.verdict == "violated") == expected
+
+
+@settings(max_examples=150, deadline=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(livelock_protocol_yaml(timed=True), topologies())
+def test_timed_livelock_agrees_with_brute_force(text, topo) -> None:
+    """Under discrete time, with time an agent of weak fairness (`step_movers` of a tick):
+    both engines, and the oracle over every set of simple cycles."""
+    spec, n, _ = topo
+    protocol, _ = parse_protocol_text(text, "gen.yaml")
+    try:
+        net = compile_network(protocol, build_topology(spec, n), "discrete")
+    except SpecError:
+        return
+    report = check_livelock(net, Limits(max_states=5000))
+    python = check_livelock(net, Limits(max_states=5000), engine="python")
+    assert (python.verdict, python.stats.states, python.cycle_start) == \
+        (report.verdict, report.stats.states, report.cycle_start)
+    if report.verdict == "violated":
+        assert_lasso(net, report)
+    expected = brute_force(net) if report.verdict != "inconclusive" else None
     event(f"verdict {report.verdict}, oracle {'ran' if expected is not None else 'skipped'}")
     if expected is not None:
         assert (report.verdict == "violated") == expected

@@ -157,10 +157,23 @@ def test_declaring_time_leaves_the_untimed_network_unchanged():
         (rb.verdict, rb.stats.states, rb.stats.transitions, rb.stats.depth)
 
 
-def test_the_promela_export_refuses_a_discrete_network():
-    with pytest.raises(ValueError, match="Promela export is untimed"):
-        export_promela(_net(TIMER))
-    assert "proctype" in export_promela(_net(TIMER, "untimed"))
+def test_the_promela_export_of_a_discrete_network_has_clocks_and_a_tick():
+    timed, plain = export_promela(_net(TIMER)), export_promela(_net(TIMER, "untimed"))
+    assert "active proctype tick()" in timed and "byte c_0 = 0;" in timed
+    assert "tick" not in plain and "c_0" not in plain  # (SPIN's verdicts: tests/promela)
+
+
+def test_export_time_discrete_from_the_command_line(capsys, tmp_path):
+    out = tmp_path / "r.pml"
+    assert main(["export", RANGING, "-n", "2", "--time", "discrete", "--promela", str(out)]) == 0
+    said = capsys.readouterr()
+    assert "discrete time; verify with: spin" in said.out and "note:" not in said.err
+    assert "active proctype tick()" in out.read_text()
+    plain = tmp_path / "plain.yaml"
+    plain.write_text(TIMER.replace("time: {tick: 1}\n", ""))
+    assert main(["export", str(plain), "-n", "2", "--time", "discrete", "--promela",
+                 str(tmp_path / "p.pml")]) == 2
+    assert "missing key 'time'" in capsys.readouterr().err
 
 
 # ---- the command line ------------------------------------------------------------------------

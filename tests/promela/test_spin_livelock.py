@@ -39,6 +39,7 @@ def spin_livelock(text: str, opt: str = "-O0") -> bool:
             "pan", "pan.c")
         out = run("./pan", "-m1000000", "-l", "-f")
     assert "max search depth too small" not in out and "too many processes" not in out, out
+    assert "MEMLIM" not in out, out  # out of memory, SPIN says "errors: 0": no verdict
     errors = int(re.search(r"errors: (\d+)", out).group(1))
     assert errors == bool(re.search(r"^pan:\d+: non-progress cycle", out, re.M)), out
     return errors > 0
