@@ -2,8 +2,10 @@
 
     PYTHONPATH=. python benchmarks/bench_vs_spin.py [--examples acs,scs,...] [--max-n 6]
         [--limit 300] [--ours-limit 60] [--topologies ring,complete] [--property livelock]
+        [--time discrete]
 
-For each example (default: every examples/protocols/*.yaml, untimed semantics) and topology,
+For each example (default: every examples/protocols/*.yaml; with `--time discrete`, those
+with a `time:` section, exported with their clocks and tick) and topology,
 N grows from 2 until SPIN needs over --limit s (that row is printed, then the next topology)
 or N passes --max-n. SPIN runs first; its time includes `fsmspec export --promela`,
 `spin -o2 -a`, `gcc -O2 -DNOREDUCE -DSAFETY` and `./pan` (exact state storage, stop at the
@@ -78,10 +80,10 @@ def spin_verdict(net, limit: float, livelock: bool = False) -> tuple[str, int, f
     return "holds", states, elapsed
 
 
-def ours(path: str, topo: str, n: int, limit: float,
-         search: str = "bfs", livelock: bool = False) -> tuple[str, int, float]:
+def ours(path: str, topo: str, n: int, limit: float, search: str = "bfs",
+         livelock: bool = False, semantics: str = "untimed") -> tuple[str, int, float]:
     start = time.perf_counter()
-    net = compile_network(load_protocol(path), build_topology(topo, n))
+    net = compile_network(load_protocol(path), build_topology(topo, n), semantics)
     r = check_livelock(net, Limits(time_limit=limit)) if livelock else \
         check_network(net, Limits(time_limit=limit), search=search)
     verdict = r.kind if r.verdict == "violated" else r.verdict
@@ -104,6 +106,8 @@ def main() -> None:
     ap.add_argument("--property", choices=("safety", "livelock"), default="safety",
                     help="deadlocks and invariants (default), or weakly fair non-progress "
                          "cycles")
+    ap.add_argument("--time", choices=("untimed", "discrete"), default="untimed",
+                    help="the semantics of both (discrete: only examples with a time: section)")
     args = ap.parse_args()
     livelock = args.property == "livelock"
     if shutil.which("spin") is None:
@@ -111,7 +115,7 @@ def main() -> None:
     print(f"# machine: {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}; SPIN limit {args.limit:g} s, fsmspec limit "
           f"{args.limit:g} s ({args.ours_limit:g} s where SPIN timed out); property "
-          f"{args.property}; fsmspec search {args.search}; load average "
+          f"{args.property}; time {args.time}; fsmspec search {args.search}; load average "
           f"{os.getloadavg()[0]:.2f}")
     print("| protocol | topology | N | fsmspec verdict | fsmspec states | fsmspec [s] | "
           "SPIN verdict | SPIN states | SPIN [s] | SPIN / fsmspec |")
@@ -120,14 +124,16 @@ def main() -> None:
     check_livelock(warm) if livelock else check_network(warm, search=args.search)  # warm-up
     for name in args.examples.split(","):
         path = str(ROOT / f"{name}.yaml")
+        if args.time == "discrete" and load_protocol(path).time is None:
+            continue  # no time: section, no discrete semantics
         for topo in args.topologies.split(","):
             for n in range(2, args.max_n + 1):
-                net = compile_network(load_protocol(path), build_topology(topo, n))
+                net = compile_network(load_protocol(path), build_topology(topo, n), args.time)
                 sv, sst, stime = spin_verdict(net, args.limit, livelock)
                 del net
                 spin_done = sv != "timeout"
                 v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit,
-                                args.search, livelock)
+                                args.search, livelock, args.time)
                 ratio = f"{stime / t:.1f}" if spin_done and "inconclusive" not in v else ""
                 spin_states = f"{sst:,}" if spin_done else ""
                 spin_v = f"> {args.limit:g} s" if not spin_done else sv
