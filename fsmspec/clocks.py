@@ -45,16 +45,21 @@ class ClockPlan:
     def delay(self, name: str) -> tuple[int, int] | None:
         return next(((lo, hi) for n, lo, hi in self.delays if n == name), None)
 
-    def trigger(self, kind: str, name: str, control: int, clock: int) -> tuple[bool, bool]:
-        """(available, urgent) of a trigger of `kind` in control state `control` at `clock`."""
+    def thresholds(self, kind: str, name: str, control: int) -> tuple[int, int | None]:
+        """The clock values from which a trigger of `kind` in control state `control` is
+        available and urgent (None: never urgent). The network's tables (`trigger`) and the
+        Promela export's clock conditions both read them."""
         if kind == "input":
             d = self.delay(name) if self.timed else None
-            if d is None:
-                return True, False
-            return clock >= d[0], clock >= d[1]
+            return (0, None) if d is None else d
         if kind == "timeout" and self.timed:
-            return clock >= (self.timeouts[control] or 0), True
-        return True, True
+            return self.timeouts[control] or 0, 0
+        return 0, 0
+
+    def trigger(self, kind: str, name: str, control: int, clock: int) -> tuple[bool, bool]:
+        """(available, urgent) of a trigger of `kind` in control state `control` at `clock`."""
+        available, urgent = self.thresholds(kind, name, control)
+        return clock >= available, urgent is not None and clock >= urgent
 
     def after_tick(self, control: int, clock: int) -> int:
         return min(clock + 1, self.caps[control])

@@ -41,7 +41,7 @@ def _own_cycle(ln: LinkNetwork, own_links: set[frozenset[int]], limits: Limits, 
     their steps alone do not count). Time is held to fairness only when `ln` is `exact`, the
     network itself: elsewhere the missing links' urgent steps could stop time where `ln`
     lets it pass, so a cycle that never ticks is kept."""
-    from .liveness import agents, build_graph
+    from .liveness import agents, build_graph, time_agent
 
     graph, stop = build_graph(ln.net, limits, progress)
     if graph is None:
@@ -49,7 +49,7 @@ def _own_cycle(ln: LinkNetwork, own_links: set[frozenset[int]], limits: Limits, 
     movers = graph.movers.copy()
     movers[np.isin(movers, list(ln.stand_ins))] = -1
     if not exact:
-        movers[movers == agents(ln.net) - 1] = -1
+        movers[movers == time_agent(ln.net)] = -1
     mine = [k for k, m in enumerate(ln.net.machines)
             if k not in ln.stand_ins and frozenset((m.vehicle, m.peer)) in own_links]
     own = np.isin(movers, mine).any(axis=1)

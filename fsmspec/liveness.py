@@ -219,17 +219,22 @@ def step_movers(net: Network, step: Step) -> frozenset[int]:
     if step.kind == "loss":
         return frozenset({len(net.machines)})
     if step.kind == "tick":
-        return frozenset({len(net.machines) + 1})
+        return frozenset({time_agent(net)})
     return frozenset(mv.machine for mv in step.moves)
+
+
+def time_agent(net: Network) -> int:
+    """The number of the agent that moves on ticks (after the machines and the loss agent)."""
+    return len(net.machines) + 1
 
 
 def agents(net: Network) -> int:
     """The number of agents of weak fairness: the machines, the loss agent and time."""
-    return len(net.machines) + 2
+    return time_agent(net) + 1
 
 
 def agent_name(net: Network, agent: int) -> str:
-    if agent == len(net.machines) + 1:
+    if agent == time_agent(net):
         return "time"
     return "the loss of messages" if agent == len(net.machines) else net.machines[agent].full_name
 
@@ -459,7 +464,7 @@ def lasso_trace(net: Network, graph: Graph, lasso) -> tuple[Trace, str]:
         steps.append(next(st for st, t in net.successors(a)
                           if t == b and (want is None or step_movers(net, st) == want)))
     cycling = sorted(set().union(*(step_movers(net, s) for s in steps[lasso.cycle_start:]))
-                     - {len(net.machines) + 1})  # time passing is no machine's doing
+                     - {time_agent(net)})  # time passing is no machine's doing
     reason = ("a weakly fair cycle without progress: " +
               ", ".join(agent_name(net, a) for a in cycling) + " move forever, no machine "
               "reaches a progress state and no message is lost")

@@ -183,24 +183,16 @@ class _Exporter:
             q = self.queue(trig.channel, sender, m.vehicle)
             cond.append(f"{q}?[{self.sig(trig.name)}]")
             effects.append(f"{q}?{self.sig(trig.name)}")
-        clock, plan = self.clock(k), self.plans[k]
-        urgent: str | None = "true"  # the clock condition under which the step is urgent
-        if clock is not None:
-            control = [st.name for st in m.template.states].index(tr.src)
-            if trig.kind == "timeout" and plan.timeouts[control]:
-                cond.append(f"{clock} >= {plan.timeouts[control]}")
-            elif trig.kind == "input":
-                delay = plan.delay(trig.name)
-                if delay is None:
-                    urgent = None  # an input without a declared delay never forces itself
-                else:
-                    if delay[0]:
-                        cond.append(f"{clock} >= {delay[0]}")
-                    urgent = f"{clock} >= {delay[1]}" if delay[1] else "true"
-            if tr.src != tr.dst:  # entering another control state restarts the clock
-                effects.append(f"{clock} = 0")
-        elif plan.timed and trig.kind == "input" and plan.delay(trig.name) is None:
-            urgent = None
+        # the clock values from which the trigger is available and urgent (`fsmspec.clocks`;
+        # without a clock variable every threshold is 0: the clock is always 0)
+        clock = self.clock(k)
+        control = [st.name for st in m.template.states].index(tr.src)
+        available, at = self.plans[k].thresholds(trig.kind, trig.name, control)
+        urgent = None if at is None else f"{clock} >= {at}" if at else "true"
+        if available:
+            cond.append(f"{clock} >= {available}")
+        if clock is not None and tr.src != tr.dst:  # another control state restarts the clock
+            effects.append(f"{clock} = 0")
         if tr.guard is not None:
             cond.append(expr(tr.guard.text))
         # assignments: the range of each value, substituting earlier assignments

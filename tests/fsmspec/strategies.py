@@ -188,12 +188,12 @@ def protocol_yaml(draw, timed: bool = False) -> str:
     return "\n".join(text) + "\n"
 
 
-def generated_network(text: str, spec: str, n: int):
-    """The network of a generated protocol on the topology (spec, n), or None when the two do
-    not fit (a SpecError: e.g. a vehicle id that is not a neighbour)."""
+def generated_network(text: str, spec: str, n: int, time: str = "untimed"):
+    """The network of a generated protocol on the topology (spec, n) under `time`, or None
+    when the two do not fit (a SpecError: e.g. a vehicle id that is not a neighbour)."""
     protocol, _ = parse_protocol_text(text, "gen.yaml")
     try:
-        return compile_network(protocol, build_topology(spec, n))
+        return compile_network(protocol, build_topology(spec, n), time)
     except SpecError:
         return None
 

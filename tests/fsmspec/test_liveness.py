@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
+from fsmspec import build_topology, compile_network, load_protocol, parse_protocol_text
 from fsmspec.cli import main
 from fsmspec.liveness import build_graph, check_livelock, step_movers
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
@@ -169,10 +169,8 @@ def test_timed_livelock_agrees_with_brute_force(text, topo) -> None:
     """Under discrete time, with time an agent of weak fairness (`step_movers` of a tick):
     both engines, and the oracle over every set of simple cycles."""
     spec, n, _ = topo
-    protocol, _ = parse_protocol_text(text, "gen.yaml")
-    try:
-        net = compile_network(protocol, build_topology(spec, n), "discrete")
-    except SpecError:
+    net = generated_network(text, spec, n, "discrete")
+    if net is None:
         return
     report = check_livelock(net, Limits(max_states=5000))
     python = check_livelock(net, Limits(max_states=5000), engine="python")

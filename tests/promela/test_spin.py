@@ -107,11 +107,14 @@ def test_examples_agree_with_spin(path, topo, n):
 
 BATCH = 25
 CHECKED: list[str] = []
+# the random cross-checks: batches of BATCH models, SPIN runs in parallel; fixed draws, and no
+# shrinking (shrinking a batch of 25 models takes too long)
+SPIN_BATCHES = settings(max_examples=10, deadline=None, derandomize=True, database=None,
+                        phases=[Phase.generate],
+                        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-@settings(max_examples=10, deadline=None, derandomize=True, database=None,
-          phases=[Phase.generate],  # shrinking a batch of 25 models takes too long
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@SPIN_BATCHES
 @given(st.lists(st.tuples(protocol_yaml(), topologies()), min_size=BATCH, max_size=BATCH))
 def test_random_protocols_agree_with_spin(cases):
     models = []

@@ -15,17 +15,18 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, compile_network, load_protocol, parse_protocol_text
+from fsmspec import build_topology, compile_network, load_protocol
 from fsmspec.liveness import check_livelock
 from fsmspec.promela import export_promela
-from tests.fsmspec.strategies import protocol_yaml, topologies
+from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.fsmspec.test_liveness import livelock_protocol_yaml
 from tests.promela.test_spin import (  # pytestmark: skip without SPIN
     EXAMPLES,
     JOBS,
+    SPIN_BATCHES,
     ours,
     pytestmark,  # noqa: F401
     spin,
@@ -38,16 +39,6 @@ from verify import Limits
 DOCS = Path(__file__).parents[2] / "docs" / "examples"
 TIMED = [p for p in EXAMPLES if "\ntime:" in p.read_text(encoding="utf-8")]
 CASES = [(p, "line", n) for p in TIMED for n in (2, 3)]
-
-
-def timed_network(text: str, spec: str, n: int):
-    """The discrete-time network of a generated protocol on (spec, n), or None when they do
-    not fit."""
-    protocol, _ = parse_protocol_text(text, "gen.yaml")
-    try:
-        return compile_network(protocol, build_topology(spec, n), "discrete")
-    except SpecError:
-        return None
 
 
 def test_the_examples_with_a_time_section_are_crosschecked():
@@ -68,15 +59,13 @@ BATCH = 25
 CHECKED: list[str] = []
 
 
-@settings(max_examples=10, deadline=None, derandomize=True, database=None,
-          phases=[Phase.generate],  # shrinking a batch of 25 models takes too long
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@SPIN_BATCHES
 @given(st.lists(st.tuples(protocol_yaml(timed=True), topologies()), min_size=BATCH,
                 max_size=BATCH))
 def test_random_timed_protocols_agree_with_spin(cases):
     models = []
     for text, (spec, n, _) in cases:
-        net = timed_network(text, spec, n)
+        net = generated_network(text, spec, n, "discrete")
         if net is None:
             continue
         mine = ours(net, cap=3000)
@@ -100,15 +89,13 @@ def test_enough_random_timed_protocols_were_checked():
 LIVELOCK: list[tuple[str, bool]] = []
 
 
-@settings(max_examples=10, deadline=None, derandomize=True, database=None,
-          phases=[Phase.generate],
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@SPIN_BATCHES
 @given(st.lists(st.tuples(livelock_protocol_yaml(timed=True), topologies()), min_size=BATCH,
                 max_size=BATCH))
 def test_random_timed_livelocks_agree_with_spin(cases):
     models = []
     for text, (spec, n, _) in cases:
-        net = timed_network(text, spec, n)
+        net = generated_network(text, spec, n, "discrete")
         if net is None:
             continue
         report = check_livelock(net, Limits(max_states=3000))

@@ -13,14 +13,14 @@ import json
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fsmspec import parse_protocol_text
 from fsmspec.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.fsmspec.test_invariants import BASE, invariant, with_invariants
-from tests.promela.test_spin import JOBS, ours, pytestmark, spin, verdict
+from tests.promela.test_spin import JOBS, SPIN_BATCHES, ours, pytestmark, spin, verdict
 from tests.tools import did_not_run
 
 __all__ = ["pytestmark"]
@@ -28,9 +28,7 @@ BATCH = 20
 CHECKED: list[str] = []
 
 
-@settings(max_examples=6, deadline=None, derandomize=True, database=None,
-          phases=[Phase.generate],
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@settings(SPIN_BATCHES, max_examples=6)
 @given(st.data())
 def test_random_invariants_agree_with_spin(data):
     models = []

@@ -14,7 +14,7 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from fsmspec import build_topology, compile_network, load_protocol
@@ -22,7 +22,12 @@ from fsmspec.liveness import check_livelock
 from fsmspec.promela import export_promela
 from tests.fsmspec.strategies import generated_network, topologies
 from tests.fsmspec.test_liveness import livelock_protocol_yaml
-from tests.promela.test_spin import EXAMPLES, JOBS, pytestmark  # noqa: F401  (skip without SPIN)
+from tests.promela.test_spin import (  # pytestmark: skip without SPIN
+    EXAMPLES,
+    JOBS,
+    SPIN_BATCHES,
+    pytestmark,  # noqa: F401
+)
 from tests.tools import did_not_run
 from verify import Limits
 
@@ -68,9 +73,7 @@ BATCH = 25
 VERDICTS: list[str] = []
 
 
-@settings(max_examples=10, deadline=None, derandomize=True, database=None,
-          phases=[Phase.generate],
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@SPIN_BATCHES
 @given(st.lists(st.tuples(livelock_protocol_yaml(), topologies()), min_size=BATCH, max_size=BATCH))
 def test_random_protocols_agree_with_spin(cases):
     models = []
