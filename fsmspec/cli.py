@@ -207,11 +207,6 @@ def cmd_check(args: argparse.Namespace) -> int:
         if "-" not in args.topology else [args.topology]
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
     args.properties = _properties(args.property, protocol)
-    if args.property is None and args.symmetry and "livelock" in args.properties:
-        args.properties = tuple(p for p in args.properties if p != "livelock")
-        print("note: the livelock check (the file declares progress states) is not run with "
-              "--symmetry, which reduces the deadlock and invariant search only; add "
-              "-p livelock to run it unreduced", file=sys.stderr)
     if args.compositional:
         _compositional_usage(args, protocol)
     if args.search == "dfs" and args.symmetry:
@@ -266,12 +261,10 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
     if reports and reports[-1].limit == "interrupted":
         return reports  # Ctrl-C: the livelock check is not started
     if "livelock" in args.properties:
-        if args.symmetry and not args.quiet:
-            print("note: the livelock check runs unreduced (--symmetry applies to deadlocks "
-                  "and invariants)", file=sys.stderr)
         net = compile_network(protocol, graph, args.time)
         reports.append(check_compositional_livelock(net, limits, progress)
-                       if args.compositional else check_livelock(net, limits, progress))
+                       if args.compositional
+                       else check_livelock(net, limits, progress, symmetry=args.symmetry))
     return reports
 
 
@@ -498,6 +491,9 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
         line = "link networks, summed: " + line
     if report.components is not None:
         line = line.replace("  time:", f"  components: {report.components:,}  time:")
+    if report.symmetry is not None:
+        print(report.symmetry.group.describe())
+        line = symmetry_stats_line(report.symmetry, line)
     print(line)
 
 

@@ -31,24 +31,28 @@ class SymmetryReport:
 
     group: Symmetry
     states_full: int
+    lifted: int | None = None  # livelock: the full states of the components lifted (symlive)
 
     @property
     def group_size(self) -> int:
         return self.group.size
 
     def as_dict(self, states_reduced: int) -> dict:
+        lifted = {} if self.lifted is None else {"states_lifted": self.lifted}
         return {"group_size": self.group.size, "graph_automorphisms": self.group.graph_size,
                 "symmetry_reason": self.group.reason or None,
-                "states_reduced": states_reduced, "states_full": self.states_full}
+                "states_reduced": states_reduced, "states_full": self.states_full, **lifted}
 
 
 def symmetry_stats_line(report: SymmetryReport, stats_line: str) -> str:
     """The statistics line of the command line with both counts: "states: 1,234 (reduced;
-    7,890 unreduced)  transitions: ...". """
+    7,890 unreduced)  transitions: ..." (a livelock check adds the full states of the
+    components it lifted to test their fairness: "; 56 lifted"). """
     head, sep, tail = stats_line.partition("  ")
     if report.group.trivial:
         return f"{head} (no reduction){sep}{tail}"
-    return f"{head} (reduced; {report.states_full:,} unreduced){sep}{tail}"
+    lifted = "" if report.lifted is None else f"; {report.lifted:,} lifted"
+    return f"{head} (reduced; {report.states_full:,} unreduced{lifted}){sep}{tail}"
 
 
 def check_reduced(net: Network, limits: Limits | None = None,

@@ -186,8 +186,9 @@ def test_usage_that_would_be_ignored_is_refused_or_noted(capsys, tmp_path):
                           "dfs", command="check")
     assert code == 2 and "searches each link network breadth-first" in err
     sym = str(EXAMPLES / "acs_symmetric.yaml")
-    assert main(["check", sym, "-n", "2", "--symmetry", "-p", "livelock"]) in (0, 1)
-    assert "note: the livelock check runs unreduced" in capsys.readouterr().err
+    assert main(["check", sym, "-n", "3", "--symmetry", "-p", "livelock"]) == 1
+    out, err = capsys.readouterr()
+    assert "unreduced" not in err and " lifted)" in out  # --symmetry reduces livelock too
 
 
 def test_coverage_says_when_it_cannot_report(capsys):

@@ -244,12 +244,14 @@ def test_cli_reports_both_counts(capsys):
     path = str(EXAMPLES / "acs.yaml")
     assert main(["check", path, "-n", "4", "-t", "star", "--json", "-p", "deadlock"]) == 0
     plain = json.loads(capsys.readouterr().out)
-    assert main(["check", path, "-n", "4", "-t", "star", "--json", "--symmetry"]) == 0
+    assert main(["check", path, "-n", "4", "-t", "star", "--json", "--symmetry",
+                 "-p", "deadlock,invariants"]) == 0
     reduced = json.loads(capsys.readouterr().out)
     assert reduced["states_full"] == plain["statistics"]["states"]
     assert reduced["states_reduced"] == reduced["statistics"]["states"] < reduced["states_full"]
     assert reduced["group_size"] == reduced["graph_automorphisms"] == 6
-    assert main(["check", path, "-n", "4", "-t", "star", "--symmetry"]) == 0
+    assert main(["check", path, "-n", "4", "-t", "star", "--symmetry", "-p",
+                 "deadlock,invariants"]) == 0
     out = capsys.readouterr().out
     assert f"states: {reduced['states_reduced']:,} (reduced; {reduced['states_full']:,} " \
            "unreduced)" in out
@@ -276,9 +278,8 @@ def test_cli_names_what_no_run_reaches_with_symmetry(capsys):
         ["Relay->Idle"]
     assert main(["check", relay, "-n", "4", "-t", "ring", "--symmetry", "--coverage"]) == 0
     err = capsys.readouterr().err
-    # the file declares progress states: by default livelock too, which --symmetry leaves out
-    assert "note: the livelock check (the file declares progress states) is not run with " \
-        "--symmetry" in err
+    # the file declares progress states: by default livelock too, reduced as well
+    assert "not run with --symmetry" not in err
     assert "no reachable state has a 'link' machine in Relay" in err
     assert "relay.yaml:14:9: warning: no reachable step takes 'link' transition Idle->Relay" \
         in err
@@ -286,7 +287,7 @@ def test_cli_names_what_no_run_reaches_with_symmetry(capsys):
 
 def test_cli_says_when_no_symmetry_applies(capsys):
     assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "-t", "ring",
-                 "--symmetry", "--max-states", "2000"]) == 3
+                 "--symmetry", "--max-states", "2000", "-p", "deadlock,invariants"]) == 3
     out = capsys.readouterr().out
     assert "symmetry: no non-trivial automorphism preserves this protocol on this topology " \
            "(guards compare vehicle ids" in out

@@ -1,0 +1,500 @@
+"""Livelock checking with symmetry reduction: fair components from the orbits' graph.
+
+The reduced search stores one representative per orbit of the valid group G
+(`fsmspec.symmetry`), as the safety check does (`fsmspec.symcheck`). Fairness cannot be read
+off the graph of representatives: a step of machine m from a representative may reach another
+representative only through a permutation that renames m. So the components are found there
+and tested in the full network, one lift each:
+
+- Q, the quotient graph: an edge r -> canon(t) for every non-loss step r -> t between
+  non-progress states (G maps loss steps to loss steps, progress states to progress states).
+- For a strongly connected component C of Q with an edge inside it, the states of its orbits,
+  Full(C), with the full network's non-loss steps among them, split into components that G
+  maps onto each other, and every state of Full(C) lies in one: lifting a cycle of Q from a
+  state s gives a path s -> ... -> g(s), and repeating it with g, g^2, ... closes it. Hence
+  the states reached from any s in Full(C) within Full(C) are exactly s's component D, and
+  D is fair iff every component of Full(C) is (they are images of one another, and weak
+  fairness is preserved by renaming the machines).
+- Every component of the full non-progress graph with an edge inside lies in one Full(C), so
+  the network has a livelock iff the lift D of some such C is fair (`verify.liveness`: every
+  agent enabled in all of D's states moves inside D).
+
+The components of Q are tried in the order of their first-discovered representative, so the
+one reported, if any, has the least breadth-first depth of all fair components (the initial
+state is fixed by G): the lasso's stem, the reduced path to it made concrete, is a shortest
+path, as in the unreduced check, and its cycle is the one `verify.liveness.fair_lasso` finds
+in D. The compiled engine lists Q's edges (8 bytes each) and lifts with a kernel; the pure
+engine does the same over `Network._expand` (states that are tuples, and a cross-check).
+As in `fsmspec.liveness`, a states limit leaves the representatives stored to be searched
+(a fair lift among them is a livelock), and the stored ones are searched while the
+exploration goes on, at EARLY_FIRST, EARLY_FIRST * EARLY_FACTOR, ... representatives.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from typing import Protocol
+
+import numpy as np
+from numba import njit
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from verify import Limits, Result, Stats
+from verify import fastbfs as _fastbfs
+from verify.bfs import Watch
+from verify.fastbfs import STATES, find, insert, new_table, pack, packed_width, slot_bits, unpack
+from verify.jitcache import refresh
+from verify.liveness import fair_lasso
+from verify.memory import over_budget, peak_rss, rss_bytes
+
+from . import fairscc, fastcheck, kernel
+from . import symmetry as _symmetry
+from .check import CheckReport
+from .liveness import (
+    BYTES_PER_STATE,
+    BYTES_PER_STATE_COMPILED,
+    EARLY_FACTOR,
+    EARLY_FIRST,
+    EDGE_STATES,
+    STATES_LIMITS,
+    Graph,
+    _progress_arrays,
+    _report,
+    agents,
+    check_livelock,
+    lasso_trace,
+    memory_state_limit,
+    progress_table,
+)
+from .network import Network, State
+from .symcheck import SymmetryReport
+from .symmetry import Symmetry, canonical, symmetry_group
+from .trace import Trace, label_trace
+
+refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, _symmetry.__file__)
+
+# Per representative, besides the reduced search's own bytes: Q's edges (8 bytes each, about
+# 10 a state) and the component labels, with margin.
+QUOTIENT_BYTES = 120
+LIFT_BYTES_PER_STATE = 64  # a lifted state's row, table slots and enabled flags, with margin
+LIFT_FIRST = 64  # the least room a lift starts with (then twice the component's size, doubled
+# until the lift fits: it has at least one state per orbit, at most |G| of them)
+
+
+@njit(cache=True)
+def _quotient_edges(lo, hi, n, store, table, bits, prog, ptab, locbase, out, desc, packed,
+                    src_g, skip, owner, res_base, best, cand) -> tuple:
+    """Q's edges from the representatives lo .. hi-1 (non-progress ones; non-loss steps to
+    non-progress states whose representative is among the first n stored)."""
+    nm = prog[kernel.H_NM]
+    state = np.zeros(prog[kernel.H_W], np.uint8)
+    cap = (hi - lo) * out.shape[0] + 1
+    src, dst = np.empty(cap, np.int32), np.empty(cap, np.int32)
+    e = 0
+    for u in range(lo, hi):
+        unpack(store[u], bits, state)
+        if fairscc.is_progress(state, ptab, locbase, nm):
+            continue
+        k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
+        for i in range(k):
+            if desc[i, 0] == kernel.LOSS or fairscc.is_progress(out[i], ptab, locbase, nm):
+                continue
+            canonical(out[i], src_g, skip, owner, res_base, best, cand)
+            w = find(store, table, packed, pack(best, bits, packed))
+            if 0 <= w < n:
+                src[e], dst[e] = u, w
+                e += 1
+    return src[:e], dst[:e]
+
+
+@njit(cache=True)
+def _lift(start, c, label, n, store, table, bits, prog, ptab, locbase, out, desc, packed,
+          src_g, skip, owner, res_base, best, cand, lstore, ltable, lsrc, ldst, lmov,
+          enabled) -> tuple:
+    """The full states reached from `start` (a row) by non-loss steps to non-progress states
+    whose representative is one of component c's (label[w] == c, w < n), breadth-first into
+    lstore: (states, edges), or (-1, -1) when they do not fit lstore. The edges among them
+    go to lsrc, ldst, lmov (agents); enabled[k, a]: agent a takes part in some step of the
+    k-th state."""
+    nm = prog[kernel.H_NM]
+    cap = lstore.shape[0]
+    state = np.zeros(prog[kernel.H_W], np.uint8)
+    lpacked = np.zeros(lstore.shape[1], np.uint8)
+    ag = np.zeros(2, np.int64)
+    for j in range(state.shape[0]):
+        state[j] = start[j]
+    insert(lstore, ltable, 0, lpacked, pack(state, bits, lpacked))
+    count, cursor, e = 1, 0, 0
+    while cursor < count:
+        unpack(lstore[cursor], bits, state)
+        k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
+        for i in range(k):
+            fairscc.movers(desc, i, nm, ag)
+            for a in ag:
+                if a >= 0:
+                    enabled[cursor, a] = True
+            if desc[i, 0] == kernel.LOSS or fairscc.is_progress(out[i], ptab, locbase, nm):
+                continue
+            canonical(out[i], src_g, skip, owner, res_base, best, cand)
+            w = find(store, table, packed, pack(best, bits, packed))
+            if w < 0 or w >= n or label[w] != c:
+                continue
+            v = insert(lstore, ltable, count, lpacked, pack(out[i], bits, lpacked))
+            if v == count:
+                count += 1
+                if count == cap:
+                    return -1, -1
+            lsrc[e], ldst[e], lmov[e, 0], lmov[e, 1] = cursor, v, ag[0], ag[1]
+            e += 1
+        cursor += 1
+    return count, e
+
+
+@dataclass(frozen=True)
+class _Lifted:
+    """A lifted component: its states (index 0: where the lift started), steps and who is
+    enabled in each state."""
+
+    states: int
+    src: np.ndarray
+    dst: np.ndarray
+    movers: np.ndarray
+    enabled: np.ndarray
+    decode: Callable[[int], State]
+
+
+class _Quotient(Protocol):
+    """The reduced search's stored representatives, over either engine: Q's edges among the
+    first n, the reduced path to a representative, and the lift of one of Q's components."""
+
+    group: Symmetry
+
+    def edges(self, n: int, watch: Watch,
+              stats: Callable[[], Stats]) -> tuple[np.ndarray, np.ndarray] | Result: ...
+
+    def path(self, k: int) -> tuple[State, ...]: ...
+
+    def lift(self, start: State, c: int, label: np.ndarray, n: int,
+             room: int) -> _Lifted | None: ...
+
+
+class _CompiledQuotient:
+    """The compiled reduced search's store (`fsmspec.fastcheck`), listed and lifted by kernels."""
+
+    def __init__(self, net: Network, group: Symmetry, store, parent, table) -> None:
+        self.net, self.group = net, group
+        flat = net._flat
+        self.store, self.parent, self.table = store, parent, table
+        self.bits = slot_bits(flat.radix)
+        self.out, self.desc = flat.buffers()
+        self.ptab, self.locbase = _progress_arrays(net)
+        self.packed = np.zeros(packed_width(self.bits), np.uint8)
+        self.sym = (group.src, group.skip, group.owner, group.res_base,
+                    np.zeros(flat.width, np.uint8), np.zeros(flat.width, np.int64))
+
+    def edges(self, n, watch, stats):
+        parts = []
+        for lo in range(0, n, EDGE_STATES):
+            parts.append(_quotient_edges(lo, min(n, lo + EDGE_STATES), n, self.store,
+                                         self.table, self.bits, self.net._flat.prog, self.ptab,
+                                         self.locbase, self.out, self.desc, self.packed,
+                                         *self.sym))
+            if (stop := watch.poll(stats)) is not None:
+                return stop
+        return tuple(np.concatenate(p) for p in zip(*parts, strict=True))
+
+    def path(self, k):
+        row, out = np.zeros(self.net._flat.width, np.uint8), []
+        while k >= 0:
+            unpack(self.store[k], self.bits, row)
+            out.append(row.tobytes())
+            k = int(self.parent[k])
+        return tuple(reversed(out))
+
+    def lift(self, start, c, label, n, room):
+        flat, width = self.net._flat, packed_width(self.bits)
+        lstore = np.zeros((room, width), np.uint8)
+        ltable = new_table(room)
+        lsrc, ldst = np.empty(room * flat.bound, np.int32), np.empty(room * flat.bound, np.int32)
+        lmov = np.empty((room * flat.bound, 2), np.int32)
+        enabled = np.zeros((room, agents(self.net)), np.bool_)
+        count, e = _lift(np.frombuffer(start, np.uint8), c, label, n, self.store, self.table,
+                         self.bits, flat.prog, self.ptab, self.locbase, self.out, self.desc,
+                         self.packed, *self.sym, lstore, ltable, lsrc, ldst, lmov, enabled)
+        if count < 0:
+            return None
+        row = np.zeros(flat.width, np.uint8)
+
+        def decode(k: int) -> bytes:
+            unpack(lstore[k], self.bits, row)
+            return row.tobytes()
+
+        return _Lifted(count, lsrc[:e], ldst[:e], lmov[:e], enabled[:count], decode)
+
+
+def _movers(net: Network, info: tuple) -> tuple[int, int]:
+    """The agents of a step of `Network._expand` (-1: none), numbered as `fairscc.movers`."""
+    nm = len(net.machines)
+    if info[0] == "loss":
+        return nm, -1
+    if info[0] == "tick":
+        return nm + 1, -1
+    return info[1], info[3] if info[0] == "rv" else -1
+
+
+class _PythonQuotient:
+    """The reduced breadth-first search itself, over `Network._expand` and `Symmetry.canon`."""
+
+    def __init__(self, net: Network, group: Symmetry, limits: Limits, watch: Watch,
+                 t0: float) -> None:
+        self.net, self.group = net, group
+        tab = progress_table(net)
+        self.is_progress = lambda s: any(tab[m][s[m]] for m in range(len(net.machines)))
+        start = group.canon(net.initial_state)
+        self.index: dict[State, int] = {start: 0}
+        self.order, self.parents = [start], [-1]
+        self.full, self.transitions, self.depth = group.orbit_size(start), 0, 0
+        self.stop: object = None
+        self.src: list[int] = []
+        self.dst: list[int] = []
+        cursor, level_end = 0, 1
+        while cursor < len(self.order):
+            if cursor == level_end:
+                self.depth, level_end = self.depth + 1, len(self.order)
+            self._expand(cursor, True)
+            cursor += 1
+            if limits.max_states is not None and len(self.order) > limits.max_states:
+                self.stop = f"max states {limits.max_states}"
+                break
+            if (cursor & 1023) == 0 and (stop := watch.poll(self.stats)) is not None:
+                self.stop = stop
+                break
+        self.expanded = cursor
+        self.elapsed = time.perf_counter() - t0
+
+    def _expand(self, k: int, store: bool) -> None:
+        """Q's edges from representative k (storing new representatives when `store`)."""
+        s, group = self.order[k], self.group
+        quiet = not self.is_progress(s)
+        for info, t in self.net._expand(s):
+            r = group.canon(t)
+            if store:
+                self.transitions += 1
+                j = self.index.setdefault(r, len(self.order))
+                if j == len(self.order):
+                    self.order.append(r)
+                    self.parents.append(k)
+                    self.full += group.orbit_size(r)
+            else:
+                j = self.index.get(r, -1)
+            if quiet and j >= 0 and info[0] != "loss" and not self.is_progress(t):
+                self.src.append(k)
+                self.dst.append(j)
+
+    def stats(self) -> Stats:
+        return Stats(len(self.order), self.transitions, self.depth, 0.0, peak_rss())
+
+    def edges(self, n, watch, stats):
+        for k in range(self.expanded, n):  # stored after a cut, not expanded yet
+            self._expand(k, False)
+        self.expanded = max(self.expanded, n)
+        src, dst = np.array(self.src, np.int64), np.array(self.dst, np.int64)
+        keep = (src < n) & (dst < n)
+        return src[keep], dst[keep]
+
+    def path(self, k):
+        out = []
+        while k >= 0:
+            out.append(self.order[k])
+            k = self.parents[k]
+        return tuple(reversed(out))
+
+    def lift(self, start, c, label, n, room):
+        net, group = self.net, self.group
+        index, order = {start: 0}, [start]
+        src, dst, mov, enabled = [], [], [], []
+        cursor = 0
+        while cursor < len(order):
+            here = np.zeros(agents(net), bool)
+            for info, t in net._expand(order[cursor]):
+                ag = _movers(net, info)
+                here[[a for a in ag if a >= 0]] = True
+                if info[0] == "loss" or self.is_progress(t):
+                    continue
+                w = self.index.get(group.canon(t), -1)
+                if w < 0 or w >= n or label[w] != c:
+                    continue
+                v = index.setdefault(t, len(order))
+                if v == len(order):
+                    order.append(t)
+                    if len(order) == room:
+                        return None
+                src.append(cursor)
+                dst.append(v)
+                mov.append(ag)
+            enabled.append(here)
+            cursor += 1
+        return _Lifted(len(order), np.array(src, np.int64), np.array(dst, np.int64),
+                       np.array(mov, np.int64).reshape(-1, 2), np.array(enabled, bool),
+                       order.__getitem__)
+
+
+def _search(net: Network, q: _Quotient, n: int, cut: str, base: Stats, watch: Watch,
+            t0: float, report: SymmetryReport) -> CheckReport:
+    """Q's components among the first n representatives, each lifted and tested in turn (see
+    the module docstring); the verdict as `fsmspec.liveness._report` gives it."""
+    props = ("livelock",)
+
+    def stats() -> Stats:
+        return Stats(n, base.transitions, base.depth, time.perf_counter() - t0, peak_rss())
+
+    def stopped(stop) -> CheckReport:
+        return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats, stop.limit,
+                           props, report)
+
+    try:
+        listed = q.edges(n, watch, stats)
+        if not isinstance(listed, tuple):
+            return stopped(listed)
+        src, dst = listed
+        graph = csr_matrix((np.ones(len(src), np.int8), (src, dst)), shape=(n, n))
+        count, label = connected_components(graph, directed=True, connection="strong")
+        label = label.astype(np.int32)
+        inner = label[src] == label[dst]
+        cyclic = np.zeros(count, bool)
+        cyclic[label[src[inner]]] = True
+        sizes = np.bincount(label, minlength=count)
+        firsts = np.full(count, n, np.int64)
+        np.minimum.at(firsts, label, np.arange(n))
+        order = np.flatnonzero(cyclic)
+        order = order[np.argsort(firsts[order])]
+        lifted = 0
+        for c in order:
+            first = int(firsts[c])
+            stem = q.group.concretize(net, q.path(first))
+            room = max(LIFT_FIRST, 2 * int(sizes[c]))
+            while (d := q.lift(stem[-1], int(c), label, n, room)) is None:
+                room *= 2
+                if not watch.fits(room * (LIFT_BYTES_PER_STATE + 16 * net._flat.bound)):
+                    return CheckReport(
+                        net, "inconclusive", "livelock", "the states of one component of the "
+                        f"orbits' graph, lifted to the full network to test its fairness, pass "
+                        f"{room // 2:,} and do not fit in the memory left", None, stats(),
+                        over_budget(watch.memory), props, replace(report, lifted=lifted),
+                        components=int(count))
+            lifted += d.states
+            moved = np.zeros(agents(net), bool)
+            moved[d.movers[d.movers >= 0]] = True
+            always = d.enabled.all(axis=0)
+            if not (always & ~moved).any():
+                return _violated(net, d, stem, always, cut, stats(), int(count),
+                                 replace(report, lifted=lifted))
+            if (stop := watch.poll(stats)) is not None:
+                return stopped(stop)
+    except KeyboardInterrupt:
+        return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
+                           props, report)
+    return replace(_report(net, cut, stats(), int(count)),
+                   symmetry=replace(report, lifted=lifted))
+
+
+def _violated(net: Network, d: _Lifted, stem: tuple[State, ...], always: np.ndarray, cut: str,
+              stats: Stats, components: int, report: SymmetryReport) -> CheckReport:
+    """The livelock found in lift d: the concrete stem to its first state, then the fair
+    cycle `verify.liveness.fair_lasso` finds through every agent's service."""
+    lasso = fair_lasso(0, np.arange(len(d.src)), d.src, d.dst, d.movers, agents(net),
+                       [int(a) for a in np.flatnonzero(always)], np.array([-1]),
+                       enabled=d.enabled)
+    graph = Graph(d.states, d.src, d.dst, d.movers, np.zeros(len(d.src), bool),
+                  np.zeros(0, bool), np.array([-1]), 0, d.decode)
+    cycle, reason = lasso_trace(net, graph, lasso)
+    head = label_trace(net, stem)
+    trace = Trace(head.states + cycle.states[1:], head.steps + cycle.steps)
+    found = (trace, reason, len(stem) - 1)
+    return replace(_report(net, cut, stats, components, found), symmetry=report)
+
+
+def check_livelock_reduced(net: Network, limits: Limits | None = None,
+                           progress: Callable[[Stats], None] | None = None,
+                           engine: str = "auto") -> CheckReport:
+    """`fsmspec.liveness.check_livelock` over the orbits of the valid symmetry group of
+    `net` (see the module docstring); unreduced when the group is trivial. The statistics
+    count representatives; report.symmetry gives the states they stand for and the states of
+    the components lifted."""
+    t0 = time.perf_counter()
+    limits = limits or Limits()
+    group = symmetry_group(net)
+    if group.trivial:
+        report = check_livelock(net, limits, progress, engine)
+        return replace(report, symmetry=SymmetryReport(group, report.stats.states))
+    compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
+    if limits.max_states is not None:
+        return _check(net, group, limits, progress, compiled, t0)
+    width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
+    per_state = BYTES_PER_STATE_COMPILED + width + QUOTIENT_BYTES if compiled \
+        else BYTES_PER_STATE
+    memory = max(limits.memory - rss_bytes(), 0)
+    cap = memory_state_limit(per_state, 0.5, memory)
+    report = _check(net, group, replace(limits, max_states=cap), progress, compiled, t0)
+    said, says = f"max states {cap}", (
+        f"memory's states cap {cap:,} (50% of the {memory / 2**20:,.0f} MiB left under the "
+        f"memory limit, at {per_state} bytes a representative)")
+    return replace(report, limit=report.limit.replace(said, says),
+                   reason=report.reason.replace(said, says))
+
+
+def _check(net: Network, group: Symmetry, limits: Limits, progress, compiled: bool,
+           t0: float) -> CheckReport:
+    watch = Watch(limits, progress, 0.5, time.perf_counter, t0)
+    if not compiled:
+        q = _PythonQuotient(net, group, limits, watch, t0)
+        stop = q.stop
+        base = replace(q.stats(), elapsed=q.elapsed)
+        symrep = SymmetryReport(group, q.full, 0)
+        if stop is not None and not isinstance(stop, str):
+            return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats,
+                               stop.limit, ("livelock",), symrep)
+        return _search(net, q, len(q.order), stop or "", base, watch, t0, symrep)
+    last: dict = {}
+    early: list[CheckReport] = []
+    checkpoint = [EARLY_FIRST]
+    full = np.zeros(1, np.int64)
+
+    def keep(store, parent, table, counters) -> None:
+        last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
+
+    def search_so_far(store, parent, table, counters) -> bool:
+        n = int(counters[STATES])
+        if n < checkpoint[0]:
+            return False
+        k = checkpoint[0]
+        while checkpoint[0] <= n:
+            k, checkpoint[0] = checkpoint[0], checkpoint[0] * EARLY_FACTOR
+        base = Stats(k, int(counters[_fastbfs.TRANSITIONS]), int(counters[_fastbfs.DEPTH]),
+                     0.0, 0)
+        q = _CompiledQuotient(net, group, store, parent, table)
+        report = _search(net, q, k, "", base, watch, t0, SymmetryReport(group, int(full[0]), 0))
+        if report.verdict == "violated":
+            early.append(replace(report, reason=report.reason + f" (found among the first "
+                                 f"{k:,} representatives, searched while the exploration went "
+                                 "on)"))
+        elif report.verdict == "inconclusive" and report.limit:
+            early.append(replace(report, stats=replace(report.stats, states=n)))
+        return bool(early)
+
+    result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
+                                       semantic=False, symmetry=group, full=full, on_stop=keep,
+                                       on_chunk=search_so_far)
+    if early:
+        return early[0]
+    symrep = SymmetryReport(group, int(full[0]), 0)
+    partial = result.verdict == "inconclusive"
+    if partial and not result.limit.startswith(STATES_LIMITS):
+        return CheckReport(net, "inconclusive", "livelock", "", None, result.stats,
+                           result.limit, ("livelock",), symrep)
+    q = _CompiledQuotient(net, group, last["store"], last["parent"], last["table"])
+    return _search(net, q, last["n"], result.limit if partial else "", result.stats, watch,
+                   t0, symrep)
