@@ -4,13 +4,17 @@ graphs, with `check_network(..., symmetry=True)`; each check in a fresh process.
     PYTHONPATH=. python benchmarks/bench_symmetry.py [--budget 600] [--memory-gib 8]
         [--protocols examples/protocols/acs_symmetric.yaml,examples/protocols/acs_naive.yaml]
         [--topologies ring,complete] [--min-n 2] [--max-n 10] [--unreduced]
+        [--property safety|livelock] [--time untimed|discrete]
 
 For each protocol and topology N grows from 2 until a check does not finish within the budget
 (seconds per check) or its peak RSS passes the memory budget. The table gives the valid group
 size, the states stored (one per orbit), the unreduced count they stand for (for a complete
 search: every reachable state; for a deadlock, the orbits of the states stored until it was
 found), time (group construction included), peak RSS and the verdict. --unreduced also runs
-each N without reduction (same budgets), for comparison.
+each N without reduction (same budgets), for comparison. --property livelock runs the livelock
+check instead of the safety check (`check_livelock(..., symmetry=True)`, `fsmspec.symlive`;
+its rows add the full states of the components lifted to test their fairness); --time picks
+the semantics.
 """
 
 from __future__ import annotations
@@ -25,19 +29,25 @@ import sys
 CHILD = r"""
 import json, sys, time
 from fsmspec import load_protocol, build_topology, compile_network, check_network
+from fsmspec.liveness import check_livelock
 from verify import Limits
-path, topo, n, budget, memory, sym = sys.argv[1:7]
+path, topo, n, budget, memory, sym, prop, semantics = sys.argv[1:9]
 n, budget, memory, sym = int(n), float(budget), float(memory), sym == "1"
 class OverMemory(Exception):
     pass
 def watch(s):
     if s.peak_rss > memory:
         raise OverMemory
-check_network(compile_network(load_protocol(path), build_topology("ring", 3)), symmetry=True)
+warm = compile_network(load_protocol(path), build_topology("ring", 3), semantics)
+check_network(warm, symmetry=True)
+check_livelock(warm, symmetry=True)
 start = time.perf_counter()
-net = compile_network(load_protocol(path), build_topology(topo, n))
+net = compile_network(load_protocol(path), build_topology(topo, n), semantics)
 try:
-    r = check_network(net, Limits(time_limit=budget), watch, symmetry=sym)
+    if prop == "livelock":
+        r = check_livelock(net, Limits(time_limit=budget), watch, symmetry=sym)
+    else:
+        r = check_network(net, Limits(time_limit=budget), watch, symmetry=sym)
 except OverMemory:
     print(json.dumps({"verdict": "memory budget", "elapsed": time.perf_counter() - start}))
     sys.exit(0)
@@ -48,14 +58,17 @@ if r.verdict == "inconclusive":  # which limit: the time budget, or the state st
 out = {"verdict": verdict, "states": s.states,
        "elapsed": time.perf_counter() - start, "rss": s.peak_rss,
        "group": r.symmetry.group_size if r.symmetry else 1,
-       "full": r.symmetry.states_full if r.symmetry else s.states}
+       "full": r.symmetry.states_full if r.symmetry else s.states,
+       "lifted": r.symmetry.lifted if r.symmetry else None}
 print(json.dumps(out))
 """
 
 
-def run(protocol: str, topo: str, n: int, budget: float, memory: float, sym: bool) -> dict:
+def run(protocol: str, topo: str, n: int, budget: float, memory: float, sym: bool,
+        prop: str = "safety", semantics: str = "untimed") -> dict:
     out = subprocess.run([sys.executable, "-c", CHILD, protocol, topo, str(n), str(budget),
-                          str(memory), "1" if sym else "0"], capture_output=True, text=True)
+                          str(memory), "1" if sym else "0", prop, semantics],
+                         capture_output=True, text=True)
     if out.returncode != 0:
         raise SystemExit(f"{topo} N={n} failed:\n{out.stderr}")
     return json.loads(out.stdout)
@@ -66,9 +79,10 @@ def row(protocol: str, topo: str, n: int, sym: bool, r: dict) -> str:
     if "states" not in r:
         return (f"| {name} | {topo} | {n} | {'on' if sym else 'off'} | | | | "
                 f"{r['elapsed']:.1f} | > budget | {r['verdict']} |")
+    lifted = "" if r.get("lifted") is None else f" ({r['lifted']:,} lifted)"
     return (f"| {name} | {topo} | {n} | {'on' if sym else 'off'} | {r['group']:,} | "
-            f"{r['states']:,} | {r['full']:,} | {r['elapsed']:.1f} | {r['rss'] / 2**20:,.0f} | "
-            f"{r['verdict']} |")
+            f"{r['states']:,} | {r['full']:,}{lifted} | {r['elapsed']:.1f} | "
+            f"{r['rss'] / 2**20:,.0f} | {r['verdict']} |")
 
 
 def main() -> None:
@@ -81,9 +95,12 @@ def main() -> None:
     ap.add_argument("--min-n", type=int, default=2, help="first N (a rerun of the largest)")
     ap.add_argument("--max-n", type=int, default=10)
     ap.add_argument("--unreduced", action="store_true", help="also run without reduction")
+    ap.add_argument("--property", choices=("safety", "livelock"), default="safety")
+    ap.add_argument("--time", choices=("untimed", "discrete"), default="untimed")
     args = ap.parse_args()
     memory = args.memory_gib * 2**30
-    print(f"# budget {args.budget:g} s and {args.memory_gib:g} GiB per check")
+    print(f"# budget {args.budget:g} s and {args.memory_gib:g} GiB per check; "
+          f"{args.property}, {args.time}")
     print(f"# machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, load average {os.getloadavg()[0]:.1f}")
     print("| protocol | topology | N | symmetry | group | states stored | unreduced states | "
@@ -94,7 +111,8 @@ def main() -> None:
             for sym in (True, False) if args.unreduced else (True,):
                 largest = None
                 for n in range(args.min_n, args.max_n + 1):
-                    r = run(protocol, topo, n, args.budget, memory, sym)
+                    r = run(protocol, topo, n, args.budget, memory, sym, args.property,
+                            args.time)
                     print(row(protocol, topo, n, sym, r), flush=True)
                     if r["verdict"].startswith("inconclusive") or r["verdict"] == "memory budget":
                         break
