@@ -11,10 +11,14 @@ and tested in the full network, one lift each:
 - For a strongly connected component C of Q with an edge inside it, the states of its orbits,
   Full(C), with the full network's non-loss steps among them, split into components that G
   maps onto each other, and every state of Full(C) lies in one: lifting a cycle of Q from a
-  state s gives a path s -> ... -> g(s), and repeating it with g, g^2, ... closes it. Hence
-  the states reached from any s in Full(C) within Full(C) are exactly s's component D, and
-  D is fair iff every component of Full(C) is (they are images of one another, and weak
-  fairness is preserved by renaming the machines).
+  state s gives a path s -> ... -> g(s), and repeating it with g, g^2, ... closes it. No
+  step leaves a component of Full(C) for another: after s -> v, a lifted path from v back to
+  the orbit of s ends in some h(s), and s -> v -> ... -> h(s) with its images under h, h^2,
+  ... returns to s. Hence the states reached from any s in Full(C) within Full(C) are
+  exactly s's component D, and D is fair iff every component of Full(C) is (they are images
+  of one another, and weak fairness is preserved by renaming the machines). The lift starts
+  at C's first representative (for the verdict) and, for the lasso, at the state of its
+  orbit that the reduced path reaches from the real initial state.
 - Every component of the full non-progress graph with an edge inside lies in one Full(C), so
   the network has a livelock iff the lift D of some such C is fair (`verify.liveness`: every
   agent enabled in all of D's states moves inside D).
@@ -45,10 +49,20 @@ from scipy.sparse.csgraph import connected_components
 from verify import Limits, Result, Stats
 from verify import fastbfs as _fastbfs
 from verify.bfs import Watch
-from verify.fastbfs import STATES, find, insert, new_table, pack, packed_width, slot_bits, unpack
+from verify.fastbfs import (
+    STATES,
+    _grown,
+    find,
+    insert,
+    new_table,
+    pack,
+    packed_width,
+    slot_bits,
+    unpack,
+)
 from verify.jitcache import refresh
 from verify.liveness import fair_lasso
-from verify.memory import over_budget, peak_rss, rss_bytes
+from verify.memory import peak_rss, rss_bytes
 
 from . import fairscc, fastcheck, kernel
 from . import symmetry as _symmetry
@@ -79,9 +93,8 @@ refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, _symmetr
 # Per representative, besides the reduced search's own bytes: Q's edges (8 bytes each, about
 # 10 a state) and the component labels, with margin.
 QUOTIENT_BYTES = 120
-LIFT_BYTES_PER_STATE = 64  # a lifted state's row, table slots and enabled flags, with margin
-LIFT_FIRST = 64  # the least room a lift starts with (then twice the component's size, doubled
-# until the lift fits: it has at least one state per orbit, at most |G| of them)
+LIFT_FIRST = 1 << 10  # the states a lift has room for at first (doubled as it grows)
+LIFT_CHUNK = 1 << 14  # expansions of a lift between two returns to Python (limits, Ctrl-C)
 
 
 @njit(cache=True)
@@ -110,25 +123,39 @@ def _quotient_edges(lo, hi, n, store, table, bits, prog, ptab, locbase, out, des
     return src[:e], dst[:e]
 
 
+DONE, BUDGET, GROW_STATES, GROW_EDGES = range(4)  # what _lift_chunk returns
+COUNT, CURSOR, EDGES = range(3)  # its counters
+
+
 @njit(cache=True)
-def _lift(start, c, label, n, store, table, bits, prog, ptab, locbase, out, desc, packed,
-          src_g, skip, owner, res_base, best, cand, lstore, ltable, lsrc, ldst, lmov,
-          enabled) -> tuple:
-    """The full states reached from `start` (a row) by non-loss steps to non-progress states
-    whose representative is one of component c's (label[w] == c, w < n), breadth-first into
-    lstore: (states, edges), or (-1, -1) when they do not fit lstore. The edges among them
-    go to lsrc, ldst, lmov (agents); enabled[k, a]: agent a takes part in some step of the
-    k-th state."""
+def _lift_chunk(budget, counters, c, label, n, store, table, bits, prog, ptab, locbase, out,
+                desc, packed, src_g, skip, owner, res_base, best, cand, lstore, ltable, lsrc,
+                ldst, lmov, enabled) -> int:
+    """Go on, for up to `budget` expansions, with the breadth-first lift into lstore (its
+    first row: where it starts) of the full states reached by non-loss steps to non-progress
+    states whose representative is one of component c's (label[w] == c, w < n). The steps
+    among them go to lsrc, ldst, lmov (agents); enabled[k, a]: agent a takes part in some step
+    of the k-th state. Returns DONE, BUDGET, or GROW_STATES / GROW_EDGES before an expansion
+    whose new states or steps might not fit (the caller grows the arrays and calls again)."""
     nm = prog[kernel.H_NM]
-    cap = lstore.shape[0]
+    bound = out.shape[0]
     state = np.zeros(prog[kernel.H_W], np.uint8)
     lpacked = np.zeros(lstore.shape[1], np.uint8)
     ag = np.zeros(2, np.int64)
-    for j in range(state.shape[0]):
-        state[j] = start[j]
-    insert(lstore, ltable, 0, lpacked, pack(state, bits, lpacked))
-    count, cursor, e = 1, 0, 0
+    count, cursor, e = counters[COUNT], counters[CURSOR], counters[EDGES]
+    code = DONE
+    done = 0
     while cursor < count:
+        if done == budget:
+            code = BUDGET
+            break
+        if _fastbfs.must_grow(count, bound, lstore, ltable):
+            code = GROW_STATES
+            break
+        if e + bound > lsrc.shape[0]:
+            code = GROW_EDGES
+            break
+        done += 1
         unpack(lstore[cursor], bits, state)
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         for i in range(k):
@@ -145,12 +172,11 @@ def _lift(start, c, label, n, store, table, bits, prog, ptab, locbase, out, desc
             v = insert(lstore, ltable, count, lpacked, pack(out[i], bits, lpacked))
             if v == count:
                 count += 1
-                if count == cap:
-                    return -1, -1
             lsrc[e], ldst[e], lmov[e, 0], lmov[e, 1] = cursor, v, ag[0], ag[1]
             e += 1
         cursor += 1
-    return count, e
+    counters[COUNT], counters[CURSOR], counters[EDGES] = count, cursor, e
+    return code
 
 
 @dataclass(frozen=True)
@@ -177,8 +203,8 @@ class _Quotient(Protocol):
 
     def path(self, k: int) -> tuple[State, ...]: ...
 
-    def lift(self, start: State, c: int, label: np.ndarray, n: int,
-             room: int) -> _Lifted | None: ...
+    def lift(self, start: State, c: int, label: np.ndarray, n: int, watch: Watch,
+             stats: Callable[[], Stats]) -> _Lifted | Result: ...
 
 
 class _CompiledQuotient:
@@ -214,18 +240,33 @@ class _CompiledQuotient:
             k = int(self.parent[k])
         return tuple(reversed(out))
 
-    def lift(self, start, c, label, n, room):
+    def lift(self, start, c, label, n, watch, stats):
         flat, width = self.net._flat, packed_width(self.bits)
-        lstore = np.zeros((room, width), np.uint8)
-        ltable = new_table(room)
-        lsrc, ldst = np.empty(room * flat.bound, np.int32), np.empty(room * flat.bound, np.int32)
-        lmov = np.empty((room * flat.bound, 2), np.int32)
+        room = LIFT_FIRST + flat.bound
+        lstore, ltable = np.zeros((room, width), np.uint8), new_table(room)
+        edges = room * 4
+        lsrc, ldst = np.empty(edges, np.int32), np.empty(edges, np.int32)
+        lmov = np.empty((edges, 2), np.int32)
         enabled = np.zeros((room, agents(self.net)), np.bool_)
-        count, e = _lift(np.frombuffer(start, np.uint8), c, label, n, self.store, self.table,
-                         self.bits, flat.prog, self.ptab, self.locbase, self.out, self.desc,
-                         self.packed, *self.sym, lstore, ltable, lsrc, ldst, lmov, enabled)
-        if count < 0:
-            return None
+        _fastbfs.add(lstore, ltable, 0, _packed(start, self.bits))
+        counters = np.array([1, 0, 0], np.int64)
+        while (code := _lift_chunk(LIFT_CHUNK, counters, c, label, n, self.store, self.table,
+                                   self.bits, flat.prog, self.ptab, self.locbase, self.out,
+                                   self.desc, self.packed, *self.sym, lstore, ltable, lsrc,
+                                   ldst, lmov, enabled)) != DONE:
+            count, e = int(counters[COUNT]), int(counters[EDGES])
+            if code == GROW_STATES:
+                room = 2 * room
+                lstore, enabled = _grown(lstore, count, room), _grown(enabled, count, room)
+                enabled[count:] = False
+                ltable = new_table(room)
+                _fastbfs._rehash(lstore, count, ltable)
+            elif code == GROW_EDGES:
+                edges = 2 * edges
+                lsrc, ldst, lmov = (_grown(x, e, edges) for x in (lsrc, ldst, lmov))
+            if (stop := watch.poll(stats)) is not None:
+                return stop
+        count, e = int(counters[COUNT]), int(counters[EDGES])
         row = np.zeros(flat.width, np.uint8)
 
         def decode(k: int) -> bytes:
@@ -233,6 +274,12 @@ class _CompiledQuotient:
             return row.tobytes()
 
         return _Lifted(count, lsrc[:e], ldst[:e], lmov[:e], enabled[:count], decode)
+
+
+def _packed(state: bytes, bits: np.ndarray) -> np.ndarray:
+    row = np.zeros(packed_width(bits), np.uint8)
+    pack(np.frombuffer(state, np.uint8).copy(), bits, row)
+    return row
 
 
 def _movers(net: Network, info: tuple) -> tuple[int, int]:
@@ -312,7 +359,7 @@ class _PythonQuotient:
             k = self.parents[k]
         return tuple(reversed(out))
 
-    def lift(self, start, c, label, n, room):
+    def lift(self, start, c, label, n, watch, stats):
         net, group = self.net, self.group
         index, order = {start: 0}, [start]
         src, dst, mov, enabled = [], [], [], []
@@ -330,13 +377,13 @@ class _PythonQuotient:
                 v = index.setdefault(t, len(order))
                 if v == len(order):
                     order.append(t)
-                    if len(order) == room:
-                        return None
                 src.append(cursor)
                 dst.append(v)
                 mov.append(ag)
             enabled.append(here)
             cursor += 1
+            if (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
+                return stop
         return _Lifted(len(order), np.array(src, np.int64), np.array(dst, np.int64),
                        np.array(mov, np.int64).reshape(-1, 2), np.array(enabled, bool),
                        order.__getitem__)
@@ -366,7 +413,6 @@ def _search(net: Network, q: _Quotient, n: int, cut: str, base: Stats, watch: Wa
         inner = label[src] == label[dst]
         cyclic = np.zeros(count, bool)
         cyclic[label[src[inner]]] = True
-        sizes = np.bincount(label, minlength=count)
         firsts = np.full(count, n, np.int64)
         np.minimum.at(firsts, label, np.arange(n))
         order = np.flatnonzero(cyclic)
@@ -374,22 +420,20 @@ def _search(net: Network, q: _Quotient, n: int, cut: str, base: Stats, watch: Wa
         lifted = 0
         for c in order:
             first = int(firsts[c])
-            stem = q.group.concretize(net, q.path(first))
-            room = max(LIFT_FIRST, 2 * int(sizes[c]))
-            while (d := q.lift(stem[-1], int(c), label, n, room)) is None:
-                room *= 2
-                if not watch.fits(room * (LIFT_BYTES_PER_STATE + 16 * net._flat.bound)):
-                    return CheckReport(
-                        net, "inconclusive", "livelock", "the states of one component of the "
-                        f"orbits' graph, lifted to the full network to test its fairness, pass "
-                        f"{room // 2:,} and do not fit in the memory left", None, stats(),
-                        over_budget(watch.memory), props, replace(report, lifted=lifted),
-                        components=int(count))
+            # from the representative itself: its lift is an image of the one from a
+            # reachable state of its orbit, fair exactly when that one is
+            d = q.lift(q.path(first)[-1], int(c), label, n, watch, stats)
+            if not isinstance(d, _Lifted):
+                return stopped(d)
             lifted += d.states
             moved = np.zeros(agents(net), bool)
             moved[d.movers[d.movers >= 0]] = True
             always = d.enabled.all(axis=0)
-            if not (always & ~moved).any():
+            if not (always & ~moved).any():  # the lasso: lifted again from a reachable state
+                stem = q.group.concretize(net, q.path(first))
+                d = q.lift(stem[-1], int(c), label, n, watch, stats)
+                if not isinstance(d, _Lifted):
+                    return stopped(d)
                 return _violated(net, d, stem, always, cut, stats(), int(count),
                                  replace(report, lifted=lifted))
             if (stop := watch.poll(stats)) is not None:

@@ -156,24 +156,33 @@ def test_cli_checks_livelock_under_symmetry(capsys) -> None:
     assert report["verdict"] == "holds" and report["states_lifted"] == 0
 
 
-@pytest.mark.parametrize("engine", ["compiled", "python"])
-def test_a_lift_that_outgrows_its_room_is_redone_larger(engine, monkeypatch) -> None:
-    """A component's lift starts with room for twice its representatives and doubles until
-    it fits (hold.yaml on a ring of 4: the lift of 8 vehicle permutations is larger)."""
+def test_a_lift_grows_and_resumes(monkeypatch) -> None:
+    """The compiled lift starts with room for LIFT_FIRST states, grows its arrays as it goes,
+    and returns to Python every LIFT_CHUNK expansions (limits, Ctrl-C): with room for one
+    state and one expansion a call, the same report (hold.yaml, a ring of 4)."""
     from fsmspec import symlive
 
     net = network(HOLD, "ring", 4)
-    expected = check_livelock(net, engine=engine, symmetry=True)
-    cls = symlive._CompiledQuotient if engine == "compiled" else symlive._PythonQuotient
-    lift, calls = cls.lift, []
+    expected = check_livelock(net, symmetry=True)
+    chunk, calls = symlive._lift_chunk, []
 
-    def recording(self, start, c, label, n, room):
-        calls.append((room, lift(self, start, c, label, n, room) is not None))
-        return lift(self, start, c, label, n, room)
+    def recording(*args):
+        calls.append(chunk(*args))
+        return calls[-1]
 
     monkeypatch.setattr(symlive, "LIFT_FIRST", 1)
-    monkeypatch.setattr(cls, "lift", recording)
-    report = check_livelock(net, engine=engine, symmetry=True)
-    assert any(not fits for _, fits in calls) and calls[-1][1]
+    monkeypatch.setattr(symlive, "LIFT_CHUNK", 1)
+    monkeypatch.setattr(symlive, "_lift_chunk", recording)
+    report = check_livelock(net, symmetry=True)
+    assert {symlive.BUDGET, symlive.GROW_STATES, symlive.GROW_EDGES} <= set(calls)
     assert (report.verdict, report.trace, report.symmetry.lifted) == \
         (expected.verdict, expected.trace, expected.symmetry.lifted)
+
+
+def test_a_time_limit_stops_a_lift() -> None:
+    """acs_symmetric on the complete graph of 5: the first component's lift (over 1 M states)
+    is still going when the time limit passes; the check stops there, inconclusive."""
+    net = network(str(EXAMPLES / "acs_symmetric.yaml"), "complete", 5)
+    report = check_livelock(net, Limits(time_limit=8), symmetry=True)
+    assert (report.verdict, report.limit) == ("inconclusive", "time limit 8 s")
+    assert report.stats.elapsed < 12
