@@ -16,19 +16,20 @@ and tested in the full network, one lift each:
   the orbit of s ends in some h(s), and s -> v -> ... -> h(s) with its images under h, h^2,
   ... returns to s. Hence the states reached from any s in Full(C) within Full(C) are
   exactly s's component D, and D is fair iff every component of Full(C) is (they are images
-  of one another, and weak fairness is preserved by renaming the machines). The lift starts
-  at C's first representative (for the verdict) and, for the lasso, at the state of its
-  orbit that the reduced path reaches from the real initial state.
+  of one another, and weak fairness is preserved by renaming the machines). Each lift
+  starts at C's first representative; the lasso's stem is a path to it from the initial
+  state (the reduced path made concrete, mapped back onto the representative by an element
+  of G).
 - Every component of the full non-progress graph with an edge inside lies in one Full(C), so
   the network has a livelock iff the lift D of some such C is fair (`verify.liveness`: every
   agent enabled in all of D's states moves inside D).
 
 The components of Q are tried in the order of their first-discovered representative, so the
 one reported, if any, has the least breadth-first depth of all fair components (the initial
-state is fixed by G): the lasso's stem, the reduced path to it made concrete, is a shortest
-path, as in the unreduced check, and its cycle is the one `verify.liveness.fair_lasso` finds
-in D. The compiled engine lists Q's edges (8 bytes each) and lifts with a kernel; the pure
-engine does the same over `Network._expand` (states that are tuples, and a cross-check).
+state is fixed by G): the lasso's stem is a shortest path, as in the unreduced check, and its
+cycle is the one `verify.liveness.fair_lasso` finds in D. The compiled engine lists Q's edges
+(8 bytes each) and lifts with a kernel; the pure engine does the same over `Network._expand`
+(states that are tuples, and a cross-check).
 As in `fsmspec.liveness`, a states limit leaves the representatives stored to be searched
 (a fair lift among them is a livelock), and the stored ones are searched while the
 exploration goes on, at EARLY_FIRST, EARLY_FIRST * EARLY_FACTOR, ... representatives.
@@ -165,12 +166,14 @@ def _lift_chunk(budget, counters, c, label, n, store, table, bits, prog, ptab, l
                     enabled[cursor, a] = True
             if desc[i, 0] == kernel.LOSS or fairscc.is_progress(out[i], ptab, locbase, nm):
                 continue
-            canonical(out[i], src_g, skip, owner, res_base, best, cand)
-            w = find(store, table, packed, pack(best, bits, packed))
-            if w < 0 or w >= n or label[w] != c:
-                continue
-            v = insert(lstore, ltable, count, lpacked, pack(out[i], bits, lpacked))
-            if v == count:
+            h = pack(out[i], bits, lpacked)
+            v = find(lstore, ltable, lpacked, h)
+            if v < 0:  # not lifted yet: is its representative one of c's?
+                canonical(out[i], src_g, skip, owner, res_base, best, cand)
+                w = find(store, table, packed, pack(best, bits, packed))
+                if w < 0 or w >= n or label[w] != c:
+                    continue
+                v = insert(lstore, ltable, count, lpacked, h)
                 count += 1
             lsrc[e], ldst[e], lmov[e, 0], lmov[e, 1] = cursor, v, ag[0], ag[1]
             e += 1
@@ -419,23 +422,17 @@ def _search(net: Network, q: _Quotient, n: int, cut: str, base: Stats, watch: Wa
         order = order[np.argsort(firsts[order])]
         lifted = 0
         for c in order:
-            first = int(firsts[c])
-            # from the representative itself: its lift is an image of the one from a
-            # reachable state of its orbit, fair exactly when that one is
-            d = q.lift(q.path(first)[-1], int(c), label, n, watch, stats)
+            path = q.path(int(firsts[c]))
+            d = q.lift(path[-1], int(c), label, n, watch, stats)  # from the representative
             if not isinstance(d, _Lifted):
                 return stopped(d)
             lifted += d.states
             moved = np.zeros(agents(net), bool)
             moved[d.movers[d.movers >= 0]] = True
             always = d.enabled.all(axis=0)
-            if not (always & ~moved).any():  # the lasso: lifted again from a reachable state
-                stem = q.group.concretize(net, q.path(first))
-                d = q.lift(stem[-1], int(c), label, n, watch, stats)
-                if not isinstance(d, _Lifted):
-                    return stopped(d)
-                return _violated(net, d, stem, always, cut, stats(), int(count),
-                                 replace(report, lifted=lifted))
+            if not (always & ~moved).any():
+                return _violated(net, d, _stem(net, q.group, path), always, cut, stats(),
+                                 int(count), replace(report, lifted=lifted))
             if (stop := watch.poll(stats)) is not None:
                 return stopped(stop)
     except KeyboardInterrupt:
@@ -443,6 +440,17 @@ def _search(net: Network, q: _Quotient, n: int, cut: str, base: Stats, watch: Wa
                            props, report)
     return replace(_report(net, cut, stats(), int(count)),
                    symmetry=replace(report, lifted=lifted))
+
+
+def _stem(net: Network, group: Symmetry, path: tuple[State, ...]) -> tuple[State, ...]:
+    """A path of the network from its initial state to path[-1], a representative: the
+    reduced path made concrete reaches some x = g(path[-1]); its image under the element
+    that maps x back is a path to the representative itself (G fixes the initial state)."""
+    stem = group.concretize(net, path)
+    back = next(g for g in range(group.size) if group.apply(g, stem[-1]) == path[-1])
+    stem = tuple(group.apply(back, s) for s in stem)
+    assert stem[0] == net.initial_state, "the group moves the initial state"
+    return stem
 
 
 def _violated(net: Network, d: _Lifted, stem: tuple[State, ...], always: np.ndarray, cut: str,
