@@ -12,7 +12,7 @@ size, the states stored (one per orbit), the unreduced count they stand for (for
 search: every reachable state; for a deadlock, the orbits of the states stored until it was
 found), time (group construction included), peak RSS and the verdict. --unreduced also runs
 each N without reduction (same budgets), for comparison. --property livelock runs the livelock
-check instead of the safety check (`check_livelock(..., symmetry=True)`, `fsmspec.symlive`;
+check instead of the safety check (`fsmspec.symlive.check_livelock_reduced`;
 its rows add the full states of the components lifted to test their fairness); --time picks
 the semantics.
 """
@@ -30,6 +30,7 @@ CHILD = r"""
 import json, sys, time
 from fsmspec import load_protocol, build_topology, compile_network, check_network
 from fsmspec.liveness import check_livelock
+from fsmspec.symlive import check_livelock_reduced
 from verify import Limits
 path, topo, n, budget, memory, sym, prop, semantics = sys.argv[1:9]
 n, budget, memory, sym = int(n), float(budget), float(memory), sym == "1"
@@ -40,12 +41,13 @@ def watch(s):
         raise OverMemory
 warm = compile_network(load_protocol(path), build_topology("ring", 3), semantics)
 check_network(warm, symmetry=True)
-check_livelock(warm, symmetry=True)
+check_livelock_reduced(warm)
 start = time.perf_counter()
 net = compile_network(load_protocol(path), build_topology(topo, n), semantics)
 try:
     if prop == "livelock":
-        r = check_livelock(net, Limits(time_limit=budget), watch, symmetry=sym)
+        r = (check_livelock_reduced if sym else check_livelock)(net, Limits(time_limit=budget),
+                                                               watch)
     else:
         r = check_network(net, Limits(time_limit=budget), watch, symmetry=sym)
 except OverMemory:

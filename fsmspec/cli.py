@@ -30,6 +30,7 @@ from .network import compile_network
 from .parse import load_protocol_with_warnings
 from .promela import add_export_parser
 from .symcheck import symmetry_stats_line
+from .symlive import check_livelock_reduced
 from .topology import build_topology
 from .trace import format_table, trace_json
 
@@ -264,7 +265,8 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
         net = compile_network(protocol, graph, args.time)
         reports.append(check_compositional_livelock(net, limits, progress)
                        if args.compositional
-                       else check_livelock(net, limits, progress, symmetry=args.symmetry))
+                       else check_livelock_reduced(net, limits, progress) if args.symmetry
+                       else check_livelock(net, limits, progress))
     return reports
 
 

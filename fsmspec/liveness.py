@@ -387,19 +387,15 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
 
 def check_livelock(net: Network, limits: Limits | None = None,
                    progress: Callable[[Stats], None] | None = None,
-                   engine: str = "auto", symmetry: bool = False) -> CheckReport:
-    """Search `net` for a weakly fair non-progress cycle (see the module docstring); with
-    `symmetry`, over the orbits of its valid symmetry group (`fsmspec.symlive`).
+                   engine: str = "auto") -> CheckReport:
+    """Search `net` for a weakly fair non-progress cycle (see the module docstring; over the
+    orbits of its symmetry group: `fsmspec.symlive.check_livelock_reduced`).
 
     The verdict is "violated" with a lasso as the trace (`cycle_start`: the index of the state
     where the cycle begins; the last state equals it), "holds", or "inconclusive" when a limit
     stopped the exploration and no livelock lies among the states stored (after a states
     limit they are searched all the same: `_check_compiled`, `_graph_python`).
     """
-    if symmetry:
-        from .symlive import check_livelock_reduced  # it builds on this module
-
-        return check_livelock_reduced(net, limits, progress, engine)
     t0 = time.perf_counter()
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))

@@ -66,6 +66,7 @@ from verify.liveness import fair_lasso
 from verify.memory import peak_rss, rss_bytes
 
 from . import fairscc, fastcheck, kernel
+from . import liveness as _liveness
 from . import symmetry as _symmetry
 from .check import CheckReport
 from .liveness import (
@@ -89,7 +90,8 @@ from .symcheck import SymmetryReport
 from .symmetry import Symmetry, canonical, symmetry_group
 from .trace import Trace, label_trace
 
-refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, _symmetry.__file__)
+refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, _symmetry.__file__,
+        fastcheck.__file__, _liveness.__file__)
 
 # Per representative, besides the reduced search's own bytes: Q's edges (8 bytes each, about
 # 10 a state) and the component labels, with margin.

@@ -1,4 +1,4 @@
-"""Livelock checking with symmetry reduction (`check_livelock(..., symmetry=True)`,
+"""Livelock checking with symmetry reduction (`check_livelock_reduced(...)`,
 `fsmspec check --symmetry -p livelock`; `fsmspec.symlive`).
 
 Random protocols on symmetric topologies, untimed and under discrete time: the reduced check
@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from fsmspec import build_topology, compile_network, load_protocol
 from fsmspec.cli import main
 from fsmspec.liveness import check_livelock
+from fsmspec.symlive import check_livelock_reduced
 from fsmspec.symmetry import symmetry_group
 from tests.fsmspec.strategies import generated_network
 from tests.fsmspec.test_liveness import assert_lasso, livelock_protocol_yaml
@@ -43,9 +44,9 @@ def assert_agrees(net, limits: Limits | None = None, pure: bool = True) -> tuple
     below EARLY_FIRST states) against the unreduced one; returns (plain, reduced)."""
     limits = limits or Limits(max_states=20_000)
     plain = check_livelock(net, limits)
-    fast = check_livelock(net, limits, symmetry=True)
+    fast = check_livelock_reduced(net, limits)
     if pure:
-        slow = check_livelock(net, limits, engine="python", symmetry=True)
+        slow = check_livelock_reduced(net, limits, engine="python")
         assert (fast.verdict, fast.stats.states, fast.cycle_start, fast.components,
                 fast.symmetry.states_full, fast.symmetry.lifted) == \
             (slow.verdict, slow.stats.states, slow.cycle_start, slow.components,
@@ -120,7 +121,7 @@ def test_symmetric_examples_agree_on_a_ring_of_three(name) -> None:
 
 def test_a_trivial_group_runs_unreduced() -> None:
     net = network(str(EXAMPLES / "acs.yaml"), "line", 2, "discrete")
-    report = check_livelock(net, symmetry=True)
+    report = check_livelock_reduced(net)
     assert report.verdict == "holds" and report.symmetry.group.trivial
     assert report.symmetry.states_full == report.stats.states == 322
 
@@ -129,7 +130,7 @@ def test_the_livelock_of_a_large_network_is_found_while_the_exploration_goes_on(
     """acs_symmetric on the complete graph of 4 (over 124 M states unreduced, SPIN > 300 s):
     its crossing-request livelock lies among the first representatives."""
     net = network(str(EXAMPLES / "acs_symmetric.yaml"), "complete", 4)
-    report = check_livelock(net, Limits(time_limit=120), symmetry=True)
+    report = check_livelock_reduced(net, Limits(time_limit=120))
     assert report.verdict == "violated", report.limit
     assert "searched while the exploration went on" in report.reason
     assert_lasso(net, report, shortest=False)
@@ -163,7 +164,7 @@ def test_a_lift_grows_and_resumes(monkeypatch) -> None:
     from fsmspec import symlive
 
     net = network(HOLD, "ring", 4)
-    expected = check_livelock(net, symmetry=True)
+    expected = check_livelock_reduced(net)
     chunk, calls = symlive._lift_chunk, []
 
     def recording(*args):
@@ -173,7 +174,7 @@ def test_a_lift_grows_and_resumes(monkeypatch) -> None:
     monkeypatch.setattr(symlive, "LIFT_FIRST", 1)
     monkeypatch.setattr(symlive, "LIFT_CHUNK", 1)
     monkeypatch.setattr(symlive, "_lift_chunk", recording)
-    report = check_livelock(net, symmetry=True)
+    report = check_livelock_reduced(net)
     assert {symlive.BUDGET, symlive.GROW_STATES, symlive.GROW_EDGES} <= set(calls)
     assert (report.verdict, report.trace, report.symmetry.lifted) == \
         (expected.verdict, expected.trace, expected.symmetry.lifted)
@@ -183,6 +184,6 @@ def test_a_time_limit_stops_a_lift() -> None:
     """acs_symmetric on the complete graph of 5: the first component's lift (over 1 M states)
     is still going when the time limit passes; the check stops there, inconclusive."""
     net = network(str(EXAMPLES / "acs_symmetric.yaml"), "complete", 5)
-    report = check_livelock(net, Limits(time_limit=8), symmetry=True)
+    report = check_livelock_reduced(net, Limits(time_limit=8))
     assert (report.verdict, report.limit) == ("inconclusive", "time limit 8 s")
     assert report.stats.elapsed < 12
