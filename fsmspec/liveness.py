@@ -151,7 +151,7 @@ def _graph_python(net: Network, limits: Limits, progress,
     start = time.perf_counter()
     index: dict[State, int] = {net.initial_state: 0}
     order: list[State] = [net.initial_state]
-    parent, src, dst, m1, m2 = [-1], [], [], [], []
+    parent, src, dst, mov = [-1], [], [], []
     loss_agent = len(net.machines)
     tab = progress_table(net)
     depth, level_end, cursor = 0, 1, 0
@@ -175,9 +175,7 @@ def _graph_python(net: Network, limits: Limits, progress,
                 j = index.get(succ, len(order))
             src.append(cursor)
             dst.append(j)
-            m1.append(loss_agent if info[0] == "loss" else loss_agent + 1 if info[0] == "tick"
-                      else info[1])
-            m2.append(info[3] if info[0] == "rv" else -1)  # a tick moves the time agent
+            mov.append(info_movers(net, info))
         cursor += 1
         if stop is not None:
             continue
@@ -188,11 +186,21 @@ def _graph_python(net: Network, limits: Limits, progress,
         elif (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
             return None, stop
     extra = [] if stop is None else [True]
-    mov = np.array([m1, m2], np.int32).T.reshape(-1, 2)
+    mov = np.array(mov, np.int32).reshape(-1, 2)
     flags = np.array([any(tab[m][s[m]] for m in range(loss_agent)) for s in order] + extra, bool)
     return Graph(len(order) + len(extra), np.array(src, np.int64), np.array(dst, np.int64), mov,
                  mov[:, 0] == loss_agent, flags, np.array(parent + [-1] * len(extra), np.int64),
                  depth, order.__getitem__), stop
+
+
+def info_movers(net: Network, info: tuple) -> tuple[int, int]:
+    """The agents of a step of `Network._expand` (-1: none), numbered as `fairscc.movers`."""
+    nm = len(net.machines)
+    if info[0] == "loss":
+        return nm, -1
+    if info[0] == "tick":
+        return nm + 1, -1
+    return info[1], info[3] if info[0] == "rv" else -1
 
 
 @dataclass(frozen=True)
@@ -264,6 +272,42 @@ STATES_LIMITS = ("max states", "state store full")  # stops after which the stor
 EARLY_FIRST, EARLY_FACTOR = 1 << 16, 8
 
 
+class EarlySearches:
+    """The `on_chunk` and `on_stop` of a compiled exploration whose stored states are searched
+    for a livelock at EARLY_FIRST, EARLY_FIRST * EARLY_FACTOR, ... states (`search(store,
+    parent, table, k, base)`: the report of a search of the first k, base their statistics;
+    `noun`: what the reason calls them). `found` gets the first report that ends the check
+    (a livelock, or a limit that passed during the search); `last`, the final arrays."""
+
+    def __init__(self, search: Callable, noun: str) -> None:
+        self.search, self.noun = search, noun
+        self.checkpoint = EARLY_FIRST
+        self.found: list[CheckReport] = []
+        self.last: dict = {}
+
+    def keep(self, store, parent, table, counters) -> None:
+        self.last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
+
+    def __call__(self, store, parent, table, counters) -> bool:
+        n = int(counters[STATES])
+        if n < self.checkpoint:
+            return False
+        k = self.checkpoint
+        while self.checkpoint <= n:
+            k, self.checkpoint = self.checkpoint, self.checkpoint * EARLY_FACTOR
+        base = Stats(k, int(counters[_fastbfs.TRANSITIONS]), int(counters[_fastbfs.DEPTH]),
+                     0.0, 0)
+        report = self.search(store, parent, table, k, base)
+        if report.verdict == "violated":
+            self.found.append(replace(report, reason=report.reason + f" (found among the first "
+                                      f"{k:,} {self.noun}, searched while the exploration went "
+                                      "on)"))
+        elif report.verdict == "inconclusive" and report.limit:  # a limit passed, or Ctrl-C
+            # the states stored, not the k searched
+            self.found.append(replace(report, stats=replace(report.stats, states=n)))
+        return bool(self.found)
+
+
 def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckReport:
     """The livelock check without the graph: the states are stored as by the safety check,
     then searched for a fair component by `fsmspec.fairscc` (see there).
@@ -276,41 +320,18 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     with the components searched counted. The same search runs on the first EARLY_FIRST,
     EARLY_FIRST * EARLY_FACTOR, ... states while the exploration goes on, and a livelock
     found there ends the check."""
-    last: dict = {}
-    early: list[CheckReport] = []
     watch = Watch(limits, progress, 0.5, time.perf_counter, t0)
-    checkpoint = [EARLY_FIRST]
-
-    def keep(store, parent, table, counters) -> None:
-        last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
-
-    def search_so_far(store, parent, table, counters) -> bool:
-        n = int(counters[STATES])
-        if n < checkpoint[0]:
-            return False
-        k = checkpoint[0]
-        while checkpoint[0] <= n:
-            k, checkpoint[0] = checkpoint[0], checkpoint[0] * EARLY_FACTOR
-        base = Stats(k, int(counters[_fastbfs.TRANSITIONS]), int(counters[_fastbfs.DEPTH]),
-                     0.0, 0)
-        report = _search_stored(net, store, parent, table, k, "", base, watch, t0)
-        if report.verdict == "violated":
-            early.append(replace(report, reason=report.reason + f" (found among the first "
-                                 f"{k:,} states, searched while the exploration went on)"))
-        elif report.verdict == "inconclusive" and report.limit:  # a limit passed, or Ctrl-C
-            stored = Stats(n, base.transitions, base.depth, report.stats.elapsed,
-                           report.stats.peak_rss)
-            early.append(replace(report, stats=stored))  # the states stored, not k searched
-        return bool(early)
-
+    early = EarlySearches(lambda store, parent, table, k, base: _search_stored(
+        net, store, parent, table, k, "", base, watch, t0), "states")
     result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
-                                       semantic=False, on_stop=keep, on_chunk=search_so_far)
-    if early:
-        return early[0]
+                                       semantic=False, on_stop=early.keep, on_chunk=early)
+    if early.found:
+        return early.found[0]
     partial = result.verdict == "inconclusive"
     if partial and not result.limit.startswith(STATES_LIMITS):
         return CheckReport(net, "inconclusive", "livelock", "", None, result.stats,
                            result.limit, ("livelock",))
+    last = early.last
     return _search_stored(net, last["store"], last["parent"], last["table"], last["n"],
                           result.limit if partial else "", result.stats, watch, t0)
 
@@ -403,17 +424,24 @@ def check_livelock(net: Network, limits: Limits | None = None,
         return _check(net, limits, progress, engine, compiled, t0)
     # No states limit: stop where the states and the component search would fill `fraction`
     # of the memory left under the limit, and search the states stored (the memory limit
-    # itself would stop the search with nothing searched); the report says where the cap
-    # came from.
+    # itself would stop the search with nothing searched).
     width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
     per_state, fraction = (BYTES_PER_STATE_COMPILED + width, 0.75) if compiled \
         else (BYTES_PER_STATE, 0.5)
+    return memory_capped(limits, per_state, fraction, "state",
+                         lambda capped: _check(net, capped, progress, engine, compiled, t0))
+
+
+def memory_capped(limits: Limits, per_state: int, fraction: float, unit: str,
+                  run: Callable[[Limits], CheckReport]) -> CheckReport:
+    """run(limits) with a states cap where `per_state` bytes a `unit` would fill `fraction` of
+    the memory left under the limit; the report says where the cap came from."""
     memory = max(limits.memory - rss_bytes(), 0)
     cap = memory_state_limit(per_state, fraction, memory)
-    report = _check(net, replace(limits, max_states=cap), progress, engine, compiled, t0)
+    report = run(replace(limits, max_states=cap))
     said, says = f"max states {cap}", (
         f"memory's states cap {cap:,} ({fraction:.0%} of the {memory / 2**20:,.0f} MiB left "
-        f"under the memory limit, at {per_state} bytes a state)")
+        f"under the memory limit, at {per_state} bytes a {unit})")
     return replace(report, limit=report.limit.replace(said, says),
                    reason=report.reason.replace(said, says))
 

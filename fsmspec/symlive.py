@@ -51,7 +51,6 @@ from verify import Limits, Result, Stats
 from verify import fastbfs as _fastbfs
 from verify.bfs import Watch
 from verify.fastbfs import (
-    STATES,
     _grown,
     find,
     insert,
@@ -63,7 +62,7 @@ from verify.fastbfs import (
 )
 from verify.jitcache import refresh
 from verify.liveness import fair_lasso
-from verify.memory import peak_rss, rss_bytes
+from verify.memory import peak_rss
 
 from . import fairscc, fastcheck, kernel
 from . import liveness as _liveness
@@ -72,17 +71,17 @@ from .check import CheckReport
 from .liveness import (
     BYTES_PER_STATE,
     BYTES_PER_STATE_COMPILED,
-    EARLY_FACTOR,
-    EARLY_FIRST,
     EDGE_STATES,
     STATES_LIMITS,
+    EarlySearches,
     Graph,
     _progress_arrays,
     _report,
     agents,
     check_livelock,
+    info_movers,
     lasso_trace,
-    memory_state_limit,
+    memory_capped,
     progress_table,
 )
 from .network import Network, State
@@ -287,16 +286,6 @@ def _packed(state: bytes, bits: np.ndarray) -> np.ndarray:
     return row
 
 
-def _movers(net: Network, info: tuple) -> tuple[int, int]:
-    """The agents of a step of `Network._expand` (-1: none), numbered as `fairscc.movers`."""
-    nm = len(net.machines)
-    if info[0] == "loss":
-        return nm, -1
-    if info[0] == "tick":
-        return nm + 1, -1
-    return info[1], info[3] if info[0] == "rv" else -1
-
-
 class _PythonQuotient:
     """The reduced breadth-first search itself, over `Network._expand` and `Symmetry.canon`."""
 
@@ -372,7 +361,7 @@ class _PythonQuotient:
         while cursor < len(order):
             here = np.zeros(agents(net), bool)
             for info, t in net._expand(order[cursor]):
-                ag = _movers(net, info)
+                ag = info_movers(net, info)
                 here[[a for a in ag if a >= 0]] = True
                 if info[0] == "loss" or self.is_progress(t):
                     continue
@@ -490,14 +479,8 @@ def check_livelock_reduced(net: Network, limits: Limits | None = None,
     width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
     per_state = BYTES_PER_STATE_COMPILED + width + QUOTIENT_BYTES if compiled \
         else BYTES_PER_STATE
-    memory = max(limits.memory - rss_bytes(), 0)
-    cap = memory_state_limit(per_state, 0.5, memory)
-    report = _check(net, group, replace(limits, max_states=cap), progress, compiled, t0)
-    said, says = f"max states {cap}", (
-        f"memory's states cap {cap:,} (50% of the {memory / 2**20:,.0f} MiB left under the "
-        f"memory limit, at {per_state} bytes a representative)")
-    return replace(report, limit=report.limit.replace(said, says),
-                   reason=report.reason.replace(said, says))
+    return memory_capped(limits, per_state, 0.5, "representative",
+                         lambda capped: _check(net, group, capped, progress, compiled, t0))
 
 
 def _check(net: Network, group: Symmetry, limits: Limits, progress, compiled: bool,
@@ -512,43 +495,21 @@ def _check(net: Network, group: Symmetry, limits: Limits, progress, compiled: bo
             return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats,
                                stop.limit, ("livelock",), symrep)
         return _search(net, q, len(q.order), stop or "", base, watch, t0, symrep)
-    last: dict = {}
-    early: list[CheckReport] = []
-    checkpoint = [EARLY_FIRST]
     full = np.zeros(1, np.int64)
-
-    def keep(store, parent, table, counters) -> None:
-        last.update(store=store, parent=parent, table=table, n=int(counters[STATES]))
-
-    def search_so_far(store, parent, table, counters) -> bool:
-        n = int(counters[STATES])
-        if n < checkpoint[0]:
-            return False
-        k = checkpoint[0]
-        while checkpoint[0] <= n:
-            k, checkpoint[0] = checkpoint[0], checkpoint[0] * EARLY_FACTOR
-        base = Stats(k, int(counters[_fastbfs.TRANSITIONS]), int(counters[_fastbfs.DEPTH]),
-                     0.0, 0)
-        q = _CompiledQuotient(net, group, store, parent, table)
-        report = _search(net, q, k, "", base, watch, t0, SymmetryReport(group, int(full[0]), 0))
-        if report.verdict == "violated":
-            early.append(replace(report, reason=report.reason + f" (found among the first "
-                                 f"{k:,} representatives, searched while the exploration went "
-                                 "on)"))
-        elif report.verdict == "inconclusive" and report.limit:
-            early.append(replace(report, stats=replace(report.stats, states=n)))
-        return bool(early)
-
+    early = EarlySearches(lambda store, parent, table, k, base: _search(
+        net, _CompiledQuotient(net, group, store, parent, table), k, "", base, watch, t0,
+        SymmetryReport(group, int(full[0]), 0)), "representatives")
     result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
-                                       semantic=False, symmetry=group, full=full, on_stop=keep,
-                                       on_chunk=search_so_far)
-    if early:
-        return early[0]
+                                       semantic=False, symmetry=group, full=full,
+                                       on_stop=early.keep, on_chunk=early)
+    if early.found:
+        return early.found[0]
     symrep = SymmetryReport(group, int(full[0]), 0)
     partial = result.verdict == "inconclusive"
     if partial and not result.limit.startswith(STATES_LIMITS):
         return CheckReport(net, "inconclusive", "livelock", "", None, result.stats,
                            result.limit, ("livelock",), symrep)
+    last = early.last
     q = _CompiledQuotient(net, group, last["store"], last["parent"], last["table"])
     return _search(net, q, last["n"], result.limit if partial else "", result.stats, watch,
                    t0, symrep)
