@@ -30,7 +30,7 @@ refresh(__file__, fastbfs.__file__, kernel.__file__)
 def _seen(store, n, bits, nm, radix):
     """seen[m, v]: machine slot m holds local state v in one of the n stored rows."""
     seen = np.zeros((nm, radix), np.bool_)
-    row = np.zeros(bits.shape[0], np.uint8)
+    row = np.zeros(bits.shape[1], np.uint8)
     for s in range(n):
         unpack(store[s], bits, row)
         for m in range(nm):

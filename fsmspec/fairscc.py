@@ -65,9 +65,9 @@ def _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm, n
     return w if w < n else -1  # a search still running stores more than the n searched
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _examine(c, members, count, store, table, bits, prog, ptab, locbase, rindex, state, out,
-             desc, packed, always, moved, here) -> bool:
+             desc, packed, always, moved, here, ag) -> bool:
     """Whether component c (states members[0:count]) holds a weakly fair cycle: it has an
     inner step, and every agent enabled in all its states moves on one of its inner steps."""
     nm = prog[kernel.H_NM]
@@ -75,7 +75,6 @@ def _examine(c, members, count, store, table, bits, prog, ptab, locbase, rindex,
     always[:] = True
     moved[:] = False
     inner = False
-    ag = np.zeros(2, np.int64)
     for t in range(count):
         u = members[t]
         unpack(store[u], bits, state)
@@ -115,13 +114,14 @@ def new_search(n: int, nm: int, width: int) -> tuple:
               np.empty(n, np.int32), np.empty(n, np.int32), np.empty(n, np.uint8),  # DFS path
               np.empty(n, np.int32),  # Pearce's S (untouched pages of these cost nothing)
               np.zeros(width, np.uint8), np.zeros(nm + 2, np.bool_),
-              np.zeros(nm + 2, np.bool_), np.zeros(nm + 2, np.bool_))
+              np.zeros(nm + 2, np.bool_), np.zeros(nm + 2, np.bool_),
+              np.zeros(2, np.int64))  # the agents of one step
     return counters, arrays
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out, desc, packed,
-              rindex, fstate, fnext, fflag, stack, state, always, moved, here) -> bool:
+              rindex, fstate, fnext, fflag, stack, state, always, moved, here, ag) -> bool:
     """Go on with the component search over the n stored states for up to `budget` state
     expansions; True when it is over. Components are those of the non-progress, non-loss
     graph (a progress state counts as a component of its own, as in `verify.liveness`).
@@ -191,7 +191,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
             done += count  # the examination expands each member once more
             if (count > 1 or fflag[top] & SELF) and _examine(
                     c, stack[pos:], count, store, table, bits, prog, ptab, locbase, rindex,
-                    state, out, desc, packed, always, moved, here):
+                    state, out, desc, packed, always, moved, here, ag):
                 fair += 1
                 first = v
                 for t in range(pos, sp):

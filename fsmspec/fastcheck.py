@@ -71,10 +71,12 @@ def _prepare(store, table, bits, prog, checks, inv, c, state, out, desc, packed,
         return -1
     k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
     src, skip, owner, res_base, cbuf = sym
-    for i in range(k):
-        if src.shape[0] > 1:
+    if src.shape[0] > 1:
+        for i in range(k):
             stabs[i] = canonical(out[i], src, skip, owner, res_base, cbuf[0], cbuf[1])
-            out[i, :] = cbuf[0]
+            for j in range(out.shape[1]):
+                out[i, j] = cbuf[0, j]
+    for i in range(k):  # apart from the loop above: this one stays small and fast
         hashes[i] = pack(out[i], bits, packed[i])
         prefetch(table, hashes[i])
     return k
@@ -97,7 +99,7 @@ def _orbit(group, stab) -> int:
     return group // stab if group > 1 else 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, outs, descs,
            hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full) -> int:
     """Expand up to `budget` states (see verify.fastbfs). Software-pipelined by one state: the
@@ -109,8 +111,8 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
     checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
     code = DONE
     done = 0
-    x, ready = 0, False  # buffer x holds the expansion of `cursor` when `ready`
-    ks = np.zeros(2, np.int64)
+    x, ready = 0, False  # buffer x holds the expansion of `cursor` (k_next steps) when `ready`
+    k_next = 0
     while cursor < n:
         if done == budget:
             code = BUDGET
@@ -121,10 +123,11 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         if cursor == level_end:
             depth += 1
             level_end = n
-        if not ready:
-            ks[x] = _prepare(store, table, bits, prog, checks, inv, cursor, states[x], outs[x],
-                             descs[x], packed[x], hashes[x], sym, stabs[x])
-        k = ks[x]
+        if ready:
+            k = k_next
+        else:
+            k = _prepare(store, table, bits, prog, checks, inv, cursor, states[x], outs[x],
+                         descs[x], packed[x], hashes[x], sym, stabs[x])
         bad = _bad(k, deadlocks, states[x], prog)
         if bad != DONE:
             code = bad
@@ -133,8 +136,8 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         y = 1 - x
         ready = cursor + 1 < n
         if ready:
-            ks[y] = _prepare(store, table, bits, prog, checks, inv, cursor + 1, states[y], outs[y],
-                             descs[y], packed[y], hashes[y], sym, stabs[y])
+            k_next = _prepare(store, table, bits, prog, checks, inv, cursor + 1, states[y],
+                              outs[y], descs[y], packed[y], hashes[y], sym, stabs[y])
         hx, px, sx = hashes[x], packed[x], stabs[x]
         group = sym[0].shape[0]
         for i in range(k):  # probe all, then insert: the memory reads overlap
@@ -159,12 +162,14 @@ BLOCK = 128  # states a thread expands while the other inserts the previous bloc
 
 
 @njit(cache=True)
-def _prepare_block(store, table, bits, prog, checks, inv, b0, b1, states, outs, descs, packed,
+def _prepare_block(store, table, bits, prog, checks, inv, b0, b1, states, out, desc, packed,
                    hashes, sym, stabs, ks) -> None:
-    """`_prepare` states b0 .. b1-1 (already stored) into one half of the block buffers."""
+    """`_prepare` states b0 .. b1-1 (already stored) into one half of the block buffers. The
+    rows and descriptors of the successors go to one scratch buffer (out, desc), reused by each
+    state: the block keeps only what insertion reads, which stays in cache."""
     for j in range(b1 - b0):
-        ks[j] = _prepare(store, table, bits, prog, checks, inv, b0 + j, states[j], outs[j],
-                         descs[j], packed[j], hashes[j], sym, stabs[j])
+        ks[j] = _prepare(store, table, bits, prog, checks, inv, b0 + j, states[j], out, desc,
+                         packed[j], hashes[j], sym, stabs[j])
 
 
 @njit(cache=True)
@@ -203,20 +208,19 @@ def _insert_block(store, parent, table, st, b0, b1, max_states, deadlocks, prog,
     return DONE
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, _nrt=False)
 def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
                descs, hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full, ks,
-               pending) -> int:
+               pending, st, codes) -> int:
     """`_chunk` on two threads: while one enters the successors of a block of BLOCK states
     (in order, so the search order, counts and counterexamples are BFS's, exactly), the other
     expands the next block, whose states are already stored. margin must cover a block's
     successors. pending = (whether, first, end, half): a block prepared by the last call."""
     checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
-    st = counters.copy()
+    st[:] = counters
     group = sym[0].shape[0]
     code = DONE
     done = 0
-    codes = np.zeros(2, np.int64)
     while st[CURSOR] < st[STATES]:
         if done >= budget:
             code = BUDGET
@@ -250,7 +254,7 @@ def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits,
     return code
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
                descs, hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full, stack,
                top) -> int:
@@ -405,14 +409,13 @@ def explore_network(net: Network, limits: Limits | None = None,
     chunk, margin = _chunk, flat.bound
     if search == "bfs" and threads != 1:
         bshape = (2, BLOCK)
-        outs, descs = np.zeros(bshape + out.shape, out.dtype), np.zeros(bshape + desc.shape,
-                                                                         desc.dtype)
         two = (flat.prog, outs, descs, np.zeros(bshape + hashes.shape[1:], np.uint64),
                np.zeros(bshape + packed.shape[1:], np.uint8),
                np.zeros(bshape + states.shape[1:], np.uint8),
                *args[6:10],  # inv, deadlocks, semantic, sym: as on one thread
                np.ones(bshape + stabs.shape[1:], np.int64), full,
-               np.zeros(bshape, np.int64), np.zeros(4, np.int64))
+               np.zeros(bshape, np.int64), np.zeros(4, np.int64), np.zeros(5, np.int64),
+               np.zeros(2, np.int64))
         chunk, margin = _Threads(two, threads == 2), BLOCK * flat.bound
     if search == "dfs":
         # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).

@@ -140,28 +140,36 @@ class Flat:
 
 
 @njit(cache=True, inline="always")
-def _effects(row, m, eb, prog) -> bool:
-    """Apply the local effects of the entry record at `eb` for machine m; False if blocked."""
-    row[m] = prog[eb + E_DST]
+def _effects(out, r, m, eb, prog) -> bool:
+    """Apply the local effects of the entry record at `eb` for machine m to row out[r]; False
+    if blocked. Rows are indexed in place, never sliced: a slice is an array view whose
+    reference count numba updates atomically, which cost half the search's time."""
+    out[r, m] = prog[eb + E_DST]
     op = prog[H_OPS] + prog[eb + E_OP0] * OP
     nsig1 = prog[H_NSIG1]
     for _ in range(prog[eb + E_NOPS]):
         code, slot = prog[op], prog[op + 1]
         if code == 0:  # PUSH
-            q = prog[prog[op + 3] + np.int64(row[slot]) * nsig1 + prog[op + 2]]
+            q = prog[prog[op + 3] + np.int64(out[r, slot]) * nsig1 + prog[op + 2]]
             if q < 0:
                 return False  # the FIFO is full: the send blocks
-            row[slot] = q
+            out[r, slot] = q
         elif code == 1:  # ACQ
-            if row[slot] != 0:
+            if out[r, slot] != 0:
                 return False
-            row[slot] = m + 1
+            out[r, slot] = m + 1
         else:  # REL
-            if row[slot] != m + 1:
+            if out[r, slot] != m + 1:
                 return False
-            row[slot] = 0
+            out[r, slot] = 0
         op += OP
     return True
+
+
+@njit(cache=True, inline="always")
+def _describe(desc, k, kind, m, e, m2, e2, slot) -> None:
+    desc[k, 0], desc[k, 1], desc[k, 2], desc[k, 3], desc[k, 4], desc[k, 5] = \
+        kind, m, e, m2, e2, slot
 
 
 @njit(cache=True)
@@ -171,7 +179,7 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
     locbase, ent = prog[H_LOCBASE], prog[H_ENT]
     ptr, ids = prog[H_PTR + rows], prog[H_IDS + rows]
     pptr, pids = prog[H_PTR + PASSIVE + partners], prog[H_IDS + PASSIVE + partners]
-    scratch = out[out.shape[0] - 1]
+    sc = out.shape[0] - 1  # the scratch row
     k = 0
     urgent = False
     for m in range(nm):
@@ -182,38 +190,34 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
             qslot = prog[eb + E_QSLOT]
             if qslot >= 0 and prog[prog[eb + E_HEAD] + np.int64(state[qslot])] != prog[eb + E_SIG]:
                 continue  # the head of the queue is not this entry's signal
-            row = out[k]
             for i in range(width):
-                row[i] = state[i]
+                out[k, i] = state[i]
             if qslot >= 0:
-                row[qslot] = prog[prog[eb + E_POP] + np.int64(state[qslot])]
-            if not _effects(row, m, eb, prog):
+                out[k, qslot] = prog[prog[eb + E_POP] + np.int64(state[qslot])]
+            if not _effects(out, k, m, eb, prog):
                 continue
             chan = prog[eb + E_RVCHAN]
             if chan < 0:
-                d = desc[k]
-                d[0], d[1], d[2], d[3], d[4], d[5] = LOCAL, m, e, -1, -1, -1
+                _describe(desc, k, LOCAL, m, e, -1, -1, -1)
                 k += 1
                 urgent = urgent or prog[eb + E_URGENT] != 0
                 continue
             for i in range(width):
-                scratch[i] = row[i]
+                out[sc, i] = out[k, i]
             dst, sig = prog[eb + E_RVDST], prog[eb + E_RVSIG]
             v = prog[prog[H_MVEH] + m]
             for mi in range(prog[prog[H_MATPTR] + dst], prog[prog[H_MATPTR] + dst + 1]):
                 m2 = prog[prog[H_MAT] + mi]
-                lb2 = prog[locbase + m2] + np.int64(scratch[m2])
+                lb2 = prog[locbase + m2] + np.int64(out[sc, m2])
                 for p2 in range(prog[pptr + lb2], prog[pptr + lb2 + 1]):
                     e2 = pids + p2
                     eb2 = ent + e2 * ENT
                     if prog[eb2 + E_CHAN] == chan and prog[eb2 + E_SIG] == sig \
                             and prog[eb2 + E_SRC] == v:
-                        joint = out[k]
                         for i in range(width):
-                            joint[i] = scratch[i]
-                        if _effects(joint, m2, eb2, prog):
-                            d = desc[k]
-                            d[0], d[1], d[2], d[3], d[4], d[5] = RV, m, e, m2, e2, -1
+                            out[k, i] = out[sc, i]
+                        if _effects(out, k, m2, eb2, prog):
+                            _describe(desc, k, RV, m, e, m2, e2, -1)
                             k += 1
                             urgent = urgent or prog[eb + E_URGENT] != 0
     if loss:
@@ -222,27 +226,23 @@ def expand(state, prog, rows, partners, loss, out, desc) -> int:
             slot, pop = prog[lossy + 2 * i], prog[lossy + 2 * i + 1]
             q = np.int64(state[slot])
             if q:
-                row = out[k]
                 for j in range(width):
-                    row[j] = state[j]
-                row[slot] = prog[pop + q]
-                d = desc[k]
-                d[0], d[1], d[2], d[3], d[4], d[5] = LOSS, -1, -1, -1, -1, slot
+                    out[k, j] = state[j]
+                out[k, slot] = prog[pop + q]
+                _describe(desc, k, LOSS, -1, -1, -1, -1, slot)
                 k += 1
     tick = prog[H_TICK]
     if tick and loss and rows == ACTIVE and partners == 0 and not urgent:
-        row = out[k]
         changed = False
         for i in range(width):
-            row[i] = state[i]
+            out[k, i] = state[i]
         for m in range(nm):
             after = prog[tick + prog[locbase + m] + np.int64(state[m])]
             if after != state[m]:
-                row[m] = after
+                out[k, m] = after
                 changed = True
         if changed:
-            d = desc[k]
-            d[0], d[1], d[2], d[3], d[4], d[5] = TICK, -1, -1, -1, -1, -1
+            _describe(desc, k, TICK, -1, -1, -1, -1, -1)
             k += 1
     return k
 

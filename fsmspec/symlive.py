@@ -99,15 +99,13 @@ LIFT_FIRST = 1 << 10  # the states a lift has room for at first (doubled as it g
 LIFT_CHUNK = 1 << 14  # expansions of a lift between two returns to Python (limits, Ctrl-C)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _quotient_edges(lo, hi, n, store, table, bits, prog, ptab, locbase, out, desc, packed,
-                    src_g, skip, owner, res_base, best, cand) -> tuple:
+                    src_g, skip, owner, res_base, best, cand, state, src, dst) -> int:
     """Q's edges from the representatives lo .. hi-1 (non-progress ones; non-loss steps to
-    non-progress states whose representative is among the first n stored)."""
+    non-progress states whose representative is among the first n stored) into src, dst
+    (room for (hi - lo) * out.shape[0]); returns their number."""
     nm = prog[kernel.H_NM]
-    state = np.zeros(prog[kernel.H_W], np.uint8)
-    cap = (hi - lo) * out.shape[0] + 1
-    src, dst = np.empty(cap, np.int32), np.empty(cap, np.int32)
     e = 0
     for u in range(lo, hi):
         unpack(store[u], bits, state)
@@ -122,17 +120,17 @@ def _quotient_edges(lo, hi, n, store, table, bits, prog, ptab, locbase, out, des
             if 0 <= w < n:
                 src[e], dst[e] = u, w
                 e += 1
-    return src[:e], dst[:e]
+    return e
 
 
 DONE, BUDGET, GROW_STATES, GROW_EDGES = range(4)  # what _lift_chunk returns
 COUNT, CURSOR, EDGES = range(3)  # its counters
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _lift_chunk(budget, counters, c, label, n, store, table, bits, prog, ptab, locbase, out,
                 desc, packed, src_g, skip, owner, res_base, best, cand, lstore, ltable, lsrc,
-                ldst, lmov, enabled) -> int:
+                ldst, lmov, enabled, state, lpacked, ag) -> int:
     """Go on, for up to `budget` expansions, with the breadth-first lift into lstore (its
     first row: where it starts) of the full states reached by non-loss steps to non-progress
     states whose representative is one of component c's (label[w] == c, w < n). The steps
@@ -141,9 +139,6 @@ def _lift_chunk(budget, counters, c, label, n, store, table, bits, prog, ptab, l
     whose new states or steps might not fit (the caller grows the arrays and calls again)."""
     nm = prog[kernel.H_NM]
     bound = out.shape[0]
-    state = np.zeros(prog[kernel.H_W], np.uint8)
-    lpacked = np.zeros(lstore.shape[1], np.uint8)
-    ag = np.zeros(2, np.int64)
     count, cursor, e = counters[COUNT], counters[CURSOR], counters[EDGES]
     code = DONE
     done = 0
@@ -224,14 +219,17 @@ class _CompiledQuotient:
         self.packed = np.zeros(packed_width(self.bits), np.uint8)
         self.sym = (group.src, group.skip, group.owner, group.res_base,
                     np.zeros(flat.width, np.uint8), np.zeros(flat.width, np.int64))
+        self.state, self.ag = np.zeros(flat.width, np.uint8), np.zeros(2, np.int64)
 
     def edges(self, n, watch, stats):
         parts = []
+        cap = EDGE_STATES * self.out.shape[0]
+        src, dst = np.empty(cap, np.int32), np.empty(cap, np.int32)
         for lo in range(0, n, EDGE_STATES):
-            parts.append(_quotient_edges(lo, min(n, lo + EDGE_STATES), n, self.store,
-                                         self.table, self.bits, self.net._flat.prog, self.ptab,
-                                         self.locbase, self.out, self.desc, self.packed,
-                                         *self.sym))
+            e = _quotient_edges(lo, min(n, lo + EDGE_STATES), n, self.store, self.table,
+                                self.bits, self.net._flat.prog, self.ptab, self.locbase,
+                                self.out, self.desc, self.packed, *self.sym, self.state, src, dst)
+            parts.append((src[:e].copy(), dst[:e].copy()))
             if (stop := watch.poll(stats)) is not None:
                 return stop
         return tuple(np.concatenate(p) for p in zip(*parts, strict=True))
@@ -254,10 +252,11 @@ class _CompiledQuotient:
         enabled = np.zeros((room, agents(self.net)), np.bool_)
         _fastbfs.add(lstore, ltable, 0, _packed(start, self.bits))
         counters = np.array([1, 0, 0], np.int64)
+        lpacked = np.zeros(width, np.uint8)
         while (code := _lift_chunk(LIFT_CHUNK, counters, c, label, n, self.store, self.table,
                                    self.bits, flat.prog, self.ptab, self.locbase, self.out,
                                    self.desc, self.packed, *self.sym, lstore, ltable, lsrc,
-                                   ldst, lmov, enabled)) != DONE:
+                                   ldst, lmov, enabled, self.state, lpacked, self.ag)) != DONE:
             count, e = int(counters[COUNT]), int(counters[EDGES])
             if code == GROW_STATES:
                 room = 2 * room

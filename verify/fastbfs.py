@@ -15,8 +15,9 @@ with `pack`, `insert` and `unpack` below and returns one of the codes below. Thi
 it: it grows the store and the table between chunks, checks the time limit and reports progress
 every chunk, and builds the same `Result` and `Stats` as `verify.explore`.
 
-Rows are stored bit-packed (`pack`, `unpack`: slot i in bits[i] bits); at most MAX_ROWS
-(2^31 - 2, the int32 parents) states are stored, beyond that the result is inconclusive. The
+Rows are stored bit-packed (`pack`, `unpack`: slot i in bits[0, i] bits, `slot_bits`); at most
+MAX_ROWS (2^31 - 2, the int32 parents) states are stored, beyond that the result is
+inconclusive. The
 store and parent arrays are reserved for half the RAM up front: pages that are never written
 cost nothing, so they grow without copies.
 
@@ -239,14 +240,13 @@ def must_grow(n, margin, store, table) -> bool:
 
 @njit(cache=True, inline="always")
 def pack(row, bits, out) -> np.uint64:
-    """Pack a row of small integers, slot i in bits[i] bits, little-endian, into bytes `out`;
-    returns `row_hash(out)`."""
+    """Pack a row of small integers into bytes `out` as the layout `bits` (`slot_bits`) says,
+    little-endian; returns `row_hash(out)`."""
+    width, offset = bits[0], bits[1]
     if out.shape[0] <= 8:  # one word, so `row_hash(out)` is one `_mix` of it
         w = np.uint64(0)
-        fill = np.uint64(0)
-        for i in range(row.shape[0]):
-            w |= np.uint64(row[i]) << (fill & np.uint64(63))  # a 0-bit slot at bit 64 is 0
-            fill += np.uint64(bits[i])
+        for i in range(row.shape[0]):  # independent shifts: the loop vectorizes
+            w |= np.uint64(row[i]) << np.uint64(offset[i])
         for j in range(out.shape[0]):
             out[j] = (w >> np.uint64(8 * j)) & np.uint64(255)
         return _mix(_SEED ^ w)
@@ -255,8 +255,8 @@ def pack(row, bits, out) -> np.uint64:
     j = 0
     for i in range(row.shape[0]):
         acc |= np.uint64(row[i]) << np.uint64(fill)
-        fill += bits[i]
-        if fill >= 8:  # bits[i] <= 8: one byte at most is complete
+        fill += width[i]
+        if fill >= 8:  # width[i] <= 8: one byte at most is complete
             out[j] = acc & np.uint64(255)
             acc >>= np.uint64(8)
             fill -= 8
@@ -269,11 +269,12 @@ def pack(row, bits, out) -> np.uint64:
 @njit(cache=True, inline="always")
 def unpack(packed, bits, row) -> None:
     """The inverse of `pack`."""
+    width = bits[0]
     acc = np.uint64(0)
     fill = 0
     j = 0
     for i in range(row.shape[0]):
-        b = bits[i]
+        b = width[i]
         if fill < b:  # b <= 8: one more byte is enough
             acc |= np.uint64(packed[j]) << np.uint64(fill)
             fill += 8
@@ -284,13 +285,17 @@ def unpack(packed, bits, row) -> None:
 
 
 def slot_bits(radix) -> np.ndarray:
-    """The bits a slot needs to hold values 0 .. radix - 1 (at most 8: rows are uint8)."""
-    return np.array([max(0, int(r - 1).bit_length()) for r in radix], dtype=np.int64)
+    """The layout of a packed row for slots holding 0 .. radix[i] - 1: row 0 the bits of each
+    slot (at most 8: rows are uint8), row 1 the bit where it starts (below 64 for rows of at most
+    8 bytes, where `pack` shifts each slot into one word by it)."""
+    width = np.array([max(0, int(r - 1).bit_length()) for r in radix], dtype=np.int64)
+    offset = np.concatenate([[0], np.cumsum(width)[:-1]]).astype(np.int64) & 63
+    return np.stack([width, offset])
 
 
 def packed_width(bits: np.ndarray) -> int:
-    """The bytes of a row packed with `slot_bits` (at least one)."""
-    return (int(bits.sum()) + 7) // 8 or 1
+    """The bytes of a row packed with the layout `bits` (at least one)."""
+    return (int(bits[0].sum()) + 7) // 8 or 1
 
 
 def _reserve(rows: int, width: int, max_memory: int | None = None) -> int:
@@ -309,7 +314,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                  on_stop: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
                  = None,
                  ) -> Result:
-    """Explore from one initial row (slot i in bits[i] bits in the store); `reason(state)`
+    """Explore from one initial row (packed in the store as the layout `bits` says); `reason(state)`
     explains a VIOLATION. States in the trace are bytes, one per slot, like `initial`.
     `on_chunk(store, parent, table, counters)`, when given, is called after every chunk (e.g.
     to collect what the chunk recorded besides states, or to search the states stored so far);

@@ -16,7 +16,8 @@ radices = st.lists(st.integers(1, 256), min_size=1, max_size=40)
 @given(radices, st.randoms(use_true_random=False))
 def test_pack_is_lossless_and_hashes_the_bytes(radix, rnd):
     bits = fastbfs.slot_bits(radix)
-    width = (int(bits.sum()) + 7) // 8 or 1
+    width = (int(bits[0].sum()) + 7) // 8 or 1
+    assert width == fastbfs.packed_width(bits)
     row = np.array([rnd.randrange(r) for r in radix], np.uint8)
     out = np.zeros(width, np.uint8)
     h = fastbfs.pack(row, bits, out)
