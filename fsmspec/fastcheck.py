@@ -355,7 +355,9 @@ class _Threads:
         if measure and done >= 1024:
             per = (time.perf_counter() - start) / done
             old = self.cost[two]
-            self.cost[two] = per if not old else 0.7 * old + 0.3 * per
+            # A trial replaces the estimate: smoothed with the last one, a first measurement
+            # that paid for starting the threads kept two threads losing for millions of states.
+            self.cost[two] = per if not old or trial else 0.7 * old + 0.3 * per
             if trial:  # the other lost again: try it less often; it won: as often as at first
                 won = (self.cost[1] <= self.cost[0]) == two
                 self.every = self.TRY if won else min(2 * self.every, self.TRY_MAX)

@@ -11,6 +11,7 @@ import os
 from contextlib import contextmanager
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 
@@ -139,3 +140,42 @@ def test_symmetry_reduction_is_the_same_on_two_threads(name, spec, n):
     one, two = (r.symmetry for r in reports)
     assert (one.group_size, one.states_full) == (two.group_size, two.states_full)
     assert one.group_size > 1
+
+
+def test_automatic_threads_switch_once_a_trial_wins(monkeypatch):
+    """Regression: the first chunk on two threads pays for starting them (and, on a cold cache,
+    for compiling); smoothed into every later estimate, it kept a search on one thread for
+    millions of states although two were faster. A trial's measurement now replaces the
+    estimate, so two threads take over at their first trial that wins."""
+    from fsmspec import fastcheck
+    from verify.fastbfs import CURSOR, STATES
+
+    clock = [0.0]
+    calls: list[bool] = []
+
+    def chunk(per_state):
+        def run(store, parent, table, counters, budget, *rest):
+            first = not calls or not any(calls)
+            two = per_state is not None and per_state < 1.0
+            cost = 1000.0 if two and first else per_state
+            calls.append(two)
+            counters[CURSOR] += budget
+            counters[STATES] += budget
+            clock[0] += cost * budget * 1e-6
+            return 1
+        return run
+
+    monkeypatch.setattr(fastcheck, "_chunk", chunk(1.0))
+    monkeypatch.setattr(fastcheck, "_chunk_par", chunk(0.8))
+    monkeypatch.setattr(fastcheck.time, "perf_counter", lambda: clock[0])
+    threads = fastcheck._Threads((), always=False)
+    counters = np.array([fastcheck._Threads.FROM, fastcheck._Threads.FROM - 8192, 0, 0, 0],
+                        np.int64)
+    for _ in range(200):
+        threads(None, None, None, counters, 8192, -1, 0, None)
+    assert calls[0] is True, "two threads are tried first"
+    assert calls[1] is False, "they lost the first chunk (it started the threads)"
+    trial = fastcheck._Threads.TRY - 1  # the call that tries two threads again
+    assert not any(calls[1:trial])
+    assert all(calls[trial:trial + fastcheck._Threads.TRY]), "two threads win their first trial"
+    assert sum(calls) > 150
