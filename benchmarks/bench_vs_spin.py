@@ -36,7 +36,7 @@ from pathlib import Path
 
 from fsmspec import build_topology, check_network, compile_network, load_protocol
 from fsmspec.liveness import check_livelock
-from fsmspec.promela import export_promela
+from fsmspec.promela import export_promela, pan_flags
 from verify import Limits
 
 ROOT = Path(__file__).resolve().parents[1] / "examples" / "protocols"
@@ -51,9 +51,7 @@ def spin_verdict(net, limit: float, livelock: bool = False) -> tuple[str, int, f
         Path(tmp, "model.pml").write_text(text)
         subprocess.run(["spin", "-o2", "-a", "model.pml"], cwd=tmp, check=True,
                        capture_output=True)
-        build = ["-DNP", f"-DNFAIR={text.count('active proctype') + 3}"] if livelock \
-            else ["-DSAFETY"]
-        subprocess.run(["gcc", "-O2", "-DNOREDUCE", *build, "-DMEMLIM=16000", "-o", "pan",
+        subprocess.run(["gcc", "-O2", *pan_flags(text, livelock), "-DMEMLIM=16000", "-o", "pan",
                         "pan.c"], cwd=tmp, check=True, capture_output=True)
         left = limit - (time.perf_counter() - start)
         try:
@@ -75,8 +73,9 @@ def spin_verdict(net, limit: float, livelock: bool = False) -> tuple[str, int, f
         return "out of memory", states, elapsed
     if "max search depth too small" in out:
         return "depth limit", states, elapsed
-    if not m:
-        return "error", 0, elapsed
+    errors = re.search(r"errors: (\d+)", out)
+    if not m or not errors or int(errors.group(1)) or re.search(r"^pan: error", out, re.M):
+        return "error", states, elapsed  # e.g. "VECTORSZ too small": no verdict, not "holds"
     return "holds", states, elapsed
 
 

@@ -70,6 +70,7 @@ Not mapped: a division by zero (a violation in fsmspec) evaluates to 0 in the Pr
 from __future__ import annotations
 
 import itertools
+import re
 
 from .clocks import ClockPlan, clock_plan
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Release, Send, Transition
@@ -444,6 +445,25 @@ def export_promela(net: Network, livelock: bool = False) -> str:
     return _Exporter(net, livelock).export()
 
 
+def pan_flags(text: str, livelock: bool = False) -> list[str]:
+    """The gcc flags that build SPIN's verifier `pan` for exported model `text`: exact storage,
+    safety or weakly fair non-progress search, and, when pan's default of 1,024 bytes might not
+    hold the state vector, `-DVECTORSZ` (pan stops at depth 0 with "VECTORSZ too small" and
+    "errors: 1" otherwise: the complete graph of 7 of acs_naive needs 1,028)."""
+    processes = text.count("active proctype")
+    flags = ["-DNOREDUCE", *(["-DNP", f"-DNFAIR={processes + 3}"] if livelock else ["-DSAFETY"])]
+    # A bound, not the size: 16 bytes a process, 4 a variable, 8 a channel and 4 a field of
+    # each of its slots, 64 for pan's own fields.
+    variables = len(re.findall(r"^\s*(?:bit|bool|byte|short|int|mtype)\s+\w", text, re.M))
+    slots = sum((int(k) or 1) * (fields.count(",") + 1) for k, fields in
+                re.findall(r"^chan \w+ = \[(\d+)\] of \{([^}]*)\}", text, re.M))
+    channels = len(re.findall(r"^chan ", text, re.M))
+    bound = 16 * (processes + 1) + 4 * variables + 8 * channels + 4 * slots + 64
+    if bound > 1024:
+        flags.append(f"-DVECTORSZ={1 << (bound - 1).bit_length()}")
+    return flags
+
+
 # ---- the `fsmspec export` subcommand (hooked into fsmspec.cli) -----------------------------
 def add_export_parser(sub, epilog: str) -> None:
     import argparse
@@ -490,13 +510,12 @@ def cmd_export(args) -> int:
     if protocol.time is not None and args.time == "untimed":
         print(f"note: the Promela model is untimed: the time: section of '{protocol.name}' is "
               f"exported with --time discrete", file=sys.stderr)
-    processes = text.count("active proctype")
-    build = f"-DNP -DNFAIR={processes + 3}" if args.livelock else "-DSAFETY"
+    build = " ".join(pan_flags(text, args.livelock))
     search = "-l -f " if args.livelock else ""
     print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
           f"{len(net.machines)} machine processes{', discrete time' if net.timed else ''}; "
           f"verify with: spin -o2 -a {args.promela} && "
-          f"gcc -O2 -DNOREDUCE {build} -o pan pan.c && ./pan {search}-m10000000")
+          f"gcc -O2 {build} -o pan pan.c && ./pan {search}-m10000000")
     return EXIT_HOLDS
 
 

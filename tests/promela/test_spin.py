@@ -138,3 +138,30 @@ def test_enough_random_protocols_were_checked():
     if not CHECKED:
         did_not_run("the random cross-check")
     assert len(CHECKED) >= 200, f"only {len(CHECKED)} random protocols cross-checked"
+
+
+@pytest.mark.parametrize("name,topo,n", [("acs_naive", "complete", 7), ("acs", "complete", 8),
+                                         ("scs", "ring", 12), ("ranging", "complete", 3)])
+@pytest.mark.parametrize("livelock", [False, True])
+def test_pan_flags_give_room_for_the_state_vector(name, topo, n, livelock):
+    """Regression: past ~40 processes the state vector outgrew pan's default VECTORSZ (1,024
+    bytes); pan stopped at depth 0 with "errors: 1" and "0 states", which the benchmark read as
+    "holds" (acs_naive on the complete graph of 7). `pan_flags` sizes VECTORSZ from the model,
+    and the vector pan reports fits it."""
+    from fsmspec.promela import pan_flags
+    net = compile_network(load_protocol(EXAMPLES[0].parent / f"{name}.yaml"),
+                          build_topology(topo, n))
+    text = export_promela(net, livelock=livelock)
+    flags = pan_flags(text, livelock)
+    with tempfile.TemporaryDirectory() as d:
+        Path(d, "model.pml").write_text(text, encoding="utf-8")
+        run = lambda *cmd: subprocess.run(cmd, cwd=d, capture_output=True, text=True,  # noqa: E731
+                                          check=True, timeout=120).stdout
+        run("spin", "-o2", "-a", "model.pml")
+        run("gcc", "-O0", *flags, "-DMEMLIM=512", "-o", "pan", "pan.c")
+        out = run("./pan", "-m2", "-w10", *(["-l", "-f"] if livelock else []))
+    assert "VECTORSZ too small" not in out, out
+    vector = int(re.search(r"State-vector (\d+) byte", out).group(1))
+    size = next((int(f.split("=")[1]) for f in flags if f.startswith("-DVECTORSZ=")), 1024)
+    assert vector <= size
+    assert vector > 1024 or size == 1024 or vector * 4 > size, "not more than 4x the need"
