@@ -7,6 +7,11 @@ order, counts, depth, verdict and counterexample); it needs states that are byte
 With a `Symmetry` (fsmspec.symmetry) every successor is replaced by its canonical representative
 before it is looked up, so one state per orbit is stored, and the orbit sizes of the stored
 states are summed: the unreduced count (`explore_network`'s `full` argument).
+
+The chunks are compiled with numba's `_nrt=False` (as are the kernels of `fsmspec.fairscc` and
+`fsmspec.symlive`): arrays come in without a reference count, so a row view made below them
+costs a null test, where its atomic count update took half the expansion time; such a kernel
+may not allocate, so its scratch arrays come from the caller.
 """
 
 from __future__ import annotations
