@@ -81,7 +81,7 @@ def _prepare(store, table, bits, prog, checks, inv, c, state, out, desc, packed,
             stabs[i] = canonical(out[i], src, skip, owner, res_base, cbuf[0], cbuf[1])
             for j in range(out.shape[1]):
                 out[i, j] = cbuf[0, j]
-    for i in range(k):  # apart from the loop above: this one stays small and fast
+    for i in range(k):
         hashes[i] = pack(out[i], bits, packed[i])
         prefetch(table, hashes[i])
     return k
