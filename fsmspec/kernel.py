@@ -143,7 +143,7 @@ class Flat:
 def _effects(out, r, m, eb, prog) -> bool:
     """Apply the local effects of the entry record at `eb` for machine m to row out[r]; False
     if blocked. Rows are indexed in place, never sliced: a slice is an array view whose
-    reference count numba updates atomically, which cost half the search's time."""
+    reference count numba updates atomically, which took half the expansion time."""
     out[r, m] = prog[eb + E_DST]
     op = prog[H_OPS] + prog[eb + E_OP0] * OP
     nsig1 = prog[H_NSIG1]
