@@ -242,11 +242,10 @@ def must_grow(n, margin, store, table) -> bool:
 def pack(row, bits, out) -> np.uint64:
     """Pack a row of small integers into bytes `out` as the layout `bits` (`slot_bits`) says,
     little-endian; returns `row_hash(out)`."""
-    width, offset = bits[0], bits[1]
     if out.shape[0] <= 8:  # one word, so `row_hash(out)` is one `_mix` of it
         w = np.uint64(0)
         for i in range(row.shape[0]):  # independent shifts: the loop vectorizes
-            w |= np.uint64(row[i]) << np.uint64(offset[i])
+            w |= np.uint64(row[i]) << np.uint64(bits[1, i])
         for j in range(out.shape[0]):
             out[j] = (w >> np.uint64(8 * j)) & np.uint64(255)
         return _mix(_SEED ^ w)
@@ -255,8 +254,8 @@ def pack(row, bits, out) -> np.uint64:
     j = 0
     for i in range(row.shape[0]):
         acc |= np.uint64(row[i]) << np.uint64(fill)
-        fill += width[i]
-        if fill >= 8:  # width[i] <= 8: one byte at most is complete
+        fill += bits[0, i]
+        if fill >= 8:  # bits[0, i] <= 8: one byte at most is complete
             out[j] = acc & np.uint64(255)
             acc >>= np.uint64(8)
             fill -= 8
@@ -269,12 +268,11 @@ def pack(row, bits, out) -> np.uint64:
 @njit(cache=True, inline="always")
 def unpack(packed, bits, row) -> None:
     """The inverse of `pack`."""
-    width = bits[0]
     acc = np.uint64(0)
     fill = 0
     j = 0
     for i in range(row.shape[0]):
-        b = width[i]
+        b = bits[0, i]
         if fill < b:  # b <= 8: one more byte is enough
             acc |= np.uint64(packed[j]) << np.uint64(fill)
             fill += 8
