@@ -250,7 +250,7 @@ class _CompiledQuotient:
         lsrc, ldst = np.empty(edges, np.int32), np.empty(edges, np.int32)
         lmov = np.empty((edges, 2), np.int32)
         enabled = np.zeros((room, agents(self.net)), np.bool_)
-        _fastbfs.add(lstore, ltable, 0, _packed(start, self.bits))
+        _fastbfs.add(lstore, ltable, 0, _fastbfs.packed_row(start, self.bits))
         counters = np.array([1, 0, 0], np.int64)
         lpacked = np.zeros(width, np.uint8)
         while (code := _lift_chunk(LIFT_CHUNK, counters, c, label, n, self.store, self.table,
@@ -277,12 +277,6 @@ class _CompiledQuotient:
             return row.tobytes()
 
         return _Lifted(count, lsrc[:e], ldst[:e], lmov[:e], enabled[:count], decode)
-
-
-def _packed(state: bytes, bits: np.ndarray) -> np.ndarray:
-    row = np.zeros(packed_width(bits), np.uint8)
-    pack(np.frombuffer(state, np.uint8).copy(), bits, row)
-    return row
 
 
 class _PythonQuotient:

@@ -296,6 +296,13 @@ def packed_width(bits: np.ndarray) -> int:
     return (int(bits[0].sum()) + 7) // 8 or 1
 
 
+def packed_row(state: bytes, bits: np.ndarray) -> np.ndarray:
+    """`state` (one byte a slot) packed as the layout `bits` says."""
+    row = np.zeros(packed_width(bits), np.uint8)
+    pack(np.frombuffer(state, np.uint8).copy(), bits, row)
+    return row
+
+
 def _reserve(rows: int, width: int, max_memory: int | None = None) -> int:
     """Rows to reserve: untouched pages cost no memory, so reserve for half of what the memory
     limit, the RAM and the address-space limit allow (`verify.memory.reservable`)."""
@@ -336,9 +343,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                 raise
             cap = max(4 * margin, cap // 2)
     table = new_table(4 * margin)
-    row = np.zeros(width, dtype=np.uint8)
-    pack(np.frombuffer(initial, dtype=np.uint8).copy(), bits, row)
-    add(store, table, 0, row)
+    add(store, table, 0, packed_row(initial, bits))
     parent[0] = -1
     counters = np.array([1, 0, 1, 0, 0], dtype=np.int64)
     watch = Watch(limits, progress, progress_every, clock, start)
