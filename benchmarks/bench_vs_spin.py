@@ -2,7 +2,7 @@
 
     PYTHONPATH=. python benchmarks/bench_vs_spin.py [--examples acs,scs,...] [--max-n 6]
         [--limit 300] [--ours-limit 60] [--topologies ring,complete] [--property livelock]
-        [--time discrete]
+        [--time discrete] [--search dfs] [--spin-search bfs]
 
 For each example (default: every examples/protocols/*.yaml; with `--time discrete`, those
 with a `time:` section, exported with their clocks and tick) and topology,
@@ -19,6 +19,11 @@ warm-up check first). The last column is SPIN time / fsmspec time where both fin
 With `--property livelock` both search for weakly fair non-progress cycles instead: the model is
 exported with `livelock=True`, built with `gcc -O2 -DNOREDUCE -DNP -DNFAIR=<processes + 3>`
 and searched with `./pan -l -f` (stops at the first cycle); fsmspec runs `check_livelock`.
+
+`--search dfs` makes fsmspec search depth-first, as SPIN's pan does by default;
+`--spin-search bfs` builds pan with `-DBFS` instead (SPIN's breadth-first search, safety only,
+whose counterexamples are shortest, as fsmspec's default's are): like against like in both
+search orders.
 """
 
 from __future__ import annotations
@@ -44,14 +49,16 @@ EXAMPLES = ("acs", "scs", "acs_naive", "scs_naive", "acs_v1", "scs_v1", "acs_sym
             "ranging")
 
 
-def spin_verdict(net, limit: float, livelock: bool = False) -> tuple[str, int, float]:
+def spin_verdict(net, limit: float, livelock: bool = False,
+                 search: str = "dfs") -> tuple[str, int, float]:
     start = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         text = export_promela(net, livelock=livelock)
         Path(tmp, "model.pml").write_text(text)
         subprocess.run(["spin", "-o2", "-a", "model.pml"], cwd=tmp, check=True,
                        capture_output=True)
-        subprocess.run(["gcc", "-O2", *pan_flags(text, livelock), "-DMEMLIM=16000", "-o", "pan",
+        subprocess.run(["gcc", "-O2", *pan_flags(text, livelock),
+                        *(["-DBFS"] if search == "bfs" else []), "-DMEMLIM=16000", "-o", "pan",
                         "pan.c"], cwd=tmp, check=True, capture_output=True)
         left = limit - (time.perf_counter() - start)
         try:
@@ -102,6 +109,9 @@ def main() -> None:
     ap.add_argument("--topologies", default="ring,complete")
     ap.add_argument("--search", choices=("bfs", "dfs"), default="bfs",
                     help="fsmspec's search order (SPIN's pan searches depth-first)")
+    ap.add_argument("--spin-search", choices=("dfs", "bfs"), default="dfs",
+                    help="SPIN's search order (bfs: pan built with -DBFS, shortest trails; "
+                         "safety only)")
     ap.add_argument("--property", choices=("safety", "livelock"), default="safety",
                     help="deadlocks and invariants (default), or weakly fair non-progress "
                          "cycles")
@@ -109,13 +119,15 @@ def main() -> None:
                     help="the semantics of both (discrete: only examples with a time: section)")
     args = ap.parse_args()
     livelock = args.property == "livelock"
+    if livelock and args.spin_search == "bfs":
+        sys.exit("SPIN's breadth-first search (-DBFS) checks safety only")
     if shutil.which("spin") is None:
         sys.exit("spin is not installed (apt-get install spin)")
     print(f"# machine: {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}; SPIN limit {args.limit:g} s, fsmspec limit "
           f"{args.limit:g} s ({args.ours_limit:g} s where SPIN timed out); property "
-          f"{args.property}; time {args.time}; fsmspec search {args.search}; load average "
-          f"{os.getloadavg()[0]:.2f}")
+          f"{args.property}; time {args.time}; fsmspec search {args.search}; SPIN search "
+          f"{args.spin_search}; load average {os.getloadavg()[0]:.2f}")
     print("| protocol | topology | N | fsmspec verdict | fsmspec states | fsmspec [s] | "
           "SPIN verdict | SPIN states | SPIN [s] | SPIN / fsmspec |")
     print("|---|---|---|---|---|---|---|---|---|---|")
@@ -128,7 +140,7 @@ def main() -> None:
         for topo in args.topologies.split(","):
             for n in range(2, args.max_n + 1):
                 net = compile_network(load_protocol(path), build_topology(topo, n), args.time)
-                sv, sst, stime = spin_verdict(net, args.limit, livelock)
+                sv, sst, stime = spin_verdict(net, args.limit, livelock, args.spin_search)
                 del net
                 spin_done = sv != "timeout"
                 v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit,

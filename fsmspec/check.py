@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import networkx as nx
@@ -23,6 +24,10 @@ if TYPE_CHECKING:
 PROPERTIES = ("deadlock", "invariants", "livelock")
 SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first search
 ENGINES = ("auto", "compiled", "python")
+# States a depth-first probe stores before the breadth-first search (`check_network`): SPIN's
+# depth-first search met the deadlock of every deadlocking example within 107 stored states
+# (N = 2..8), and this many cost about 0.05 s.
+PROBE_STATES = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -47,6 +52,11 @@ class CheckReport:
     unreached: tuple[tuple[str, tuple[str, ...]], ...] | None = None
     # the same for transitions (indices in the template), when asked for (coverage=True)
     untaken: tuple[tuple[str, tuple[int, ...]], ...] | None = None
+    # a violation: whether its counterexample is a shortest one (breadth-first), and, when a
+    # breadth-first search stopped at a limit after a depth-first probe had found it, the
+    # length every counterexample has at least (the depth the search had checked completely)
+    shortest: bool = True
+    at_least: int | None = None
 
     @property
     def exit_code(self) -> int:
@@ -79,10 +89,13 @@ def check_network(net: Network, limits: Limits | None = None,
     its invariants (`fsmspec.symcheck.check_reduced`). compositional: prove the properties
     link by link (`fsmspec.compose`; holds or inconclusive, or violated when a link's own path
     is a counterexample). search: "bfs" (shortest counterexamples) or "dfs" (depth-first, as
-    SPIN; compiled engine, no symmetry; the counterexample need not be shortest). A search
-    that holds reports the control states no reachable state visits (`unreached`) and, with
-    `coverage`, the transitions no reachable step takes (`untaken`; one more pass over the
-    states, `fsmspec.coverage`).
+    SPIN; compiled engine, no symmetry; the counterexample need not be shortest). Before an
+    unreduced compiled breadth-first search a depth-first probe stores up to PROBE_STATES
+    states: when it finds a violation and the breadth-first search then stops at a limit (or
+    Ctrl-C), the verdict is that violation (`shortest` False; `at_least`, the length every
+    counterexample has at least), not inconclusive. A search that holds reports the control
+    states no reachable state visits (`unreached`) and, with `coverage`, the transitions no
+    reachable step takes (`untaken`; one more pass over the states, `fsmspec.coverage`).
     """
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
@@ -104,20 +117,47 @@ def check_network(net: Network, limits: Limits | None = None,
 
         return check_reduced(net, limits, progress, engine, properties, coverage)
     cover = Coverage(net, coverage)
-    if compiled:
-        result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
-                                 invariants=invariants, search=search, on_stop=cover.keep)
-    else:
+    if not compiled:
         result = explore([net.initial_state], net.successor_states,
                          is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
                          else (lambda s: False),
                          violation=lambda s: net.violation(s, invariants),
                          limits=limits or Limits(), progress=progress, visit=cover.visit)
+        return _report(net, result, properties, search, cover)
+    probe = None
+    if search == "bfs":
+        probe = _probe(net, limits, deadlocks, invariants, properties)
+        if probe.limit == "interrupted":
+            return probe
+    spent = probe.stats.elapsed if probe is not None else 0.0
+    result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
+                             invariants=invariants, search=search, on_stop=cover.keep,
+                             clock=lambda: time.perf_counter() + spent)  # the probe's time counts
+    report = _report(net, result, properties, search, cover)
+    if probe is not None and probe.verdict == "violated" and report.verdict == "inconclusive":
+        return replace(probe, stats=report.stats, limit=report.limit, at_least=report.stats.depth)
+    return report
+
+
+def _probe(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool,
+           properties: tuple[str, ...]) -> CheckReport:
+    """A depth-first search of at most PROBE_STATES states: a deep violation is often met
+    after a few (where the breadth-first search must first store every state closer to the
+    initial one), and is kept should the breadth-first search stop at a limit."""
+    limits = limits or Limits()
+    most = PROBE_STATES if limits.max_states is None else min(PROBE_STATES, limits.max_states)
+    result = explore_network(net, replace(limits, max_states=most), deadlocks=deadlocks,
+                             invariants=invariants, search="dfs")
+    return _report(net, result, properties, "dfs", Coverage(net))
+
+
+def _report(net: Network, result, properties, search: str, cover: Coverage) -> CheckReport:
+    """The report of a search's `result`, its trace labelled."""
     trace = label_trace(net, result.trace) if result.trace else None
     kind = violation_kind(net, result.kind, result.trace)
     return CheckReport(net, result.verdict, kind, result.reason, trace, result.stats,
                        result.limit, tuple(p for p in SAFETY if p in properties),
-                       **cover.fields(result.verdict))
+                       shortest=search == "bfs", **cover.fields(result.verdict))
 
 
 def violation_kind(net: Network, kind: str, trace) -> str:

@@ -366,14 +366,18 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     else:
         what = {"deadlock": "DEADLOCK", "invariant": "INVARIANT VIOLATED"}.get(report.kind,
                                                                               "VIOLATION")
-        shortest = "shortest " if getattr(args, "search", "bfs") == "bfs" else \
-            "depth-first "
-        print(f"verdict: {what} — {report.reason}; {shortest}counterexample, "
+        found = "shortest " if report.shortest else "depth-first " \
+            if report.at_least is not None or getattr(args, "search", "bfs") == "dfs" else ""
+        print(f"verdict: {what} — {report.reason}; {found}counterexample, "
               f"{len(report.trace)} steps:")
         net = report.network
         stuck = [net.machines[m].full_name for m in net.not_at_end(report.trace.states[-1])]
         note = f"not in a valid end state: {', '.join(stuck)}" if report.kind == "deadlock" else ""
         print(format_table(report.network, report.trace, note))
+        if report.at_least is not None:
+            print(f"found by the depth-first probe before the breadth-first search, which "
+                  f"{_stopped(report.limit)} at depth {report.at_least}: a shortest "
+                  f"counterexample has at least {report.at_least} steps")
     if comp is not None:
         print(comp.line())
         print("link networks, summed: " + _stats_line(report.stats))
@@ -544,6 +548,10 @@ def _result_dict(report) -> dict:
          "statistics": report.stats.as_dict()}
     if report.trace is not None:
         d["counterexample_length"] = len(report.trace)
+        if report.kind != "livelock":
+            d["counterexample_shortest"] = report.shortest
+    if report.at_least is not None:
+        d["shortest_at_least"] = report.at_least
     if report.components is not None:
         d["components"] = report.components
     if report.symmetry is not None:

@@ -338,7 +338,7 @@ def check_compositional(net: Network, properties: tuple[str, ...],
         comp = comp or CompositionReport(len(seen), largest[0], largest[1])
         holds = verdict == "holds"
         return CheckReport(net, verdict, kind, reason, trace, stats(), limit, props,
-                           composition=comp,
+                           composition=comp, shortest=False,  # one link's path, not the net's
                            unreached=unreached(net.protocol, covers) if holds else None,
                            untaken=untaken(net.protocol, covers) if holds else None)
 

@@ -8,6 +8,7 @@ the deadlock after a few hundred states where the breadth-first search needs mil
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -95,3 +96,93 @@ def test_a_full_depth_first_stack_stops_inconclusive(monkeypatch) -> None:
     assert r.stats.states <= 5_000
     monkeypatch.undo()
     assert fastcheck.explore_network(net, Limits(), search="dfs").verdict == "holds"
+
+
+# ---- the depth-first probe before the breadth-first search (fsmspec.check.PROBE_STATES) ----
+def _is_counterexample(net, report) -> bool:
+    """The trace is a path of `net` from its initial state to a state of the report's kind."""
+    states = report.trace.states
+    if states[0] != net.initial_state or any(
+            b not in net.successor_states(a) for a, b in zip(states, states[1:], strict=False)):
+        return False
+    last = states[-1]
+    if report.kind == "deadlock":
+        return not net.successor_states(last) and not net.is_valid_end(last)
+    return net.violation(last) is not None
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_a_cut_breadth_first_search_keeps_the_probes_violation(data):
+    """Cut at a random states limit, the breadth-first search reports either its own shortest
+    counterexample, or the probe's (then a real one, marked not shortest), with a bound that the
+    shortest counterexample (a search without the cut) respects; never a lost violation."""
+    timed = data.draw(st.booleans())
+    protocol, _ = parse_protocol_text(data.draw(protocol_yaml(timed)), "gen.yaml")
+    spec, n, _ = data.draw(topologies())
+    time = "discrete" if timed else "untimed"
+    try:
+        net = compile_network(protocol, build_topology(spec, n), time)
+    except SpecError:
+        return
+    if not isinstance(net.initial_state, bytes):
+        return
+    whole = check(protocol, build_topology(spec, n), Limits(max_states=20_000), time=time)
+    if whole.verdict == "inconclusive":
+        return
+    lo = 0
+    if whole.verdict == "violated":  # half of the caps leave the probe room to find one
+        dfs = check(protocol, build_topology(spec, n), Limits(max_states=20_000), time=time,
+                    search="dfs")
+        lo = data.draw(st.sampled_from([0, min(dfs.stats.states, whole.stats.states - 1)]))
+    cap = data.draw(st.integers(lo, max(whole.stats.states - 1, lo)))
+    cut = check(protocol, build_topology(spec, n), Limits(max_states=cap), time=time)
+    event(f"{whole.verdict}; cut: {cut.verdict}" + (
+        f", shortest {cut.shortest}" if cut.verdict == "violated" else ""))
+    if whole.verdict == "violated" and cap >= dfs.stats.states:
+        assert cut.verdict == "violated"  # the probe is that depth-first search
+    if cut.verdict != "violated":
+        assert cut.verdict == "inconclusive" or (cut.verdict == whole.verdict == "holds")
+        return
+    assert whole.verdict == "violated" and _is_counterexample(net, cut)
+    if cut.shortest:
+        assert cut.at_least is None and len(cut.trace) == len(whole.trace)
+    else:
+        assert cut.limit.startswith("max states") and cut.at_least == cut.stats.depth
+        assert cut.at_least <= len(whole.trace) <= len(cut.trace)
+
+
+def test_a_deep_deadlock_survives_the_breadth_first_limit(capsys):
+    """acs_naive on the complete graph of 5: the breadth-first search stops at 200,000 states,
+    far from the shortest deadlock; the verdict is the deadlock the probe found (exit 1), not
+    inconclusive, and says how long a shortest one is at least."""
+    path = str(EXAMPLES / "acs_naive.yaml")
+    net = compile_network(parse_protocol_text(Path(path).read_text(), path)[0],
+                          build_topology("complete", 5))
+    r = check(net.protocol, build_topology("complete", 5), Limits(max_states=200_000),
+              properties=("deadlock",))
+    assert r.verdict == "violated" and r.kind == "deadlock" and not r.shortest
+    assert _is_counterexample(net, r)
+    assert r.limit == "max states 200000" and r.stats.states > 200_000
+    assert 1 <= r.at_least == r.stats.depth < len(r.trace)
+    code = main(["check", path, "-n", "5", "-t", "complete", "--max-states", "200000",
+                 "-p", "deadlock"])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "verdict: DEADLOCK — no step is enabled; depth-first counterexample" in out
+    assert (f"found by the depth-first probe before the breadth-first search, which stopped at "
+            f"the max states 200000 at depth {r.at_least}: a shortest counterexample has at "
+            f"least {r.at_least} steps") in out
+    code = main(["check", path, "-n", "5", "-t", "complete", "--max-states", "200000",
+                 "-p", "deadlock", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 1 and doc["verdict"] == "violated" and doc["limit"] == "max states 200000"
+    assert doc["counterexample_shortest"] is False and doc["shortest_at_least"] == r.at_least
+
+
+def test_a_breadth_first_counterexample_is_marked_shortest(capsys):
+    code = main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock",
+                 "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert code == 1 and doc["counterexample_shortest"] is True
+    assert "shortest_at_least" not in doc

@@ -79,7 +79,7 @@ def test_limits_give_inconclusive_exit_3(capsys) -> None:
           "-p", "deadlock,invariants"])
     out = capsys.readouterr().out
     assert "--search dfs" not in out and "--compositional proves" in out
-    main(["check", _file("ranging"), "-n", "3", "--max-states", "500", "--symmetry",
+    main(["check", _file("acs_symmetric"), "-n", "3", "--max-states", "500", "--symmetry",
           "-p", "deadlock"])
     out = capsys.readouterr().out
     assert "INCONCLUSIVE" in out and "--search dfs" not in out
