@@ -93,6 +93,8 @@ def ours(path: str, topo: str, n: int, limit: float, search: str = "bfs",
     r = check_livelock(net, Limits(time_limit=limit)) if livelock else \
         check_network(net, Limits(time_limit=limit), search=search)
     verdict = r.kind if r.verdict == "violated" else r.verdict
+    if r.verdict == "violated" and r.at_least is not None:  # the breadth-first search stopped
+        verdict = f"{r.kind} (depth-first probe; {r.limit})"
     if r.verdict == "inconclusive":  # which limit: the time limit, or the state store full
         verdict = f"inconclusive ({r.limit})"
     return verdict, r.stats.states, time.perf_counter() - start

@@ -84,7 +84,8 @@ def check_network(net: Network, limits: Limits | None = None,
     out-of-range assignment are always reported). engine: "compiled" (`fsmspec.fastcheck`,
     needs states that are bytes), "python" (`verify.explore` over `Network.successor_states`),
     or "auto": compiled when it can be. Both explore the same states in the same order and
-    give the same report. kind of a violation: "deadlock", "invariant" or "violation".
+    give the same report (but for the compiled check's depth-first probe, below). kind of a
+    violation: "deadlock", "invariant" or "violation".
     symmetry: explore one state per orbit of the vehicle permutations that preserve `net` and
     its invariants (`fsmspec.symcheck.check_reduced`). compositional: prove the properties
     link by link (`fsmspec.compose`; holds or inconclusive, or violated when a link's own path

@@ -296,7 +296,7 @@ def test_a_link_path_without_stand_ins_is_a_real_counterexample(capsys):
     code, out, _ = _run(capsys, str(EXAMPLES / "acs_naive.yaml"), "-n", "2",
                         "--compositional")
     assert code == 1
-    assert "verdict: DEADLOCK — no step is enabled; shortest counterexample, 3 steps" in out
+    assert "verdict: DEADLOCK — no step is enabled; counterexample, 3 steps" in out
 
 
 def test_ranging_needs_discrete_time_link_by_link_too(capsys):

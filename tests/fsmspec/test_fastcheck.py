@@ -25,9 +25,18 @@ EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*
 
 
 def same(a: CheckReport, b: CheckReport) -> None:
-    assert (a.verdict, a.kind, a.reason, a.limit) == (b.verdict, b.kind, b.reason, b.limit)
+    """`a` compiled, `b` pure: the same breadth-first search. Only the compiled check runs the
+    depth-first probe, whose violation it reports where the search was cut (`at_least`)."""
     sa, sb = a.stats, b.stats
     assert (sa.states, sa.transitions, sa.depth) == (sb.states, sb.transitions, sb.depth)
+    if a.at_least is not None:
+        assert (a.verdict, b.verdict, a.limit) == ("violated", "inconclusive", b.limit)
+        assert a.at_least == sb.depth and not a.shortest and a.trace is not None
+        net, states = a.network, a.trace.states
+        assert all(y in net.successor_states(x)
+                   for x, y in zip(states, states[1:], strict=False))
+        return
+    assert (a.verdict, a.kind, a.reason, a.limit) == (b.verdict, b.kind, b.reason, b.limit)
     if a.trace is None:
         assert b.trace is None
     else:

@@ -16,9 +16,9 @@ ACS = str(ROOT / "examples" / "protocols" / "acs.yaml")
 MAIN = "import sys; from fsmspec.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def interrupted(*args: str, after: float = 3.0) -> tuple[int, str, str]:
-    """Run `fsmspec check ACS args` and send it SIGINT after `after` seconds."""
-    p = subprocess.Popen([sys.executable, "-c", MAIN, "check", ACS, *args],
+def interrupted(*args: str, after: float = 3.0, file: str = ACS) -> tuple[int, str, str]:
+    """Run `fsmspec check FILE args` and send it SIGINT after `after` seconds."""
+    p = subprocess.Popen([sys.executable, "-c", MAIN, "check", file, *args],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     time.sleep(after)
     assert p.poll() is None, "the check ended before it could be interrupted"
@@ -56,3 +56,16 @@ def test_ctrl_c_stops_a_sweep_with_the_runs_done_and_names_the_rest() -> None:
     left = [(r["vehicles"], r["topology"]) for r in result["not_checked"]]
     assert done + left == [(n, t) for t in ("ring", "complete") for n in range(2, 7)]
     assert "stopped by Ctrl-C: not checked: " in err and "N=6 complete" in err
+
+
+def test_ctrl_c_keeps_the_violation_the_probe_found() -> None:
+    """The naive ACS on the complete graph of 6: its deadlock is found by the depth-first probe
+    in a fraction of a second; Ctrl-C during the breadth-first search that looks for a shortest
+    one gives that deadlock (exit 1), not an inconclusive verdict."""
+    naive = str(ROOT / "examples" / "protocols" / "acs_naive.yaml")
+    code, out, err = interrupted("-n", "6", "-t", "complete", "-p", "deadlock", "-q",
+                                 file=naive)
+    assert code == 1, (out, err)
+    assert "Traceback" not in err, err
+    assert "verdict: DEADLOCK — no step is enabled; depth-first counterexample" in out
+    assert "the breadth-first search, which stopped by Ctrl-C at depth" in out
