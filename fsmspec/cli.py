@@ -366,8 +366,8 @@ def _print_single(args, name: str, n: int, topo: str, report) -> None:
     else:
         what = {"deadlock": "DEADLOCK", "invariant": "INVARIANT VIOLATED"}.get(report.kind,
                                                                               "VIOLATION")
-        found = "shortest " if report.shortest else "depth-first " \
-            if report.at_least is not None or getattr(args, "search", "bfs") == "dfs" else ""
+        # not shortest: depth-first (--search dfs, or the probe), or one link network's path
+        found = "shortest " if report.shortest else "" if comp is not None else "depth-first "
         print(f"verdict: {what} — {report.reason}; {found}counterexample, "
               f"{len(report.trace)} steps:")
         net = report.network

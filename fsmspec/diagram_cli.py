@@ -180,7 +180,8 @@ def _verdict_line(report: CheckReport) -> str:
     if report.verdict == "inconclusive":
         return f"verdict: inconclusive ({report.limit})"
     what = "deadlock" if report.kind == "deadlock" else "violation"
-    return f"verdict: {what}, shortest counterexample of {len(report.trace)} steps highlighted"
+    shortest = "shortest " if report.shortest else ""
+    return f"verdict: {what}, {shortest}counterexample of {len(report.trace)} steps highlighted"
 
 
 # ---- fsmspec check --trace-out --------------------------------------------------------------
