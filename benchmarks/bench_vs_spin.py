@@ -14,7 +14,7 @@ where SPIN finished, and the shorter --ours-limit where SPIN timed out (that row
 show SPIN > --limit); it reports "inconclusive" with the states stored and the limit it hit
 (T, or the state store full at 2^31 - 2 states, verify/fastbfs.py MAX_ROWS). fsmspec's
 time includes loading the protocol and compiling the network (the numba kernels are loaded by a
-warm-up check first). The last column is SPIN time / fsmspec time where both finished.
+warm-up check first). The last column is SPIN time / fsmspec time where both reached a verdict.
 
 With `--property livelock` both search for weakly fair non-progress cycles instead: the model is
 exported with `livelock=True`, built with `gcc -O2 -DNOREDUCE -DNP -DNFAIR=<processes + 3>`
@@ -147,7 +147,8 @@ def main() -> None:
                 spin_done = sv != "timeout"
                 v, st, t = ours(path, topo, n, args.limit if spin_done else args.ours_limit,
                                 args.search, livelock, args.time)
-                ratio = f"{stime / t:.1f}" if spin_done and "inconclusive" not in v else ""
+                decided = sv in ("holds", "deadlock", "violation", "livelock")  # not out of memory
+                ratio = f"{stime / t:.1f}" if decided and "inconclusive" not in v else ""
                 spin_states = f"{sst:,}" if spin_done else ""
                 spin_v = f"> {args.limit:g} s" if not spin_done else sv
                 print(f"| {name} | {topo} | {n} | {v} | {st:,} | {t:.2f} | {spin_v} | "

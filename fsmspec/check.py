@@ -26,7 +26,7 @@ SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first se
 ENGINES = ("auto", "compiled", "python")
 # States a depth-first probe stores before the breadth-first search (`check_network`): SPIN's
 # depth-first search met the deadlock of every deadlocking example within 107 stored states
-# (N = 2..8), and this many cost about 0.05 s.
+# (N = 2..8), and this many take 0.02-0.05 s (acs.yaml: ring of 4, complete graph of 8).
 PROBE_STATES = 1 << 16
 
 
