@@ -90,11 +90,11 @@ def check_network(net: Network, limits: Limits | None = None,
     its invariants (`fsmspec.symcheck.check_reduced`). compositional: prove the properties
     link by link (`fsmspec.compose`; holds or inconclusive, or violated when a link's own path
     is a counterexample). search: "bfs" (shortest counterexamples) or "dfs" (depth-first, as
-    SPIN; compiled engine, no symmetry; the counterexample need not be shortest). Before an
-    unreduced compiled breadth-first search a depth-first probe stores up to PROBE_STATES
-    states: when it finds a violation and the breadth-first search then stops at a limit (or
-    Ctrl-C), the verdict is that violation (`shortest` False; `at_least`, the length every
-    counterexample has at least), not inconclusive. A search that holds reports the control
+    SPIN; compiled engine, no symmetry; the counterexample need not be shortest). Before a
+    compiled breadth-first search (reduced too) a depth-first probe stores up to PROBE_STATES
+    states (`probe`): when it finds a violation and the breadth-first search then stops at a
+    limit (or Ctrl-C), the verdict is that violation (`shortest` False; `at_least`, the length
+    every counterexample has at least), not inconclusive. A search that holds reports the control
     states no reachable state visits (`unreached`) and, with `coverage`, the transitions no
     reachable step takes (`untaken`; one more pass over the states, `fsmspec.coverage`).
     """
@@ -125,26 +125,26 @@ def check_network(net: Network, limits: Limits | None = None,
                          violation=lambda s: net.violation(s, invariants),
                          limits=limits or Limits(), progress=progress, visit=cover.visit)
         return _report(net, result, properties, search, cover)
-    probe = None
+    found = None
     if search == "bfs":
-        probe = _probe(net, limits, deadlocks, invariants, properties)
-        if probe.limit == "interrupted":
-            return probe
-    spent = probe.stats.elapsed if probe is not None else 0.0
+        found = probe(net, limits, deadlocks, invariants, properties)
+        if found.limit == "interrupted":
+            return found
+    spent = found.stats.elapsed if found is not None else 0.0
     result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
                              invariants=invariants, search=search, on_stop=cover.keep,
                              clock=lambda: time.perf_counter() + spent)  # the probe's time counts
     report = _report(net, result, properties, search, cover)
-    if probe is not None and probe.verdict == "violated" and report.verdict == "inconclusive":
-        return replace(probe, stats=report.stats, limit=report.limit, at_least=report.stats.depth)
+    if found is not None and found.verdict == "violated" and report.verdict == "inconclusive":
+        return replace(found, stats=report.stats, limit=report.limit, at_least=report.stats.depth)
     return report
 
 
-def _probe(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool,
-           properties: tuple[str, ...]) -> CheckReport:
-    """A depth-first search of at most PROBE_STATES states: a deep violation is often met
-    after a few (where the breadth-first search must first store every state closer to the
-    initial one), and is kept should the breadth-first search stop at a limit."""
+def probe(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool,
+          properties: tuple[str, ...]) -> CheckReport:
+    """A depth-first search (unreduced) of at most PROBE_STATES states: a deep violation is
+    often met after a few (where the breadth-first search must first store every state closer
+    to the initial one), and is kept should the breadth-first search stop at a limit."""
     limits = limits or Limits()
     most = PROBE_STATES if limits.max_states is None else min(PROBE_STATES, limits.max_states)
     result = explore_network(net, replace(limits, max_states=most), deadlocks=deadlocks,

@@ -186,3 +186,20 @@ def test_a_breadth_first_counterexample_is_marked_shortest(capsys):
     doc = json.loads(capsys.readouterr().out)
     assert code == 1 and doc["counterexample_shortest"] is True
     assert "shortest_at_least" not in doc
+
+
+def test_the_probe_serves_the_reduced_search_too(capsys):
+    """With --symmetry the breadth-first search over representatives, cut, also reports the
+    probe's deadlock: a trace of the unreduced network, its bound the representatives' depth."""
+    path = str(EXAMPLES / "acs_naive.yaml")
+    protocol = parse_protocol_text(Path(path).read_text(), path)[0]
+    net = compile_network(protocol, build_topology("complete", 5))
+    r = check(protocol, build_topology("complete", 5), Limits(max_states=20_000),
+              properties=("deadlock",), symmetry=True)
+    assert r.verdict == "violated" and not r.shortest and _is_counterexample(net, r)
+    assert r.symmetry is not None and r.symmetry.group.size == 120
+    assert r.at_least == r.stats.depth >= 1 and r.stats.states <= 20_001
+    code = main(["check", path, "-n", "5", "-t", "complete", "--symmetry", "--max-states",
+                 "20000", "-p", "deadlock"])
+    out = capsys.readouterr().out
+    assert code == 1 and "depth-first counterexample" in out and "(reduced;" in out
