@@ -23,22 +23,42 @@ from verify import Limits
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
 
 
-@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.data())
-def test_depth_first_agrees_with_breadth_first(data):
+def _draw_network(data):
+    """A random protocol on a random topology, untimed or discrete, compiled with byte states
+    (the compiled engine's); None when it does not compile so."""
     timed = data.draw(st.booleans())
     protocol, _ = parse_protocol_text(data.draw(protocol_yaml(timed)), "gen.yaml")
     spec, n, _ = data.draw(topologies())
     time = "discrete" if timed else "untimed"
+    graph = build_topology(spec, n)
     try:
-        net = compile_network(protocol, build_topology(spec, n), time)
+        net = compile_network(protocol, graph, time)
     except SpecError:
+        return None
+    return (protocol, graph, time, net) if isinstance(net.initial_state, bytes) else None
+
+
+def _is_counterexample(net, report) -> bool:
+    """The trace is a path of `net` from its initial state to a state of the report's kind."""
+    states = report.trace.states
+    if states[0] != net.initial_state or any(
+            b not in net.successor_states(a) for a, b in zip(states, states[1:], strict=False)):
+        return False
+    last = states[-1]
+    if report.kind == "deadlock":
+        return not net.successor_states(last) and not net.is_valid_end(last)
+    return net.violation(last) is not None
+
+
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_depth_first_agrees_with_breadth_first(data):
+    if (drawn := _draw_network(data)) is None:
         return
-    if not isinstance(net.initial_state, bytes):
-        return
+    protocol, graph, time, net = drawn
     limits = Limits(max_states=20_000)
-    bfs = check(protocol, build_topology(spec, n), limits, time=time)
-    dfs = check(protocol, build_topology(spec, n), limits, time=time, search="dfs")
+    bfs = check(protocol, graph, limits, time=time)
+    dfs = check(protocol, graph, limits, time=time, search="dfs")
     event(f"bfs {bfs.verdict}, dfs {dfs.verdict}")
     if bfs.verdict == "holds":
         assert dfs.verdict == "holds"
@@ -47,16 +67,7 @@ def test_depth_first_agrees_with_breadth_first(data):
     if dfs.verdict == "holds":
         assert bfs.verdict != "violated"
     if dfs.verdict == "violated":
-        assert bfs.verdict != "holds"
-        states = dfs.trace.states
-        assert states[0] == net.initial_state
-        for a, b in zip(states, states[1:], strict=False):
-            assert b in net.successor_states(a)
-        last = states[-1]
-        if dfs.kind == "deadlock":
-            assert not net.successor_states(last) and not net.is_valid_end(last)
-        else:
-            assert net.violation(last) is not None
+        assert bfs.verdict != "holds" and _is_counterexample(net, dfs)
         if bfs.verdict == "violated":
             assert len(bfs.trace) <= len(dfs.trace)
 
@@ -99,44 +110,24 @@ def test_a_full_depth_first_stack_stops_inconclusive(monkeypatch) -> None:
 
 
 # ---- the depth-first probe before the breadth-first search (fsmspec.check.PROBE_STATES) ----
-def _is_counterexample(net, report) -> bool:
-    """The trace is a path of `net` from its initial state to a state of the report's kind."""
-    states = report.trace.states
-    if states[0] != net.initial_state or any(
-            b not in net.successor_states(a) for a, b in zip(states, states[1:], strict=False)):
-        return False
-    last = states[-1]
-    if report.kind == "deadlock":
-        return not net.successor_states(last) and not net.is_valid_end(last)
-    return net.violation(last) is not None
-
-
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_a_cut_breadth_first_search_keeps_the_probes_violation(data):
     """Cut at a random states limit, the breadth-first search reports either its own shortest
     counterexample, or the probe's (then a real one, marked not shortest), with a bound that the
     shortest counterexample (a search without the cut) respects; never a lost violation."""
-    timed = data.draw(st.booleans())
-    protocol, _ = parse_protocol_text(data.draw(protocol_yaml(timed)), "gen.yaml")
-    spec, n, _ = data.draw(topologies())
-    time = "discrete" if timed else "untimed"
-    try:
-        net = compile_network(protocol, build_topology(spec, n), time)
-    except SpecError:
+    if (drawn := _draw_network(data)) is None:
         return
-    if not isinstance(net.initial_state, bytes):
-        return
-    whole = check(protocol, build_topology(spec, n), Limits(max_states=20_000), time=time)
+    protocol, graph, time, net = drawn
+    whole = check(protocol, graph, Limits(max_states=20_000), time=time)
     if whole.verdict == "inconclusive":
         return
     lo = 0
     if whole.verdict == "violated":  # half of the caps leave the probe room to find one
-        dfs = check(protocol, build_topology(spec, n), Limits(max_states=20_000), time=time,
-                    search="dfs")
+        dfs = check(protocol, graph, Limits(max_states=20_000), time=time, search="dfs")
         lo = data.draw(st.sampled_from([0, min(dfs.stats.states, whole.stats.states - 1)]))
     cap = data.draw(st.integers(lo, max(whole.stats.states - 1, lo)))
-    cut = check(protocol, build_topology(spec, n), Limits(max_states=cap), time=time)
+    cut = check(protocol, graph, Limits(max_states=cap), time=time)
     event(f"{whole.verdict}; cut: {cut.verdict}" + (
         f", shortest {cut.shortest}" if cut.verdict == "violated" else ""))
     if whole.verdict == "violated" and cap >= dfs.stats.states:
