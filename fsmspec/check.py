@@ -92,7 +92,7 @@ def check_network(net: Network, limits: Limits | None = None,
     is a counterexample). search: "bfs" (shortest counterexamples) or "dfs" (depth-first, as
     SPIN; compiled engine, no symmetry; the counterexample need not be shortest). Before a
     compiled breadth-first search (reduced too) a depth-first probe stores up to PROBE_STATES
-    states (`probe`): when it finds a violation and the breadth-first search then stops at a
+    states (`probed`): when it finds a violation and the breadth-first search then stops at a
     limit (or Ctrl-C), the verdict is that violation (`shortest` False; `at_least`, the length
     every counterexample has at least), not inconclusive. A search that holds reports the control
     states no reachable state visits (`unreached`) and, with `coverage`, the transitions no
@@ -125,18 +125,33 @@ def check_network(net: Network, limits: Limits | None = None,
                          violation=lambda s: net.violation(s, invariants),
                          limits=limits or Limits(), progress=progress, visit=cover.visit)
         return _report(net, result, properties, search, cover)
-    found = None
-    if search == "bfs":
-        found = probe(net, limits, deadlocks, invariants, properties)
-        if found.limit == "interrupted":
-            return found
-    spent = found.stats.elapsed if found is not None else 0.0
-    result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
-                             invariants=invariants, search=search, on_stop=cover.keep,
-                             clock=lambda: time.perf_counter() + spent)  # the probe's time counts
-    report = _report(net, result, properties, search, cover)
-    if found is not None and found.verdict == "violated" and report.verdict == "inconclusive":
-        return replace(found, stats=report.stats, limit=report.limit, at_least=report.stats.depth)
+
+    def run(clock: Callable[[], float] = time.perf_counter) -> CheckReport:
+        result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
+                                 invariants=invariants, search=search, on_stop=cover.keep,
+                                 clock=clock)
+        return _report(net, result, properties, search, cover)
+
+    return probed(net, limits, deadlocks, invariants, properties, run) if search == "bfs" \
+        else run()
+
+
+def probed(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool,
+           properties: tuple[str, ...],
+           search: Callable[[Callable[[], float]], CheckReport]) -> CheckReport:
+    """The breadth-first check `search(clock)` after the depth-first `probe`: its clock starts
+    where the probe's time ends (a time limit covers both), and should it stop at a limit first,
+    the probe's violation is the verdict, with `at_least` the depth it had checked completely
+    (no counterexample is shorter; reduced, the representatives' depth, which is their orbits':
+    the group preserves steps and invariants)."""
+    found = probe(net, limits, deadlocks, invariants, properties)
+    if found.limit == "interrupted":
+        return found
+    spent = found.stats.elapsed
+    report = search(lambda: time.perf_counter() + spent)
+    if found.verdict == "violated" and report.verdict == "inconclusive":
+        return replace(found, stats=report.stats, limit=report.limit, symmetry=report.symmetry,
+                       at_least=report.stats.depth)
     return report
 
 

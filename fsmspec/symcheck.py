@@ -10,7 +10,6 @@ themselves), at the same depth, so the verdicts agree and the concrete trace is 
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -18,7 +17,7 @@ import numpy as np
 
 from verify import Limits, Stats, explore
 
-from .check import SAFETY, CheckReport, check_network, probe, violation_kind
+from .check import SAFETY, CheckReport, check_network, probed, violation_kind
 from .coverage import Coverage
 from .fastcheck import explore_network
 from .network import Network, State
@@ -80,43 +79,37 @@ def check_reduced(net: Network, limits: Limits | None = None,
     deadlocks, invariants = "deadlock" in properties, "invariants" in properties
     limits = limits or Limits()
     cover = Coverage(net, coverage)
-    found = None  # the depth-first probe's report (unreduced), as in check_network
+
+    def finish(result, states_full: int) -> CheckReport:
+        trace, reason = None, result.reason
+        if result.trace:
+            states = group.concretize(net, result.trace)
+            trace = label_trace(net, states)
+            if result.kind == "violation":
+                reason = net.violation(states[-1], invariants) or reason
+        kind = violation_kind(net, result.kind, trace.states if trace is not None else ())
+        return CheckReport(net, result.verdict, kind, reason, trace, result.stats,
+                           result.limit, tuple(p for p in SAFETY if p in properties),
+                           SymmetryReport(group, states_full), **cover.fields(result.verdict))
+
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
-        found = probe(net, limits, deadlocks, invariants, properties)
-        if found.limit == "interrupted":
-            return found
-        spent = found.stats.elapsed
-        full = np.zeros(1, np.int64)
-        result = explore_network(net, limits, progress, deadlocks=deadlocks,
-                                 invariants=invariants, symmetry=group, full=full,
-                                 on_stop=cover.keep, clock=lambda: time.perf_counter() + spent)
-        states_full = int(full[0])
-    else:
-        total = [0]
+        def reduced(clock: Callable[[], float]) -> CheckReport:
+            full = np.zeros(1, np.int64)
+            result = explore_network(net, limits, progress, deadlocks=deadlocks,
+                                     invariants=invariants, symmetry=group, full=full,
+                                     on_stop=cover.keep, clock=clock)
+            return finish(result, int(full[0]))
 
-        def visit(state: State) -> None:
-            total[0] += group.orbit_size(state)
-            cover.visit(state)
+        return probed(net, limits, deadlocks, invariants, properties, reduced)
+    total = [0]
 
-        result = explore([net.initial_state], net.successor_states,
-                         is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
-                         else (lambda s: False),
-                         violation=lambda s: net.violation(s, invariants), limits=limits,
-                         progress=progress, canon=group.canon, visit=visit)
-        states_full = total[0]
-    trace, reason = None, result.reason
-    if result.trace:
-        states = group.concretize(net, result.trace)
-        trace = label_trace(net, states)
-        if result.kind == "violation":
-            reason = net.violation(states[-1], invariants) or reason
-    kind = violation_kind(net, result.kind, trace.states if trace is not None else ())
-    sym = SymmetryReport(group, states_full)
-    if found is not None and found.verdict == "violated" and result.verdict == "inconclusive":
-        # every representative closer than the depth reached was checked, so every state was:
-        # the group preserves steps and invariants, and an orbit's states share their depth
-        return replace(found, stats=result.stats, limit=result.limit, symmetry=sym,
-                       at_least=result.stats.depth)
-    return CheckReport(net, result.verdict, kind, reason, trace, result.stats,
-                       result.limit, tuple(p for p in SAFETY if p in properties),
-                       sym, **cover.fields(result.verdict))
+    def visit(state: State) -> None:
+        total[0] += group.orbit_size(state)
+        cover.visit(state)
+
+    result = explore([net.initial_state], net.successor_states,
+                     is_deadlock=(lambda s: not net.is_valid_end(s)) if deadlocks
+                     else (lambda s: False),
+                     violation=lambda s: net.violation(s, invariants), limits=limits,
+                     progress=progress, canon=group.canon, visit=visit)
+    return finish(result, total[0])
