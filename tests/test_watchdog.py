@@ -26,7 +26,8 @@ def run(tmp_path: Path, limit_mib: int) -> subprocess.CompletedProcess:
     (tmp_path / "test_grows.py").write_text(GROWING, encoding="utf-8")
     env = dict(os.environ, FSMSPEC_TEST_RSS_LIMIT_MIB=str(limit_mib))
     return subprocess.run([sys.executable, "-m", "pytest", "-p", "no:cacheprovider", "-p",
-                           "tests.conftest", "-o", "addopts=", "-q", str(tmp_path)],
+                           "tests.conftest", "-o", "addopts=", "-q", "--rootdir", str(tmp_path),
+                           str(tmp_path)],  # node ids relative to tmp_path, wherever the repo is
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
 
 
