@@ -126,33 +126,50 @@ def check_network(net: Network, limits: Limits | None = None,
                          limits=limits or Limits(), progress=progress, visit=cover.visit)
         return _report(net, result, properties, search, cover)
 
-    def run(clock: Callable[[], float] = time.perf_counter) -> CheckReport:
+    def run(clock: Callable[[], float] = time.perf_counter,
+            progress: Callable[[Stats], None] | None = progress) -> CheckReport:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
                                  invariants=invariants, search=search, on_stop=cover.keep,
                                  clock=clock)
         return _report(net, result, properties, search, cover)
 
-    return probed(net, limits, deadlocks, invariants, properties, run) if search == "bfs" \
+    return probed(net, limits, deadlocks, invariants, properties, progress, run) \
+        if search == "bfs" \
         else run()
 
 
 def probed(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool,
-           properties: tuple[str, ...],
-           search: Callable[[Callable[[], float]], CheckReport]) -> CheckReport:
-    """The breadth-first check `search(clock)` after the depth-first `probe`: its clock starts
-    where the probe's time ends (a time limit covers both), and should it stop at a limit first,
-    the probe's violation is the verdict, with `at_least` the depth it had checked completely
-    (no counterexample is shorter; reduced, the representatives' depth, which is their orbits':
-    the group preserves steps and invariants)."""
+           properties: tuple[str, ...], progress: Callable[[Stats], None] | None,
+           search: Callable[[Callable[[], float], Callable[[Stats], None] | None], CheckReport]
+           ) -> CheckReport:
+    """The breadth-first check `search(clock, progress)` after the depth-first `probe`: its
+    clock starts where the probe's time ends (a time limit covers both), and should it stop at a
+    limit first, the probe's violation is the verdict, with `at_least` the depth it had checked
+    completely (no counterexample is shorter; reduced, the representatives' depth, which is
+    their orbits': the group preserves steps and invariants). While it runs, the progress
+    statistics carry the probe's violation as their `note`, so that whoever watches knows
+    there is one to keep."""
     found = probe(net, limits, deadlocks, invariants, properties)
     if found.limit == "interrupted":
         return found
     spent = found.stats.elapsed
-    report = search(lambda: time.perf_counter() + spent)
+    noted = progress
+    if progress is not None and found.verdict == "violated":
+        def noted(stats: Stats, note: str = known_note(found)) -> None:
+            progress(replace(stats, note=note))
+    report = search(lambda: time.perf_counter() + spent, noted)
     if found.verdict == "violated" and report.verdict == "inconclusive":
         return replace(found, stats=report.stats, limit=report.limit, symmetry=report.symmetry,
                        at_least=report.stats.depth)
     return report
+
+
+def known_note(found: CheckReport) -> str:
+    """The progress line's word on a violation the probe found: the breadth-first search looks
+    for a shortest one, and stopping it keeps this one."""
+    what = {"deadlock": "a deadlock", "invariant": "a broken invariant"}.get(found.kind,
+                                                                           "a violation")
+    return f"{what} of {len(found.trace)} steps found depth-first (Ctrl-C keeps it)"
 
 
 def probe(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool,

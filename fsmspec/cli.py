@@ -579,11 +579,13 @@ def _stats_line(s: Stats) -> str:
 
 
 def _progress_printer(prefix: str, memory: int):
-    """The progress line on stderr: states, depth, rate, and memory against its limit."""
+    """The progress line on stderr: states, depth, rate, and memory against its limit, then
+    the check's note (a violation the depth-first probe found, kept should the search stop)."""
     def show(s: Stats) -> None:
+        note = f"; {s.note}" if s.note else ""
         print(f"\r{prefix}: {s.states:,} states, depth {s.depth}, "
               f"{s.states_per_s:,.0f} states/s, {s.peak_rss / 2**20:,.0f} of "
-              f"{memory / 2**20:,.0f} MiB", end="", file=sys.stderr, flush=True)
+              f"{memory / 2**20:,.0f} MiB{note}", end="", file=sys.stderr, flush=True)
     return show
 
 

@@ -51,6 +51,7 @@ class Stats:
     depth: int
     elapsed: float
     peak_rss: int  # bytes, whole process
+    note: str = ""  # what the caller adds for the progress line (not a statistic)
 
     @property
     def states_per_s(self) -> float:

@@ -8,7 +8,10 @@ the deadlock after a few hundred states where the breadth-first search needs mil
 
 from __future__ import annotations
 
+import io
 import json
+import re
+import sys
 from pathlib import Path
 
 import pytest
@@ -194,3 +197,24 @@ def test_the_probe_serves_the_reduced_search_too(capsys):
                  "20000", "-p", "deadlock"])
     out = capsys.readouterr().out
     assert code == 1 and "depth-first counterexample" in out and "(reduced;" in out
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_progress_line_says_a_violation_is_known(capsys, monkeypatch):
+    """While the breadth-first search looks for a shortest deadlock, the progress line (on a
+    terminal) says that the probe has one, and that Ctrl-C keeps it."""
+    path = str(EXAMPLES / "acs_naive.yaml")
+    err = _Terminal()
+    monkeypatch.setattr(sys, "stderr", err)
+    code = main(["check", path, "-n", "5", "-t", "complete", "--max-states", "3000000",
+                 "-p", "deadlock"])
+    out = capsys.readouterr().out
+    steps = int(re.search(r"depth-first counterexample, (\d+) steps", out).group(1))
+    lines = [line for line in err.getvalue().split("\r") if line.startswith("N=5 complete:")]
+    assert code == 1 and lines, err.getvalue()
+    assert all(line.rstrip().endswith(f"MiB; a deadlock of {steps} steps found depth-first "
+                                      "(Ctrl-C keeps it)") for line in lines), lines
