@@ -131,9 +131,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="symmetry reduction: explore one state per orbit of the vehicle "
                         "permutations (graph automorphisms) that preserve the protocol")
     c.add_argument("--compositional", action="store_true",
-                   help="prove deadlock freedom and invariants link by link, with stand-ins "
-                        "for each vehicle's other links (per-link protocols whose links meet "
-                        "only through resources; any N): holds, or inconclusive")
+                   help="prove the properties link by link, with stand-ins for each "
+                        "vehicle's other links (per-link protocols whose links meet only "
+                        "through resources; any N); livelock, from each link's window too: "
+                        "holds, inconclusive, or violated where a path needs no stand-in")
     c.add_argument("--search", choices=("bfs", "dfs"), default="bfs",
                    help="bfs (default): breadth-first, shortest counterexamples; dfs: "
                         "depth-first, as SPIN, often far fewer states to a deep deadlock, "
