@@ -59,7 +59,8 @@ if r.verdict == "inconclusive":  # which limit: the time budget, or the state st
     verdict = f"inconclusive ({r.limit})"
 out = {"verdict": verdict, "states": s.states,
        "elapsed": time.perf_counter() - start, "rss": s.peak_rss,
-       "group": r.symmetry.group_size if r.symmetry else 1,
+       # reduced, a report without symmetry is the unreduced probe's livelock
+       "group": r.symmetry.group_size if r.symmetry else "probe" if sym else 1,
        "full": r.symmetry.states_full if r.symmetry else s.states,
        "lifted": r.symmetry.lifted if r.symmetry else None}
 print(json.dumps(out))
@@ -82,7 +83,8 @@ def row(protocol: str, topo: str, n: int, sym: bool, r: dict) -> str:
         return (f"| {name} | {topo} | {n} | {'on' if sym else 'off'} | | | | "
                 f"{r['elapsed']:.1f} | > budget | {r['verdict']} |")
     lifted = "" if r.get("lifted") is None else f" ({r['lifted']:,} lifted)"
-    return (f"| {name} | {topo} | {n} | {'on' if sym else 'off'} | {r['group']:,} | "
+    group = "— (unreduced probe)" if r["group"] == "probe" else f"{r['group']:,}"
+    return (f"| {name} | {topo} | {n} | {'on' if sym else 'off'} | {group} | "
             f"{r['states']:,} | {r['full']:,}{lifted} | {r['elapsed']:.1f} | "
             f"{r['rss'] / 2**20:,.0f} | {r['verdict']} |")
 

@@ -95,6 +95,7 @@ refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, _symmetr
 # Per representative, besides the reduced search's own bytes: Q's edges (8 bytes each, about
 # 10 a state) and the component labels, with margin.
 QUOTIENT_BYTES = 120
+PROBE_STATES = 1 << 16  # the unreduced livelock search before the reduced one
 LIFT_FIRST = 1 << 10  # the states a lift has room for at first (doubled as it grows)
 LIFT_CHUNK = 1 << 14  # expansions of a lift between two returns to Python (limits, Ctrl-C)
 
@@ -455,17 +456,36 @@ def _violated(net: Network, d: _Lifted, stem: tuple[State, ...], always: np.ndar
 
 def check_livelock_reduced(net: Network, limits: Limits | None = None,
                            progress: Callable[[Stats], None] | None = None,
-                           engine: str = "auto") -> CheckReport:
+                           engine: str = "auto", probe: bool = True) -> CheckReport:
     """`fsmspec.liveness.check_livelock` over the orbits of the valid symmetry group of
     `net` (see the module docstring); unreduced when the group is trivial. The statistics
     count representatives; report.symmetry gives the states they stand for and the states of
-    the components lifted."""
+    the components lifted.
+
+    With `probe`, the unreduced check of the first PROBE_STATES states runs first: a livelock
+    near the initial state is found there in a fraction of a second, where the reduced check
+    must lift the whole fair component around it (up to millions of states) before it can
+    say so. Its livelock is the verdict (a lasso of the network, its statistics unreduced,
+    `symmetry` None); when it finds none, the reduced check runs, its time limit counted from
+    the probe's start."""
     t0 = time.perf_counter()
     limits = limits or Limits()
     group = symmetry_group(net)
     if group.trivial:
         report = check_livelock(net, limits, progress, engine)
         return replace(report, symmetry=SymmetryReport(group, report.stats.states))
+    if probe:
+        most = PROBE_STATES if limits.max_states is None else min(PROBE_STATES,
+                                                                   limits.max_states)
+        found = check_livelock(net, replace(limits, max_states=most), progress, engine)
+        if found.verdict == "violated":
+            reason = found.reason.partition(" (found among")[0]
+            which = f"the first {most:,}" if found.stats.states >= most \
+                else f"all {found.stats.states:,}"
+            return replace(found, limit="", reason=f"{reason} (found by the unreduced search "
+                           f"of {which} states, which runs before the reduced one)")
+        if found.limit == "interrupted" or found.limit.startswith("time limit"):
+            return found
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if limits.max_states is not None:
         return _check(net, group, limits, progress, compiled, t0)

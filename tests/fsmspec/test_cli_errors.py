@@ -188,7 +188,8 @@ def test_usage_that_would_be_ignored_is_refused_or_noted(capsys, tmp_path):
     sym = str(EXAMPLES / "acs_symmetric.yaml")
     assert main(["check", sym, "-n", "3", "--symmetry", "-p", "livelock"]) == 1
     out, err = capsys.readouterr()
-    assert "unreduced" not in err and " lifted)" in out  # --symmetry reduces livelock too
+    # --symmetry checks livelock too: here the unreduced probe before the reduced search has it
+    assert "not run with --symmetry" not in err and "which runs before the reduced one" in out
 
 
 def test_coverage_says_when_it_cannot_report(capsys):

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from fsmspec import build_topology, compile_network, load_protocol
 from fsmspec.cli import main
 from fsmspec.liveness import check_livelock
-from fsmspec.symlive import check_livelock_reduced
+from fsmspec.symlive import PROBE_STATES, check_livelock_reduced
 from fsmspec.symmetry import symmetry_group
 from tests.fsmspec.strategies import generated_network
 from tests.fsmspec.test_liveness import assert_lasso, livelock_protocol_yaml
@@ -44,9 +44,9 @@ def assert_agrees(net, limits: Limits | None = None, pure: bool = True) -> tuple
     below EARLY_FIRST states) against the unreduced one; returns (plain, reduced)."""
     limits = limits or Limits(max_states=20_000)
     plain = check_livelock(net, limits)
-    fast = check_livelock_reduced(net, limits)
+    fast = check_livelock_reduced(net, limits, probe=False)
     if pure:
-        slow = check_livelock_reduced(net, limits, engine="python")
+        slow = check_livelock_reduced(net, limits, engine="python", probe=False)
         assert (fast.verdict, fast.stats.states, fast.cycle_start, fast.components,
                 fast.symmetry.states_full, fast.symmetry.lifted) == \
             (slow.verdict, slow.stats.states, slow.cycle_start, slow.components,
@@ -78,6 +78,8 @@ def test_reduced_livelock_check_agrees_with_unreduced(drawn, topo) -> None:
     group = symmetry_group(net)
     plain, reduced = assert_agrees(net)
     assert plain.verdict != "inconclusive"
+    probed = check_livelock_reduced(net)  # the unreduced probe first: it stores them all here
+    assert probed.verdict == plain.verdict and probed.trace == plain.trace
     assert reduced.symmetry.states_full == plain.stats.states == len(states)
     assert reduced.stats.states == len({group.canon(s) for s in states})
     event(f"group {'trivial' if group.trivial else 'non-trivial'}, {plain.verdict}")
@@ -128,9 +130,10 @@ def test_a_trivial_group_runs_unreduced() -> None:
 
 def test_the_livelock_of_a_large_network_is_found_while_the_exploration_goes_on() -> None:
     """acs_symmetric on the complete graph of 4 (over 124 M states unreduced, SPIN > 300 s):
-    its crossing-request livelock lies among the first representatives."""
+    its crossing-request livelock lies among the first representatives (without the unreduced
+    probe, which would find it first)."""
     net = network(str(EXAMPLES / "acs_symmetric.yaml"), "complete", 4)
-    report = check_livelock_reduced(net, Limits(time_limit=120))
+    report = check_livelock_reduced(net, Limits(time_limit=120), probe=False)
     assert report.verdict == "violated", report.limit
     assert "searched while the exploration went on" in report.reason
     assert_lasso(net, report, shortest=False)
@@ -144,13 +147,14 @@ def test_cli_checks_livelock_under_symmetry(capsys) -> None:
     out = captured.out
     assert "verdict: HOLDS — no deadlock is reachable" in out
     assert "verdict: LIVELOCK — a weakly fair cycle without progress" in out
-    assert out.count("symmetry: a group of 8 vehicle permutations") == 2
-    assert "unreduced; " in out and " lifted)" in out
+    # the deadlock check is reduced; the livelock lies among the unreduced probe's states
+    assert out.count("symmetry: a group of 8 vehicle permutations") == 1
+    assert "(found by the unreduced search of all 4,064 states, which runs before the " \
+           "reduced one)" in out
     assert main([*args, "--json", "-p", "livelock"]) == 1
     report = json.loads(capsys.readouterr().out)
-    assert report["verdict"] == "violated" and report["group_size"] == 8
-    assert report["states_reduced"] < report["states_full"]
-    assert report["states_lifted"] > 0
+    assert report["verdict"] == "violated" and "group_size" not in report
+    assert "which runs before the reduced one" in report["reason"]
     assert main(["check", HOLD, "-n", "4", "-t", "ring", "--symmetry", "--time", "discrete",
                  "-p", "livelock", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
@@ -164,7 +168,7 @@ def test_a_lift_grows_and_resumes(monkeypatch) -> None:
     from fsmspec import symlive
 
     net = network(HOLD, "ring", 4)
-    expected = check_livelock_reduced(net)
+    expected = check_livelock_reduced(net, probe=False)
     chunk, calls = symlive._lift_chunk, []
 
     def recording(*args):
@@ -174,7 +178,7 @@ def test_a_lift_grows_and_resumes(monkeypatch) -> None:
     monkeypatch.setattr(symlive, "LIFT_FIRST", 1)
     monkeypatch.setattr(symlive, "LIFT_CHUNK", 1)
     monkeypatch.setattr(symlive, "_lift_chunk", recording)
-    report = check_livelock_reduced(net)
+    report = check_livelock_reduced(net, probe=False)
     assert {symlive.BUDGET, symlive.GROW_STATES, symlive.GROW_EDGES} <= set(calls)
     assert (report.verdict, report.trace, report.symmetry.lifted) == \
         (expected.verdict, expected.trace, expected.symmetry.lifted)
@@ -182,8 +186,22 @@ def test_a_lift_grows_and_resumes(monkeypatch) -> None:
 
 def test_a_time_limit_stops_a_lift() -> None:
     """acs_symmetric on the complete graph of 5: the first component's lift (over 1 M states)
-    is still going when the time limit passes; the check stops there, inconclusive."""
+    is still going when the time limit passes; the check stops there, inconclusive (without
+    the unreduced probe, which finds the livelock first: below)."""
     net = network(str(EXAMPLES / "acs_symmetric.yaml"), "complete", 5)
-    report = check_livelock_reduced(net, Limits(time_limit=8))
+    report = check_livelock_reduced(net, Limits(time_limit=8), probe=False)
     assert (report.verdict, report.limit) == ("inconclusive", "time limit 8 s")
     assert report.stats.elapsed < 12
+
+
+def test_the_unreduced_probe_finds_a_near_livelock_first() -> None:
+    """The same network with the probe (the default, and the command line's): the unreduced
+    search of the first 65,536 states holds a fair component, so the verdict is its livelock,
+    a lasso of the network, without lifting the million states around the reduced one's."""
+    net = network(str(EXAMPLES / "acs_symmetric.yaml"), "complete", 5)
+    report = check_livelock_reduced(net, Limits(time_limit=8))
+    assert report.verdict == "violated" and not report.limit and report.symmetry is None
+    assert report.stats.states == PROBE_STATES
+    assert report.reason.endswith("(found by the unreduced search of the first 65,536 states, "
+                                  "which runs before the reduced one)")
+    assert_lasso(net, report, shortest=False)
