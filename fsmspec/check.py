@@ -14,7 +14,7 @@ from verify import Limits, Stats, explore
 from .coverage import Coverage
 from .fastcheck import explore_network
 from .model import Protocol
-from .network import Network, compile_network
+from .network import Network, compile_network, require_machines
 from .trace import Trace, label_trace
 
 if TYPE_CHECKING:
@@ -98,6 +98,7 @@ def check_network(net: Network, limits: Limits | None = None,
     states no reachable state visits (`unreached`) and, with `coverage`, the transitions no
     reachable step takes (`untaken`; one more pass over the states, `fsmspec.coverage`).
     """
+    require_machines(net.protocol, net.graph)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}")
     unknown = set(properties) - set(SAFETY)

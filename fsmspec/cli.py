@@ -26,12 +26,12 @@ from .compose_livelock import check_compositional_livelock
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
 from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, Location, SpecError, did_you_mean
 from .liveness import check_livelock
-from .network import compile_network
+from .network import compile_network, require_machines
 from .parse import load_protocol_with_warnings
 from .promela import add_export_parser
 from .symcheck import symmetry_stats_line
 from .symlive import check_livelock_reduced
-from .topology import build_topology
+from .topology import build_topology, split_topologies
 from .trace import format_table, trace_json
 
 EXIT_CODES = """exit codes:
@@ -189,7 +189,7 @@ def _vehicle_counts(text: str | None, parser_hint: str) -> list[int | None]:
                                      parser_hint)])
     try:
         if ".." not in text:
-            return [int(x) for x in text.split(",")]
+            return list(dict.fromkeys(int(x) for x in text.split(",")))  # each size once
         lo, hi = (int(x) for x in text.split("..", 1))
     except ValueError:
         raise bad(f"expected N, N1,N2 or LO..HI, got {text!r}") from None
@@ -205,8 +205,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     protocol, warnings = load_protocol_with_warnings(args.file)
     _print_diagnostics(warnings)
     counts = _vehicle_counts(args.vehicles, "e.g. --vehicles 3 or --vehicles 2..6")
-    topologies = [t.strip() for t in args.topology.split(",")] \
-        if "-" not in args.topology else [args.topology]
+    topologies = list(dict.fromkeys(split_topologies(args.topology)))  # each once
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
     args.properties = _properties(args.property, protocol)
     if args.compositional:
@@ -223,6 +222,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     topology_warnings: list[Diagnostic] = []
     graphs = [(t, build_topology(t, n, topology_warnings)) for n, t in runs]
     _print_diagnostics(list(dict.fromkeys(topology_warnings)))
+    for _, g in graphs:  # before any run: a sweep is not cut short by its last row
+        require_machines(protocol, g)
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
     for k, (t, g) in enumerate(graphs):

@@ -29,7 +29,7 @@ from .compose import (
     window_network,
 )
 from .errors import SpecError
-from .network import Network
+from .network import Network, require_machines
 
 WINDOW_STATES = 5_000_000  # a window's states when no --max-states bounds it
 
@@ -74,6 +74,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     verdict is inconclusive with its lasso, except when the window is the whole network (no
     stand-ins): then it is a livelock. A window larger than WINDOW_STATES states (or than
     what --max-states leaves) is not searched, and the link's lasso is reported."""
+    require_machines(net.protocol, net.graph)
     from .check import CheckReport
     from .liveness import lasso_trace
 

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from .model import Template
-from .network import Network, State, Step
+from .network import Network, State, Step, require_machines
 from .trace import Trace
 
 NODE_ROLES = ("initial", "end", "progress", "timeout", "deadlock", "violation", "trace")
@@ -163,6 +163,7 @@ class Product:
 def explore_product(net: Network, limit: int = PRODUCT_LIMIT,
                     count_cap: int = PRODUCT_COUNT_CAP) -> Product:
     """Every reachable state and step, in breadth-first order (raises ProductTooLarge)."""
+    require_machines(net.protocol, net.graph)
     index: dict[State, int] = {net.initial_state: 0}
     order: list[State] = [net.initial_state]
     steps: list[tuple[int, Step, int]] = []

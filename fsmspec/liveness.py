@@ -47,7 +47,7 @@ from verify.memory import over_budget, peak_rss, rss_bytes
 
 from . import fairscc, fastcheck, kernel
 from .check import CheckReport
-from .network import Network, State, Step
+from .network import Network, State, Step, require_machines
 from .trace import Trace
 
 refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, fastcheck.__file__)
@@ -417,6 +417,7 @@ def check_livelock(net: Network, limits: Limits | None = None,
     stopped the exploration and no livelock lies among the states stored (after a states
     limit they are searched all the same: `_check_compiled`, `_graph_python`).
     """
+    require_machines(net.protocol, net.graph)
     t0 = time.perf_counter()
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))

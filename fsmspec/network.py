@@ -42,7 +42,7 @@ import numpy as np
 
 from . import kernel
 from .clocks import clock_plan, require_time
-from .errors import Collector
+from .errors import Collector, Diagnostic, SpecError
 from .invariants import compile_invariants, holds
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send, Template
 
@@ -537,6 +537,21 @@ class _MachineInfo:
     def after_tick(self, local: int) -> int:
         control, valuation, clock = self.split(local)
         return self.local(control, valuation, self.plan.after_tick(control, clock))
+
+
+def require_machines(protocol: Protocol, graph: nx.Graph) -> None:
+    """Raise SpecError when `protocol` on `graph` has no machine (every template is per link
+    and the graph has no edge: N = 1, or an empty edge list): there is nothing to check,
+    export or draw. (The simulator runs such a network: a lone vehicle follows its path.)"""
+    if graph.number_of_edges() or any(t.per != "link" for t in protocol.templates):
+        return
+    t = protocol.templates[0] if protocol.templates else None
+    n = graph.number_of_nodes()
+    raise SpecError([Diagnostic(
+        "error", t.loc if t else None, f"templates.{t.name}.per" if t else "",
+        f"the network has no machine: every template is per link, and the graph of {n} "
+        f"vehicle{'s' if n != 1 else ''} has no link",
+        "use at least 2 vehicles" if n < 2 else "use a topology with an edge")])
 
 
 def compile_network(protocol: Protocol, graph: nx.Graph, time: str = "untimed") -> Network:

@@ -74,7 +74,7 @@ import re
 
 from .clocks import ClockPlan, clock_plan
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Release, Send, Transition
-from .network import Network
+from .network import Network, require_machines
 from .promela_expr import Expr, InvariantExpr, conj, ident
 
 _PRELUDE = """\
@@ -442,6 +442,7 @@ def export_promela(net: Network, livelock: bool = False) -> str:
     """The Promela text of a compiled network, untimed or under discrete time (see the module
     docstring for the mapping); `livelock`: for SPIN's non-progress search, a loss step passes
     a `progress` label (and the invariant monitor is left out)."""
+    require_machines(net.protocol, net.graph)  # SPIN: "no runable process"
     return _Exporter(net, livelock).export()
 
 

@@ -84,7 +84,7 @@ from .liveness import (
     memory_capped,
     progress_table,
 )
-from .network import Network, State
+from .network import Network, State, require_machines
 from .symcheck import SymmetryReport
 from .symmetry import Symmetry, canonical, symmetry_group
 from .trace import Trace, label_trace
@@ -468,6 +468,7 @@ def check_livelock_reduced(net: Network, limits: Limits | None = None,
     say so. Its livelock is the verdict (a lasso of the network, its statistics unreduced,
     `symmetry` None); when it finds none, the reduced check runs, its time limit counted from
     the probe's start."""
+    require_machines(net.protocol, net.graph)
     t0 = time.perf_counter()
     limits = limits or Limits()
     group = symmetry_group(net)

@@ -32,6 +32,15 @@ def build_topology(spec: str, n: int | None, warnings: list[Diagnostic] | None =
     return graph
 
 
+def split_topologies(spec: str) -> list[str]:
+    """The topologies of a comma-separated --topology: names and YAML files, each its own run
+    ("ring,complete", "ring,links-a.yaml"); without one of them, one edge list ("0-1,1-2")."""
+    parts = [p.strip() for p in spec.split(",")]
+    if any(p in NAMED or Path(p).suffix in (".yaml", ".yml") for p in parts):
+        return parts
+    return [spec]
+
+
 def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
     spec = spec.strip()
     where = Location("--topology", 1, 1)

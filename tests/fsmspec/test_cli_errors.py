@@ -3,6 +3,8 @@ with a located message and exit 2 (README, "Exit codes")."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from fsmspec.cli import main
@@ -227,3 +229,48 @@ def test_export_that_cannot_open_its_file_leaves_the_file_alone(capsys, tmp_path
     assert "cannot write" in capsys.readouterr().err
     assert old.read_text() == "an earlier model\n"
     monkeypatch.setattr(promela, "open", builtins.open, raising=False)
+
+
+HELLO = str(EXAMPLES.parent.parent / "docs" / "examples" / "hello.yaml")
+
+
+@pytest.mark.parametrize("args", [
+    ["check", HELLO, "-n", "1", "-p", "deadlock"],
+    ["check", HELLO, "-n", "1", "--json"],
+    ["check", str(EXAMPLES / "acs.yaml"), "-n", "1", "--symmetry"],
+    ["check", str(EXAMPLES / "acs.yaml"), "-n", "1", "-p", "livelock"],
+    ["check", HELLO, "-n", "1", "--compositional"],
+    ["diagram", HELLO, "--product", "-n", "1"],
+])
+def test_a_network_without_machines_is_refused(capsys, args):
+    """Per-link templates on one vehicle: no machine, nothing to check or draw. It was a
+    traceback (a state of no slots), or for acs.yaml a verdict about nothing."""
+    assert main(args) == 2
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err and out == ""
+    assert ":8:3: error: " in err or ":25:3: error: " in err  # the template's `per: link`
+    assert ("the network has no machine: every template is per link, and the graph of 1 "
+            "vehicle has no link (at templates.link.per); use at least 2 vehicles") in err
+
+
+def test_a_sweep_without_machines_somewhere_is_refused_before_it_runs(capsys, tmp_path):
+    edgeless = tmp_path / "edgeless.yaml"
+    edgeless.write_text("edges: []\n")
+    assert main(["check", HELLO, "-n", "2..3", "-t", f"ring,{edgeless}", "-p", "deadlock"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and "the graph of 2 vehicles has no link" in err
+    assert "use a topology with an edge" in err
+    spin = tmp_path / "hello.pml"
+    assert main(["export", HELLO, "--promela", str(spin), "-n", "1"]) == 2
+    assert not spin.exists() and "the network has no machine" in capsys.readouterr().err
+
+
+def test_a_sweep_runs_each_size_and_topology_once(capsys, tmp_path):
+    """A topology file whose path has a '-' is one of the list (it was taken for an edge
+    list), and a size or topology named twice is checked once."""
+    two = tmp_path / "two-vehicles.yaml"
+    two.write_text("edges: [[0, 1]]\n")
+    assert main(["check", HELLO, "-n", "2,2", "-t", f"ring,ring,{two}", "-p", "deadlock",
+                 "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["runs"]
+    assert [(r["vehicles"], r["topology"]) for r in rows] == [(2, "ring"), (2, str(two))]
