@@ -7,7 +7,8 @@
     hybrid report runs/NAME/results.csv [--out report.md]
 
 Exit codes: 0 ok, 1 a monitor violation stopped the run (sweep: some runs failed), 2 invalid
-input or usage, 3 an output could not be written, 130 interrupted (Ctrl-C).
+input or usage, 3 an output (a file, stdout) could not be written, 130 interrupted (Ctrl-C),
+141 stdout was a pipe that its reader closed.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from fsmspec.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
+from fsmspec.stdout import run_guarded
 from hybrid.scenario import builtin_scenarios, load_scenario, scenario_error
 from hybrid.writes import EXIT_WRITE, WriteError, make_folder
 
@@ -28,7 +30,9 @@ EPILOG = """exit codes:
   1    a monitor violation stopped the run (report printed, violation.json written)
   2    invalid input or usage (errors name file:line:column, or the option)
   3    an output file could not be written (disk full, no permission); summary printed
-  130  interrupted with Ctrl-C (the partial run is written, without plots)"""
+       (also: stdout could not be written)
+  130  interrupted with Ctrl-C (the partial run is written, without plots)
+  141  the reader of stdout went away (a closed pipe): the run is written, nothing said"""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -75,7 +79,9 @@ SWEEP_EPILOG = """exit codes:
   1    the sweep completed, some runs failed or were stopped by the monitor (see results.csv)
   2    invalid input or usage (errors name file:line:column, or the option)
   3    the results table could not be written (disk full): the finished runs are in it, rerun
-  130  interrupted with Ctrl-C: the finished runs are in results.csv, rerun to continue"""
+       (also: stdout could not be written)
+  130  interrupted with Ctrl-C: the finished runs are in results.csv, rerun to continue
+  141  the reader of stdout went away (a closed pipe): nothing said"""
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -131,6 +137,16 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command and return its exit code. A failed write to stdout is one line on
+    stderr and exit 3 (unless the command failed otherwise: its code is kept); a closed pipe
+    (`hybrid list | head -1`) ends quietly with 141, as Unix tools killed by SIGPIPE
+    (`fsmspec.stdout`)."""
+    return run_guarded(lambda: run_command(argv), EXIT_WRITE, EXIT_INVALID)
+
+
+def run_command(argv: Sequence[str] | None) -> int:
+    """Parse ``argv`` and run its command; input errors and failed file writes become their
+    exit codes."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))

@@ -26,10 +26,16 @@ class Violation:
     after: dict | None = None
 
     def report(self) -> str:
+        """The finding, the step and the states around it: every machine's control state and
+        variables before, and after only what the step changed (the rest is as before)."""
+        before = machine_states(self.before)
         lines = [f"monitor violation at t = {self.time:.2f} s ({self.kind}): {self.message}",
-                 f"  step: {self.step}", f"  state before: {self.before['machines']}"]
+                 f"  step: {self.step}", f"  state before: {', '.join(before.values())}"]
         if self.after is not None:
-            lines.append(f"  state after:  {self.after['machines']}")
+            after = machine_states(self.after)
+            changed = [text for name, text in after.items() if before.get(name) != text]
+            lines.append("  state after:  " + (", ".join(changed) + " (other machines as "
+                                              "before)" if changed else "machines as before"))
         return "\n".join(lines)
 
     def as_json(self) -> dict:
@@ -80,6 +86,17 @@ class Monitor:
         raise MonitorViolation(Violation(
             t, kind, message, describe_step(self.net, step) if step else "",
             self.net.describe(before), None if after is None else self.net.describe(after)))
+
+
+def machine_states(described: dict) -> dict[str, str]:
+    """Each machine of a described global state as ``name=Control(var=value,...)``, the
+    notation of fsmspec's counterexample tables."""
+    variables = described.get("variables", {})
+    out = {}
+    for name, control in described["machines"].items():
+        vals = ",".join(f"{k}={v}" for k, v in variables.get(name, {}).items())
+        out[name] = f"{name}={control}" + (f"({vals})" if vals else "")
+    return out
 
 
 def describe_step(net: Network, step: Step) -> str:

@@ -196,7 +196,11 @@ def project_window(seg: np.ndarray, meta: np.ndarray, px: float, py: float, s_lo
     best_s = s_lo
     best_d = BIG * BIG
     lap = math.floor(s_lo / total)
-    while lap * total <= s_hi:
+    # A bounded count of laps, not `while lap * total <= s_hi`: past 2**53 laps `lap += 1`
+    # no longer changes lap, and that loop would never end (a start s of 1e20 m).
+    for _ in range(int((s_hi - s_lo) / total) + 2):
+        if lap * total > s_hi:
+            break
         base = lap * total
         a = max(s_lo - base, 0.0)
         b = min(s_hi - base, total)

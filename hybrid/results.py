@@ -19,7 +19,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from fsmspec.errors import Collector, Location, SpecError
+from fsmspec.errors import Collector, Location, SpecError, did_you_mean, quote
 from hybrid.writes import WriteError, writing
 
 STATS = ("along_path_error_m", "formation_spread_m", "cross_track_error_m", "estimator_error_m",
@@ -156,8 +156,14 @@ class ResultsTable:
             self.fh.close()
 
 
+NUMBERS = ("th", "th_m", "duration_s", "wall_time_s", *METRICS)  # cells the report reads
+MAX_ROW_ERRORS = 20  # a table broken on every row: the first few say enough
+
+
 def read_table(path: str | Path) -> list[dict[str, str]]:
-    """The rows of a results table (complete lines only); a bad file is a located error."""
+    """The rows of a results table (complete lines only; blank lines skipped). A bad file is
+    a located error: not a table, a row with too few or too many cells, an unknown status,
+    a cell of a numeric column that is not a number."""
     p = Path(path)
     out = Collector(str(p))
     text = read_text(p, "a results table", "give the results.csv that `hybrid sweep` writes")
@@ -169,7 +175,69 @@ def read_table(path: str | Path) -> list[dict[str, str]]:
                   f"{', '.join(missing[:4])}{', ...' if len(missing) > 4 else ''})",
                   "expected the results.csv that `hybrid sweep` writes")
         raise SpecError(out.items)
-    return [r for r in csv.DictReader(lines) if None not in r and None not in r.values()]
+    rows, bad = [], 0
+    for line_no, line in enumerate(lines[1:], start=2):
+        vals = next(csv.reader([line]), [])
+        if not vals:
+            continue
+        problems = _row_problems(p, line_no, line, header, vals)
+        if not problems:
+            rows.append(dict(zip(header, vals, strict=True)))
+            continue
+        bad += 1
+        if bad <= MAX_ROW_ERRORS:
+            for loc, column, message, hint in problems:
+                out.error(loc, column, message, hint)
+    if bad > MAX_ROW_ERRORS:
+        out.error(None, "", f"{bad - MAX_ROW_ERRORS} more rows of {p} have errors (not shown)")
+    out.raise_if_errors()
+    return rows
+
+
+def _row_problems(p: Path, line_no: int, line: str, header: list[str],
+                  vals: list[str]) -> list[tuple[Location, str, str, str]]:
+    """What is wrong with one row of a results table: (location, column, message, hint)."""
+    starts = _cell_columns(line)
+    if len(vals) != len(header):
+        column = starts[len(header)] if len(vals) > len(header) else len(line) + 1
+        return [(Location(str(p), line_no, column), "",
+                 f"expected {len(header)} cells (the header's columns), got {len(vals)}",
+                 "a row cut short or edited by hand: rerun the sweep with the same --out to "
+                 "redo it, or delete the row")]
+    problems = []
+    row = dict(zip(header, vals, strict=True))
+    where = {c: Location(str(p), line_no, starts[i]) for i, c in enumerate(header)}
+    if row["status"] not in STATUSES:
+        problems.append((where["status"], "status", f"unknown status {quote(row['status'])!r}"
+                         f"; expected one of {', '.join(STATUSES)}",
+                         did_you_mean(row["status"], STATUSES)))
+    for c in NUMBERS:
+        if c in row and not _is_number(row[c], empty=c != "th"):
+            got = repr(quote(row[c])) if row[c] else "an empty cell"
+            problems.append((where[c], c, f"expected a number, got {got}", ""))
+    return problems
+
+
+def _is_number(v: str, empty: bool) -> bool:
+    """Whether a cell reads as a float (or is empty, when ``empty`` allows it)."""
+    if v == "":
+        return empty
+    try:
+        float(v)
+    except ValueError:
+        return False
+    return True
+
+
+def _cell_columns(line: str) -> list[int]:
+    """The 1-based column where each CSV cell of ``line`` starts (quotes respected)."""
+    starts, quoted = [1], False
+    for i, ch in enumerate(line):
+        if ch == '"':
+            quoted = not quoted
+        elif ch == "," and not quoted:
+            starts.append(i + 2)
+    return starts
 
 
 def read_text(p: Path, what: str, hint: str = "") -> str:

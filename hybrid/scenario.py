@@ -37,6 +37,7 @@ PATH_KEYS = {"race_track": ("straight", "radius"), "line": ("length",), "circle"
 PATH_TYPES = tuple(PATH_KEYS)
 PATH_COMMON = ("type", "start", "heading_deg", "turn")
 GRAPHS = ("complete", "ring", "line", "star")
+MAX_START_S = 1e9  # |start.s| [m]: float arc lengths stay fine (1e-7 m)
 MAX_VEHICLES = 1000  # a larger team is a located error (its graph alone would not fit)
 PIECES = ("line", "arc")
 PIECE_FORMS = "each piece is {line: LENGTH} or {arc: {radius: R, angle_deg: A}}"
@@ -122,6 +123,8 @@ class Scenario:
             if not (duration > 0.0 and math.isfinite(duration)):
                 out.error(None, "--duration",
                           f"expected a positive, finite number of seconds, got {duration:g}")
+            elif (short := too_short(duration, self.step)):
+                out.error(None, "--duration", short)
             elif (too_many := too_many_samples(duration, self.sample_every)):
                 out.error(None, "--duration", too_many)
             changes["duration"] = duration
@@ -141,6 +144,14 @@ def strategy_of(protocol_file: str | FsPath) -> str | None:
 
 
 MAX_SAMPLES = 10_000_000  # recorded sample times: the arrays are allocated before the run
+
+
+def too_short(duration: float, step: float) -> str:
+    """Why ``duration`` is no run at the fixed ``step`` ("" when it is one): a run shorter
+    than one step would simulate 0 s and look like a success."""
+    if duration >= step * (1.0 - 1e-9):
+        return ""
+    return (f"expected a duration of at least one step ({step:g} s), got {duration:g} s")
 
 
 def too_many_samples(duration: float, sample_every: float) -> str:
@@ -248,7 +259,9 @@ class _Loader:
         if sample < step or abs(sample / step - round(sample / step)) > 1e-6:
             f.err(get(outn, "sample_every") or r, "output.sample_every",
                   f"sample interval {sample:g} s must be a multiple of the step {step:g} s")
-        if (too_many := too_many_samples(duration, sample)):
+        if (short := too_short(duration, step)):
+            f.err(r.get("duration") or r, "duration", short)
+        elif (too_many := too_many_samples(duration, sample)):
             f.err(r.get("duration") or r, "duration", too_many)
         return Scenario(
             name=name, description=f.string(r.get("description"), "description", ""),
@@ -304,9 +317,21 @@ class _Loader:
             out.append(VehicleSpec(
                 name=name, params=params,
                 offset=f.number(get(v, "offset"), f"{p}.offset", 0.0),
-                s0=f.number(get(st, "s"), f"{p}.start.s", 0.0),
+                s0=self.start_s(get(st, "s"), f"{p}.start.s"),
                 speed=f.number(get(st, "speed"), f"{p}.start.speed", u_f, lo=0.0)))
         return tuple(out)
+
+    def start_s(self, node: Node | None, path: str) -> float:
+        """A start arc length within +-MAX_START_S: farther out a float arc length is too
+        coarse for the vehicle to move along it (at 1e20 m its spacing is 16 km)."""
+        s = self.f.number(node, path, 0.0)
+        if abs(s) > MAX_START_S:
+            self.f.err(node, path, f"start arc length {s:g} m is out of range "
+                       f"[{-MAX_START_S:g}, {MAX_START_S:g}]",
+                       "farther out the arc length is too coarse to move along; on a closed "
+                       "path, a start whole laps earlier is the same place")
+            return 0.0
+        return s
 
     def lanes(self, node: Node | None, vehicles: tuple[VehicleSpec, ...], path: P.Path) -> None:
         """Every lane offset must keep the lane inside each arc of the path on its side."""

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -153,3 +155,16 @@ def test_pack_paths_pads_segments() -> None:
     seg, meta = P.pack_paths([a, b])
     assert seg.shape == (2, 4, P.SEG_DIM)
     assert meta[0, P.M_NSEG] == 1 and meta[1, P.M_CLOSED] == 1.0
+
+
+def test_projection_far_out_on_a_closed_path_finishes() -> None:
+    """Regression: at s = 1e20 `lap += 1` no longer changed lap and the lap loop of
+    project_window spun forever (`hybrid simulate` hung, deaf to Ctrl-C). In a subprocess, so
+    that a regression fails on its timeout instead of hanging the suite."""
+    code = ("from hybrid import paths as P\n"
+            "rt = P.race_track(30.0, 12.0)\n"
+            "for s in (5e18, 1e19, 1e20):\n"
+            "    print(rt.project_local(0.0, 0.0, s, back=5.0, ahead=5.0))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, check=True)
+    assert len(out.stdout.split()) == 3

@@ -106,3 +106,22 @@ def test_a_team_over_the_cap_is_located(tmp_path: Path, capsys) -> None:
 def test_protocol_option_naming_a_folder_says_so(tmp_path: Path, capsys) -> None:
     assert main(["simulate", "example", "--protocol", str(tmp_path)]) == 2
     assert f"protocol file {tmp_path} is a folder (at --protocol)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("s", ["5e18", "1e19", "1e20", "-1e12"])
+def test_a_start_far_out_on_the_path_is_located(tmp_path: Path, capsys, s: str) -> None:
+    """Regression: `start: {s: 1e20}` hung `hybrid simulate`; such a start is no place on a
+    path that a float arc length can move along."""
+    err = simulate_err(tmp_path, capsys, EXAMPLE.replace(
+        "{name: port, preset: farol, offset: -5, start: {s: 4}}",
+        f"{{name: port, preset: farol, offset: -5, start: {{s: {s}}}}}"))
+    assert re.search(r"s\.yaml:13:\d+: error: start arc length -?\de\+\d+ m is out of range "
+                     r"\[-1e\+09, 1e\+09\] \(at vehicles\[1\]\.start\.s\)", err), err
+    assert err.endswith("1 error\n")
+
+
+def test_a_duration_shorter_than_a_step_is_located(tmp_path: Path, capsys) -> None:
+    """Regression: duration 0.005 with step 0.01 simulated 0 s and exited 0 silently."""
+    err = simulate_err(tmp_path, capsys, EXAMPLE.replace("duration: 3", "duration: 0.005"))
+    assert ("s.yaml:7:11: error: expected a duration of at least one step (0.01 s), got "
+            "0.005 s (at duration)") in err

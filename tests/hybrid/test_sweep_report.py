@@ -10,6 +10,7 @@ import pytest
 
 from hybrid.cli import main
 from hybrid.report import eta_squared, fmt
+from hybrid.results import METRICS, cell, columns
 
 SWEEP = """\
 sweep: tiny
@@ -86,3 +87,68 @@ def test_report_of_something_else_is_a_located_error(tmp_path: Path, capsys) -> 
     assert main(["report", str(p)]) == 2
     assert capsys.readouterr().err.startswith(f"{p}:1:1: error: not a sweep results table")
     assert main(["report", str(tmp_path / "missing.csv")]) == 2
+
+
+def hand_table(tmp_path: Path, runs: int = 4) -> tuple[Path, list[str]]:
+    """A small results table written as `hybrid sweep` writes one (no simulation)."""
+    header = columns(("protocol", "seed"))
+    lines = [",".join(header) + "\n"]
+    for k in range(runs):
+        proto = ("acs", "scs")[k % 2]
+        row = {"run": k, "key": f"{k:012x}", "vary.protocol": proto, "vary.seed": k // 2 + 1,
+               "status": "ok", "wall_time_s": 0.1, "scenario": "example",
+               "protocol": f"{proto}.yaml", "strategy": proto, "n": 3, "th": 0.02,
+               "th_m": 2.2, "seed": k // 2 + 1, "duration_s": 20.0}
+        row.update({m: 1.0 + 0.5 * k for m in METRICS})
+        lines.append(",".join(cell(row.get(c)) for c in header) + "\n")
+    table = tmp_path / "results.csv"
+    table.write_text("".join(lines), encoding="utf-8")
+    return table, [ln.rstrip("\n") for ln in lines]
+
+
+def test_a_hand_made_table_reports(tmp_path: Path, capsys) -> None:
+    table, _ = hand_table(tmp_path)
+    assert main(["report", str(table)]) == 0
+    assert "4 runs (4 ok, 0 failed, 0 stopped by the monitor)" in \
+        (tmp_path / "report.md").read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize(("row", "edit", "message"), [
+    (1, (",1.0,", ",abc,"), "expected a number, got 'abc' (at along_path_error_m.rms)"),
+    (2, (",ok,", ",weird,"), "unknown status 'weird'; expected one of ok, failed, violation "
+                             "(at status)"),
+    (3, None, "expected 31 cells (the header's columns), got 3; a row cut short"),
+    (4, ("", ",extra"), "expected 31 cells (the header's columns), got 32"),
+])
+def test_a_bad_row_is_a_located_error_exit_2(tmp_path: Path, capsys, row: int,
+                                              edit: tuple[str, str] | None,
+                                              message: str) -> None:
+    """Regression: a non-numeric metric was a traceback, an unknown status counted nowhere
+    (exit 0), a short row silently dropped."""
+    table, lines = hand_table(tmp_path)
+    if edit is None:  # cut to 3 cells: located where the missing ones should start
+        lines[row] = ",".join(lines[row].split(",")[:3])
+        column = len(lines[row]) + 1
+    elif not edit[0]:  # a cell too many: located at it
+        column = len(lines[row]) + 2
+        lines[row] += edit[1]
+    else:
+        assert edit[0] in lines[row]
+        lines[row] = lines[row].replace(*edit, 1)
+        column = lines[row].index(edit[1]) + 2
+    table.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    assert main(["report", str(table)]) == 2
+    err = capsys.readouterr().err
+    assert f"{table}:{row + 1}:{column}: error: {message}" in err, err
+    assert err.endswith("\n1 error\n") and "Traceback" not in err
+    assert not (tmp_path / "report.md").exists()
+
+
+def test_a_table_broken_on_every_row_lists_the_first_rows(tmp_path: Path, capsys) -> None:
+    table, lines = hand_table(tmp_path, runs=25)
+    table.write_text("\n".join([lines[0]] + [ln.replace(",ok,", ",done,") for ln in lines[1:]])
+                     + "\n", encoding="utf-8")
+    assert main(["report", str(table)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("unknown status 'done'") == 20 and f"{table}:21:" in err
+    assert f"error: 5 more rows of {table} have errors (not shown)" in err

@@ -1,0 +1,80 @@
+"""Standard output that may fail: a full disk (`> /dev/full`) or a reader gone (`| head`).
+
+Both command lines (`fsmspec`, `hybrid`) run their command with `sys.stdout` wrapped in
+`GuardedStdout`: a failed write is recorded instead of raised (the command finishes, its
+files are written), later writes are dropped, and the stream's file is pointed at /dev/null so
+that Python's flush at exit cannot fail again. `run_guarded` then turns the failure into one
+line on stderr and an exit code; never a traceback.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import sys
+from collections.abc import Callable
+from typing import Any, TextIO
+
+EXIT_BROKEN_PIPE = 128 + 13  # the reader of stdout went away (as a tool killed by SIGPIPE)
+
+
+class GuardedStdout:
+    """`sys.stdout` while a command runs: its first failed write or flush is kept in
+    `error`, and nothing is written after it."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.error: OSError | None = None
+
+    def write(self, text: str) -> int:
+        if self.error is None:
+            try:
+                return self.stream.write(text)
+            except OSError as exc:
+                self._failed(exc)
+        return len(text)
+
+    def flush(self) -> None:
+        if self.error is None:
+            try:
+                self.stream.flush()
+            except OSError as exc:
+                self._failed(exc)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+    def _failed(self, exc: OSError) -> None:
+        self.error = exc
+        with contextlib.suppress(OSError, ValueError, AttributeError):  # no file: nothing left
+            fd = self.stream.fileno()
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, fd)
+            os.close(devnull)
+
+
+def run_guarded(command: Callable[[], int], write_failed: int, invalid: int) -> int:
+    """`command()`'s exit code, with stdout guarded. A failed write to stdout is one line on
+    stderr and `write_failed` (unless the command failed otherwise: its code is kept); a
+    closed pipe ends quietly with 141. argparse's exits (--help, usage errors) pass through,
+    `invalid` standing for a code that is not a number."""
+    guard = GuardedStdout(sys.stdout)
+    sys.stdout = guard  # type: ignore[assignment]
+    stop: SystemExit | None = None
+    try:
+        code = command()
+    except SystemExit as exc:  # argparse: --help, a usage error
+        stop, code = exc, exc.code if isinstance(exc.code, int) else invalid
+    finally:
+        sys.stdout = guard.stream
+    guard.flush()
+    if guard.error is None:
+        if stop is not None:
+            raise stop
+        return code
+    if guard.error.errno == errno.EPIPE:
+        return EXIT_BROKEN_PIPE
+    print(f"error: cannot write <stdout>: {guard.error.strerror or guard.error}",
+          file=sys.stderr)
+    return code or write_failed
