@@ -105,6 +105,8 @@ def check_network(net: Network, limits: Limits | None = None,
     if unknown:
         raise ValueError(f"check_network checks {SAFETY}, not {sorted(unknown)}")
     deadlocks, invariants = "deadlock" in properties, "invariants" in properties
+    if invariants:
+        net.require_invariants()
     if compositional:
         if symmetry:
             raise ValueError("choose symmetry or compositional, not both")

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import re
 import sys
 from collections.abc import Sequence
@@ -29,6 +28,7 @@ from .liveness import check_livelock
 from .network import compile_network, require_machines
 from .parse import load_protocol_with_warnings
 from .promela import add_export_parser
+from .stdout import run_guarded
 from .symcheck import symmetry_stats_line
 from .symlive import check_livelock_reduced
 from .topology import build_topology, split_topologies
@@ -53,16 +53,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
 
 
+MOST = 1 << 62  # a limit past this is none: the searches count in 64-bit integers
+
+
 def _at_least(kind: type, low: float):
-    """An argparse type: a number of `kind` no smaller than `low` (exit 2 otherwise)."""
+    """An argparse type: a number of `kind` from `low` to MOST (exit 2 otherwise)."""
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got '{text}'") from None
+            what = "a whole number" if kind is int else "a number"
+            raise argparse.ArgumentTypeError(f"expected {what}, got '{text}'") from None
         if not value >= low or value == math.inf:  # nan and inf are no limits
             raise argparse.ArgumentTypeError(f"expected a finite number of at least {low:g}, "
                                              f"got '{text}'")
+        if value > MOST:
+            raise argparse.ArgumentTypeError(f"expected at most {MOST:,} (2^62), got '{text}'; "
+                                             "leave the option out for no limit")
         return value
     return parse
 
@@ -81,9 +88,12 @@ def _memory_size(text: str) -> int:
     number = float(m[1]) * unit
     if number == float("inf"):
         raise argparse.ArgumentTypeError(f"expected a finite size, got '{text}'")
+    if number > MOST:
+        raise argparse.ArgumentTypeError(f"expected a size of at most 4E (2^62 bytes), got "
+                                         f"'{text}'; leave the option out for the default")
     value = int(number)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a size of at least one byte, got '{text}'")
+    if value < 1 << 20:  # the process alone occupies more: every search would stop at once
+        raise argparse.ArgumentTypeError(f"expected a size of at least 1M, got '{text}'")
     return value
 
 
@@ -147,15 +157,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command and return its exit code. Stdout that cannot be written (a full disk)
+    is one line on stderr and exit 2, as any output fsmspec cannot write; a reader that went
+    away (`fsmspec check ... | head`) ends quietly with 141 (`fsmspec.stdout`)."""
+    return run_guarded(lambda: _run(argv), EXIT_INVALID, EXIT_INVALID)
+
+
+def _run(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
     except SpecError as exc:
         _print_diagnostics(exc.diagnostics)
         return EXIT_INVALID
-    except BrokenPipeError:  # `fsmspec check ... | head`: the reader left; exit as Unix tools do
-        sys.stdout = open(os.devnull, "w")  # noqa: SIM115 - silence the flush at exit
-        return 128 + 13  # SIGPIPE
 
 
 def _stopped(limit: str) -> str:

@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-from .model import Template
+from .model import Template, Transition
 from .network import Network, State, Step, require_machines
 from .trace import Trace
 
@@ -96,6 +96,13 @@ def state_flags(template: Template, name: str) -> tuple[str, ...]:
     return tuple(flags)
 
 
+def edge_label(t: Transition) -> str:
+    """A transition's label in a template diagram: its `name`, if it has one, before
+    `trigger [guard] / actions` ("start searching: ?ack<-peer")."""
+    label = t.label()
+    return f"{t.name}: {label}" if t.name and label else t.name or label
+
+
 def template_graph(template: Template, protocol_name: str = "") -> Graph:
     """One template as a state graph: its control states with flags, its transitions."""
     ids = {s.name: f"s{k}" for k, s in enumerate(template.states)}
@@ -105,7 +112,7 @@ def template_graph(template: Template, protocol_name: str = "") -> Graph:
                                  ("progress", s.progress), ("timeout", s.timeout is not None))
                  if on}
         nodes.append(Node(ids[s.name], s.name, state_flags(template, s.name), frozenset(roles)))
-    edges = tuple(Edge(ids[t.src], ids[t.dst], t.label()) for t in template.transitions)
+    edges = tuple(Edge(ids[t.src], ids[t.dst], edge_label(t)) for t in template.transitions)
     title = f"{protocol_name} · {template.name}" if protocol_name else template.name
     return Graph(template.name, f"{title} (one per {template.per})", tuple(nodes), edges,
                  tuple(ids[s.name] for s in template.states if s.initial))
@@ -164,6 +171,7 @@ def explore_product(net: Network, limit: int = PRODUCT_LIMIT,
                     count_cap: int = PRODUCT_COUNT_CAP) -> Product:
     """Every reachable state and step, in breadth-first order (raises ProductTooLarge)."""
     require_machines(net.protocol, net.graph)
+    net.require_invariants()  # its states are marked where one fails
     index: dict[State, int] = {net.initial_state: 0}
     order: list[State] = [net.initial_state]
     steps: list[tuple[int, Step, int]] = []

@@ -392,10 +392,13 @@ def explore_network(net: Network, limits: Limits | None = None,
         raise TypeError("the compiled checker needs a network whose states are bytes")
     flat = net._flat
     bits = slot_bits(flat.radix)
-    out, desc = flat.buffers()
-    outs, descs = np.stack([out, out]), np.stack([desc, desc])
-    hashes = np.zeros((2, flat.bound + 1), np.uint64)
-    packed = np.zeros((2, flat.bound, packed_width(bits)), np.uint8)
+    try:  # zeroed pages are only reserved: a network with a large bound costs what it uses
+        outs = np.zeros((2, flat.bound + 2, flat.width), flat.dtype)
+        descs = np.zeros((2, flat.bound, 6), np.int32)
+        hashes = np.zeros((2, flat.bound + 1), np.uint64)
+        packed = np.zeros((2, flat.bound, packed_width(bits)), np.uint8)
+    except MemoryError:
+        raise net.too_large() from None
     states = np.zeros((2, flat.width), np.uint8)
     initial = net.initial_state
     if symmetry is not None and not symmetry.trivial:

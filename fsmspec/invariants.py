@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import ast
 import functools
+import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
@@ -392,11 +393,15 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
                 slots = tuple(sorted(probe.reads))
                 sizes = [_slot_size(net, s) for s in slots]
                 divs = [_slot_div(net, s) for s in slots]
-                if int(np.prod(sizes, dtype=np.int64)) > MAX_TABLE:
+                combinations = math.prod(sizes)  # exact: numpy's product wraps round
+                if combinations > MAX_TABLE:
+                    split = "" if binding else "split it with all(... for i in vehicles) so " \
+                        "each instance reads fewer machines, or "
                     raise ExprError(f"one instance reads {len(slots)} state slots "
-                                    f"({int(np.prod(sizes, dtype=np.float64)):.3g} combinations)",
-                                    hint="split it with all(... for i in vehicles) so each "
-                                         "instance reads fewer machines")
+                                    f"({_magnitude(combinations)} combinations, at most "
+                                    f"{MAX_TABLE:,} can be tabled)",
+                                    hint=f"{split}check without the invariants "
+                                         "(-p deadlock,livelock)")
                 # Every combination at once: slot k's values along axis k (C order, as `holds`).
                 grid = {s: np.arange(k, dtype=np.int64).reshape(
                             [k if a == b else 1 for b in range(len(slots))]) * d
@@ -420,6 +425,11 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
         prog += [offset, *h]
         offset += len(t)
     return conjuncts, np.concatenate([np.asarray(prog, dtype=np.int32), *tables])
+
+
+def _magnitude(n: int) -> str:
+    """A count of any size, readably: 48,828,125, or about 10^348."""
+    return f"{n:,}" if n < 10**12 else f"about 10^{len(str(n)) - 1}"
 
 
 def _slot_div(net, slot: int) -> int:

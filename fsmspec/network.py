@@ -35,15 +35,15 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import networkx as nx
 import numpy as np
 
 from . import kernel
 from .clocks import clock_plan, require_time
-from .errors import Collector, Diagnostic, SpecError
-from .invariants import compile_invariants, holds
+from .errors import Collector, Diagnostic, Location, SpecError
+from .invariants import NO_INVARIANTS, compile_invariants, holds
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send, Template
 
 State = bytes | tuple[int, ...]
@@ -163,7 +163,6 @@ class Network:
         self._layout()
         errors = Collector(protocol.file)
         tables = [self._compile_machine(m, errors) for m in self.machines]
-        self.conjuncts, self.invariant_program = compile_invariants(self, errors)
         errors.raise_if_errors()
         # Split each machine's table: entries that can start a step, passive rendezvous
         # receives (they only join a sender's step), and out-of-range assignments.
@@ -188,8 +187,31 @@ class Network:
                                {d.name: d.init for d in m.template.variables})
              for m in self.machines] + [0] * (len(self.queues) + len(self.resource_slots)))
         self._flat = kernel.Flat(self)
-        self._out, self._desc = self._flat.buffers()
+        try:
+            self._out, self._desc = self._flat.buffers()
+        except MemoryError:
+            raise self.too_large() from None
+        # An invariant that cannot be tabled here (one instance reading too many machines)
+        # stops only the checks that need the invariants (`require_invariants`).
+        inv_errors = Collector(protocol.file)
+        self.conjuncts, self.invariant_program = compile_invariants(self, inv_errors)
+        self.invariant_errors = tuple(d for d in inv_errors.items if d.severity == "error")
+        if self.invariant_errors:
+            self.conjuncts, self.invariant_program = [], NO_INVARIANTS
         self._sbuf = np.zeros(self._flat.width, dtype=self._flat.dtype)
+
+    def too_large(self) -> SpecError:
+        """The error for step buffers the system refuses to reserve (one row per step a state
+        may have, a bound from the templates that grows as N^5 on a complete graph): a
+        located error, not a MemoryError traceback."""
+        flat = self._flat
+        need = flat.bound * flat.width * np.dtype(flat.dtype).itemsize
+        return SpecError([Diagnostic(
+            "error", Location("--vehicles", 1, 1), "",
+            f"the network of {self.n:,} vehicles ({len(self.machines):,} machines) is too large "
+            f"to compile: a state may have up to {flat.bound:,} steps, and this machine refuses "
+            f"the {need / 2**30:,.1f} GiB of their buffers", "use fewer vehicles, or a sparser "
+            "topology")])
 
     # ---- layout of the global state ---------------------------------------------------------
     def _layout(self) -> None:
@@ -426,6 +448,14 @@ class Network:
     def not_at_end(self, state: State) -> list[int]:
         """The machines that are not resting in an `end` state."""
         return [m for m in range(len(self.machines)) if not self._end[m][state[m]]]
+
+    def require_invariants(self, hint: str | None = None) -> None:
+        """Raise the SpecError of invariants that could not be compiled on this network (the
+        checks, exports and monitors that read them call this first); `hint` replaces the
+        checker's (which suggests checking without them)."""
+        if self.invariant_errors:
+            raise SpecError([d if hint is None else replace(d, hint=hint)
+                             for d in self.invariant_errors])
 
     def violation(self, state: State, invariants: bool = True) -> str | None:
         """A semantic error enabled in this state (an out-of-range assignment) or, with

@@ -443,6 +443,8 @@ def export_promela(net: Network, livelock: bool = False) -> str:
     docstring for the mapping); `livelock`: for SPIN's non-progress search, a loss step passes
     a `progress` label (and the invariant monitor is left out)."""
     require_machines(net.protocol, net.graph)  # SPIN: "no runable process"
+    if not livelock:
+        net.require_invariants()  # their monitor asserts them
     return _Exporter(net, livelock).export()
 
 

@@ -11,11 +11,11 @@ from pathlib import Path
 import networkx as nx
 
 from .errors import Collector, Diagnostic, Location, SpecError, did_you_mean
-from .yamlload import read_yaml_file
+from .yamlload import read_yaml_file, unknown_keys
 
 NAMED = ("complete", "ring", "line", "star")
-MAX_VEHICLES = 10_000  # a larger team cannot be compiled, let alone searched
-MAX_LINKS = 100_000    # (the complete graph of 448 vehicles)
+MAX_VEHICLES = 1_000  # a larger team takes minutes and gigabytes to compile, let alone search
+MAX_LINKS = 5_000    # (the complete graph of 100 vehicles)
 
 
 def build_topology(spec: str, n: int | None, warnings: list[Diagnostic] | None = None
@@ -97,6 +97,7 @@ def _from_file(path: str, n: int | None, out: Collector) -> nx.Graph | None:
     if edges_node is None or not edges_node.is_seq:
         out.error(root.loc, "edges", "expected a mapping with 'edges: [[I, J], ...]'")
         return None
+    unknown_keys(root, ("edges",), "", out)  # a misspelt key is not silently ignored
     edges = []
     for k, e in enumerate(edges_node.value):
         pair = e.plain()
@@ -131,7 +132,7 @@ def _graph(edges: list[tuple[tuple[int, int], Location, int]], n: int | None,
             ok = False
         else:
             g.add_edge(a, b)
-    if ok and n > 1 and not nx.is_connected(g):
+    if ok and not out.has_errors and n > 1 and not nx.is_connected(g):  # not for a bad spec
         parts = sorted(sorted(c) for c in nx.connected_components(g))
         names = "; ".join("vehicle" + ("s " if len(c) > 1 else " ") + ", ".join(map(str, c))
                           for c in parts)

@@ -198,3 +198,26 @@ def test_sequence_chart_of_a_rendezvous_is_one_solid_arrow() -> None:
                 build_topology("ring", 3))
     chart = sequence_chart(rep.network, rep.trace)
     assert all(a.role == "fifo" for a in chart.events if isinstance(a, Arrow))
+
+
+def test_a_transitions_name_is_drawn() -> None:
+    """language.md: a transition's `name` is "free text, shown in diagrams"; it was not."""
+    text = """\
+signals: [ack]
+channels:
+  acoustic: {kind: fifo, capacity: 1}
+templates:
+  link:
+    per: link
+    states:
+      Idle: {initial: true, end: true}
+      Search: {end: true}
+    transitions:
+      - {name: start searching, from: Idle, to: Search}
+      - {name: got it, from: Search, to: Idle, on: {receive: ack}}
+      - {from: Search, to: Search, on: {receive: ack}}
+"""
+    protocol, _ = parse_protocol_text(text)
+    labels = [e.label for e in template_graph(protocol.template("link")).edges]
+    assert labels == ["start searching", "got it: ?ack<-peer", "?ack<-peer"]
+    assert "start searching" in render_mermaid.graph(template_graph(protocol.template("link")))

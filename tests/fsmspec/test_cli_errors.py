@@ -3,7 +3,12 @@ with a located message and exit 2 (README, "Exit codes")."""
 
 from __future__ import annotations
 
+import errno
+import io
 import json
+import os
+import subprocess
+import sys
 
 import pytest
 
@@ -93,8 +98,8 @@ def test_topology_file_without_edges(capsys, tmp_path):
                        "at most 1,000"),
     ("0", "topology 'ring' needs --vehicles N with N >= 1, got 0"),
     # regression: the graph was built first (a MemoryError or OverflowError traceback)
-    ("100000000", "a ring of 100,000,000 vehicles has 100,000,000 links: at most 10,000 "
-                  "vehicles and 100,000 links can be compiled"),
+    ("100000000", "a ring of 100,000,000 vehicles has 100,000,000 links: at most 1,000 "
+                  "vehicles and 5,000 links can be compiled"),
     ("99999999999999999999", "a ring of 99,999,999,999,999,999,999 vehicles"),
 ])
 def test_bad_vehicle_count(capsys, tmp_path, n, message):
@@ -111,7 +116,7 @@ def test_graphs_too_large_to_compile_are_refused_before_they_are_built(capsys, t
     assert code == 2 and "the complete graph of 20,000 vehicles has 199,990,000 links" in err
     code, _, err, _ = run(capsys, tmp_path, BASE, "-t", "0-99999999999", command="check")
     assert code == 2 and ("--topology:1:1: error: a graph of 100,000,000,000 vehicles and 1 "
-                          "link: at most 10,000 vehicles") in err
+                          "link: at most 1,000 vehicles") in err
     code, _, err, _ = run(capsys, tmp_path, BASE, "-n", "2", "-t", "0-\u00b2".encode().decode(
         "unicode_escape"), command="check")  # a superscript two passed str.isdigit()
     assert code == 2 and "expected an edge 'I-J' with vehicle ids" in err, err
@@ -129,13 +134,19 @@ def test_usage_errors_exit_2(capsys):
 
 @pytest.mark.parametrize("flag,value,message", [
     ("--max-states", "-1", "expected a finite number of at least 0, got '-1'"),
-    ("--max-states", "many", "expected a number, got 'many'"),
+    ("--max-states", "many", "expected a whole number, got 'many'"),
+    ("--max-states", "1e3", "expected a whole number, got '1e3'"),
+    # regression: a numba typing error (exit 1) and an OverflowError traceback
+    ("--max-states", "99999999999999999999999", "expected at most 4,611,686,018,427,387,904 "
+                                               "(2^62), got '99999999999999999999999'"),
+    ("--max-memory", "1e30", "expected a size of at most 4E (2^62 bytes), got '1e30'"),
+    ("--max-memory", "1K", "expected a size of at least 1M, got '1K'"),
     ("--time-limit", "-0.5", "expected a finite number of at least 0, got '-0.5'"),
     ("--time-limit", "nan", "expected a finite number of at least 0, got 'nan'"),  # no limit
     ("--time-limit", "inf", "expected a finite number of at least 0, got 'inf'"),
     ("--max-memory", "lots", "expected a size such as 512M or 8G, got 'lots'"),
-    ("--max-memory", "0", "expected a size of at least one byte, got '0'"),
-    ("--max-memory", "1e-9", "expected a size of at least one byte, got '1e-9'"),
+    ("--max-memory", "0", "expected a size of at least 1M, got '0'"),
+    ("--max-memory", "1e-9", "expected a size of at least 1M, got '1e-9'"),
     ("--max-memory", "-2", "expected a size such as 512M or 8G, got '-2'"),
     ("--max-memory", "1e400G", "expected a finite size, got '1e400G'"),
 ])
@@ -274,3 +285,82 @@ def test_a_sweep_runs_each_size_and_topology_once(capsys, tmp_path):
                  "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["runs"]
     assert [(r["vehicles"], r["topology"]) for r in rows] == [(2, "ring"), (2, str(two))]
+
+
+class _FailingStdout(io.StringIO):
+    def __init__(self, exc: OSError) -> None:
+        super().__init__()
+        self.exc = exc
+
+    def write(self, text: str) -> int:
+        raise self.exc
+
+
+@pytest.mark.parametrize("exc,code,said", [
+    (OSError(errno.ENOSPC, "No space left on device"), 2,
+     "error: cannot write <stdout>: No space left on device\n"),
+    (BrokenPipeError(errno.EPIPE, "Broken pipe"), 141, ""),
+])
+def test_stdout_that_cannot_be_written(capsys, monkeypatch, exc, code, said):
+    """`fsmspec diagram ... > /dev/full` was a traceback; a full disk is one line and exit 2
+    (fsmspec's code for an output it cannot write), a closed pipe ends quietly (141)."""
+    monkeypatch.setattr(sys, "stdout", _FailingStdout(exc))
+    assert main(["diagram", HELLO]) == code
+    assert capsys.readouterr().err == said
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
+def test_a_verdict_to_dev_full_keeps_its_exit_code_without_a_traceback():
+    with open("/dev/full", "w", encoding="utf-8") as full:
+        proc = subprocess.run([sys.executable, "-m", "fsmspec.cli", "check",
+                               str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock"],
+                              stdout=full, stderr=subprocess.PIPE, text=True, timeout=300,
+                              check=False)
+    assert (proc.returncode, proc.stderr) == \
+        (1, "error: cannot write <stdout>: No space left on device\n")
+
+
+@pytest.mark.parametrize("n,topology", [("1000", "star"), ("100", "complete"),
+                                        ("200", "complete")])
+def test_a_team_past_the_compiler_is_refused(capsys, n, topology):
+    """acs.yaml on a star of 2,000 vehicles was a MemoryError traceback (1.16 TiB of step
+    buffers), on the complete graph of 200 the kernel's OOM kill; the step buffers are
+    estimated first, and the graph's size before that."""
+    code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", n, "-t", topology,
+                 "-p", "deadlock", "--max-states", "10"])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert err.startswith("--vehicles:1:1: error: ")
+    assert ("is too large to compile: a state may have up to " in err) \
+        if n != "200" else ("links can be compiled" in err), err
+
+
+def test_an_invariant_too_large_to_table_stops_only_the_checks_that_read_it(capsys):
+    """acs.yaml on the complete graph of 12: `modem-serves-one-link` sums 11 machines of one
+    vehicle (48,828,125 combinations). The deadlock check runs without it; asking for the
+    invariants (the default) is a located error that says so; N = 45 (whose count overflowed
+    numpy's product) gives the same error, not a 9 GiB allocation."""
+    acs = str(EXAMPLES / "acs.yaml")
+    assert main(["check", acs, "-n", "12", "-t", "complete", "-p", "deadlock",
+                 "--max-states", "1000"]) == 3
+    assert "no deadlock among the states explored" in capsys.readouterr().out
+    for n, combos in (("12", "48,828,125"), ("45", "about 10^30")):
+        assert main(["check", acs, "-n", n, "-t", "complete", "--max-states", "10"]) == 2
+        out, err = capsys.readouterr()
+        assert out == "" and "acs.yaml:62:12: error: on this topology: one instance " in err
+        assert f"state slots ({combos} combinations, at most 4,194,304 can be tabled) (at " \
+               "invariants.modem-serves-one-link); check without the invariants " \
+               "(-p deadlock,livelock)" in err, err
+
+
+def test_a_bad_edge_list_gives_its_error_without_a_connectivity_warning(capsys, tmp_path):
+    """`-t a-b` warned that the graph of 3 vehicles was not connected (the edges it could not
+    read were left out) before it said why; a topology file's misspelt key was ignored."""
+    assert main(["check", HELLO, "-n", "3", "-t", "a-b"]) == 2
+    err = capsys.readouterr().err
+    assert "not connected" not in err and "expected an edge 'I-J'" in err
+    topo = tmp_path / "t.yaml"
+    topo.write_text("edges: [[0, 1], [1, 2]]\nedgse: []\n")
+    assert main(["check", HELLO, "-t", str(topo)]) == 2
+    assert "t.yaml:2:1: error: unknown key 'edgse' (at edgse); did you mean 'edges'?" in \
+        capsys.readouterr().err

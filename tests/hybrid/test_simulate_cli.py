@@ -11,7 +11,9 @@ import pytest
 import hybrid.outputs
 import hybrid.simulate
 from hybrid.cli import main
+from hybrid.monitor import Violation
 
+ROOT = Path(__file__).resolve().parents[2]
 QUICK = ["simulate", "example", "--duration", "3", "--no-plots"]
 
 
@@ -27,6 +29,8 @@ def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
                             "--duration)"),
     (["--duration", "nan"], "(at --duration)"),
     (["--seed", "-1"], "expected a seed >= 0, got -1 (at --seed)"),
+    (["--duration", "0.005"], "expected a duration of at least one step (0.01 s), got 0.005 s "
+                              "(at --duration)"),  # regression: simulated 0 s, exit 0
 ])
 def test_bad_duration_and_seed_exit_2_naming_the_option(tmp_path: Path, capsys, monkeypatch,
                                                         args: list[str], message: str) -> None:
@@ -99,3 +103,40 @@ def test_summary_prints_blocked_machines_and_step_causes_readably(tmp_path: Path
     text = capsys.readouterr().out
     assert "warning: machines blocked at the end: v2.link->0 since 2.51 s" in text
     assert "protocol steps: 1 (threshold 1)" in text
+
+
+def test_monitor_report_shows_the_variables_before_and_after(tmp_path: Path, capsys) -> None:
+    """Regression: "state before" and "state after" showed control states only, identical for
+    an overflowing `n := n + 1`; the variables were only in violation.json."""
+    protocol = tmp_path / "counter.yaml"
+    protocol.write_text((ROOT / "docs" / "examples" / "counter.yaml").read_text("utf-8"),
+                        encoding="utf-8")
+    assert main([*QUICK, "--out", str(tmp_path / "run"), "--protocol", str(protocol)]) == 1
+    err = capsys.readouterr().err
+    assert "assignment n := n + 1 gives 3, outside [0, 2]" in err
+    assert ("  state before: v0.counter=Count(n=0), v1.counter=Count(n=1), "
+            "v2.counter=Count(n=0)\n") in err
+    assert "  state after:  v1.counter=Count(n=2) (other machines as before)" in err
+
+
+def test_monitor_report_says_when_no_machine_changed() -> None:
+    state = {"machines": {"v0.link->1": "Wait", "v1.link->0": "Idle"}, "variables": {}}
+    text = Violation(1.0, "not-a-transition", "the step is not enabled in this state",
+                     "v0.link->1: Idle->Wait [threshold]", state, state).report()
+    assert text.endswith("  state before: v0.link->1=Wait, v1.link->0=Idle\n"
+                         "  state after:  machines as before")
+
+
+def test_an_invariant_the_monitor_cannot_table_is_a_located_error(tmp_path, capsys) -> None:
+    """acs.yaml on the complete graph of 12: one vehicle's `modem-serves-one-link` reads 11
+    machines, too many to table. The run is refused at the invariant (exit 2), with a hint
+    for the simulator, not the checker's `-p deadlock`."""
+    vehicles = "".join(f"  - {{name: v{i}, offset: {i * 0.5}}}\n" for i in range(12))
+    scenario = tmp_path / "twelve.yaml"
+    scenario.write_text("protocol: acs\nduration: 1\npath: {type: line, length: 100}\n"
+                        f"graph: complete\nvehicles:\n{vehicles}")
+    assert main(["simulate", str(scenario), "--no-plots", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert "acs.yaml:62:12: error: on this topology: one instance reads 11 state slots" in err
+    assert err.rstrip().endswith("the monitor checks every invariant: simulate fewer vehicles "
+                                 "or a sparser graph\n1 error")
