@@ -324,7 +324,7 @@ def _print_properties(args, name: str, reports) -> int:
     """Several properties: each run's report in turn (JSON: a list of them)."""
     if args.json:
         print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
-            {"vehicles": n, "topology": t, **_result_dict(r),
+            {"vehicles": n, "topology": t, **_result_dict(r, args),
              **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
              **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
             for n, t, r in reports], **_not_checked(args)}, indent=2))
@@ -352,7 +352,7 @@ def _print_properties(args, name: str, reports) -> int:
 def _print_single(args, name: str, n: int, topo: str, report) -> None:
     if args.json:
         out = {"protocol": name, "file": args.file, "vehicles": n, "topology": topo,
-               "time": args.time, **_result_dict(report)}
+               "time": args.time, **_result_dict(report, args)}
         if report.trace is not None:
             out["counterexample"] = trace_json(report.network, report.trace)
         if report.cycle_start is not None:
@@ -522,7 +522,7 @@ def _print_livelock(args, name: str, n: int, topo: str, report) -> None:
 def _print_sweep(args, name: str, reports) -> None:
     if args.json:
         print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
-            {"vehicles": n, "topology": t, **_result_dict(r)} for n, t, r in reports],
+            {"vehicles": n, "topology": t, **_result_dict(r, args)} for n, t, r in reports],
             **_not_checked(args)}, indent=2))
         return
     semantics = time_label(reports[0][2].network.protocol, args.time)
@@ -557,15 +557,23 @@ def _not_checked(args) -> dict:
     return {"not_checked": left} if left else {}
 
 
-def _result_dict(report) -> dict:
+def _result_dict(report, args=None) -> dict:
+    """A report as JSON: what the text says (`args`: the command's, for its hints)."""
     d = {"verdict": report.verdict, "properties": list(report.properties),
          "property": report.kind or None,
          "reason": report.reason or None, "limit": report.limit or None,
          "statistics": report.stats.as_dict()}
+    if args is not None and report.verdict == "inconclusive" and report.kind != "livelock" \
+            and (tries := _next_tries(args, report)):
+        d["to_go_further"] = tries
     if report.trace is not None:
         d["counterexample_length"] = len(report.trace)
         if report.kind != "livelock":
             d["counterexample_shortest"] = report.shortest
+        if report.kind == "deadlock":
+            net = report.network
+            d["not_at_end"] = [net.machines[m].full_name
+                               for m in net.not_at_end(report.trace.states[-1])]
     if report.at_least is not None:
         d["shortest_at_least"] = report.at_least
     if report.components is not None:

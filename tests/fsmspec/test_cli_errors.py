@@ -364,3 +364,18 @@ def test_a_bad_edge_list_gives_its_error_without_a_connectivity_warning(capsys, 
     assert main(["check", HELLO, "-t", str(topo)]) == 2
     assert "t.yaml:2:1: error: unknown key 'edgse' (at edgse); did you mean 'edges'?" in \
         capsys.readouterr().err
+
+
+def test_json_says_what_the_text_says(capsys):
+    """--json lacked the machines a deadlock leaves outside a valid end state and the hints
+    of an inconclusive check, which the text prints."""
+    main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock"])
+    text = capsys.readouterr().out
+    main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock", "--json"])
+    doc = json.loads(capsys.readouterr().out)
+    assert f"not in a valid end state: {', '.join(doc['not_at_end'])}" in text
+    assert len(doc["not_at_end"]) == 6
+    assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "--max-states", "100",
+                 "-p", "deadlock", "--json"]) == 3
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["to_go_further"][0].startswith("--search dfs reaches a deep deadlock")
