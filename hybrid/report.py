@@ -83,7 +83,8 @@ def groups(rows: list[dict[str, str]]) -> dict[tuple[str, float], list[dict[str,
 
 def eta_squared(rows: list[dict[str, str]], column: str, metric: str) -> float:
     """Share of the variance of ``metric`` explained by the levels of ``column`` (nan when
-    there are fewer than two runs per level on average: a sampled float is not a split)."""
+    there are fewer than two runs per level on average, a sampled float being no split, or
+    when the metric does not vary)."""
     y = values(rows, metric)
     keep = np.isfinite(y)
     y = y[keep]
@@ -92,7 +93,8 @@ def eta_squared(rows: list[dict[str, str]], column: str, metric: str) -> float:
         return float("nan")
     between = sum(np.sum(levels == lv) * (y[levels == lv].mean() - y.mean()) ** 2
                   for lv in np.unique(levels))
-    return float(between / (np.var(y) * y.size))
+    share = float(between / (np.var(y) * y.size))
+    return 0.0 if share < 1e-12 else min(share, 1.0)  # rounding: 1.19e-30 is none
 
 
 def varied(rows: list[dict[str, str]]) -> list[str]:
@@ -256,7 +258,8 @@ def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, ti
                      + " | ".join(stats(rs, m).text() for m, _ in SHOWN) + " |")
     if keys and ok:
         lines += ["", "Share of each metric's variance explained by each varied key (eta², one-"
-                  "way split over all ok runs; n/a: fewer than two runs per value):", "",
+                  "way split over all ok runs; n/a: fewer than two runs per value, or a metric "
+                  "that does not vary):", "",
                   "| key | " + " | ".join(t for _, t in SHOWN) + " |",
                   "|---|" + "---|" * len(SHOWN)]
         for k in keys:

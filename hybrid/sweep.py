@@ -233,7 +233,7 @@ class _SweepLoader:
         if all(v.uniform is None for v in vary):
             size = math.prod(v.size for v in vary)
             if size < samples:
-                self.f.err(None, "samples", f"{samples} samples of {size} distinct combinations",
+                self.f.err(node, "samples", f"{samples} samples of {size} distinct combinations",
                            "use mode: grid, or fewer samples")
                 return None
         seen: set[str] = set()

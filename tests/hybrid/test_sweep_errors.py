@@ -123,6 +123,9 @@ def test_random_integer_ranges_are_drawn_without_being_built(tmp_path: Path) -> 
      "the grid has 100,000,000 runs, more than 1,000,000"),
     ("mode: random\nsamples: 2000000\nvary: {seed: {from: 1, to: 9999999}}\n", "3:10",
      "2,000,000 samples, more than 1,000,000 runs"),
+    # regression: said without file:line:column
+    ("mode: random\nsamples: 5\nvary: {protocol: [acs, scs]}\n", "3:10",
+     "5 samples of 2 distinct combinations"),
     ("vary:\n  N: [100000]\n", "3:7", "a team of 100000 vehicles: at most 1000"),
     ("set: {duration: 2}\nvary: {duration: [2, 3]}\n", "3:8",
      "'duration' is both in set: and in vary: (at vary.duration)"),

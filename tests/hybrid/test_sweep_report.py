@@ -79,6 +79,10 @@ def test_eta_squared_is_the_explained_share() -> None:
     assert eta_squared(rows, "k", "m") == pytest.approx(0.8)
     unique = [{"k": str(v), "m": str(v)} for v in (1.0, 2.0, 4.0, 8.0)]
     assert np.isnan(eta_squared(unique, "k", "m"))  # one run per value: not a split
+    # regression: equal group means gave 1.19e-30 (rounding), printed as such
+    same = [{"k": k, "m": str(v)} for k, v in (("a", 0.1), ("a", 0.7), ("b", 0.7), ("b", 0.1))]
+    assert eta_squared(same, "k", "m") == 0.0
+    assert np.isnan(eta_squared([{"k": k, "m": "2.5"} for k in "aabb"], "k", "m"))  # flat
 
 
 def test_report_of_something_else_is_a_located_error(tmp_path: Path, capsys) -> None:
