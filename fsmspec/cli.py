@@ -169,7 +169,18 @@ def _run(argv: Sequence[str] | None) -> int:
         return int(args.func(args))
     except SpecError as exc:
         _print_diagnostics(exc.diagnostics)
+        if getattr(args, "json", False):  # a reader of stdout learns why there is no verdict
+            print(json.dumps({"verdict": "invalid", "errors": [
+                _diagnostic_dict(d) for d in exc.diagnostics if d.severity == "error"]},
+                indent=2))
         return EXIT_INVALID
+
+
+def _diagnostic_dict(d: Diagnostic) -> dict:
+    loc = d.location
+    return {"file": loc.file if loc else None, "line": loc.line if loc else None,
+            "column": loc.column if loc else None, "path": d.path or None,
+            "message": d.message, "hint": d.hint or None}
 
 
 def _stopped(limit: str) -> str:

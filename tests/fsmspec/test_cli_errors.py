@@ -258,7 +258,14 @@ def test_a_network_without_machines_is_refused(capsys, args):
     traceback (a state of no slots), or for acs.yaml a verdict about nothing."""
     assert main(args) == 2
     out, err = capsys.readouterr()
-    assert "Traceback" not in err and out == ""
+    assert "Traceback" not in err
+    if "--json" in args:  # the reader of stdout gets the errors too
+        doc = json.loads(out)
+        assert doc["verdict"] == "invalid" and len(doc["errors"]) == 1
+        assert (doc["errors"][0]["line"], doc["errors"][0]["column"]) == (8, 3)
+        assert doc["errors"][0]["hint"] == "use at least 2 vehicles"
+    else:
+        assert out == ""
     assert ":8:3: error: " in err or ":25:3: error: " in err  # the template's `per: link`
     assert ("the network has no machine: every template is per link, and the graph of 1 "
             "vehicle has no link (at templates.link.per); use at least 2 vehicles") in err
