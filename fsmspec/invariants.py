@@ -367,8 +367,15 @@ def _split(tree: ast.expr, checker: _InvChecker, env: dict, binding: tuple,
     out.append((tree, checker, env, binding))
 
 
-def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarray]:
+class TooLarge(ExprError):
+    """An invariant instance whose table would pass MAX_TABLE entries on this topology."""
+
+
+def compile_invariants(net, errors: Collector, large: Collector | None = None
+                       ) -> tuple[list[Conjunct], np.ndarray]:
     """The conjuncts of the protocol's invariants on `net` and their int32 program for `holds`.
+    Errors go to `errors`; an instance too large to table goes to `large` when given (the
+    network then reports it only where the invariants are read).
 
     Program: [n, then per conjunct: table offset, slot count, (slot, multiplier, divisor)*],
     then the tables (1 = holds); a slot's value is divided by its divisor (a machine's clock
@@ -397,7 +404,7 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
                 if combinations > MAX_TABLE:
                     split = "" if binding else "split it with all(... for i in vehicles) so " \
                         "each instance reads fewer machines, or "
-                    raise ExprError(f"one instance reads {len(slots)} state slots "
+                    raise TooLarge(f"one instance reads {len(slots)} state slots "
                                     f"({_magnitude(combinations)} combinations, at most "
                                     f"{MAX_TABLE:,} can be tabled)",
                                     hint=f"{split}check without the invariants "
@@ -416,8 +423,8 @@ def compile_invariants(net, errors: Collector) -> tuple[list[Conjunct], np.ndarr
                 tables.append(table.astype(np.int32))
                 conjuncts.append(Conjunct(inv, binding, slots))
         except ExprError as exc:
-            errors.error(inv.loc, f"invariants.{inv.name}",
-                         f"on this topology: {exc.message}", exc.hint)
+            (large if isinstance(exc, TooLarge) and large is not None else errors).error(
+                inv.loc, f"invariants.{inv.name}", f"on this topology: {exc.message}", exc.hint)
     head_len = 1 + sum(1 + len(h) for h in headers)
     prog: list[int] = [len(conjuncts)]
     offset = head_len

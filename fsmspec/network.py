@@ -163,7 +163,15 @@ class Network:
         self._layout()
         errors = Collector(protocol.file)
         tables = [self._compile_machine(m, errors) for m in self.machines]
+        # An invariant that cannot be tabled here (one instance reading too many machines)
+        # stops only the checks that need the invariants (`require_invariants`); its other
+        # errors (a machine that does not exist here) are the file's, reported with the rest.
+        inv_errors = Collector(protocol.file)
+        self.conjuncts, self.invariant_program = compile_invariants(self, errors, inv_errors)
         errors.raise_if_errors()
+        self.invariant_errors = tuple(d for d in inv_errors.items if d.severity == "error")
+        if self.invariant_errors:
+            self.conjuncts, self.invariant_program = [], NO_INVARIANTS
         # Split each machine's table: entries that can start a step, passive rendezvous
         # receives (they only join a sender's step), and out-of-range assignments.
         def part(pred) -> list[tuple[tuple[_Entry, ...], ...]]:
@@ -191,13 +199,6 @@ class Network:
             self._out, self._desc = self._flat.buffers()
         except MemoryError:
             raise self.too_large() from None
-        # An invariant that cannot be tabled here (one instance reading too many machines)
-        # stops only the checks that need the invariants (`require_invariants`).
-        inv_errors = Collector(protocol.file)
-        self.conjuncts, self.invariant_program = compile_invariants(self, inv_errors)
-        self.invariant_errors = tuple(d for d in inv_errors.items if d.severity == "error")
-        if self.invariant_errors:
-            self.conjuncts, self.invariant_program = [], NO_INVARIANTS
         self._sbuf = np.zeros(self._flat.width, dtype=self._flat.dtype)
 
     def too_large(self) -> SpecError:

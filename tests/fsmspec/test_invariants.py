@@ -176,6 +176,8 @@ def test_random_invariants_agree_with_the_oracle(data):
         net = compile_network(protocol, build_topology(spec, n))
     except SpecError:
         return  # a vehicle id that is not a neighbour
+    if net.invariant_errors:
+        return  # an instance too large to table (reported by the checks that read it)
     depth = reachable(net)
     if depth is None:
         return
@@ -389,5 +391,6 @@ def test_an_instance_past_the_table_cap_is_refused_where_it_is_declared(tmp_path
                        'for j in neighbours(i))"\n', "-n", "4", "-t", "complete", capsys=capsys)
     assert code == 2
     assert "p.yaml:18:7: error: on this topology: one instance reads 12 state slots " \
-        "(2.18e+09 combinations)" in err, err
-    assert "split it with all(... for i in vehicles)" in err
+        "(2,176,782,336 combinations, at most 4,194,304 can be tabled)" in err, err
+    assert "split it with all(... for i in vehicles) so each instance reads fewer machines, " \
+        "or check without the invariants (-p deadlock,livelock)" in err
