@@ -92,8 +92,8 @@ def _memory_size(text: str) -> int:
         raise argparse.ArgumentTypeError(f"expected a size of at most 4E (2^62 bytes), got "
                                          f"'{text}'; leave the option out for the default")
     value = int(number)
-    if value < 1 << 20:  # the process alone occupies more: every search would stop at once
-        raise argparse.ArgumentTypeError(f"expected a size of at least 1M, got '{text}'")
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a size of at least one byte, got '{text}'")
     return value
 
 

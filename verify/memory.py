@@ -99,5 +99,7 @@ def budget(max_memory: int | None) -> int:
 
 def over_budget(limit: int) -> str:
     """The inconclusive limit's text, the same from every engine."""
+    if limit < 1 << 20:  # --max-memory 64k: not "0 MiB"
+        return f"memory limit {limit:,} bytes"
     return f"memory limit {limit / 2**20:,.0f} MiB"
 

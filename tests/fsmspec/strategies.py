@@ -190,12 +190,14 @@ def protocol_yaml(draw, timed: bool = False) -> str:
 
 def generated_network(text: str, spec: str, n: int, time: str = "untimed"):
     """The network of a generated protocol on the topology (spec, n) under `time`, or None
-    when the two do not fit (a SpecError: e.g. a vehicle id that is not a neighbour)."""
+    when the two do not fit (a SpecError: e.g. a vehicle id that is not a neighbour; or an
+    invariant instance too large to table, which only the checks that read it report)."""
     protocol, _ = parse_protocol_text(text, "gen.yaml")
     try:
-        return compile_network(protocol, build_topology(spec, n), time)
+        net = compile_network(protocol, build_topology(spec, n), time)
     except SpecError:
         return None
+    return None if net.invariant_errors else net
 
 
 @st.composite

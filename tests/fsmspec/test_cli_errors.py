@@ -140,13 +140,12 @@ def test_usage_errors_exit_2(capsys):
     ("--max-states", "99999999999999999999999", "expected at most 4,611,686,018,427,387,904 "
                                                "(2^62), got '99999999999999999999999'"),
     ("--max-memory", "1e30", "expected a size of at most 4E (2^62 bytes), got '1e30'"),
-    ("--max-memory", "1K", "expected a size of at least 1M, got '1K'"),
     ("--time-limit", "-0.5", "expected a finite number of at least 0, got '-0.5'"),
     ("--time-limit", "nan", "expected a finite number of at least 0, got 'nan'"),  # no limit
     ("--time-limit", "inf", "expected a finite number of at least 0, got 'inf'"),
     ("--max-memory", "lots", "expected a size such as 512M or 8G, got 'lots'"),
-    ("--max-memory", "0", "expected a size of at least 1M, got '0'"),
-    ("--max-memory", "1e-9", "expected a size of at least 1M, got '1e-9'"),
+    ("--max-memory", "0", "expected a size of at least one byte, got '0'"),
+    ("--max-memory", "1e-9", "expected a size of at least one byte, got '1e-9'"),
     ("--max-memory", "-2", "expected a size such as 512M or 8G, got '-2'"),
     ("--max-memory", "1e400G", "expected a finite size, got '1e400G'"),
 ])

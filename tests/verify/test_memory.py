@@ -184,3 +184,9 @@ def test_a_check_runs_under_an_address_space_limit(args) -> None:
         preexec_fn=cap, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert "HOLDS" in done.stdout
+
+
+def test_a_limit_below_a_mebibyte_is_said_in_bytes() -> None:
+    """`--max-memory 1K` stopped the search with "memory limit 0 MiB"."""
+    assert memory.over_budget(1024) == "memory limit 1,024 bytes"
+    assert memory.over_budget(1 << 20) == "memory limit 1 MiB"
