@@ -371,11 +371,30 @@ class TooLarge(ExprError):
     """An invariant instance whose table would pass MAX_TABLE entries on this topology."""
 
 
-def compile_invariants(net, errors: Collector, large: Collector | None = None
-                       ) -> tuple[list[Conjunct], np.ndarray]:
+@dataclass(frozen=True)
+class Direct:
+    """An instance too large to table, evaluated on one state at a time (`holds_in`):
+    the simulator's monitor checks it at every protocol step, the search engines cannot."""
+
+    conjunct: Conjunct
+    evaluate: Evaluator
+    env: dict
+    divs: tuple[int, ...]
+
+    def holds_in(self, net, state) -> bool:
+        values = {s: (int(state[s]) // d) * d
+                  for s, d in zip(self.conjunct.slots, self.divs, strict=True)}
+        zero: list = []
+        value = self.evaluate({**self.env, "__r__": _Reader(net, values), "__z__": zero})
+        return bool(value) and not bool(_any(zero))
+
+
+def compile_invariants(net, errors: Collector, large: Collector | None = None,
+                       direct: list[Direct] | None = None) -> tuple[list[Conjunct], np.ndarray]:
     """The conjuncts of the protocol's invariants on `net` and their int32 program for `holds`.
-    Errors go to `errors`; an instance too large to table goes to `large` when given (the
-    network then reports it only where the invariants are read).
+    Errors go to `errors`. With `large` and `direct`, an instance too large to table is said
+    in `large` (once per invariant: the network reports it where tables are read) and kept in
+    `direct` to be evaluated state by state; without them it is an error.
 
     Program: [n, then per conjunct: table offset, slot count, (slot, multiplier, divisor)*],
     then the tables (1 = holds); a slot's value is divided by its divisor (a machine's clock
@@ -404,11 +423,19 @@ def compile_invariants(net, errors: Collector, large: Collector | None = None
                 if combinations > MAX_TABLE:
                     split = "" if binding else "split it with all(... for i in vehicles) so " \
                         "each instance reads fewer machines, or "
-                    raise TooLarge(f"one instance reads {len(slots)} state slots "
-                                    f"({_magnitude(combinations)} combinations, at most "
-                                    f"{MAX_TABLE:,} can be tabled)",
-                                    hint=f"{split}check without the invariants "
-                                         "(-p deadlock,livelock)")
+                    big = TooLarge(f"one instance reads {len(slots)} state slots "
+                                   f"({_magnitude(combinations)} combinations, at most "
+                                   f"{MAX_TABLE:,} can be tabled)",
+                                   hint=f"{split}check without the invariants "
+                                        "(-p deadlock,livelock)")
+                    if direct is None or large is None:
+                        raise big
+                    if not any(d.conjunct.invariant is inv for d in direct):  # said once
+                        large.error(inv.loc, f"invariants.{inv.name}",
+                                    f"on this topology: {big.message}", big.hint)
+                    direct.append(Direct(Conjunct(inv, binding, slots), ev, env,
+                                         tuple(divs)))
+                    continue
                 # Every combination at once: slot k's values along axis k (C order, as `holds`).
                 grid = {s: np.arange(k, dtype=np.int64).reshape(
                             [k if a == b else 1 for b in range(len(slots))]) * d

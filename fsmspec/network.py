@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
@@ -43,7 +43,7 @@ import numpy as np
 from . import kernel
 from .clocks import clock_plan, require_time
 from .errors import Collector, Diagnostic, Location, SpecError
-from .invariants import NO_INVARIANTS, compile_invariants, holds
+from .invariants import Direct, compile_invariants, holds
 from .model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send, Template
 
 State = bytes | tuple[int, ...]
@@ -166,12 +166,13 @@ class Network:
         # An invariant that cannot be tabled here (one instance reading too many machines)
         # stops only the checks that need the invariants (`require_invariants`); its other
         # errors (a machine that does not exist here) are the file's, reported with the rest.
+        # The simulator's monitor still checks such an instance, state by state (`direct`).
         inv_errors = Collector(protocol.file)
-        self.conjuncts, self.invariant_program = compile_invariants(self, errors, inv_errors)
+        self.direct_conjuncts: list[Direct] = []
+        self.conjuncts, self.invariant_program = compile_invariants(
+            self, errors, inv_errors, self.direct_conjuncts)
         errors.raise_if_errors()
         self.invariant_errors = tuple(d for d in inv_errors.items if d.severity == "error")
-        if self.invariant_errors:
-            self.conjuncts, self.invariant_program = [], NO_INVARIANTS
         # Split each machine's table: entries that can start a step, passive rendezvous
         # receives (they only join a sender's step), and out-of-range assignments.
         def part(pred) -> list[tuple[tuple[_Entry, ...], ...]]:
@@ -450,13 +451,12 @@ class Network:
         """The machines that are not resting in an `end` state."""
         return [m for m in range(len(self.machines)) if not self._end[m][state[m]]]
 
-    def require_invariants(self, hint: str | None = None) -> None:
-        """Raise the SpecError of invariants that could not be compiled on this network (the
-        checks, exports and monitors that read them call this first); `hint` replaces the
-        checker's (which suggests checking without them)."""
+    def require_invariants(self) -> None:
+        """Raise the SpecError of invariant instances too large to table on this network:
+        the searches and the export read the tables (the simulator's monitor, which checks
+        one state at a time, evaluates those instances directly)."""
         if self.invariant_errors:
-            raise SpecError([d if hint is None else replace(d, hint=hint)
-                             for d in self.invariant_errors])
+            raise SpecError(self.invariant_errors)
 
     def violation(self, state: State, invariants: bool = True) -> str | None:
         """A semantic error enabled in this state (an out-of-range assignment) or, with
@@ -465,16 +465,20 @@ class Network:
                                               else None)
 
     def broken_invariant(self, state: State) -> str | None:
-        """Which instance of a declared invariant fails in `state`, or None."""
-        if not self.conjuncts:
+        """Which instance of a declared invariant fails in `state`, or None (the tabled ones
+        first, then those too large to table, evaluated directly)."""
+        failed = None
+        if self.conjuncts:
+            c = holds(np.frombuffer(state, np.uint8) if self._pack is bytes
+                      else np.asarray(state, np.int64), self.invariant_program)
+            failed = self.conjuncts[c] if c >= 0 else None
+        if failed is None:
+            failed = next((d.conjunct for d in self.direct_conjuncts
+                           if not d.holds_in(self, state)), None)
+        if failed is None:
             return None
-        c = holds(np.frombuffer(state, np.uint8) if self._pack is bytes
-                  else np.asarray(state, np.int64), self.invariant_program)
-        if c < 0:
-            return None
-        inv = self.conjuncts[c].invariant
-        return self.conjuncts[c].describe() + (f": {inv.description}" if inv.description
-                                               else "")
+        inv = failed.invariant
+        return failed.describe() + (f": {inv.description}" if inv.description else "")
 
     def semantic_error(self, state: State) -> str | None:
         """An out-of-range assignment or division by zero enabled in `state`, or None."""

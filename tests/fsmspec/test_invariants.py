@@ -17,7 +17,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import (
+    SpecError,
+    build_topology,
+    check,
+    check_network,
+    compile_network,
+    parse_protocol_text,
+)
+from fsmspec import invariants as invariants_module
 from fsmspec.cli import main
 from fsmspec.invariants import conjunct_tables
 from tests.fsmspec.strategies import protocol_yaml, topologies
@@ -394,3 +402,32 @@ def test_an_instance_past_the_table_cap_is_refused_where_it_is_declared(tmp_path
         "(2,176,782,336 combinations, at most 4,194,304 can be tabled)" in err, err
     assert "split it with all(... for i in vehicles) so each instance reads fewer machines, " \
         "or check without the invariants (-p deadlock,livelock)" in err
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.data())
+def test_instances_too_large_to_table_are_evaluated_directly(data):
+    """With no room for any table, every instance is evaluated state by state (what the
+    simulator's monitor does for acs.yaml on a complete graph of 12): the same verdict as the
+    oracle in every reachable state, while the checks that read tables refuse the network."""
+    text = data.draw(protocol_yaml())
+    spec, n, _ = data.draw(topologies())
+    base, _ = parse_protocol_text(text, "gen.yaml")
+    invs = data.draw(st.lists(invariant(base), min_size=1, max_size=2))
+    protocol, _ = parse_protocol_text(with_invariants(text, [t for t, _ in invs]), "gen.yaml")
+    saved, invariants_module.MAX_TABLE = invariants_module.MAX_TABLE, 0
+    try:
+        net = compile_network(protocol, build_topology(spec, n))
+    except SpecError:
+        return  # a vehicle id that is not a neighbour
+    finally:
+        invariants_module.MAX_TABLE = saved
+    assert net.direct_conjuncts and not net.conjuncts and net.invariant_errors
+    depth = reachable(net)
+    if depth is None:
+        return
+    for s in depth:
+        expected = all(f(net, s) for _, f in invs)
+        assert (net.broken_invariant(s) is None) == expected, (text, [t for t, _ in invs])
+    with pytest.raises(SpecError, match="can be tabled"):
+        check_network(net, properties=("deadlock", "invariants"))

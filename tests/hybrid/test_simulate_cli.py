@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import errno
 import json
+import re
 from pathlib import Path
 
 import pytest
 
 import hybrid.outputs
+import hybrid.scenario
 import hybrid.simulate
 from hybrid.cli import main
 from hybrid.monitor import Violation
@@ -127,16 +129,18 @@ def test_monitor_report_says_when_no_machine_changed() -> None:
                          "  state after:  machines as before")
 
 
-def test_an_invariant_the_monitor_cannot_table_is_a_located_error(tmp_path, capsys) -> None:
+def test_the_monitor_checks_invariants_too_large_to_table(tmp_path, capsys) -> None:
     """acs.yaml on the complete graph of 12: one vehicle's `modem-serves-one-link` reads 11
-    machines, too many to table. The run is refused at the invariant (exit 2), with a hint
-    for the simulator, not the checker's `-p deadlock`."""
-    vehicles = "".join(f"  - {{name: v{i}, offset: {i * 0.5}}}\n" for i in range(12))
+    machines, too many to table (the checker refuses it). The simulator ran into that error;
+    its monitor now evaluates such an instance at every protocol step."""
+    vehicles = "".join(f"  - {{name: v{i}, offset: {i * 0.5}, start: {{s: {2 * i}}}}}\n"
+                       for i in range(12))
     scenario = tmp_path / "twelve.yaml"
-    scenario.write_text("protocol: acs\nduration: 1\npath: {type: line, length: 100}\n"
+    scenario.write_text("protocol: acs\nduration: 60\npath: {type: race_track}\n"
                         f"graph: complete\nvehicles:\n{vehicles}")
-    assert main(["simulate", str(scenario), "--no-plots", "--out", str(tmp_path / "r")]) == 2
-    err = capsys.readouterr().err
-    assert "acs.yaml:62:12: error: on this topology: one instance reads 11 state slots" in err
-    assert err.rstrip().endswith("the monitor checks every invariant: simulate fewer vehicles "
-                                 "or a sparser graph\n1 error")
+    out = tmp_path / "r"
+    assert main(["simulate", str(scenario), "--no-plots", "--out", str(out)]) == 0
+    steps = re.search(r"protocol steps: (\d+)", capsys.readouterr().out)
+    assert steps and int(steps.group(1)) > 20  # each checked against all 12 instances
+    sim = hybrid.simulate.Simulation(hybrid.scenario.load_scenario(str(scenario)))
+    assert len(sim.net.direct_conjuncts) == 12 and sim.net.invariant_errors
