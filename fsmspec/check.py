@@ -129,11 +129,11 @@ def check_network(net: Network, limits: Limits | None = None,
                          limits=limits or Limits(), progress=progress, visit=cover.visit)
         return _report(net, result, properties, search, cover)
 
-    def run(clock: Callable[[], float] = time.perf_counter,
+    def run(started: float | None = None,
             progress: Callable[[Stats], None] | None = progress) -> CheckReport:
         result = explore_network(net, limits or Limits(), progress, deadlocks=deadlocks,
                                  invariants=invariants, search=search, on_stop=cover.keep,
-                                 clock=clock)
+                                 started=started)
         return _report(net, result, properties, search, cover)
 
     return probed(net, limits, deadlocks, invariants, properties, progress, run) \
@@ -143,24 +143,24 @@ def check_network(net: Network, limits: Limits | None = None,
 
 def probed(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool,
            properties: tuple[str, ...], progress: Callable[[Stats], None] | None,
-           search: Callable[[Callable[[], float], Callable[[Stats], None] | None], CheckReport]
+           search: Callable[[float, Callable[[Stats], None] | None], CheckReport]
            ) -> CheckReport:
-    """The breadth-first check `search(clock, progress)` after the depth-first `probe`: its
-    clock starts where the probe's time ends (a time limit covers both), and should it stop at a
+    """The breadth-first check `search(started, progress)` after the depth-first `probe`: its
+    time counts from the probe's start (a time limit covers both), and should it stop at a
     limit first, the probe's violation is the verdict, with `at_least` the depth it had checked
     completely (no counterexample is shorter; reduced, the representatives' depth, which is
     their orbits': the group preserves steps and invariants). While it runs, the progress
     statistics carry the probe's violation as their `note`, so that whoever watches knows
     there is one to keep."""
+    started = time.perf_counter()
     found = probe(net, limits, deadlocks, invariants, properties)
     if found.limit == "interrupted":
         return found
-    spent = found.stats.elapsed
     noted = progress
     if progress is not None and found.verdict == "violated":
         def noted(stats: Stats, note: str = known_note(found)) -> None:
             progress(replace(stats, note=note))
-    report = search(lambda: time.perf_counter() + spent, noted)
+    report = search(started, noted)
     if found.verdict == "violated" and report.verdict == "inconclusive":
         return replace(found, stats=report.stats, limit=report.limit, symmetry=report.symmetry,
                        at_least=report.stats.depth)

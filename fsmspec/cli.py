@@ -300,7 +300,8 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
 def _next_tries(args, report) -> list[str]:
     """What else may decide a safety check that stopped at a limit."""
     tries = []
-    if getattr(args, "search", "bfs") == "bfs" and not getattr(args, "symmetry", False):
+    if getattr(args, "search", "bfs") == "bfs" and not getattr(args, "symmetry", False) \
+            and not getattr(args, "compositional", False):  # dfs and it are exclusive
         tries.append("--search dfs reaches a deep deadlock or violation after far fewer states")
     if not getattr(args, "compositional", False) \
             and not applicability(report.network.protocol):
@@ -574,8 +575,8 @@ def _result_dict(report, args=None) -> dict:
          "property": report.kind or None,
          "reason": report.reason or None, "limit": report.limit or None,
          "statistics": report.stats.as_dict()}
-    if args is not None and report.verdict == "inconclusive" and report.kind != "livelock" \
-            and (tries := _next_tries(args, report)):
+    if args is not None and report.verdict == "inconclusive" and report.limit \
+            and report.kind != "livelock" and (tries := _next_tries(args, report)):
         d["to_go_further"] = tries
     if report.trace is not None:
         d["counterexample_length"] = len(report.trace)

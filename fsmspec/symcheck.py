@@ -93,12 +93,12 @@ def check_reduced(net: Network, limits: Limits | None = None,
                            SymmetryReport(group, states_full), **cover.fields(result.verdict))
 
     if engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes)):
-        def reduced(clock: Callable[[], float],
+        def reduced(started: float,
                     progress: Callable[[Stats], None] | None) -> CheckReport:
             full = np.zeros(1, np.int64)
             result = explore_network(net, limits, progress, deadlocks=deadlocks,
                                      invariants=invariants, symmetry=group, full=full,
-                                     on_stop=cover.keep, clock=clock)
+                                     on_stop=cover.keep, started=started)
             return finish(result, int(full[0]))
 
         return probed(net, limits, deadlocks, invariants, properties, progress, reduced)

@@ -515,7 +515,7 @@ def _check(net: Network, group: Symmetry, limits: Limits, progress, compiled: bo
         SymmetryReport(group, int(full[0]), 0)), "representatives")
     result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
                                        semantic=False, symmetry=group, full=full,
-                                       on_stop=early.keep, on_chunk=early)
+                                       on_stop=early.keep, on_chunk=early, started=t0)
     if early.found:
         return early.found[0]
     symrep = SymmetryReport(group, int(full[0]), 0)

@@ -33,10 +33,12 @@ def build_topology(spec: str, n: int | None, warnings: list[Diagnostic] | None =
 
 
 def split_topologies(spec: str) -> list[str]:
-    """The topologies of a comma-separated --topology: names and YAML files, each its own run
-    ("ring,complete", "ring,links-a.yaml"); without one of them, one edge list ("0-1,1-2")."""
+    """The topologies of a comma-separated --topology: names and files, each its own run
+    ("ring,complete", "ring,links-a.yaml", "a.topo,b.topo"); a list that names none of them
+    and has a '-' is one edge list ("0-1,1-2")."""
     parts = [p.strip() for p in spec.split(",")]
-    if any(p in NAMED or Path(p).suffix in (".yaml", ".yml") for p in parts):
+    if "-" not in spec or any(p in NAMED or Path(p).suffix in (".yaml", ".yml")
+                              or Path(p).is_file() for p in parts):
         return parts
     return [spec]
 

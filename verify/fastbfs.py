@@ -314,6 +314,7 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                  limits: Limits | None = None, progress: Callable[[Stats], None] | None = None,
                  progress_every: float = 0.5,
                  clock: Callable[[], float] = time.perf_counter,
+                 started: float | None = None,
                  on_chunk: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
                                     bool | None] | None = None,
                  on_stop: Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], None] | None
@@ -325,8 +326,10 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
     to collect what the chunk recorded besides states, or to search the states stored so far);
     when it returns True the search ends there, inconclusive with the limit "stopped" (the
     caller has its answer); `on_stop`, the same once, with the final
-    arrays, whatever the outcome but Ctrl-C (e.g. to search the stored states further)."""
-    start = clock()
+    arrays, whatever the outcome but Ctrl-C (e.g. to search the stored states further).
+    `started`: the clock's reading when the check began, if before this search (a probe ran
+    first): the time limit and the elapsed time count from it."""
+    start = clock() if started is None else started
     width = packed_width(bits)
     limits = limits or Limits()
     max_states = -1 if limits.max_states is None else limits.max_states

@@ -291,6 +291,11 @@ def test_a_sweep_runs_each_size_and_topology_once(capsys, tmp_path):
                  "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["runs"]
     assert [(r["vehicles"], r["topology"]) for r in rows] == [(2, "ring"), (2, str(two))]
+    plain = tmp_path / "a.topo"  # files named otherwise than .yaml are runs of a list too
+    plain.write_text("edges: [[0, 1]]\n")
+    assert main(["check", HELLO, "-t", f"{plain},{two}", "-p", "deadlock", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)["runs"]
+    assert [r["topology"] for r in rows] == [str(plain), str(two)]
 
 
 class _FailingStdout(io.StringIO):
@@ -328,10 +333,17 @@ def test_a_verdict_to_dev_full_keeps_its_exit_code_without_a_traceback():
 
 @pytest.mark.parametrize("n,topology", [("1000", "star"), ("100", "complete"),
                                         ("200", "complete")])
-def test_a_team_past_the_compiler_is_refused(capsys, n, topology):
+def test_a_team_past_the_compiler_is_refused(capsys, monkeypatch, n, topology):
     """acs.yaml on a star of 2,000 vehicles was a MemoryError traceback (1.16 TiB of step
-    buffers), on the complete graph of 200 the kernel's OOM kill; the step buffers are
-    estimated first, and the graph's size before that."""
+    buffers), on the complete graph of 200 the kernel's OOM kill. The graph's size is capped
+    first; step buffers the system refuses (here every time, whatever the host's overcommit
+    policy: their reservation raises) are a located error."""
+    from fsmspec import kernel
+
+    def refused(self):
+        raise MemoryError(f"{self.bound} steps")
+
+    monkeypatch.setattr(kernel.Flat, "buffers", refused)
     code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", n, "-t", topology,
                  "-p", "deadlock", "--max-states", "10"])
     err = capsys.readouterr().err
@@ -385,3 +397,7 @@ def test_json_says_what_the_text_says(capsys):
                  "-p", "deadlock", "--json"]) == 3
     doc = json.loads(capsys.readouterr().out)
     assert doc["to_go_further"][0].startswith("--search dfs reaches a deep deadlock")
+    # compositional: no limit was hit, and --search dfs cannot go with it
+    main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "--compositional", "-p",
+          "deadlock", "--json"])
+    assert "to_go_further" not in json.loads(capsys.readouterr().out)

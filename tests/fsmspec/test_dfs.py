@@ -12,6 +12,7 @@ import io
 import json
 import re
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -218,3 +219,33 @@ def test_the_progress_line_says_a_violation_is_known(capsys, monkeypatch):
     assert code == 1 and lines, err.getvalue()
     assert all(line.rstrip().endswith(f"MiB; a deadlock of {steps} steps found depth-first "
                                       "(Ctrl-C keeps it)") for line in lines), lines
+
+
+def test_the_time_limit_counts_the_probe(monkeypatch):
+    """The breadth-first search (plain, or reduced for livelock) after a probe counts its time
+    limit and elapsed time from the probe's start: it was handed a shifted clock, which its own
+    `start = clock()` cancelled, so the probe's time was left out of both."""
+    from fsmspec import fastcheck
+    from fsmspec.symlive import check_livelock_reduced
+
+    seen = []
+    explore_rows = fastcheck.explore_rows
+
+    def spy(*args, **kw):
+        seen.append((kw.get("started"), time.perf_counter()))
+        return explore_rows(*args, **kw)
+
+    monkeypatch.setattr(fastcheck, "explore_rows", spy)
+    before = time.perf_counter()
+    check(parse_protocol_text((EXAMPLES / "acs_naive.yaml").read_text())[0],
+          build_topology("ring", 3), properties=("deadlock",))
+    (probe_start, _), (started, called) = seen  # the probe, then the breadth-first search
+    assert probe_start is None and started is not None and before <= started < called
+    seen.clear()
+    hold = Path(__file__).parents[2] / "docs" / "examples" / "hold.yaml"
+    net = compile_network(parse_protocol_text(hold.read_text())[0], build_topology("ring", 4),
+                          "discrete")
+    before = time.perf_counter()
+    check_livelock_reduced(net)  # holds: the unreduced probe, then the reduced search
+    (_, probe_called), (started, called) = seen
+    assert started is not None and before <= started <= probe_called < called
