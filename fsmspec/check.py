@@ -180,11 +180,16 @@ def probe(net: Network, limits: Limits | None, deadlocks: bool, invariants: bool
     """A depth-first search (unreduced) of at most PROBE_STATES states: a deep violation is
     often met after a few (where the breadth-first search must first store every state closer
     to the initial one), and is kept should the breadth-first search stop at a limit."""
-    limits = limits or Limits()
-    most = PROBE_STATES if limits.max_states is None else min(PROBE_STATES, limits.max_states)
-    result = explore_network(net, replace(limits, max_states=most), deadlocks=deadlocks,
+    result = explore_network(net, probe_limits(limits, PROBE_STATES), deadlocks=deadlocks,
                              invariants=invariants, search="dfs")
     return _report(net, result, properties, "dfs", Coverage(net))
+
+
+def probe_limits(limits: Limits | None, states: int) -> Limits:
+    """A probe's limits: the check's, with at most `states` states (fewer if it asks)."""
+    limits = limits or Limits()
+    return replace(limits, max_states=states if limits.max_states is None
+                   else min(states, limits.max_states))
 
 
 def _report(net: Network, result, properties, search: str, cover: Coverage) -> CheckReport:

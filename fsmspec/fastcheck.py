@@ -392,9 +392,8 @@ def explore_network(net: Network, limits: Limits | None = None,
         raise TypeError("the compiled checker needs a network whose states are bytes")
     flat = net._flat
     bits = slot_bits(flat.radix)
-    try:  # zeroed pages are only reserved: a network with a large bound costs what it uses
-        outs = np.zeros((2, flat.bound + 2, flat.width), flat.dtype)
-        descs = np.zeros((2, flat.bound, 6), np.int32)
+    try:
+        outs, descs = flat.buffers(2)
         hashes = np.zeros((2, flat.bound + 1), np.uint64)
         packed = np.zeros((2, flat.bound, packed_width(bits)), np.uint8)
     except MemoryError:

@@ -382,11 +382,17 @@ class Direct:
     divs: tuple[int, ...]
 
     def holds_in(self, net, state) -> bool:
-        values = {s: (int(state[s]) // d) * d
-                  for s, d in zip(self.conjunct.slots, self.divs, strict=True)}
-        zero: list = []
-        value = self.evaluate({**self.env, "__r__": _Reader(net, values), "__z__": zero})
-        return bool(value) and not bool(_any(zero))
+        return bool(_truth(net, self.evaluate, self.env, {
+            s: (int(state[s]) // d) * d
+            for s, d in zip(self.conjunct.slots, self.divs, strict=True)}))
+
+
+def _truth(net, evaluate: Evaluator, env: dict, values: Mapping[int, object]) -> np.ndarray:
+    """An instance's truth where its slots hold `values` (numbers, or arrays: one axis per
+    slot, for a whole table); a division by zero there counts as a violation."""
+    zero: list = []
+    value = np.asarray(evaluate({**env, "__r__": _Reader(net, values), "__z__": zero}))
+    return value.astype(bool) & ~_any(zero)
 
 
 def compile_invariants(net, errors: Collector, large: Collector | None = None,
@@ -440,18 +446,16 @@ def compile_invariants(net, errors: Collector, large: Collector | None = None,
                 grid = {s: np.arange(k, dtype=np.int64).reshape(
                             [k if a == b else 1 for b in range(len(slots))]) * d
                         for a, (s, k, d) in enumerate(zip(slots, sizes, divs, strict=True))}
-                zero: list = []
-                value = np.asarray(ev({**env, "__r__": _Reader(net, grid), "__z__": zero}))
-                table = np.broadcast_to(value.astype(bool) & ~_any(zero), sizes).ravel()
+                table = np.broadcast_to(_truth(net, ev, env, grid), sizes).ravel()
                 mults = np.cumprod([1, *sizes[::-1]])[:-1][::-1] if sizes else []
                 headers.append([len(slots)] + [int(v) for s, m, d in zip(slots, mults, divs,
                                                                          strict=True)
                                                for v in (s, m, d)])
                 tables.append(table.astype(np.int32))
                 conjuncts.append(Conjunct(inv, binding, slots))
-        except ExprError as exc:
-            (large if isinstance(exc, TooLarge) and large is not None else errors).error(
-                inv.loc, f"invariants.{inv.name}", f"on this topology: {exc.message}", exc.hint)
+        except ExprError as exc:  # TooLarge too, when no `direct` list takes it
+            errors.error(inv.loc, f"invariants.{inv.name}", f"on this topology: {exc.message}",
+                         exc.hint)
     head_len = 1 + sum(1 + len(h) for h in headers)
     prog: list[int] = [len(conjuncts)]
     offset = head_len

@@ -134,9 +134,13 @@ class Flat:
                     for c in (PASSIVE, PASSIVE_OVERFLOW))
         return starts * max(1, joins) + len(net._lossy_slots) + 1 + int(net.timed)  # tick
 
-    def buffers(self):
-        return (np.zeros((self.bound + 2, self.width), dtype=self.dtype),
-                np.zeros((self.bound, 6), dtype=np.int32))
+    def buffers(self, copies: int | None = None):
+        """The successor rows and step descriptions `expand` writes (with `copies`, that many
+        stacked: one per thread). Zeroed pages are only reserved: a large bound costs what is
+        used."""
+        lead = () if copies is None else (copies,)
+        return (np.zeros((*lead, self.bound + 2, self.width), dtype=self.dtype),
+                np.zeros((*lead, self.bound, 6), dtype=np.int32))
 
 
 @njit(cache=True, inline="always")

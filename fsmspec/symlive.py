@@ -67,10 +67,11 @@ from verify.memory import peak_rss
 from . import fairscc, fastcheck, kernel
 from . import liveness as _liveness
 from . import symmetry as _symmetry
-from .check import CheckReport
+from .check import CheckReport, probe_limits
 from .liveness import (
     BYTES_PER_STATE,
     BYTES_PER_STATE_COMPILED,
+    EARLY_FIRST,
     EDGE_STATES,
     STATES_LIMITS,
     EarlySearches,
@@ -95,7 +96,7 @@ refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, _symmetr
 # Per representative, besides the reduced search's own bytes: Q's edges (8 bytes each, about
 # 10 a state) and the component labels, with margin.
 QUOTIENT_BYTES = 120
-PROBE_STATES = 1 << 16  # the unreduced livelock search before the reduced one
+PROBE_STATES = EARLY_FIRST  # the unreduced search before the reduced one (its first early one)
 LIFT_FIRST = 1 << 10  # the states a lift has room for at first (doubled as it grows)
 LIFT_CHUNK = 1 << 14  # expansions of a lift between two returns to Python (limits, Ctrl-C)
 
@@ -476,9 +477,9 @@ def check_livelock_reduced(net: Network, limits: Limits | None = None,
         report = check_livelock(net, limits, progress, engine)
         return replace(report, symmetry=SymmetryReport(group, report.stats.states))
     if probe:
-        most = PROBE_STATES if limits.max_states is None else min(PROBE_STATES,
-                                                                   limits.max_states)
-        found = check_livelock(net, replace(limits, max_states=most), progress, engine)
+        capped = probe_limits(limits, PROBE_STATES)
+        most = capped.max_states
+        found = check_livelock(net, capped, progress, engine)
         if found.verdict == "violated":
             reason = found.reason.partition(" (found among")[0]
             which = f"the first {most:,}" if found.stats.states >= most \
