@@ -219,11 +219,12 @@ def _row_problems(p: Path, line_no: int, line: str, header: list[str],
 
 
 def _is_number(v: str, empty: bool) -> bool:
-    """Whether a cell reads as a float (or is empty, when ``empty`` allows it)."""
+    """Whether `number`, which the report reads cells with, reads this one (an empty cell,
+    nan, only when ``empty`` allows it)."""
     if v == "":
         return empty
     try:
-        float(v)
+        number(v)
     except ValueError:
         return False
     return True
