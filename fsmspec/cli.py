@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 from verify import Limits, Stats
 
-from .check import PROPERTIES, SAFETY, check, default_properties
+from .check import PROPERTIES, SAFETY, check_network, default_properties
 from .clocks import TIMES, time_label
 from .compose import applicability
 from .compose_livelock import check_compositional_livelock
@@ -280,16 +280,15 @@ def _run_checks(args, protocol, graph, limits: Limits, progress) -> list:
     """One report for the safety properties (deadlock, invariants: one search) and one for
     livelock, as asked."""
     safety = tuple(p for p in args.properties if p in SAFETY)
+    net = compile_network(protocol, graph, args.time)  # once, for both searches
     reports = []
     if safety:
-        reports.append(check(protocol, graph, limits, progress, properties=safety,
-                             time=args.time, symmetry=args.symmetry,
-                             compositional=args.compositional, search=args.search,
-                             coverage=args.coverage))
+        reports.append(check_network(net, limits, progress, properties=safety,
+                                     symmetry=args.symmetry, compositional=args.compositional,
+                                     search=args.search, coverage=args.coverage))
     if reports and reports[-1].limit == "interrupted":
         return reports  # Ctrl-C: the livelock check is not started
     if "livelock" in args.properties:
-        net = compile_network(protocol, graph, args.time)
         reports.append(check_compositional_livelock(net, limits, progress)
                        if args.compositional
                        else check_livelock_reduced(net, limits, progress) if args.symmetry

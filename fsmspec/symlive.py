@@ -487,7 +487,9 @@ def check_livelock_reduced(net: Network, limits: Limits | None = None,
             return replace(found, limit="", reason=f"{reason} (found by the unreduced search "
                            f"of {which} states, which runs before the reduced one)")
         if found.limit == "interrupted" or found.limit.startswith("time limit"):
-            return found
+            return replace(found, reason=f"in the unreduced search of the first {most:,} "
+                           "states, which runs before the reduced one (its states are "
+                           "counted unreduced); no cycle is reported")
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if limits.max_states is not None:
         return _check(net, group, limits, progress, compiled, t0)

@@ -205,3 +205,16 @@ def test_the_unreduced_probe_finds_a_near_livelock_first() -> None:
     assert report.reason.endswith("(found by the unreduced search of the first 65,536 states, "
                                   "which runs before the reduced one)")
     assert_lasso(net, report, shortest=False)
+
+
+def test_a_time_limit_during_the_probe_says_so(capsys) -> None:
+    """hold.yaml on the ring of 9 under discrete time, stopped by a time limit while the
+    unreduced probe runs: the inconclusive verdict says its states are the probe's, counted
+    unreduced (it printed them as if they were the reduced search's representatives)."""
+    code = main(["check", "docs/examples/hold.yaml", "--vehicles", "9", "--topology", "ring",
+                 "--time", "discrete", "-p", "livelock", "--symmetry", "--time-limit", "0.01"])
+    out = capsys.readouterr().out
+    assert code == 3
+    assert ("stopped at the time limit 0.01 s: in the unreduced search of the first 65,536 "
+            "states, which runs before the reduced one (its states are counted unreduced)"
+            in out), out
