@@ -15,6 +15,7 @@ import math
 import re
 import sys
 from collections.abc import Sequence
+from dataclasses import replace
 
 from verify import Limits, Stats
 
@@ -249,6 +250,16 @@ def cmd_check(args: argparse.Namespace) -> int:
     _print_diagnostics(list(dict.fromkeys(topology_warnings)))
     for _, g in graphs:  # before any run: a sweep is not cut short by its last row
         require_machines(protocol, g)
+    if len(graphs) > 1:  # nor by an error of one network (compiling is quick beside a check)
+        for t, g in graphs:
+            try:
+                net = compile_network(protocol, g, args.time)
+                if "invariants" in args.properties:
+                    net.require_invariants()
+            except SpecError as exc:
+                raise SpecError([replace(d, message=f"N={g.number_of_nodes()} {t}, {d.message}")
+                                 for d in exc.diagnostics]) from None
+            del net
     show_progress = not args.quiet and not args.json and sys.stderr.isatty()
     reports = []
     for k, (t, g) in enumerate(graphs):

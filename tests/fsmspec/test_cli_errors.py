@@ -282,6 +282,24 @@ def test_a_sweep_without_machines_somewhere_is_refused_before_it_runs(capsys, tm
     assert not spin.exists() and "the network has no machine" in capsys.readouterr().err
 
 
+def test_a_sweep_with_an_invariant_too_large_at_some_n_is_refused_before_it_runs(
+        capsys, monkeypatch):
+    """acs.yaml's modem-serves-one-link reads a vehicle's 10 link machines on the complete
+    graph of 11, past what can be tabled: the sweep 10..11 is refused before N=10 runs (it
+    ran N=10, then stopped at N=11 and lost its row), and the error names the run."""
+    import fsmspec.cli as cli
+
+    ran = []
+    monkeypatch.setattr(cli, "check_network", lambda *a, **k: ran.append(a) or 1 / 0)
+    assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "10..11", "-t", "complete",
+                 "-p", "deadlock,invariants", "--max-states", "1000"]) == 2
+    out, err = capsys.readouterr()
+    assert ran == [] and out == ""
+    assert ":62:12: error: N=11 complete, on this topology: one instance reads 10 state " \
+           "slots" in err, err
+    assert "check without the invariants (-p deadlock,livelock)" in err
+
+
 def test_a_sweep_runs_each_size_and_topology_once(capsys, tmp_path):
     """A topology file whose path has a '-' is one of the list (it was taken for an edge
     list), and a size or topology named twice is checked once."""
