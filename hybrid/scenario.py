@@ -23,6 +23,15 @@ from hybrid.channels import WATER_ATTENUATION, AcousticConfig, OpticalConfig, be
 from hybrid.consensus import ConsensusParams
 from hybrid.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_SURGE_GAIN, DEFAULT_V_MAX
 from hybrid.guidance import GuidanceParams
+from hybrid.limits import (
+    MAX_CURRENT,
+    MAX_OFFSET,
+    TOP_SPEED,
+    not_whole_steps,
+    too_many_samples,
+    too_short,
+    top_speed,
+)
 from hybrid.presets import DEFAULT_PRESET, PRESETS, VehicleParams
 from hybrid.yamlfields import Fields, get
 
@@ -125,6 +134,8 @@ class Scenario:
                           f"expected a positive, finite number of seconds, got {duration:g}")
             elif (short := too_short(duration, self.step)):
                 out.error(None, "--duration", short)
+            elif (odd := not_whole_steps(duration, self.step)):
+                out.error(None, "--duration", *odd)
             elif (too_many := too_many_samples(duration, self.sample_every)):
                 out.error(None, "--duration", too_many)
             changes["duration"] = duration
@@ -141,26 +152,6 @@ def strategy_of(protocol_file: str | FsPath) -> str | None:
     scs.yaml, scs_*.yaml → "scs" (scs_naive.yaml runs SCS estimators); else None."""
     stem = FsPath(protocol_file).stem
     return next((k for k in ("acs", "scs") if stem == k or stem.startswith(k + "_")), None)
-
-
-MAX_SAMPLES = 10_000_000  # recorded sample times: the arrays are allocated before the run
-
-
-def too_short(duration: float, step: float) -> str:
-    """Why ``duration`` is no run at the fixed ``step`` ("" when it is one): a run shorter
-    than one step would simulate 0 s and look like a success."""
-    if duration >= step * (1.0 - 1e-9):
-        return ""
-    return (f"expected a duration of at least one step ({step:g} s), got {duration:g} s")
-
-
-def too_many_samples(duration: float, sample_every: float) -> str:
-    """Why `duration` at `sample_every` cannot be recorded ("" when it can)."""
-    samples = duration / sample_every + 1
-    if samples <= MAX_SAMPLES:
-        return ""
-    return (f"{duration:g} s sampled every {sample_every:g} s is {samples:,.0f} samples, more "
-            f"than {MAX_SAMPLES:,}: raise output.sample_every or shorten the run")
 
 
 def builtin_scenarios() -> dict[str, FsPath]:
@@ -232,6 +223,7 @@ class _Loader:
                                          "protocol")
         consensus = self.coordination(r.get("coordination"))
         vehicles = self.vehicles(r.get("vehicles"), consensus.u_f)
+        self.formation_speeds(r.get("coordination"), consensus, vehicles, r.get("vehicles"))
         before = len(self.out.items)
         path = self.base_path(r.get("path"))
         if self.check_lanes and len(self.out.items) == before:
@@ -261,6 +253,10 @@ class _Loader:
                   f"sample interval {sample:g} s must be a multiple of the step {step:g} s")
         if (short := too_short(duration, step)):
             f.err(r.get("duration") or r, "duration", short)
+        elif (odd := not_whole_steps(duration, step)):
+            given = r.get("duration")
+            f.err(given or r.get("step") or r, "duration" if given else "step",
+                  odd[0] + ("" if given else ", the default duration"), odd[1])
         elif (too_many := too_many_samples(duration, sample)):
             f.err(r.get("duration") or r, "duration", too_many)
         return Scenario(
@@ -277,7 +273,7 @@ class _Loader:
             acoustic=acoustic, packet_bits=bits, backoff=backoff, carrier_sense=csma,
             inbox_expiry=expiry,
             optical=optical, dwell=dwell,
-            current=f.pair(r.get("current"), "current", (0.0, 0.0)),
+            current=self.current(r.get("current")),
             duration=duration, step=step, seed=f.integer(r.get("seed"), "seed", 1, lo=0),
             sample_every=sample,
             converged_after_given=None if get(outn, "converged_after") is None else f.number(
@@ -316,10 +312,60 @@ class _Loader:
             seen.setdefault(name, k)
             out.append(VehicleSpec(
                 name=name, params=params,
-                offset=f.number(get(v, "offset"), f"{p}.offset", 0.0),
+                offset=self.offset(get(v, "offset"), f"{p}.offset"),
                 s0=self.start_s(get(st, "s"), f"{p}.start.s"),
-                speed=f.number(get(st, "speed"), f"{p}.start.speed", u_f, lo=0.0)))
+                speed=self.start_speed(get(st, "speed"), f"{p}.start.speed", u_f, params)))
         return tuple(out)
+
+    def offset(self, node: Node | None, path: str) -> float:
+        """A lane offset within +-MAX_OFFSET (inner arcs are checked by :meth:`lanes`)."""
+        d = self.f.number(node, path, 0.0)
+        if abs(d) > MAX_OFFSET:
+            self.f.err(node, path, f"lane offset {d:g} m is out of range "
+                       f"[{-MAX_OFFSET:g}, {MAX_OFFSET:g}]",
+                       "an offset is the lateral distance of the vehicle's lane from the path, "
+                       "metres to hundreds of metres in a formation")
+            return 0.0
+        return d
+
+    def start_speed(self, node: Node | None, path: str, u_f: float,
+                    params: VehicleParams) -> float:
+        """An initial surge speed from 0 to the vehicle's top speed (default: u_f)."""
+        u = self.f.number(node, path, u_f, lo=0.0)
+        top = top_speed(params)
+        if node is not None and u > top:
+            self.f.err(node, path, f"start speed {u:g} m/s is faster than the vehicle's top "
+                       f"speed {top:.4g} m/s ({params.name})", TOP_SPEED)
+            return min(u_f, top)
+        return u
+
+    def formation_speeds(self, node: Node | None, cp: ConsensusParams,
+                         vehicles: tuple[VehicleSpec, ...], items: Node | None) -> None:
+        """u_f (and u_max where given) at most the top speed of the slowest vehicle."""
+        if not vehicles:
+            return
+        k = min(range(len(vehicles)), key=lambda i: top_speed(vehicles[i].params))
+        top = top_speed(vehicles[k].params)
+        m = node if node is not None and node.is_map else None
+        for key in ("u_f", "u_max"):
+            given = get(m, key)
+            u = getattr(cp, key)
+            if u > top and (given is not None or key == "u_f"):
+                veh = items.value[k] if items is not None and items.is_seq else None
+                self.f.err(given or node or veh, f"coordination.{key}",
+                           f"{key} {u:g} m/s{'' if given else ' (the default)'} is faster than "
+                           f"the top speed {top:.4g} m/s of vehicles[{k}] "
+                           f"({vehicles[k].params.name})", TOP_SPEED)
+
+    def current(self, node: Node | None) -> tuple[float, float]:
+        """The ocean current (North, East) [m/s], at most MAX_CURRENT fast."""
+        c = self.f.pair(node, "current", (0.0, 0.0))
+        if math.hypot(*c) > MAX_CURRENT:
+            self.f.err(node, "current", f"a current of {math.hypot(*c):g} m/s is out of range "
+                       f"[0, {MAX_CURRENT:g}] m/s", "the fastest tidal currents are about "
+                       "10 m/s, the vehicles' top speed about 1.6 m/s")
+            return (0.0, 0.0)
+        return c
 
     def start_s(self, node: Node | None, path: str) -> float:
         """A start arc length within +-MAX_START_S: farther out a float arc length is too
@@ -449,8 +495,8 @@ class _Loader:
         f = self.f
         m = f.mapping(node, "coordination", ("u_f", "K_u", "K_sn", "u_min", "u_max", "form"))
         d = ConsensusParams()
-        kw = {k: f.number(get(m, k), f"coordination.{k}", getattr(d, k), lo=0.0)
-              for k in ("u_f", "K_u", "K_sn", "u_min", "u_max")}
+        kw = {k: f.number(get(m, k), f"coordination.{k}", getattr(d, k), lo=0.0,
+                          positive=k == "u_f") for k in ("u_f", "K_u", "K_sn", "u_min", "u_max")}
         kw["form"] = f.choice(get(m, "form"), "coordination.form", ("laplacian", "mean"), d.form)
         try:
             return ConsensusParams(**kw)

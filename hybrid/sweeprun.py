@@ -130,9 +130,13 @@ class SweepOutcome:
 
 def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str | None = None,
               progress: bool = True, connect_timeout: float = 10.0) -> SweepOutcome:
-    """Run every run of ``sweep`` that ``out/results.csv`` does not hold yet; a table that
-    cannot be written raises WriteError (the rows written so far are kept)."""
+    """Run every run of ``sweep`` that ``out/results.csv`` does not hold yet (a row of it
+    that is cut short or malformed is dropped with a located warning on stderr, and its run
+    runs again); a table that cannot be written raises WriteError (the rows written so far
+    are kept)."""
     table = ResultsTable(out / "results.csv", sweep.keys, {r.key for r in sweep.runs})
+    for note in table.notes:  # rows of the table that were not kept: never silently
+        print(note, file=sys.stderr)
     todo = [r for r in sweep.runs if r.key not in table.rows]
     bar = Progress(len(sweep.runs), len(sweep.runs) - len(todo)) if progress else None
     failed = ran = 0

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from hybrid.cli import main
-from hybrid.scenario import DATA
+from hybrid.scenario import DATA, load_scenario
 
 EXAMPLE = (DATA / "example.scenario.yaml").read_text(encoding="utf-8").replace(
     "duration: 600", "duration: 3")
@@ -125,3 +125,109 @@ def test_a_duration_shorter_than_a_step_is_located(tmp_path: Path, capsys) -> No
     err = simulate_err(tmp_path, capsys, EXAMPLE.replace("duration: 3", "duration: 0.005"))
     assert ("s.yaml:7:11: error: expected a duration of at least one step (0.01 s), got "
             "0.005 s (at duration)") in err
+
+
+@pytest.mark.parametrize(("change", "located"), [
+    (("duration: 3", "duration: 3.005"),
+     "s.yaml:7:11: error: expected a duration that is a multiple of the step 0.01 s, got 3.005 s "
+     "(300.5 steps) (at duration); the run is a whole number of steps: give 3 s or 3.01 s"),
+    (("duration: 3\nstep: 0.01", "step: 0.07"),
+     "s.yaml:7:7: error: expected a duration that is a multiple of the step 0.07 s, got 600 s "
+     "(8571.42857143 steps), the default duration (at step); the run is a whole number of "
+     "steps: give 599.97 s or 600.04 s"),
+])
+def test_a_duration_that_is_not_whole_steps_is_located(tmp_path: Path, capsys,
+                                                       change: tuple[str, str],
+                                                       located: str) -> None:
+    """Regression: duration 3.005 at step 0.01 simulated 3 s (and 20.004 at step 0.007
+    simulated 20.006 s) without a word."""
+    text = EXAMPLE.replace(*change).replace("sample_every: 0.1", "sample_every: 0.7")
+    assert change[0] in EXAMPLE
+    err = simulate_err(tmp_path, capsys, text)
+    assert located in err and err.endswith("\n1 error\n"), err
+
+
+def test_durations_of_whole_steps_load_despite_float_noise(tmp_path: Path) -> None:
+    f = scenario(tmp_path, EXAMPLE.replace("duration: 3", "duration: 0.3").replace(
+        "step: 0.01", "step: 0.1"))
+    sc = load_scenario(f)  # 0.3 / 0.1 is 2.9999999999999996
+    assert (sc.duration, sc.step) == (0.3, 0.1)
+    assert sc.with_overrides(duration=0.7).duration == 0.7
+
+
+PORT = "{name: port, preset: farol, offset: -5, start: {s: 4}}"
+COORDINATION = "{u_f: 0.5, K_u: 0.1, K_sn: 110, u_min: 0.0, u_max: 1.0, form: laplacian}"
+FAROL_TOP = "the top speed 1.618 m/s of vehicles[0] (farol) (at coordination.{})"
+
+
+@pytest.mark.parametrize(("change", "located"), [
+    # offsets: -1e300 and -1e7 (outer lanes) ran silently on lanes 1e300 m away
+    ((PORT, PORT.replace("-5", "-1e300")),
+     "13:41: error: lane offset -1e+300 m is out of range [-1e+06, 1e+06] "
+     "(at vehicles[1].offset)"),
+    ((PORT, PORT.replace("-5", "-1.0e7")),
+     "13:41: error: lane offset -1e+07 m is out of range [-1e+06, 1e+06]"),
+    ((PORT, PORT.replace("-5", "1e300")), "13:41: error: lane offset 1e+300 m is out of range"),
+    ((PORT, PORT.replace("-5", ".nan")), "13:41: error: expected a number, got float nan"),
+    ((PORT, PORT.replace("-5", "-.inf")), "13:41: error: expected a number, got float -inf"),
+    # start speeds: 1e300 and 100 m/s ran (the rms errors of a vehicle that shoots off)
+    ((PORT, PORT.replace("{s: 4}", "{s: 4, speed: 1e300}")),
+     "13:66: error: start speed 1e+300 m/s is faster than the vehicle's top speed 1.618 m/s "
+     "(farol) (at vehicles[1].start.speed); the top speed is the steady speed with both "
+     "thrusters at full force (f_max)"),
+    ((PORT, PORT.replace("{s: 4}", "{s: 4, speed: 5}")),
+     "13:66: error: start speed 5 m/s is faster than the vehicle's top speed 1.618 m/s"),
+    ((PORT, PORT.replace("{s: 4}", "{s: 4, speed: -1}")),
+     "13:66: error: -1 is out of range [0, inf) (at vehicles[1].start.speed)"),
+    ((PORT, PORT.replace("{s: 4}", "{s: 4, speed: .inf}")),
+     "13:66: error: expected a number, got float inf (at vehicles[1].start.speed)"),
+    # formation speeds: u_f 10 was a traceback (an unstable yaw LQR), 1e300 one of scipy's,
+    # u_f 0 a run that stands still, u_max 1e300 a cap that caps nothing
+    ((COORDINATION, COORDINATION.replace("u_f: 0.5", "u_f: 10").replace("u_max: 1.0",
+                                                                       "u_max: 20")),
+     "17:21: error: u_f 10 m/s is faster than " + FAROL_TOP.format("u_f")),
+    ((COORDINATION, COORDINATION.replace("u_f: 0.5", "u_f: 1e300").replace("u_max: 1.0",
+                                                                          "u_max: 1e300")),
+     "17:21: error: u_f 1e+300 m/s is faster than " + FAROL_TOP.format("u_f")),
+    ((COORDINATION, COORDINATION.replace("u_f: 0.5", "u_f: 0")),
+     "17:21: error: expected a positive number, got 0 (at coordination.u_f)"),
+    ((COORDINATION, COORDINATION.replace("u_f: 0.5", "u_f: .nan")),
+     "17:21: error: expected a number, got float nan (at coordination.u_f)"),
+    ((COORDINATION, COORDINATION.replace("u_max: 1.0", "u_max: 1e300")),
+     "17:66: error: u_max 1e+300 m/s is faster than " + FAROL_TOP.format("u_max")),
+    # the current: 1e300 m/s gave an infinite cross-track error, exit 0
+    (("current: [0.0, 0.0]", "current: [1e300, 0.0]"),
+     "24:10: error: a current of 1e+300 m/s is out of range [0, 20] m/s (at current)"),
+    (("current: [0.0, 0.0]", "current: [15, -15]"),
+     "24:10: error: a current of 21.2132 m/s is out of range [0, 20] m/s (at current)"),
+    (("current: [0.0, 0.0]", "current: [.inf, 0.0]"),
+     "24:11: error: expected a number, got float inf (at current[0])"),
+])
+def test_offsets_and_speeds_out_of_range_are_located(tmp_path: Path, capsys,
+                                                     change: tuple[str, str],
+                                                     located: str) -> None:
+    assert change[0] in EXAMPLE
+    err = simulate_err(tmp_path, capsys, EXAMPLE.replace(*change))
+    assert f"s.yaml:{located}" in err and "Traceback" not in err, err
+    assert err.endswith(("\n1 error\n", "\n2 errors\n")), err  # u_max with u_f: 2
+
+
+def test_the_top_speed_of_a_slower_vehicle_bounds_the_formation_speed(tmp_path: Path,
+                                                                      capsys) -> None:
+    err = simulate_err(tmp_path, capsys, EXAMPLE.replace(PORT, PORT.replace(
+        "preset: farol,", "preset: farol, params: {f_max: 2},")))
+    assert ("s.yaml:17:21: error: u_f 0.5 m/s is faster than the top speed 0.3814 m/s of "
+            "vehicles[1] (farol*) (at coordination.u_f)") in err
+    assert "s.yaml:17:66: error: u_max 1 m/s is faster than the top speed 0.3814 m/s" in err
+
+
+def test_offsets_and_speeds_within_range_load(tmp_path: Path) -> None:
+    text = EXAMPLE.replace(PORT, "{name: port, preset: farol, offset: -1.0e6, "
+                                 "start: {s: 4, speed: 1.6}}").replace(
+        "{name: leader, preset: farol, offset: 0, start: {s: 0}}",
+        "{name: leader, preset: ist2013, offset: 0, start: {s: 0, speed: 0}}").replace(
+        "u_f: 0.5", "u_f: 1.6").replace("u_max: 1.0", "u_max: 1.6").replace(
+        "current: [0.0, 0.0]", "current: [10, 0]")
+    sc = load_scenario(scenario(tmp_path, text))
+    assert [(v.offset, v.speed) for v in sc.vehicles] == [(0.0, 0.0), (-1e6, 1.6), (5.0, 1.6)]
+    assert sc.consensus.u_f == 1.6 and sc.current == (10.0, 0.0)

@@ -33,6 +33,9 @@ def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
     (["--seed", "-1"], "expected a seed >= 0, got -1 (at --seed)"),
     (["--duration", "0.005"], "expected a duration of at least one step (0.01 s), got 0.005 s "
                               "(at --duration)"),  # regression: simulated 0 s, exit 0
+    (["--duration", "3.005"], "expected a duration that is a multiple of the step 0.01 s, got "
+                              "3.005 s (300.5 steps) (at --duration); the run is a whole number "
+                              "of steps: give 3 s or 3.01 s"),  # regression: simulated 3 s
 ])
 def test_bad_duration_and_seed_exit_2_naming_the_option(tmp_path: Path, capsys, monkeypatch,
                                                         args: list[str], message: str) -> None:

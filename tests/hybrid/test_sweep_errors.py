@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 import hybrid.results
+from fsmspec.errors import SpecError
 from hybrid.cli import main
-from hybrid.results import columns
+from hybrid.results import columns, read_table
 from hybrid.sweep import load_sweep
 
 SWEEP = "sweep: tiny\nbase: example\nset: {duration: 2}\nvary: {seed: [1, 2, 3]}\n"
@@ -177,3 +178,51 @@ def test_report_on_a_table_that_is_not_utf8_is_located(tmp_path: Path, capsys) -
     assert capsys.readouterr().err.startswith(f"{p}:2:3: error: not UTF-8 text (byte 0xff)")
     assert main(["report", str(tmp_path)]) == 2
     assert "is a folder; expected a results table" in capsys.readouterr().err
+
+
+def test_a_varied_duration_of_part_of_a_step_is_located_in_the_sweep_file(
+        tmp_path: Path, capsys) -> None:
+    """Regression: a run of duration 2.005 at step 0.01 simulated 2 s."""
+    p = write(tmp_path, "base: example\nvary: {duration: [2, 2.005]}\n")
+    assert main(["sweep", str(p), "--out", str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.startswith(
+        f"{p}:2:22: error: expected a duration that is a multiple of the step 0.01 s, got "
+        "2.005 s (200.5 steps) (at duration); the run is a whole number of steps")
+    assert not (tmp_path / "out").exists()
+
+
+def test_rows_a_rerun_drops_are_located_warnings_and_run_again(tmp_path: Path,
+                                                               capsys) -> None:
+    """Regression: a resumed sweep ran rows cut short or malformed again without a word, and
+    kept a row with a cell `hybrid report` refuses (the two read rows alike now)."""
+    text = SWEEP.replace("[1, 2, 3]", "[1, 2, 3, 4, 5]")
+    out = tmp_path / "out"
+    assert sweep(tmp_path, "--out", str(out), text=text) == 0
+    table = out / "results.csv"
+    lines = table.read_text(encoding="utf-8").split("\n")  # header, 5 rows, ""
+    header = columns(("seed",))
+    lines[1] = ",".join(lines[1].split(",")[:3])  # line 2: cut short
+    lines[2] = ",".join(lines[2].split(",")[:5])  # line 3: cut short too
+    lines[3] = lines[3].replace(",ok,", ",okk,", 1)  # line 4: an unknown status
+    cells = lines[4].split(",")  # line 5: a th_m that is no number
+    cells[header.index("th_m")] = "x"
+    lines[4] = ",".join(cells)
+    table.write_text("\n".join(lines[:6]) + "\n5,0123456789ab,6", encoding="utf-8")
+    with pytest.raises(SpecError) as exc:  # the report refuses the rows the sweep redoes
+        read_table(table)
+    assert [d.location.line for d in exc.value.errors if d.location] == [2, 3, 4, 5]
+    capsys.readouterr()
+    assert sweep(tmp_path, "--out", str(out), text=text) == 0
+    cap = capsys.readouterr()
+    again = "the row is dropped and its run runs again"
+    assert [ln for ln in cap.err.splitlines() if ": warning: " in ln] == [
+        f"{table}:2:{len(lines[1]) + 1}: warning: expected {len(header)} cells (the header's "
+        f"columns), got 3; {again}; so is one more row like it (line 3)",
+        f"{table}:4:{lines[3].index(',okk,') + 2}: warning: unknown status 'okk'; expected one "
+        f"of ok, failed, violation (at status); {again}",
+        f"{table}:5:{lines[4].index(',x,') + 2}: warning: expected a number, got 'x' (at th_m)"
+        f"; {again}",
+        f"{table}:7:1: warning: the last row is cut short (no end of line, 3 of {len(header)} "
+        f"cells: the sweep was stopped while it wrote the row); {again}"]
+    assert "5 runs, 1 already done, 4 run now" in cap.out
+    assert [r["seed"] for r in read_table(table)] == ["1", "2", "3", "4", "5"]
