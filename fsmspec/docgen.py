@@ -53,11 +53,13 @@ class Row:
     depth: int
     steps: int | None  # counterexample length
     compositional: str = ""  # the `--compositional` verdicts ("—": not applicable)
+    shortest: bool = True  # False: the depth-first probe's counterexample, past the limit
 
     def cells(self, max_states: int) -> list[str]:
         verdict = f"inconclusive (max states {max_states:,})" \
             if self.verdict == "inconclusive" else self.verdict
-        steps = f"{self.steps} steps" if self.steps is not None else "—"
+        steps = "—" if self.steps is None else f"{self.steps} steps" + (
+            "" if self.shortest else " (depth-first)")
         return [str(self.n), self.topology, verdict, f"{self.states:,}", str(self.depth), steps,
                 self.compositional]
 
@@ -82,7 +84,7 @@ def check_row(path: str, n: int, topology: str, max_states: int = MAX_STATES) ->
     verdict = report.kind if report.verdict == "violated" else report.verdict
     return Row(n, topology, verdict, report.stats.states, report.stats.depth,
                len(report.trace) if report.trace is not None else None,
-               compositional_cell(path, n, topology))
+               compositional_cell(path, n, topology), report.shortest)
 
 
 def compute_rows(path: Path, max_states: int = MAX_STATES, jobs: int = 1) -> list[Row]:
@@ -106,7 +108,7 @@ def parse_rows(page: str) -> list[Row]:
             n, topo, verdict, states, depth, steps, comp = m.groups()
             rows.append(Row(int(n), topo, verdict.split(" ", 1)[0], int(states.replace(",", "")),
                             int(depth), None if steps == "—" else int(steps.split()[0]),
-                            comp or ""))
+                            comp or "", "depth-first" not in steps))
     return rows
 
 
@@ -158,19 +160,22 @@ def _summary(protocol: Protocol) -> str:
 
 
 def _verdicts(rows: Sequence[Row], max_states: int) -> str:
-    text = ("## Verdicts\n\n"
-            f"Deadlock freedom, explored exhaustively by `fsmspec check` for N = "
-            f"{VEHICLES[0]}..{VEHICLES[-1]} on rings and complete graphs. Each check stops after "
-            f"{max_states:,} states (`--max-states {max_states}`): a row that reaches it is "
-            "*inconclusive*, meaning no deadlock among the states explored and the rest not "
-            "explored. A state limit rather than a time limit keeps the table reproducible; "
-            "timings are left out for the same reason. For N = 2 a ring is a single link and "
-            "for N = 3 it is the complete graph. *states* counts the states explored, *depth* "
-            "the breadth-first levels reached; a counterexample is a shortest one. "
-            "*compositional* is the verdict of `fsmspec check --compositional` (deadlock and "
-            "the declared invariants, proved link by link for any N; untimed and, when the file "
-            "declares `time:`, discrete; `—` where the protocol is not made of links that meet "
-            "only through resources; docs/language.md, \"Compositional check\").\n\n")
+    text = ("## Verdicts\n\nDeadlock freedom, explored exhaustively by `fsmspec check` for "
+            f"N = {VEHICLES[0]}..{VEHICLES[-1]} on rings and complete graphs. Each check "
+            f"stops after {max_states:,} states (`--max-states {max_states}`): a row that "
+            "reaches it without a deadlock is *inconclusive*, meaning no deadlock among the "
+            "states explored and the rest not explored. A state limit rather than a time "
+            "limit keeps the table reproducible; timings are left out for the same reason. "
+            "For N = 2 a ring is a single link and for N = 3 it is the complete graph. "
+            "*states* counts the states explored, *depth* the breadth-first levels reached; "
+            "a counterexample is a shortest one, except where it is marked *depth-first*: "
+            "the breadth-first search stopped at the limit first, and the deadlock is the "
+            "one the depth-first probe that runs before it found (`fsmspec check` reports "
+            "it the same way, exit 1). *compositional* is the verdict of `fsmspec check "
+            "--compositional` (deadlock and the declared invariants, proved link by link "
+            "for any N; untimed and, when the file declares `time:`, discrete; `—` where "
+            "the protocol is not made of links that meet only through resources; "
+            "docs/language.md, \"Compositional check\").\n\n")
     return text + _table(["N", "topology", "verdict", "states", "depth", "counterexample",
                           "compositional"],
                          [r.cells(max_states) for r in rows])
@@ -221,7 +226,8 @@ def render_index(protocols: Sequence[tuple[Path, Sequence[Row]]], max_states: in
     return (HEADER + "# Example protocols\n\n"
             "One generated page per protocol in `examples/protocols/`: its diagrams and its "
             "deadlock verdicts for N = 2..6 (`2r` is N = 2 on a ring, `3c` N = 3 on a complete "
-            f"graph; inconclusive means the {max_states:,}-state limit was reached).\n\n"
+            f"graph; inconclusive means the {max_states:,}-state limit was reached without a "
+            "deadlock).\n\n"
             + _table(["protocol", "description", "verdicts"], rows))
 
 
