@@ -16,6 +16,7 @@ F = beta u|u| + d_lin u + m_u udot_d - m_u k e gives edot = -k e, e = u - u_d.
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,11 @@ DEFAULT_V_MAX = 1.0  # m/s
 DEFAULT_R_MAX = 0.4  # rad/s
 DEFAULT_PSI_MAX = 0.15  # rad
 DEFAULT_SURGE_GAIN = 1.0  # 1/s
+
+
+class YawDesignError(ValueError):
+    """The yaw LQR cannot be designed: the model is not finite, the Riccati equation has no
+    stabilising solution, or the deployed loop (k_v = 0 unless sway feedback) is unstable."""
 
 
 def sway_yaw_linearization(params: VehicleParams, u0: float) -> tuple[np.ndarray, np.ndarray]:
@@ -104,17 +110,36 @@ def design_yaw_lqr(
     tau_max: float | None = None,
     sway_feedback: bool = False,
 ) -> YawLQR:
-    """LQR on the linearised sway-yaw model; raises if the deployed loop is not stable."""
-    a, b = sway_yaw_linearization(params, u0)
-    q, r = bryson_weights(v_max, r_max, psi_max, tau_max or params.max_yaw_moment)
-    p = solve_continuous_are(a, b, q, r)
-    k_full = np.linalg.solve(r, b.T @ p).ravel()
-    k = k_full.copy()
-    if not sway_feedback:
-        k[0] = 0.0
-    ctrl = YawLQR(u0, a, b, q, r, p, k_full, k, sway_feedback)
-    if not ctrl.is_stable():
-        raise ValueError(f"yaw LQR closed loop unstable with k_v=0: poles {ctrl.poles()}")
+    """LQR on the linearised sway-yaw model; raises :class:`YawDesignError` (a ValueError)
+    whenever there is no stable design, never scipy's or an arithmetic error."""
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore")  # scipy warns (overflow, QZ) before it fails
+        try:
+            a, b = sway_yaw_linearization(params, u0)
+            q, r = bryson_weights(v_max, r_max, psi_max, tau_max or params.max_yaw_moment)
+            finite = all(np.all(np.isfinite(x)) for x in (a, b, q, r))
+        except ArithmeticError:  # a zero mass m_v or m_r, a maximum whose square is 0
+            finite = False
+        if not finite:
+            raise YawDesignError("its sway-yaw model or Bryson weights are not finite")
+        try:
+            p = solve_continuous_are(a, b, q, r)
+            k_full = np.linalg.solve(r, b.T @ p).ravel()
+        except (ValueError, ArithmeticError) as exc:  # LinAlgError is a ValueError
+            raise YawDesignError("the Riccati equation has no stabilising solution "
+                                 f"(scipy: {exc})") from None
+        if not np.all(np.isfinite(k_full)):
+            raise YawDesignError("the Riccati equation has no finite solution")
+        k = k_full.copy()
+        if not sway_feedback:
+            k[0] = 0.0
+        ctrl = YawLQR(u0, a, b, q, r, p, k_full, k, sway_feedback)
+        poles = ctrl.poles()
+    if not np.all(poles.real < 0.0):
+        unstable = ", ".join(f"{z.real:.3g}" + (f"±{z.imag:.3g}j" if z.imag > 0.0 else "")
+                             for z in poles if not z.real < 0.0 and z.imag >= 0.0)
+        raise YawDesignError(f"its closed loop {'with' if sway_feedback else 'without'} sway "
+                             f"feedback is unstable (poles {unstable})")
     return ctrl
 
 

@@ -18,6 +18,7 @@ from fsmspec import load_protocol
 from fsmspec.errors import Collector, SpecError, did_you_mean
 from fsmspec.model import Protocol
 from fsmspec.yamlload import Node, read_yaml_file
+from hybrid import limits as L
 from hybrid import paths as P
 from hybrid.channels import WATER_ATTENUATION, AcousticConfig, OpticalConfig, beer_lambert_range
 from hybrid.consensus import ConsensusParams
@@ -25,8 +26,10 @@ from hybrid.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_SURGE_GAIN, D
 from hybrid.guidance import GuidanceParams
 from hybrid.limits import (
     MAX_CURRENT,
+    MAX_HEADING_DEG,
     MAX_OFFSET,
     TOP_SPEED,
+    YawCase,
     not_whole_steps,
     too_many_samples,
     too_short,
@@ -221,9 +224,13 @@ class _Loader:
         proto = f.string(proto_node, "protocol", "acs")
         protocol_file = resolve_protocol(proto, self.path.parent, proto_node, self.out,
                                          "protocol")
-        consensus = self.coordination(r.get("coordination"))
+        before = len(self.out.items)
+        consensus, speeds = self.coordination(r.get("coordination"))
+        speeds_ok = len(self.out.items) == before
         vehicles = self.vehicles(r.get("vehicles"), consensus.u_f)
-        self.formation_speeds(r.get("coordination"), consensus, vehicles, r.get("vehicles"))
+        before = len(self.out.items)
+        self.formation_speeds(r.get("coordination"), speeds, vehicles, r.get("vehicles"))
+        speeds_ok = speeds_ok and len(self.out.items) == before
         before = len(self.out.items)
         path = self.base_path(r.get("path"))
         if self.check_lanes and len(self.out.items) == before:
@@ -238,10 +245,13 @@ class _Loader:
         comp = f.boolean(get(est, "delay_compensation"), "estimators.delay_compensation", True)
         ctl = f.mapping(r.get("control"), "control", ("surge_gain", "v_max", "r_max", "psi_max",
                                                       "sway_feedback", "allocation"))
-        bryson = (f.number(get(ctl, "v_max"), "control.v_max", DEFAULT_V_MAX, positive=True),
-                  f.number(get(ctl, "r_max"), "control.r_max", DEFAULT_R_MAX, positive=True),
-                  f.number(get(ctl, "psi_max"), "control.psi_max", DEFAULT_PSI_MAX,
-                           positive=True))
+        bryson = (L.gain(f, get(ctl, "v_max"), "control.v_max", DEFAULT_V_MAX),
+                  L.gain(f, get(ctl, "r_max"), "control.r_max", DEFAULT_R_MAX),
+                  L.gain(f, get(ctl, "psi_max"), "control.psi_max", DEFAULT_PSI_MAX))
+        sway = f.boolean(get(ctl, "sway_feedback"), "control.sway_feedback", False)
+        if speeds_ok:
+            L.yaw_designs(f, self.yaw_cases, r.get("coordination"), ctl, consensus.u_f,
+                          bryson, sway)
         acoustic, bits, backoff, csma, expiry = self.acoustic(r.get("acoustic"))
         optical, dwell = self.optical(r.get("optical"))
         outn = f.mapping(r.get("output"), "output", ("sample_every", "converged_after"))
@@ -264,10 +274,8 @@ class _Loader:
             file=str(self.path), protocol_file=protocol_file, vehicles=vehicles, path=path,
             graph=graph, strategy=strategy, th=th, delay_compensation=comp,
             consensus=consensus, guidance=self.guidance(r.get("guidance")),
-            surge_gain=f.number(get(ctl, "surge_gain"), "control.surge_gain",
-                                DEFAULT_SURGE_GAIN, positive=True),
-            bryson=bryson,
-            sway_feedback=f.boolean(get(ctl, "sway_feedback"), "control.sway_feedback", False),
+            surge_gain=L.surge_gain(f, get(ctl, "surge_gain"), DEFAULT_SURGE_GAIN, step),
+            bryson=bryson, sway_feedback=sway,
             allocation=f.choice(get(ctl, "allocation"), "control.allocation",
                                 ("yaw_priority", "clip"), "yaw_priority"),
             acoustic=acoustic, packet_bits=bits, backoff=backoff, carrier_sense=csma,
@@ -289,6 +297,7 @@ class _Loader:
             items = items[:MAX_VEHICLES]
         out = []
         seen: dict[str, int] = {}
+        self.yaw_cases: list[YawCase] = []
         for k, item in enumerate(items):
             p = f"vehicles[{k}]"
             v = f.mapping(item, p, ("name", "preset", "params", "offset", "start"))
@@ -300,9 +309,8 @@ class _Loader:
                 over = {key: f.number(pn.get(key), f"{p}.params.{key}", getattr(params, key))
                         for key in pn.value if key in PARAM_KEYS}  # others: reported above
                 params = dataclasses.replace(params, name=f"{params.name}*", **over)
-                for key in ("m", "I_z", "arm", "f_max"):
-                    if getattr(params, key) <= 0.0:
-                        f.err(pn.get(key) or pn, f"{p}.params.{key}", f"{key} must be positive")
+            if pn is None or L.vehicle_params(f, pn, p, params):
+                self.yaw_cases.append(YawCase(params, PRESETS[preset_name], p, item, pn))
             st = f.mapping(get(v, "start"), f"{p}.start", ("s", "speed"))
             name = f.string(get(v, "name"), f"{p}.name", f"v{k}")
             if name in seen:
@@ -339,7 +347,7 @@ class _Loader:
             return min(u_f, top)
         return u
 
-    def formation_speeds(self, node: Node | None, cp: ConsensusParams,
+    def formation_speeds(self, node: Node | None, speeds: dict[str, float],
                          vehicles: tuple[VehicleSpec, ...], items: Node | None) -> None:
         """u_f (and u_max where given) at most the top speed of the slowest vehicle."""
         if not vehicles:
@@ -349,7 +357,7 @@ class _Loader:
         m = node if node is not None and node.is_map else None
         for key in ("u_f", "u_max"):
             given = get(m, key)
-            u = getattr(cp, key)
+            u = speeds[key]
             if u > top and (given is not None or key == "u_f"):
                 veh = items.value[k] if items is not None and items.is_seq else None
                 self.f.err(given or node or veh, f"coordination.{key}",
@@ -405,11 +413,21 @@ class _Loader:
                     f.err(loc, f"path.{key}", f"'{key}' does not apply to a {kind} path",
                           f"a {kind} path takes {', '.join(PATH_KEYS[kind])} (and "
                           f"{', '.join(PATH_COMMON[1:])})")
-        start = f.pair(get(m, "start"), "path.start", (0.0, 0.0))
-        heading = math.radians(f.number(get(m, "heading_deg"), "path.heading_deg", 0.0))
+        start = L.path_start(f, get(m, "start"), f.pair(get(m, "start"), "path.start",
+                                                        (0.0, 0.0)))
+        heading = math.radians(f.number(get(m, "heading_deg"), "path.heading_deg", 0.0,
+                                        lo=-MAX_HEADING_DEG, hi=MAX_HEADING_DEG))
         turn = 1 if f.choice(get(m, "turn"), "path.turn", ("starboard", "port"),
                              "starboard") == "starboard" else -1
-        num = f.number
+        path = self.build_path(m, kind, start, heading, turn)
+        if (long := L.path_too_long(path.length)):
+            f.err(node, "path", *long)
+            return P.race_track()
+        return path
+
+    def build_path(self, m: Node | None, kind: str, start: tuple[float, float],
+                   heading: float, turn: int) -> P.Path:
+        f, num = self.f, self.f.number
         try:
             if kind == "race_track":
                 return P.race_track(num(get(m, "straight"), "path.straight", 30.0, positive=True),
@@ -424,12 +442,12 @@ class _Loader:
             if kind == "lawn_mower":
                 return P.lawn_mower(num(get(m, "leg"), "path.leg", 50.0, positive=True),
                                     num(get(m, "spacing"), "path.spacing", 20.0, positive=True),
-                                    f.integer(get(m, "legs"), "path.legs", 4, lo=1),
+                                    L.legs(f, get(m, "legs")),
                                     start, heading, turn)
             return self.pieces(get(m, "pieces"), start, heading,
                                f.boolean(get(m, "closed"), "path.closed", False))
         except ValueError as exc:
-            f.err(node, "path", str(exc))
+            f.err(m, "path", str(exc))
             return P.race_track()
 
     def pieces(self, node: Node | None, start: tuple[float, float], heading: float,
@@ -491,18 +509,18 @@ class _Loader:
             f.err(m, "graph", "the communication graph is not connected")
         return g
 
-    def coordination(self, node: Node | None) -> ConsensusParams:
+    def coordination(self, node: Node | None) -> tuple[ConsensusParams, dict[str, float]]:
         f = self.f
         m = f.mapping(node, "coordination", ("u_f", "K_u", "K_sn", "u_min", "u_max", "form"))
         d = ConsensusParams()
-        kw = {k: f.number(get(m, k), f"coordination.{k}", getattr(d, k), lo=0.0,
-                          positive=k == "u_f") for k in ("u_f", "K_u", "K_sn", "u_min", "u_max")}
+        kw: dict = {k: f.number(get(m, k), f"coordination.{k}", getattr(d, k), lo=0.0,
+                                positive=k == "u_f") for k in ("u_f", "u_min", "u_max")}
+        speeds = dict(kw)
+        ordered = L.speed_order(f, m, node, speeds)
+        kw.update({k: L.gain(f, get(m, k), f"coordination.{k}", getattr(d, k))
+                   for k in ("K_u", "K_sn")})
         kw["form"] = f.choice(get(m, "form"), "coordination.form", ("laplacian", "mean"), d.form)
-        try:
-            return ConsensusParams(**kw)
-        except ValueError as exc:
-            f.err(node, "coordination", str(exc))
-            return d
+        return (ConsensusParams(**kw) if ordered else d), speeds
 
     def guidance(self, node: Node | None) -> GuidanceParams:
         f = self.f
@@ -510,9 +528,8 @@ class _Loader:
         d = GuidanceParams()
         return GuidanceParams(mode=f.choice(get(m, "mode"), "guidance.mode", ("los", "ilos"),
                                             d.mode),
-                              delta=f.number(get(m, "delta"), "guidance.delta", d.delta,
-                                             positive=True),
-                              sigma=f.number(get(m, "sigma"), "guidance.sigma", d.sigma, lo=0.0))
+                              delta=L.gain(f, get(m, "delta"), "guidance.delta", d.delta),
+                              sigma=L.gain(f, get(m, "sigma"), "guidance.sigma", d.sigma))
 
     def acoustic(self, node: Node | None) -> tuple[AcousticConfig, int, float, bool,
                                                    float | None]:

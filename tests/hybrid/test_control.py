@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 from hybrid.control import (
     SurgeController,
+    YawDesignError,
     bryson_weights,
     design_yaw_lqr,
     surge_force,
@@ -129,3 +132,20 @@ def test_surge_force_formula_feedforward_sign() -> None:
     assert f == pytest.approx(expect, rel=1e-12)
     with pytest.raises(ValueError):
         SurgeController.for_vehicle(p, 0.0)
+
+
+@pytest.mark.parametrize(("change", "u0", "why"), [
+    ({}, 4.0, "its closed loop without sway feedback is unstable (poles 0.119±"),
+    ({"Y_v": 55.1}, 0.5, "its closed loop without sway feedback is unstable"),
+    ({"Y_vdot": 30.0}, 0.5, "its sway-yaw model or Bryson weights are not finite"),
+    ({"m": 1e300}, 0.5, "the Riccati equation has no stabilising solution"),
+    ({"Y_v": 0.0, "N_r": 0.0, "Y_vv": 0.0}, 0.5, "the Riccati equation has no"),
+])
+def test_a_failed_yaw_design_is_a_yaw_design_error(change: dict, u0: float, why: str) -> None:
+    """Regression: scipy's LinAlgError, a ZeroDivisionError or a bare ValueError came out
+    (and scipy's RuntimeWarnings); every failure is now one YawDesignError saying why."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(YawDesignError) as exc:
+            design_yaw_lqr(dataclasses.replace(FAROL, **change), u0)
+    assert str(exc.value).startswith(why), exc.value

@@ -231,3 +231,161 @@ def test_offsets_and_speeds_within_range_load(tmp_path: Path) -> None:
     sc = load_scenario(scenario(tmp_path, text))
     assert [(v.offset, v.speed) for v in sc.vehicles] == [(0.0, 0.0), (-1e6, 1.6), (5.0, 1.6)]
     assert sc.consensus.u_f == 1.6 and sc.current == (10.0, 0.0)
+
+
+RACE_TRACK = "path: {type: race_track, straight: 30, radius: 12, start: [0, 0], heading_deg: 0}"
+
+
+@pytest.mark.parametrize(("path", "located"), [
+    # path.start [1e300, 0] ran and reported "rms 0.000 m" (positions too coarse to move)
+    ("start: [1e300, 0], heading_deg: 0}",
+     "10:60: error: path start 1e+300 m is out of range [-1e+09, 1e+09] (at path.start[0])"),
+    ("start: [0, -1.0e10], heading_deg: 0}",
+     "10:63: error: path start -1e+10 m is out of range [-1e+09, 1e+09] (at path.start[1])"),
+    ("start: [.nan, 0], heading_deg: 0}", "10:60: error: expected a number, got float nan"),
+    # a heading of 1e300 deg was "closed path does not return to its start"
+    ("start: [0, 0], heading_deg: 1e300}",
+     "10:80: error: 1e+300 is out of range [-360, 360] (at path.heading_deg)"),
+])
+def test_a_path_start_far_out_is_located(tmp_path: Path, capsys, path: str,
+                                         located: str) -> None:
+    text = EXAMPLE.replace("start: [0, 0], heading_deg: 0}", path)
+    err = simulate_err(tmp_path, capsys, text)
+    assert f"s.yaml:{located}" in err and err.endswith("\n1 error\n"), err
+
+
+@pytest.mark.parametrize(("path", "located"), [
+    # a 1e300 m race-track ran: the vehicle starting 3 m behind 0 started at 0
+    ("{type: race_track, straight: 1e300, radius: 12}",
+     "10:7: error: the path is 2e+300 m long (a lap or end to end), more than 1e+09 m (at path)"),
+    ("{type: segments, pieces: [{line: 10}, {arc: {radius: 20, angle_deg: 1e300}}]}",
+     "10:7: error: the path is 3.49066e+299 m long"),
+    # 1e8 legs did not finish building the path in minutes
+    ("{type: lawn_mower, leg: 50, spacing: 20, legs: 100000000}",
+     "10:54: error: expected at most 10,000 legs, got 100,000,000 (at path.legs)"),
+])
+def test_a_path_too_long_to_resolve_is_located(tmp_path: Path, capsys, path: str,
+                                               located: str) -> None:
+    err = simulate_err(tmp_path, capsys, with_path(path))
+    assert f"s.yaml:{located}" in err and err.endswith("\n1 error\n"), err
+
+
+def test_paths_within_range_load(tmp_path: Path) -> None:
+    sc = load_scenario(scenario(tmp_path, EXAMPLE.replace(
+        RACE_TRACK, "path: {type: race_track, straight: 4.9e8, radius: 12, start: [1e9, -1e9], "
+        "heading_deg: -360}")))
+    assert sc.path.point(0.0) == pytest.approx((1e9, -1e9))
+
+
+CONTROL = "{surge_gain: 1.0, v_max: 1.0, r_max: 0.4, psi_max: 0.15, sway_feedback: false}"
+GUIDANCE = "{mode: ilos, delta: 5, sigma: 0.5}"
+
+
+@pytest.mark.parametrize(("change", "located"), [
+    # all of these ran without complaint (delta 1e-300 and v_max 1e-300 were tracebacks)
+    ((COORDINATION, COORDINATION.replace("K_sn: 110", "K_sn: 1e300")),
+     "17:42: error: K_sn 1e+300 m is out of range [0.001, 1e+09] m (at coordination.K_sn); "
+     "K_sn is the length that one unit of the normalised parameter S stands for"),
+    ((COORDINATION, COORDINATION.replace("K_sn: 110", "K_sn: 1e-300")),
+     "17:42: error: K_sn 1e-300 m is out of range [0.001, 1e+09] m"),
+    ((COORDINATION, COORDINATION.replace("K_sn: 110", "K_sn: 0")),
+     "17:42: error: expected a positive number, got 0 (at coordination.K_sn)"),
+    ((COORDINATION, COORDINATION.replace("K_u: 0.1", "K_u: 1e300")),
+     "17:31: error: K_u 1e+300 1/s is out of range [0, 100] 1/s (at coordination.K_u)"),
+    ((COORDINATION, COORDINATION.replace("K_u: 0.1", "K_u: -1")),
+     "17:31: error: -1 is out of range [0, inf) (at coordination.K_u)"),
+    ((CONTROL, CONTROL.replace("surge_gain: 1.0", "surge_gain: 1e300")),
+     "18:23: error: surge_gain 1e+300 1/s is too high for the step 0.01 s: expected less than "
+     "2 / step = 200 1/s (at control.surge_gain)"),
+    ((CONTROL, CONTROL.replace("surge_gain: 1.0", "surge_gain: 200")),
+     "18:23: error: surge_gain 200 1/s is too high for the step 0.01 s"),
+    ((CONTROL, CONTROL.replace("v_max: 1.0", "v_max: 1e-300")),
+     "18:35: error: v_max 1e-300 m/s is out of range [1e-06, 1e+06] m/s (at control.v_max)"),
+    ((CONTROL, CONTROL.replace("r_max: 0.4", "r_max: 1e300")),
+     "18:47: error: r_max 1e+300 rad/s is out of range [1e-06, 1e+06] rad/s (at control.r_max)"),
+    ((CONTROL, CONTROL.replace("psi_max: 0.15", "psi_max: 4")),
+     "18:61: error: psi_max 4 rad is out of range [1e-06, 3.14159] rad (at control.psi_max)"),
+    ((GUIDANCE, GUIDANCE.replace("delta: 5", "delta: 1e-300")),
+     "19:31: error: delta 1e-300 m is out of range [0.001, 1e+09] m (at guidance.delta)"),
+    ((GUIDANCE, GUIDANCE.replace("delta: 5", "delta: 1e300")),
+     "19:31: error: delta 1e+300 m is out of range [0.001, 1e+09] m (at guidance.delta)"),
+    ((GUIDANCE, GUIDANCE.replace("sigma: 0.5", "sigma: 1e300")),
+     "19:41: error: sigma 1e+300 m/s is out of range [0, 1000] m/s (at guidance.sigma)"),
+])
+def test_gains_out_of_range_are_located(tmp_path: Path, capsys, change: tuple[str, str],
+                                        located: str) -> None:
+    assert change[0] in EXAMPLE
+    err = simulate_err(tmp_path, capsys, EXAMPLE.replace(*change))
+    assert f"s.yaml:{located}" in err and "Traceback" not in err, err
+    assert err.endswith("\n1 error\n"), err
+
+
+def test_gains_within_range_load(tmp_path: Path) -> None:
+    text = EXAMPLE.replace(COORDINATION, COORDINATION.replace("K_u: 0.1", "K_u: 100").replace(
+        "K_sn: 110", "K_sn: 1e-3")).replace(CONTROL, CONTROL.replace(
+            "surge_gain: 1.0", "surge_gain: 199").replace("psi_max: 0.15", "psi_max: 3.14159")
+    ).replace(GUIDANCE, "{mode: ilos, delta: 1e-3, sigma: 1000}")
+    sc = load_scenario(scenario(tmp_path, text))
+    assert (sc.consensus.K_u, sc.consensus.K_sn, sc.surge_gain) == (100.0, 1e-3, 199.0)
+    assert sc.bryson[2] == 3.14159 and (sc.guidance.delta, sc.guidance.sigma) == (1e-3, 1e3)
+
+
+def fast_team(params: str, u_f: float) -> str:
+    """The example with every vehicle's ``params`` and u_f = u_max = ``u_f``."""
+    return EXAMPLE.replace("preset: farol,", f"preset: farol, params: {params},").replace(
+        "u_f: 0.5", f"u_f: {u_f:g}").replace("u_max: 1.0", f"u_max: {u_f:g}")
+
+
+@pytest.mark.parametrize(("text", "located"), [
+    # f_max 1000 makes the top speed 8.5 m/s; with the yaw moment of farol (arm 0.0054 m)
+    # u_f 5 m/s gave an unstable yaw LQR: a ValueError traceback
+    (fast_team("{f_max: 1000, arm: 0.0054}", 5),
+     "17:21: error: u_f 5 m/s is too fast for the yaw LQR of vehicles[0] (farol*), designed at "
+     "u_f: its closed loop without sway feedback is unstable (poles 0.529±0.773j) (at "
+     "coordination.u_f); expected u_f at most 3.73 m/s for this vehicle, or "
+     "control.sway_feedback: true"),
+    # negative sway damping: unstable at every speed (a ValueError traceback)
+    (EXAMPLE.replace(PORT, PORT.replace("preset: farol,", "preset: farol, params: {Y_v: 55.1},")),
+     "13:47: error: with Y_v 55.1 the yaw LQR of vehicles[1] (farol*) has no stable design at "
+     "u_f 0.5 m/s: its closed loop without sway feedback is unstable (poles 0.856, 1.46) (at "
+     "vehicles[1].params.Y_v); expected a Y_v for which the sway-yaw model linearised at u_f "
+     "can be stabilised (preset farol has -55.1)"),
+    # scipy's LinAlgError traceback
+    (EXAMPLE.replace(PORT, PORT.replace("preset: farol,", "preset: farol, params: {m: 1e300},")),
+     "13:45: error: with m 1e+300 the yaw LQR of vehicles[1] (farol*) has no stable design at "
+     "u_f 0.5 m/s: the Riccati equation has no stabilising solution"),
+    # a zero sway mass: a ZeroDivisionError traceback
+    (EXAMPLE.replace(PORT, PORT.replace("preset: farol,", "preset: farol, params: {Y_vdot: 30},")),
+     "13:50: error: m_v = m - Y_vdot = 0 kg must be positive (at vehicles[1].params.Y_vdot); it "
+     "is the sway mass with added mass (SNAME added-mass derivatives are negative: Y_vdot < m)"),
+], ids=["u_f-too-fast", "Y_v", "m", "Y_vdot"])
+def test_a_yaw_lqr_that_cannot_be_designed_is_located(tmp_path: Path, capsys, text: str,
+                                                      located: str) -> None:
+    err = simulate_err(tmp_path, capsys, text)
+    assert f"s.yaml:{located}" in err and "Traceback" not in err, err
+    assert err.endswith("\n1 error\n"), err
+
+
+def test_a_fast_vehicle_whose_yaw_lqr_designs_runs(tmp_path: Path, capsys) -> None:
+    f = scenario(tmp_path, fast_team("{f_max: 1000, arm: 0.0054}", 3.73))
+    assert main(["simulate", str(f), "--no-plots", "--out", str(tmp_path / "run")]) == 0
+    assert "rms" in capsys.readouterr().out
+
+
+def test_a_formation_speed_above_u_max_and_the_top_speed_reports_both(tmp_path: Path,
+                                                                     capsys) -> None:
+    """u_f 3 > u_max 1 said only "need u_min <= u_f <= u_max" (at coordination): the top speed
+    error came once that was fixed."""
+    err = simulate_err(tmp_path, capsys, EXAMPLE.replace("u_f: 0.5", "u_f: 3"))
+    assert ("s.yaml:17:21: error: u_f 3 m/s is faster than u_max 1 m/s (at coordination.u_f); "
+            "expected u_min <= u_f <= u_max") in err
+    assert "s.yaml:17:21: error: u_f 3 m/s is faster than " + FAROL_TOP.format("u_f") in err
+    assert err.endswith("\n2 errors\n"), err
+
+
+def test_speeds_out_of_order_are_located_at_the_given_speed(tmp_path: Path, capsys) -> None:
+    text = EXAMPLE.replace(COORDINATION, "{u_min: 0.6, u_max: 0.4}")
+    err = simulate_err(tmp_path, capsys, text)
+    assert ("s.yaml:17:23: error: u_min 0.6 m/s is faster than u_f 0.5 m/s (the default) (at "
+            "coordination.u_min)") in err
+    assert "s.yaml:17:35: error: u_max 0.4 m/s is slower than u_f 0.5 m/s (the default)" in err

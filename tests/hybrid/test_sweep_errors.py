@@ -12,6 +12,7 @@ import hybrid.results
 from fsmspec.errors import SpecError
 from hybrid.cli import main
 from hybrid.results import columns, read_table
+from hybrid.scenario import DATA
 from hybrid.sweep import load_sweep
 
 SWEEP = "sweep: tiny\nbase: example\nset: {duration: 2}\nvary: {seed: [1, 2, 3]}\n"
@@ -226,3 +227,25 @@ def test_rows_a_rerun_drops_are_located_warnings_and_run_again(tmp_path: Path,
         f"cells: the sweep was stopped while it wrote the row); {again}"]
     assert "5 runs, 1 already done, 4 run now" in cap.out
     assert [r["seed"] for r in read_table(table)] == ["1", "2", "3", "4", "5"]
+
+
+def test_varied_values_a_run_cannot_use_are_located_in_the_sweep_file(tmp_path: Path,
+                                                                      capsys) -> None:
+    """Regression: path.start [1e300, 0] and K_sn 1e300 ran ("rms 0.000 m"); u_f 5 on
+    vehicles with f_max 1000 and arm 0.0054 (top speed 8.5 m/s) was a yaw LQR traceback."""
+    write(tmp_path, (DATA / "example.scenario.yaml").read_text(encoding="utf-8").replace(
+        "preset: farol,", "preset: farol, params: {f_max: 1000, arm: 0.0054},").replace(
+        "u_max: 1.0", "u_max: 5"), "base.yaml")
+    p = write(tmp_path, "base: base.yaml\nset: {duration: 2}\nvary:\n"
+                        "  path.start: [[0, 0], [1e300, 0]]\n"
+                        "  coordination.K_sn: [110, 1e300]\n"
+                        "  coordination.u_f: [0.5, 5]\n")
+    assert main(["sweep", str(p), "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert (f"{p}:4:25: error: path start 1e+300 m is out of range [-1e+09, 1e+09] (at "
+            "path.start[0])") in err
+    assert f"{p}:5:28: error: K_sn 1e+300 m is out of range [0.001, 1e+09] m" in err
+    assert (f"{p}:6:27: error: u_f 5 m/s is too fast for the yaw LQR of vehicles[0] (farol*), "
+            "designed at u_f") in err
+    assert err.endswith("\n3 errors\n") and "Traceback" not in err, err
+    assert not (tmp_path / "out").exists()
