@@ -28,6 +28,7 @@ from .diagram import (
 from .errors import EXIT_HOLDS, Diagnostic, SpecError, did_you_mean
 from .model import Protocol
 from .network import compile_network
+from .outfiles import refuse_inputs, write_file
 from .parse import load_protocol_with_warnings
 from .topology import build_topology
 from .trace import trace_json
@@ -95,6 +96,7 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     if fmt in ("svg", "png") and render_dot.dot_program() is None:
         raise _usage("--format", f"Graphviz is not installed, so {fmt} cannot be drawn",
                      render_dot.INSTALL_HINT)
+    refuse_inputs(args.output, "--output", [args.file])
     protocol, warnings = load_protocol_with_warnings(args.file)
     for w in warnings:
         print(w, file=sys.stderr)
@@ -128,10 +130,12 @@ def cmd_diagram(args: argparse.Namespace) -> int:
 
 def _write(path: Path, data: bytes) -> None:
     try:
-        path.write_bytes(data)
-    except OSError as exc:
-        raise _usage("--output", f"cannot write {path}: {exc.strerror}") from None
-    print(f"wrote {path}", file=sys.stderr)
+        write_file(path, data)
+    except (OSError, ValueError) as exc:
+        raise _usage("--output", f"cannot write {path}: "
+                     f"{getattr(exc, 'strerror', None) or exc}") from None
+    if str(path) != "-":
+        print(f"wrote {path}", file=sys.stderr)
 
 
 def _templates(args: argparse.Namespace, protocol: Protocol) -> list[Graph]:
@@ -196,6 +200,8 @@ def check_trace_out(args: argparse.Namespace, runs: list) -> None:
     path = getattr(args, "trace_out", None)
     if path is None:
         return
+    topologies = (getattr(args, "topology", None) or "").split(",")
+    refuse_inputs(path, "--trace-out", [args.file, *(t for t in topologies if Path(t).is_file())])
     if Path(path).suffix.lower() not in TRACE_SUFFIXES:
         raise _usage("--trace-out", f"cannot tell the format of '{path}'",
                      "name a .md, .mmd, .svg or .json file")
@@ -255,8 +261,8 @@ def write_trace_out(args: argparse.Namespace, protocol_name: str, n: int, topolo
     text = trace_chart_text(report, protocol_name, n, topology, Path(path).suffix.lower(),
                             args.file)
     try:
-        Path(path).write_text(text, encoding="utf-8")
-    except OSError as exc:
+        write_file(path, text.encode("utf-8"))
+    except (OSError, ValueError) as exc:
         print(f"--trace-out:1:1: error: cannot write {path}: {exc.strerror or exc}; the "
               "counterexample is above", file=sys.stderr)
         return

@@ -28,7 +28,7 @@ from .parse_time import check_multiple, parse_inputs, parse_time
 from .parse_transitions import TransitionReader
 from .yamlload import Node, load_yaml, read_yaml_file
 
-_LABEL = re.compile(r"^[A-Za-z_][A-Za-z0-9_.-]*$")  # invariant names
+_LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")  # invariant names
 MAX_LOCAL_STATES = 200_000
 
 TOP_KEYS = ("protocol", "description", "time", "signals", "channels", "inputs", "resources",

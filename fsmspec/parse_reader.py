@@ -14,7 +14,7 @@ from .errors import Collector, Location, article, did_you_mean
 from .model import ALL, ANY, PEER, SENDER, Channel, InputDelay, TimeDecl
 from .yamlload import Node, unknown_keys
 
-IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # \Z: "$" also matches before a final "\n"
 BUILTINS = ("self", "peer", "degree", "N")
 RESERVED = set(BUILTINS) | {PEER, ANY, ALL, SENDER, "true", "false", "True", "False",
                             "and", "or", "not", "if", "else", "timeout", "internal"}

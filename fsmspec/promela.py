@@ -86,6 +86,13 @@ _PRELUDE = """\
 
 
 
+def ctype(lo: int, hi: int) -> str:
+    """The narrowest Promela integer type holding lo..hi (`spin_limits` refuses wider)."""
+    if 0 <= lo and hi <= 255:
+        return "byte"
+    return "short" if -(1 << 15) <= lo and hi < 1 << 15 else "int"
+
+
 class _Exporter:
     def __init__(self, net: Network, livelock: bool = False) -> None:
         self.net = net
@@ -104,12 +111,14 @@ class _Exporter:
         # discrete time: per machine, (location, condition) of each option that is urgent
         # when its condition holds (keeps the tick from happening; `fsmspec.clocks`)
         self.urgent: list[list[tuple[int, str]]] = [[] for _ in net.machines]
+        names = [ident(f"v{m.vehicle}_{m.template.name}" + (f"_{m.peer}" if m.peer is not None
+                                                            else "")) for m in net.machines]
+        twice = {n for n in names if names.count(n) > 1}  # v0_a_1: a for peer 1, or a_1
+        self.procs = [f"{n}_m{k}" if n in twice else n for k, n in enumerate(names)]
 
     # ---- names ---------------------------------------------------------------------------
     def proc(self, k: int) -> str:
-        m = self.net.machines[k]
-        return ident(f"v{m.vehicle}_{m.template.name}" +
-                      (f"_{m.peer}" if m.peer is not None else ""))
+        return self.procs[k]
 
     @staticmethod
     def var(k: int, name: str) -> str:
@@ -253,6 +262,22 @@ class _Exporter:
     def chan_capacity(self, q: str) -> int:
         return self.qcap[q]
 
+    def passive_tids(self) -> None:
+        """The passive rendezvous receives, (vehicle, channel, source, signal) -> receivers,
+        and their ids (a rendezvous message's second field names the receive it joins)."""
+        net, p = self.net, self.p
+        self.passive: dict[tuple, list[tuple[int, Transition]]] = {}
+        for m in net.machines:
+            for tr in m.template.transitions:
+                trig = tr.trigger
+                if trig.kind == "receive" and p.channel(trig.channel).kind == "rendezvous" \
+                        and self.live(m.index, tr):
+                    for src in self.sources(m.index, tr):
+                        key = (m.vehicle, trig.channel, src, trig.name)
+                        self.passive.setdefault(key, []).append((m.index, tr))
+                        self.tids[(m.index, tr.index, src)] = len(self.tids)
+        self.tid_type = ctype(0, max(len(self.tids) - 1, 0))
+
     def sources(self, k: int, tr: Transition) -> tuple[int, ...]:
         if tr.trigger.kind != "receive":
             return (-1,)
@@ -261,6 +286,7 @@ class _Exporter:
     # ---- the model -----------------------------------------------------------------------
     def export(self) -> str:
         net, p = self.net, self.p
+        self.passive_tids()  # the rendezvous channels' field type needs their count
         self.qcap = {self.queue(c, i, j): p.channel(c).capacity for c, i, j in net.queues}
         out = [f"/* Promela model of protocol '{p.name}' exported by fsmspec: N={net.n}, edges "
                f"{sorted(net.graph.edges)}. See fsmspec/promela.py for the mapping. */", "",
@@ -273,33 +299,26 @@ class _Exporter:
             if c.kind == "rendezvous":
                 for i in range(net.n):
                     for j in net.neighbours[i]:
-                        out.append(f"chan {self.rv(c.name, i, j)} = [0] of {{ mtype, byte }};")
+                        out.append(f"chan {self.rv(c.name, i, j)} = [0] of "
+                                   f"{{ mtype, {self.tid_type} }};")
+        owner = ctype(0, len(net.machines))  # 0 free, else the owner's index + 1
         for v, r in net.resource_slots:
-            out.append(f"byte {self.own(v, r)} = 0;")
+            out.append(f"{owner} {self.own(v, r)} = 0;")
+        enum = ctype(0, max(len(self.enum_ids) - 1, 0))
         for m in net.machines:
             t = m.template
-            out.append(f"byte st_{m.index} = {[s.name for s in t.states].index(t.initial.name)};"
+            out.append(f"{ctype(0, len(t.states) - 1)} st_{m.index} = "
+                       f"{[s.name for s in t.states].index(t.initial.name)};"
                        f"  /* control state of {m.full_name} */")
             if (clock := self.clock(m.index)) is not None:
-                out.append(f"byte {clock} = 0;  /* clock of {m.full_name}: ticks in its control "
-                           f"state, up to the state's cap */")
+                out.append(f"{ctype(0, self.plans[m.index].size - 1)} {clock} = 0;  /* clock of "
+                           f"{m.full_name}: ticks in its control state, up to the state's cap */")
             for d in t.variables:
-                typ = {"bool": "bool", "int": "int", "enum": "byte"}[d.type.kind]
+                typ = {"bool": "bool", "int": "int", "enum": enum}[d.type.kind]
                 init = ("true" if d.init else "false") if d.type.kind == "bool" else \
                     (self.enum_ids[d.init] if d.type.kind == "enum" else d.init)
                 out.append(f"{typ} {self.var(m.index, d.name)} = {init};  "
                            f"/* {m.full_name}.{d.name} */")
-        # passive rendezvous receives: (vehicle, channel, source, signal) -> receivers
-        self.passive: dict[tuple, list[tuple[int, Transition]]] = {}
-        for m in net.machines:
-            for tr in m.template.transitions:
-                trig = tr.trigger
-                if trig.kind == "receive" and p.channel(trig.channel).kind == "rendezvous" \
-                        and self.live(m.index, tr):
-                    for src in self.sources(m.index, tr):
-                        key = (m.vehicle, trig.channel, src, trig.name)
-                        self.passive.setdefault(key, []).append((m.index, tr))
-                        self.tids[(m.index, tr.index, src)] = len(self.tids)
         out.append("")
         for m in net.machines:
             out += self.proctype(m.index)
@@ -445,7 +464,39 @@ def export_promela(net: Network, livelock: bool = False) -> str:
     require_machines(net.protocol, net.graph)  # SPIN: "no runable process"
     if not livelock:
         net.require_invariants()  # their monitor asserts them
-    return _Exporter(net, livelock).export()
+    text = _Exporter(net, livelock).export()
+    spin_limits(net, text)
+    return text
+
+
+SPIN_MAX = 255  # processes, channels and mtype names a SPIN model may have (pan's MAXPROC...)
+
+
+def spin_limits(net: Network, text: str) -> None:
+    """Raise a SpecError where the model would pass what SPIN can represent: its int is 32
+    bits, and a model has at most SPIN_MAX processes, channels and signal names (past them
+    spin or pan refuses it, or a value wraps round silently)."""
+    from .errors import Diagnostic, SpecError
+
+    errors = [Diagnostic("error", d.loc, f"templates.{t.name}.variables.{d.name}",
+                         f"the range {d.lo}..{d.hi} passes SPIN's 32-bit int, so the model "
+                         "cannot hold it", f"keep it within {-(1 << 31)}..{(1 << 31) - 1}")
+              for t in net.protocol.templates for d in t.variables
+              if d.type.kind == "int" and (d.lo < -(1 << 31) or d.hi >= 1 << 31)]
+    if len(net.protocol.signals) > SPIN_MAX:
+        errors.append(Diagnostic("error", None, "signals",
+                                 f"{len(net.protocol.signals)} signals: SPIN's mtype holds at "
+                                 f"most {SPIN_MAX}"))
+    counts = (("processes", len(re.findall(r"^active proctype ", text, re.M))),
+              ("channels", len(re.findall(r"^chan ", text, re.M))))
+    for what, count in counts:
+        if count > SPIN_MAX:
+            errors.append(Diagnostic(
+                "error", None, "--vehicles", f"the model of N={net.n} has {count:,} {what}; "
+                f"SPIN runs at most {SPIN_MAX}", "export a smaller team (fsmspec check has no "
+                "such limit)"))
+    if errors:
+        raise SpecError(errors)
 
 
 def pan_flags(text: str, livelock: bool = False) -> list[str]:
@@ -486,13 +537,14 @@ def add_export_parser(sub, epilog: str) -> None:
 
 
 def cmd_export(args) -> int:
-    import os
     import sys
 
     from .errors import EXIT_HOLDS
     from .network import compile_network
+    from .outfiles import refuse_inputs, write_file
     from .parse import load_protocol_with_warnings
     from .topology import build_topology
+    refuse_inputs(args.promela, "--promela", [args.file, *_topology_files(args.topology)])
     protocol, warnings = load_protocol_with_warnings(args.file)
     topology_warnings: list = []
     graph = build_topology(args.topology, args.vehicles, topology_warnings)
@@ -501,14 +553,8 @@ def cmd_export(args) -> int:
     net = compile_network(protocol, graph, args.time)
     text = export_promela(net, args.livelock)
     try:
-        f = open(args.promela, "w", encoding="utf-8")  # noqa: SIM115 (a failed open truncates nothing)
+        write_file(args.promela, text.encode("utf-8"))
     except (OSError, ValueError) as exc:  # ValueError: an empty or NUL-bearing path
-        raise _cannot_write(args.promela, exc) from None
-    try:
-        with f:
-            f.write(text)
-    except OSError as exc:  # a full disk: the partial model this run wrote is no model
-        os.unlink(args.promela)
         raise _cannot_write(args.promela, exc) from None
     if protocol.time is not None and args.time == "untimed":
         print(f"note: the Promela model is untimed: the time: section of '{protocol.name}' is "
@@ -520,6 +566,14 @@ def cmd_export(args) -> int:
           f"verify with: spin -o2 -a {args.promela} && "
           f"gcc -O2 {build} -o pan pan.c && ./pan {search}-m10000000")
     return EXIT_HOLDS
+
+
+def _topology_files(topology: str | None) -> list[str]:
+    """The topology files a --topology value names (outputs must not replace them)."""
+    from pathlib import Path
+
+    from .topology import split_topologies
+    return [t for t in split_topologies(topology or "") if Path(t).is_file()]
 
 
 def _cannot_write(path: str, exc: Exception):

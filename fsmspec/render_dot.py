@@ -7,6 +7,7 @@ FSMSPEC_DOT environment variable); when it is missing, `GraphvizMissing` says ho
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 
@@ -40,9 +41,14 @@ class GraphvizMissing(RuntimeError):
         super().__init__(INSTALL_HINT)
 
 
+# control characters other than line breaks: no SVG may hold them (XML 1.0), so they are drawn
+# as U+FFFD (a transition `name: "x\u0001y"` made dot write a file no XML parser reads)
+CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+
+
 def quote(text: str) -> str:
     """A DOT double-quoted string: backslashes and quotes escaped, line breaks as \\n."""
-    text = str(text).replace("\\", "\\\\").replace('"', '\\"')
+    text = CONTROL.sub("\ufffd", str(text)).replace("\\", "\\\\").replace('"', '\\"')
     return '"' + "\\n".join(text.replace("\r", "").split("\n")) + '"'
 
 

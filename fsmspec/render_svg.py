@@ -8,9 +8,10 @@ notes are boxes over their lifelines (losses red, the verdict spanning all lifel
 
 from __future__ import annotations
 
-from xml.sax.saxutils import escape as _xml
+from xml.sax.saxutils import escape
 
 from .diagram import Arrow, Note, SequenceChart
+from .render_dot import CONTROL
 from .trace import wrap_words
 
 COL = 230          # distance between lifelines
@@ -22,6 +23,11 @@ FONT = "font-family=\"Helvetica, Arial, sans-serif\" font-size=\"12\""
 
 _NOTE_FILL = {"move": ("#fff8d6", "#a08a2a"), "loss": ("#fde0e0", "#b00000"),
               "final": ("#eeeeee", "#777777"), "verdict": ("#f8c4c4", "#b00000")}
+
+
+def _xml(text: str) -> str:
+    """Text for an SVG element: escaped, and without the control characters XML forbids."""
+    return escape(CONTROL.sub("\ufffd", text))
 
 
 def _wrap(text: str, width_px: float) -> list[str]:

@@ -17,6 +17,7 @@ from collections.abc import Callable
 from typing import Any, TextIO
 
 EXIT_BROKEN_PIPE = 128 + 13  # the reader of stdout went away (as a tool killed by SIGPIPE)
+LARGE = 1 << 16  # a write past a pipe's buffer may be cut short without an error (below)
 
 
 class GuardedStdout:
@@ -30,10 +31,26 @@ class GuardedStdout:
     def write(self, text: str) -> int:
         if self.error is None:
             try:
-                return self.stream.write(text)
+                if len(text) > LARGE and hasattr(self.stream, "buffer"):
+                    self._write_all(text)
+                else:
+                    return self.stream.write(text)
             except OSError as exc:
                 self._failed(exc)
         return len(text)
+
+    def _write_all(self, text: str) -> None:
+        """A large text, to its end: when the reader of a pipe leaves during a write, the
+        kernel reports the bytes it took, and Python's text layer drops the rest without an
+        error (`diagram ... | head` exited 0); writing the rest again gets the EPIPE."""
+        self.stream.flush()
+        view = memoryview(text.encode(self.stream.encoding, self.stream.errors or "strict"))
+        while view:
+            n = self.stream.buffer.write(view)
+            if not n:
+                raise OSError(errno.EIO, "stdout took no bytes")
+            view = view[n:]
+        self.stream.buffer.flush()
 
     def flush(self) -> None:
         if self.error is None:

@@ -210,11 +210,20 @@ def _too_deep(root: yaml.Node) -> yaml.Node | None:
     return None
 
 
+MAX_FILE_BYTES = 64 << 20  # a YAML input larger than this is no protocol (nor an endless one)
+
+
 def read_yaml_file(path: str | Path, out: Collector) -> Node | None:
     """Read and parse a YAML file; a missing or unreadable file is a located error too."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as f:  # a FIFO (<(...)) reads as well; /dev/zero stops here
+            data = f.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            out.error(Location(str(p), 1, 1), "", f"file is larger than "
+                      f"{MAX_FILE_BYTES >> 20} MiB", "expected a YAML protocol or topology file")
+            return None
+        text = data.decode("utf-8")
     except OSError as exc:
         out.error(Location(str(p), 1, 1), "", f"cannot read file: {exc.strerror or exc}")
         return None

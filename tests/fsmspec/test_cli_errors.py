@@ -220,25 +220,39 @@ def test_a_sweep_names_what_each_run_never_reaches(capsys):
     assert any(line.startswith("N=4 star: ") and "Relay->Idle" in line for line in err), err
 
 
-def test_export_that_cannot_open_its_file_leaves_the_file_alone(capsys, tmp_path, monkeypatch):
-    """Regression: a model that could not be opened (read-only, busy) was deleted."""
-    import builtins
-
-    import fsmspec.promela as promela
+def test_an_export_that_fails_leaves_every_file_as_it_was(capsys, tmp_path, monkeypatch):
+    """A write that fails (a full disk) leaves the earlier model whole and no part file; a
+    device (here a link to /dev/full) is written in place and never removed (the export
+    unlinked its path on any write error: as root it deleted /dev/full itself); the input
+    protocol is never the output."""
+    import fsmspec.outfiles as outfiles
 
     path = tmp_path / "p.yaml"
     path.write_text(BASE)
     old = tmp_path / "old.pml"
     old.write_text("an earlier model\n")
 
-    def refuse(file, *args, **kwargs):
-        raise PermissionError(13, "Permission denied")
+    def full(*args, **kwargs):
+        raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(promela, "open", refuse, raising=False)
+    monkeypatch.setattr(outfiles.os, "replace", full)
     assert main(["export", str(path), "-n", "2", "--promela", str(old)]) == 2
     assert "cannot write" in capsys.readouterr().err
     assert old.read_text() == "an earlier model\n"
-    monkeypatch.setattr(promela, "open", builtins.open, raising=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old.pml", "p.yaml"]
+    monkeypatch.undo()
+    device = tmp_path / "full.pml"
+    device.symlink_to("/dev/full")
+    assert main(["export", str(path), "-n", "2", "--promela", str(device)]) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert device.is_symlink() and os.path.exists("/dev/full")
+    assert main(["export", str(path), "-n", "2", "--promela", str(path)]) == 2
+    assert "is the input file" in capsys.readouterr().err and path.read_text() == BASE
+    assert main(["export", str(path), "-n", "2", "--promela", str(old)]) == 0
+    assert old.read_text().startswith("/* Promela model")
+    old.chmod(0o640)  # replaced, the file keeps its mode
+    assert main(["export", str(path), "-n", "2", "--promela", str(old)]) == 0
+    assert oct(old.stat().st_mode)[-3:] == "640"
 
 
 HELLO = str(EXAMPLES.parent.parent / "docs" / "examples" / "hello.yaml")

@@ -1,0 +1,110 @@
+"""What the command lines write, and what they refuse to write (fsmspec.outfiles, stdout).
+
+Regressions of an adversarial review: an output option that named the input protocol replaced
+it; the export accepted models SPIN cannot represent; a name with a trailing newline passed as
+an identifier; an SVG with a control character was no XML; `diagram ... | head` exited 0; a
+protocol read from /dev/zero filled the memory.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import xml.dom.minidom
+from pathlib import Path
+
+import pytest
+
+from fsmspec.cli import main
+from tests.diagrams.helpers import needs_dot
+from tests.fsmspec.test_errors import EXAMPLES
+
+HELLO = str(EXAMPLES.parent.parent / "docs" / "examples" / "hello.yaml")
+
+
+def _protocol(tmp_path: Path, text: str, name: str = "p.yaml") -> str:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return str(path)
+
+
+def test_no_output_option_replaces_the_input(tmp_path, capsys) -> None:
+    path = _protocol(tmp_path, Path(HELLO).read_text(encoding="utf-8"))
+    before = Path(path).read_text(encoding="utf-8")
+    topo = _protocol(tmp_path, "edges: [[0, 1]]\n", "topo.yaml")
+    runs = [["diagram", path, "-o", path],
+            ["check", path, "-n", "2", "-t", "ring", "-p", "deadlock", "--trace-out", path],
+            ["export", path, "-n", "2", "--promela", path],
+            ["export", path, "-t", topo, "--promela", topo]]
+    for argv in runs:
+        assert main(argv) == 2, argv
+        assert "is the input file" in capsys.readouterr().err, argv
+    assert Path(path).read_text(encoding="utf-8") == before
+    assert Path(topo).read_text(encoding="utf-8") == "edges: [[0, 1]]\n"
+    assert main(["diagram", path, "-o", str(tmp_path / "out.md") + "/"]) == 2
+    assert "names a folder, not a file" in capsys.readouterr().err
+
+
+def test_the_export_refuses_what_spin_cannot_hold(tmp_path, capsys) -> None:
+    """A 32-bit int passed (SPIN's int wrapped round silently), and SPIN's 255 processes
+    and channels (spin or pan refused the model the export had called good)."""
+    big = _protocol(tmp_path, "protocol: big\nsignals: []\ntemplates:\n  v:\n    variables:\n"
+                    "      x: {type: int, min: 2147483646, max: 2147483649}\n"
+                    "    states:\n      A: {initial: true, end: true}\n")
+    out = tmp_path / "m.pml"
+    assert main(["export", big, "-n", "1", "--promela", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert ":6:7: error: the range 2147483646..2147483649 passes SPIN's 32-bit int" in err, err
+    assert not out.exists()
+    assert main(["export", HELLO, "-n", "129", "-t", "line", "--promela", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "the model of N=129 has 256 processes; SPIN runs at most 255" in err
+    assert "the model of N=129 has 256 channels" in err and not out.exists()
+    assert main(["export", HELLO, "-n", "128", "-t", "line", "--promela", str(out)]) == 0
+
+
+def test_process_names_that_collide_are_told_apart(tmp_path) -> None:
+    """Template `a` for peer 1 and template `a_1` were both `v0_a_1` (spin -a: syntax
+    error); only the colliding names change."""
+    path = _protocol(tmp_path, "protocol: coll\nsignals: []\ntemplates:\n  a:\n    per: link\n"
+                     "    states:\n      Idle: {initial: true, end: true}\n  a_1:\n"
+                     "    states:\n      Idle: {initial: true, end: true}\n")
+    out = tmp_path / "m.pml"
+    assert main(["export", path, "-n", "2", "--promela", str(out)]) == 0
+    names = [line.split()[2].split("(")[0] for line in out.read_text().splitlines()
+             if line.startswith("active proctype v")]
+    assert names == ["v0_a_1_m0", "v0_a_1_m1", "v1_a_0", "v1_a_1"]
+
+
+def test_a_name_with_a_trailing_newline_is_no_identifier(tmp_path, capsys) -> None:
+    path = _protocol(tmp_path, 'protocol: nl\nsignals: ["ping\\n"]\ntemplates:\n  v:\n'
+                     '    states:\n      Idle: {initial: true, end: true}\n')
+    assert main(["validate", path]) == 2
+    assert ":2:11: error: expected a signal name" in capsys.readouterr().err
+
+
+@needs_dot
+def test_a_control_character_in_a_name_still_draws_valid_svg(tmp_path) -> None:
+    path = _protocol(tmp_path, 'protocol: cc\nsignals: []\ntemplates:\n  v:\n    states:\n'
+                     '      A: {initial: true, end: true}\n      B: {end: true}\n'
+                     '    transitions:\n      - {from: A, to: B, name: "x\\u0001y"}\n')
+    svg = tmp_path / "cc.svg"
+    assert main(["diagram", path, "-o", str(svg)]) == 0
+    xml.dom.minidom.parse(str(svg))  # raises on a character XML forbids
+
+
+def test_a_large_output_into_a_closed_pipe_exits_141() -> None:
+    """3.6 MB into `head -c 10`: the kernel took 64 KiB, Python's text layer dropped the rest
+    without an error, and the command exited 0."""
+    fsmspec = f"{sys.executable} -c 'import sys; from fsmspec.cli import main; sys.exit(main())'"
+    cmd = (f"{fsmspec} diagram {EXAMPLES / 'acs_naive.yaml'} --product "
+           "-n 3 -t complete --max-states 10000 | head -c 10 > /dev/null; "
+           "echo ${PIPESTATUS[0]}")
+    run = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=120)
+    assert run.stdout.strip() == "141", run.stderr
+
+
+@pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
+def test_an_endless_input_is_refused(capsys) -> None:
+    assert main(["validate", "/dev/zero"]) == 2
+    assert "/dev/zero:1:1: error: file is larger than 64 MiB" in capsys.readouterr().err
