@@ -14,6 +14,7 @@ input or usage, 3 an output (a file, stdout) could not be written, 130 interrupt
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,7 +22,7 @@ from pathlib import Path
 from fsmspec.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
 from fsmspec.stdout import run_guarded
 from hybrid.scenario import builtin_scenarios, load_scenario, scenario_error
-from hybrid.writes import EXIT_WRITE, WriteError, make_folder
+from hybrid.writes import EXIT_WRITE, WriteError, check_not_input, make_folder
 
 EXIT_OK = 0
 EXIT_INTERRUPTED = 130
@@ -96,6 +97,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         check_scheduler(args.scheduler)
     sweep = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path("runs") / sweep.name
+    check_not_input([(out / "results.csv", "--out"), (out / "results.csv.tmp", "--out")],
+                    sweep.inputs())
     make_folder(out, "--out")
     try:
         res = run_sweep(sweep, out, args.jobs, args.scheduler, not args.no_progress)
@@ -113,27 +116,35 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from hybrid.report import write_report
-    from hybrid.results import read_text
+    from hybrid.inputs import read_input
+    from hybrid.report import FIGURE, write_report
 
     table = Path(args.results)
     out = Path(args.out) if args.out else table.with_name("report.md")
     figures = Path(args.figures) if args.figures else out.parent / "img"
-    intro = read_text(Path(args.intro), "the --intro Markdown file") if args.intro else ""
     figures_option = "--figures" if args.figures else "--out (the figures go to its img/)"
+    check_not_input([(out, "--out"), (figures / FIGURE, figures_option)],
+                    [table] + ([Path(args.intro)] if args.intro else []))
+    intro = read_input(Path(args.intro), "the --intro Markdown file") if args.intro else ""
     if out.is_dir():
         raise scenario_error(f"{out} is a folder", "--out", "give the Markdown file to write")
     for folder, option in ((out.parent, "--out"), (figures, figures_option)):
         if folder.exists() and not folder.is_dir():
             raise scenario_error(f"{folder} exists and is not a folder", option)
     try:
-        write_report(table, out, figures, args.title or f"Sweep report: {table.parent.name}",
+        write_report(table, out, figures, args.title or f"Sweep report: {report_name(table)}",
                      intro)
     except WriteError as exc:
         raise scenario_error(str(exc), figures_option if exc.path.parent == figures
                              else "--out") from None
     print(f"report: {out} (figures in {figures})")
     return EXIT_OK
+
+
+def report_name(table: Path) -> str:
+    """What a report is named after: the table's folder (of the absolute path, so a bare
+    file name names the current folder), else the file's name."""
+    return Path(os.path.abspath(table)).parent.name or table.name
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -178,11 +189,14 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hybrid.outputs import metrics, write_run
+    from hybrid.outputs import PLOT_FILES, RUN_FILES, metrics, write_run
     from hybrid.simulate import simulate
 
     sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"
+    check_not_input([(out / f, "--out") for f in RUN_FILES]
+                    + [(out / "plots" / f, "--out") for f in PLOT_FILES],
+                    [Path(sc.file), Path(sc.protocol_file)])
     make_folder(out, "--out")  # before the run: a bad folder must not cost the simulation
     res = simulate(sc, interruptible=True)
     m = metrics(res)

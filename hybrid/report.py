@@ -1,10 +1,13 @@
 """`hybrid report`: comparisons drawn from a sweep's results table, and a Markdown summary.
 
-Statistics use the runs with status ``ok``. For each protocol and th: the median and the
-interquartile range over the other varied keys (seeds, typically) of the formation error, the
-messages and the search time; a plot of each against th; the share of the variance of each
-metric explained by each varied key (eta squared of a one-way split); and, when the table has
-both ACS and SCS, the seed's claims checked one by one.
+Statistics use the runs with status ``ok``. For each protocol (as the sweep file wrote it,
+:func:`labels`) and th: the median and the interquartile range over the other varied keys
+(seeds, typically) of the formation error, the messages and the search time, over the runs
+that define each (empty cells are undefined values; a table holds no inf or nan,
+:func:`hybrid.results.read_table`); a plot of each against th; the share of the variance of
+each metric explained by each varied key (eta squared of a one-way split); and, when the table
+has both ACS and SCS, the seed's claims checked one by one (``not checked: no data`` where no
+run defines the metric).
 """
 
 from __future__ import annotations
@@ -21,28 +24,33 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from hybrid.results import number, read_table  # noqa: E402
-from hybrid.writes import writing  # noqa: E402
+from hybrid.writes import check_not_input, writing  # noqa: E402
 
 SHOWN = (("along_path_error_m.rms", "formation error, along-path rms [m]"),
          ("estimator_error_m.rms", "estimator error, rms [m]"),
          ("messages", "messages (acoustic + optical)"),
          ("total_search_time_s", "search time, all vehicles [s]"))
 MARGIN = 0.05  # an error lower by less than this share is not counted as lower
+FIGURE = "metrics_vs_th.png"  # the figure of `hybrid report`, in its --figures folder
+NO_DATA = "not checked: no data"
 
 
 @dataclass(frozen=True)
 class Cell:
-    """Median and quartiles of one metric over the runs of one (protocol, th) group."""
+    """Median and quartiles of one metric over the runs of one (protocol, th) group: over
+    the ``n`` of its ``runs`` that define it (an empty cell is an undefined value)."""
 
     n: int
     median: float
     q1: float
     q3: float
+    runs: int = 0
 
     def text(self) -> str:
         if self.n == 0:
             return "n/a"
-        return f"{fmt(self.median)} [{fmt(self.q1)}, {fmt(self.q3)}]"
+        part = f" ({self.n} of {self.runs} runs)" if self.n < self.runs else ""
+        return f"{fmt(self.median)} [{fmt(self.q1)}, {fmt(self.q3)}]{part}"
 
 
 def fmt(v: float) -> str:
@@ -61,23 +69,54 @@ def values(rows: list[dict[str, str]], metric: str) -> np.ndarray:
 def stats(rows: list[dict[str, str]], metric: str) -> Cell:
     """Median and quartiles of ``metric`` over ``rows`` (undefined values left out)."""
     x = values(rows, metric)
-    x = x[np.isfinite(x)]
+    x = x[np.isfinite(x)]  # the table holds no inf or nan (read_table): undefined values
     if x.size == 0:
-        return Cell(0, np.nan, np.nan, np.nan)
+        return Cell(0, np.nan, np.nan, np.nan, len(rows))
     q1, med, q3 = np.percentile(x, [25, 50, 75])
-    return Cell(int(x.size), float(med), float(q1), float(q3))
+    return Cell(int(x.size), float(med), float(q1), float(q3), len(rows))
 
 
-def label(row: dict[str, str]) -> str:
-    """The protocol of a run (file stem) and, when they differ, its estimator strategy."""
-    stem = Path(row["protocol"]).stem
-    return stem if stem == row["strategy"] else f"{stem}/{row['strategy']}"
+def protocol(row: dict[str, str]) -> str:
+    """The protocol of a run as the sweep file wrote it (``vary.protocol``, so that two files
+    of one name stay apart), else the table's protocol file name."""
+    return row.get("vary.protocol") or row["protocol"]
+
+
+def labels(rows: list[dict[str, str]]) -> list[str]:
+    """The protocol label of each row: the protocol's file stem, with the shortest end of its
+    path that tells it apart from another protocol of the same stem (``v1/acs``, ``v2/acs``),
+    and the estimator strategy when it differs from the stem (``acs/scs``, ``v1/acs (scs)``)."""
+    by_stem: dict[str, set[str]] = defaultdict(set)
+    for r in rows:
+        by_stem[Path(protocol(r)).stem].add(protocol(r))
+    name: dict[str, str] = {}
+    for stem, written in by_stem.items():
+        name.update(_apart(stem, sorted(written)))
+    out = []
+    for r in rows:
+        n, stem = name[protocol(r)], Path(protocol(r)).stem
+        out.append(n if stem == r["strategy"] else
+                   f"{n}/{r['strategy']}" if n == stem else f"{n} ({r['strategy']})")
+    return out
+
+
+def _apart(stem: str, written: list[str]) -> dict[str, str]:
+    """Names for protocols of one stem: the stem alone, else the shortest common number of
+    trailing path parts (the stem last) that differ, else the values as written."""
+    if len(written) == 1:
+        return {written[0]: stem}
+    parts = {w: [*(q.rstrip("/\\") for q in Path(w).parent.parts), stem] for w in written}
+    for k in range(2, max(len(p) for p in parts.values()) + 1):
+        names = {w: "/".join(p[-k:]) for w, p in parts.items()}
+        if len(set(names.values())) == len(written):
+            return names
+    return {w: w for w in written}
 
 
 def groups(rows: list[dict[str, str]]) -> dict[tuple[str, float], list[dict[str, str]]]:
     g: dict[tuple[str, float], list[dict[str, str]]] = defaultdict(list)
-    for r in rows:
-        g[(label(r), float(r["th"]))].append(r)
+    for r, p in zip(rows, labels(rows), strict=True):
+        g[(p, float(r["th"]))].append(r)
     return dict(sorted(g.items()))
 
 
@@ -149,21 +188,29 @@ def claims(g: dict[tuple[str, float], list[dict[str, str]]], rows: list[dict[str
                    "message in most runs (the errors stay below th); those th values are left "
                    "out of the comparisons below.")
 
-    def compare(metric: str) -> tuple[int, list[str]]:
-        wins, parts = 0, []
+    def compare(metric: str) -> tuple[int, int, list[str]]:
+        """ACS's wins, the th values where both medians are defined, the medians."""
+        wins, known, parts = 0, 0, []
         for th in ths:
             a, s = stats(g[("acs", th)], metric).median, stats(g[("scs", th)], metric).median
-            wins += bool(a < s)
+            if np.isfinite(a) and np.isfinite(s):
+                known += 1
+                wins += bool(a < s)
             parts.append(f"th {th:g}: {fmt(a)} vs {fmt(s)}")
-        return wins, parts
+        return wins, known, parts
 
     for metric, what in (("messages", "messages"), ("total_search_time_s", "search time [s]"),
                          ("along_path_error_m.rms", "formation error [m]"),
                          ("estimator_error_m.rms", "estimator error [m]")):
-        wins, parts = compare(metric)
-        verdict = ("agrees" if wins == len(ths) else "disagrees" if wins == 0 else "mixed")
-        out.append(f"- ACS lower {what} than SCS at {wins} of {len(ths)} th values "
-                   f"(median ACS vs SCS: {'; '.join(parts)}): **{verdict}**.")
+        wins, known, parts = compare(metric)
+        medians = f"(median ACS vs SCS: {'; '.join(parts)})"
+        if not known:  # no run defines the metric (e.g. converged_after past the duration)
+            out.append(f"- ACS lower {what} than SCS: no th value where both have a value "
+                       f"{medians}: **{NO_DATA}**.")
+            continue
+        verdict = ("agrees" if wins == known else "disagrees" if wins == 0 else "mixed")
+        out.append(f"- ACS lower {what} than SCS at {wins} of {known} th values"
+                   f"{_without(len(ths) - known)} {medians}: **{verdict}**.")
     out += dominance(g, ths, both)
     out += below_threshold(g, ths)
     if keys:
@@ -178,22 +225,33 @@ def dominance(g: dict[tuple[str, float], list[dict[str, str]]], ths: list[float]
     out = []
     err = "along_path_error_m.rms"
     for cost, what in (("messages", "messages"), ("total_search_time_s", "search time")):
-        beaten, n = [], 0
+        beaten, n, blank = [], 0, 0
         for th in ths:
             e_s, c_s = stats(g[("scs", th)], err).median, stats(g[("scs", th)], cost).median
             if c_s == 0.0:
+                continue
+            if not (np.isfinite(e_s) and np.isfinite(c_s)):
+                blank += 1
                 continue
             better = [t for t in both if stats(g[("acs", t)], err).median < (1 - MARGIN) * e_s
                       and stats(g[("acs", t)], cost).median <= c_s]
             n += bool(better)
             by = "ACS th " + ", ".join(f"{t:g}" for t in better) if better else "none"
             beaten.append(f"th {th:g}: {by}")
+        claim = (f"- SCS settings (with any {what}) for which an ACS th reaches a median "
+                 f"formation error lower by more than {MARGIN:.0%} with no more median {what}")
         if beaten:
-            out.append(f"- SCS settings (with any {what}) for which an ACS th reaches a median "
-                       f"formation error lower by more than {MARGIN:.0%} with no more median "
-                       f"{what}: {n} of "
-                       f"{len(beaten)} ({'; '.join(beaten)}).")
+            out.append(f"{claim}: {n} of {len(beaten)}{_without(blank)} "
+                       f"({'; '.join(beaten)}).")
+        elif blank:
+            out.append(f"{claim}: **{NO_DATA}** (no SCS median at th "
+                       f"{', '.join(f'{t:g}' for t in ths)}).")
     return out
+
+
+def _without(k: int) -> str:
+    """What a count of th values leaves out: those where a median is undefined."""
+    return f" ({k} more without data)" if k else ""
 
 
 def below_threshold(g: dict[tuple[str, float], list[dict[str, str]]],
@@ -202,14 +260,18 @@ def below_threshold(g: dict[tuple[str, float], list[dict[str, str]]],
     corrected only when a link exchange resets them, as ACS's bidirectional exchange does)."""
     out = []
     for p in ("acs", "scs"):
-        parts, n = [], 0
+        parts, n, known = [], 0, 0
         for th in ths:
             rs = g[(p, th)]
             e, th_m = stats(rs, "estimator_error_m.rms").median, number(rs[0]["th_m"])
+            known += bool(np.isfinite(e))
             n += bool(e < th_m)
             parts.append(f"th {th:g} ({fmt(th_m)} m): {fmt(e)}")
-        out.append(f"- {p.upper()} median estimator error below th K_sn at {n} of {len(ths)} "
-                   f"th values ({'; '.join(parts)}).")
+        shown = "; ".join(parts)
+        out.append(f"- {p.upper()} median estimator error below th K_sn at {n} of {known} "
+                   f"th values{_without(len(ths) - known)} ({shown})." if known else
+                   f"- {p.upper()} median estimator error below th K_sn: **{NO_DATA}** "
+                   f"({shown}).")
     return out
 
 
@@ -224,8 +286,9 @@ def influence(rows: list[dict[str, str]], keys: list[str]) -> list[str]:
            f"`{top.removeprefix('vary.')}` (eta² {fmt(shares[top])}; the seed says th): "
            f"**{'agrees' if top == 'vary.th' else 'disagrees'}**."]
     inner = [k for k in keys if k != "vary.protocol"]
-    for p in sorted({label(r) for r in rows}):
-        rs = [r for r in rows if label(r) == p]
+    names = labels(rows)
+    for p in sorted(set(names)):
+        rs = [r for r, q in zip(rows, names, strict=True) if q == p]
         sh = {k: eta_squared(rs, k, err) for k in inner}
         if sh:
             out.append(f"- Within {p}: " + ", ".join(
@@ -280,8 +343,9 @@ def summary(rows: list[dict[str, str]], table: Path, out: Path, figure: Path, ti
 
 def write_report(table: Path, out: Path, figures: Path, title: str, intro: str = "") -> Path:
     """Write the Markdown summary and its figure (``figures/metrics_vs_th.png``); raises
-    WriteError."""
-    figure = figures / "metrics_vs_th.png"
+    WriteError, and SpecError for an output that is the table (before anything is read)."""
+    figure = figures / FIGURE
+    check_not_input([(out, "--out"), (figure, "--figures")], [table])
     rows = read_table(table)
     text = summary(rows, table, out, figure, title, intro)
     plot(groups([r for r in rows if r["status"] == "ok"]), figure)

@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from fsmspec.errors import Collector, Diagnostic, Location, SpecError, did_you_mean, quote
+from hybrid.inputs import read_input
 from hybrid.writes import WriteError, writing
 
 STATS = ("along_path_error_m", "formation_spread_m", "cross_track_error_m", "estimator_error_m",
@@ -92,7 +93,7 @@ class ResultsTable:
         """Keep the valid rows of an existing table (:func:`parse_table`, the report's parser
         too); every other row is dropped, its run runs again, and ``notes`` says so (one
         located warning for each kind of bad row, with the lines of the others)."""
-        text = read_text(self.path, "a results table", "use another --out folder, or move "
+        text = read_input(self.path, "a results table", "use another --out folder, or move "
                          "the file away to start over (it is left as it is)")
         if "\n" not in text:  # no complete line, not even the header: nothing to keep
             return
@@ -169,7 +170,7 @@ def read_table(path: str | Path) -> list[dict[str, str]]:
     a resumed sweep runs them again instead)."""
     p = Path(path)
     out = Collector(str(p))
-    text = read_text(p, "a results table", "give the results.csv that `hybrid sweep` writes")
+    text = read_input(p, "a results table", "give the results.csv that `hybrid sweep` writes")
     table = parse_table(p, text)
     missing = [c for c in ("run", "status", "error", *RUN_COLUMNS, *METRICS)
                if c not in table.header]
@@ -275,21 +276,28 @@ def _row_problems(p: Path, line_no: int, line: str, header: list[str],
     for c in NUMBERS:
         if c in row and not _is_number(row[c], empty=c != "th"):
             got = repr(quote(row[c])) if row[c] else "an empty cell"
-            problems.append(Problem(where[c], c, f"expected a number, got {got}", "",
+            finite = row[c] and _is_number(row[c], empty=False, finite=False)
+            problems.append(Problem(where[c], c, f"expected a {'finite ' if finite else ''}"
+                                    f"number, got {got}", NOT_FINITE if finite else "",
                                     "number"))
     return problems
 
 
-def _is_number(v: str, empty: bool) -> bool:
-    """Whether `number`, which the report reads cells with, reads this one (an empty cell,
-    nan, only when ``empty`` allows it)."""
+NOT_FINITE = ("`hybrid sweep` writes an undefined or non-finite value as an empty cell, never "
+              "inf or nan: a cell edited by hand or another program's table")
+
+
+def _is_number(v: str, empty: bool, finite: bool = True) -> bool:
+    """Whether `number`, which the report reads cells with, reads this one (an empty cell
+    only when ``empty`` allows it; inf and nan only without ``finite``: a sweep writes no
+    such cell, :func:`cell`)."""
     if v == "":
         return empty
     try:
-        number(v)
+        x = number(v)
     except ValueError:
         return False
-    return True
+    return math.isfinite(x) or not finite
 
 
 def _cell_columns(line: str) -> list[int]:
@@ -301,26 +309,6 @@ def _cell_columns(line: str) -> list[int]:
         elif ch == "," and not quoted:
             starts.append(i + 2)
     return starts
-
-
-def read_text(p: Path, what: str, hint: str = "") -> str:
-    """The UTF-8 text of ``what`` (e.g. "a results table") at ``p``; a folder, an unreadable
-    file or bytes that are not UTF-8 are a located SpecError."""
-    out = Collector(str(p))
-    try:
-        return p.read_bytes().decode("utf-8")
-    except IsADirectoryError:
-        out.error(Location(str(p), 1, 1), "", f"is a folder; expected {what}", hint)
-    except OSError as exc:
-        out.error(Location(str(p), 1, 1), "", f"cannot read {what}: {exc.strerror or exc}",
-                  hint)
-    except UnicodeDecodeError as exc:
-        data = exc.object[:exc.start]
-        line = data.count(b"\n") + 1
-        column = exc.start - (data.rfind(b"\n") + 1) + 1
-        out.error(Location(str(p), line, column), "",
-                  f"not UTF-8 text (byte 0x{exc.object[exc.start]:02x}); expected {what}", hint)
-    raise SpecError(out.items)
 
 
 def number(v: str) -> float:

@@ -14,16 +14,17 @@ from pathlib import Path as FsPath
 
 import networkx as nx
 
-from fsmspec import load_protocol
+from fsmspec import parse_protocol_text
 from fsmspec.errors import Collector, SpecError, did_you_mean
 from fsmspec.model import Protocol
-from fsmspec.yamlload import Node, read_yaml_file
+from fsmspec.yamlload import Node
 from hybrid import limits as L
 from hybrid import paths as P
 from hybrid.channels import WATER_ATTENUATION, AcousticConfig, OpticalConfig, beer_lambert_range
 from hybrid.consensus import ConsensusParams
 from hybrid.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_SURGE_GAIN, DEFAULT_V_MAX
 from hybrid.guidance import GuidanceParams
+from hybrid.inputs import read_input, read_yaml
 from hybrid.limits import (
     MAX_CURRENT,
     MAX_HEADING_DEG,
@@ -116,7 +117,8 @@ class Scenario:
         return tuple(P.formation_paths(self.path, [v.offset for v in self.vehicles]))
 
     def protocol(self) -> Protocol:
-        return load_protocol(self.protocol_file)
+        text = read_input(self.protocol_file, "a protocol file")
+        return parse_protocol_text(text, self.protocol_file)[0]
 
     def with_overrides(self, protocol: str | None = None, duration: float | None = None,
                        seed: int | None = None) -> Scenario:
@@ -172,7 +174,7 @@ def load_scenario(name_or_path: str | FsPath) -> Scenario:
     """Load a built-in scenario by name, or a scenario file; raises SpecError when invalid."""
     path = scenario_path(name_or_path)
     out = Collector(str(path))
-    root = read_yaml_file(path, out)
+    root, _ = read_yaml(path, out, "a scenario file")
     scenario = None if root is None else scenario_from_node(root, path, out)
     out.raise_if_errors()
     assert scenario is not None

@@ -5,6 +5,12 @@
 runs the sweeps of examples/sweeps/ (rows already in runs/study/ are kept) and writes the
 document: the hand-written text of examples/sweeps/scs-vs-acs.md, then one generated section
 per sweep (table, figure, eta squared, the seed's conclusions checked).
+
+Everything is checked before the first run: the sweep files, --jobs and --scheduler, and that
+--runs, --figures and the folder of --out can be written (and are none of the inputs). Exit
+codes as `hybrid sweep` and `hybrid report`: 0 written, 2 invalid input or usage (also the
+document or a figure that could not be written: rerun, the runs are kept), 3 a results table
+could not be written (the finished runs are in it: rerun to continue), 130 interrupted.
 """
 
 from __future__ import annotations
@@ -14,12 +20,16 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from fsmspec.errors import SpecError
-from hybrid.cli import print_errors
+from fsmspec.errors import EXIT_INVALID, SpecError
+from fsmspec.stdout import run_guarded
+from hybrid.cli import EXIT_INTERRUPTED, print_errors
+from hybrid.inputs import read_input
 from hybrid.report import groups, plot, summary
 from hybrid.results import read_table
-from hybrid.sweep import load_sweep
-from hybrid.sweeprun import run_sweep
+from hybrid.scenario import scenario_error
+from hybrid.sweep import Sweep, load_sweep
+from hybrid.sweeprun import check_scheduler, run_sweep
+from hybrid.writes import EXIT_WRITE, WriteError, check_not_input, check_writable, writing
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEPS = ("examples/sweeps/scs-vs-acs.yaml", "examples/sweeps/scs-vs-acs-gentle.yaml")
@@ -27,21 +37,30 @@ TEXT = "examples/sweeps/scs-vs-acs.md"
 TITLE = "Study: SCS against ACS over th and seeds"
 
 
-def build(sweeps: Sequence[Path], runs: Path, out: Path, figures: Path, text: str,
+def build(sweeps: Sequence[Sweep], runs: Path, out: Path, figures: Path, text: str,
           jobs: int | None = None, scheduler: str | None = None) -> Path:
-    """Run each sweep into ``runs/NAME`` and write the study document."""
+    """Run each sweep into ``runs/NAME`` and write the study document. A results table that
+    cannot be written raises WriteError; the document or a figure, a usage error naming
+    --out or --figures (a rerun skips the runs done)."""
     parts = [f"# {TITLE}", "", text.strip(), ""]
-    for f in sweeps:
-        sweep = load_sweep(f)
+    for sweep in sweeps:
         res = run_sweep(sweep, runs / sweep.name, jobs, scheduler)
         rows = read_table(res.table)
         figure = figures / f"{sweep.name}.png"
-        plot(groups([r for r in rows if r["status"] == "ok"]), figure)
+        try:
+            plot(groups([r for r in rows if r["status"] == "ok"]), figure)
+        except WriteError as exc:
+            raise scenario_error(str(exc), "--figures") from None
         title = f"Sweep `{sweep.name}`: {sweep.description}"
         parts.append(summary(rows, _shown(res.table), out, figure, title,
-                             f"Sweep file `{_shown(f)}`, {len(sweep.runs)} runs.", level=2))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(parts), encoding="utf-8")
+                             f"Sweep file `{_shown(Path(sweep.file))}`, {len(sweep.runs)} "
+                             "runs.", level=2))
+    try:
+        with writing(out):
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text("\n".join(parts), encoding="utf-8")
+    except WriteError as exc:
+        raise scenario_error(str(exc), "--out") from None
     return out
 
 
@@ -53,19 +72,58 @@ def _shown(p: Path) -> Path:
         return p
 
 
+def prepare(a: argparse.Namespace) -> tuple[list[Sweep], str]:
+    """Check the options and the outputs and load the sweeps and the text, before any run
+    (raises SpecError)."""
+    if a.jobs is not None and a.jobs < 1:
+        raise scenario_error(f"expected a positive number of jobs, got {a.jobs}", "--jobs")
+    if a.jobs is not None and a.scheduler:
+        raise scenario_error("give either --jobs (local pool) or --scheduler (Dask)", "--jobs")
+    if a.scheduler is not None:
+        check_scheduler(a.scheduler)
+    text = read_input(ROOT / TEXT, "the study's text")
+    sweeps = [load_sweep(ROOT / s) for s in SWEEPS]
+    runs, out, figures = Path(a.runs), Path(a.out), Path(a.figures)
+    if out.is_dir():
+        raise scenario_error(f"{out} is a folder", "--out", "give the Markdown file to write")
+    for folder, option in ((out.parent, "--out"), (figures, "--figures"), (runs, "--runs")):
+        check_writable(folder, option)
+    written = [(out, "--out")]
+    for s in sweeps:
+        written += [(figures / f"{s.name}.png", "--figures"),
+                    (runs / s.name / "results.csv", "--runs"),
+                    (runs / s.name / "results.csv.tmp", "--runs")]
+    check_not_input(written, [ROOT / TEXT, *(p for s in sweeps for p in s.inputs())])
+    return sweeps, text
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the study; its exit code (stdout that cannot be written: 3, as `hybrid`)."""
+    return run_guarded(lambda: _main(argv), EXIT_WRITE, EXIT_INVALID)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hybrid.study", description=__doc__.splitlines()[0])
     ap.add_argument("--runs", default=str(ROOT / "runs" / "study"), help="results folders")
     ap.add_argument("--out", default=str(ROOT / "docs" / "study-scs-vs-acs.md"))
     ap.add_argument("--figures", default=str(ROOT / "docs" / "img" / "study"))
-    ap.add_argument("--jobs", type=int)
-    ap.add_argument("--scheduler")
+    ap.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
+    ap.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT)")
     a = ap.parse_args(argv)
     try:
-        out = build([ROOT / s for s in SWEEPS], Path(a.runs), Path(a.out), Path(a.figures),
-                    (ROOT / TEXT).read_text(encoding="utf-8"), a.jobs, a.scheduler)
+        sweeps, text = prepare(a)
+        out = build(sweeps, Path(a.runs), Path(a.out), Path(a.figures), text, a.jobs,
+                    a.scheduler)
     except SpecError as exc:
         return print_errors(exc)
+    except WriteError as exc:
+        print(f"error: {exc}; the finished runs are in {a.runs}; rerun to continue",
+              file=sys.stderr)
+        return EXIT_WRITE
+    except KeyboardInterrupt:
+        print(f"interrupted: the finished runs are in {a.runs}; rerun to continue",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
     print(f"study: {out}")
     return 0
 

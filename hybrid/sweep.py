@@ -22,7 +22,8 @@ import numpy as np
 from fsmspec import parse_protocol_text
 from fsmspec.errors import Collector, Location, SpecError, did_you_mean
 from fsmspec.model import Protocol
-from fsmspec.yamlload import Node, read_yaml_file
+from fsmspec.yamlload import Node
+from hybrid.inputs import read_input, read_yaml
 from hybrid.overrides import TIMEOUTS, canonical, check_key, set_key, to_node
 from hybrid.scenario import Scenario, scenario_from_node, scenario_path, strategy_of
 from hybrid.yamlfields import Fields
@@ -56,6 +57,11 @@ class Sweep:
     keys: tuple[str, ...]
     runs: tuple[RunSpec, ...]
 
+    def inputs(self) -> list[Path]:
+        """The files the sweep reads: the sweep file, its base scenario and its protocols."""
+        protocols = sorted({r.scenario.protocol_file for r in self.runs})
+        return [Path(self.file), Path(self.base), *map(Path, protocols)]
+
 
 @dataclass(frozen=True)
 class _Values:
@@ -85,7 +91,7 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read, expand and validate a sweep file; raises SpecError with located errors."""
     p = Path(path)
     out = Collector(str(p))
-    root = read_yaml_file(p, out)
+    root, _ = read_yaml(p, out, "a sweep file")
     sweep = None if root is None else _SweepLoader(out, p).sweep(root)
     out.raise_if_errors()
     assert sweep is not None
@@ -107,12 +113,12 @@ class _SweepLoader:
         base = scenario_path(base_name)
         if base == Path(base_name) and not base.is_absolute():
             base = self.path.parent / base
-        base_root = None
+        base_root, text = None, ""
         if r.get("base") is not None and not base.is_file():
             f.err(r.get("base"), "base", f"base scenario not found: {base}",
                   "a built-in name (`hybrid list`) or a scenario file relative to the sweep file")
         elif r.get("base") is not None:
-            base_root = read_yaml_file(base, self.out)
+            base_root, text = read_yaml(base, self.out, "a scenario file")
         fixed = self.pairs(self.open_map(r.get("set"), "set"), "set")
         vary = self.varied(r.get("vary"))
         mode = f.choice(r.get("mode"), "mode", MODES, "grid")
@@ -130,7 +136,6 @@ class _SweepLoader:
                   self.sample(vary, samples, seed, r.get("samples")))
         if combos is None:
             return None
-        text = base.read_text(encoding="utf-8")
         runs = self.runs(base, base_root, text, fixed, combos)
         return None if runs is None else Sweep(
             name=name,
@@ -303,14 +308,11 @@ class _SweepLoader:
             pout = Collector(sc.protocol_file)
             text = ""
             try:
-                text = Path(sc.protocol_file).read_text(encoding="utf-8")
+                text = read_input(sc.protocol_file, "a protocol file")
                 proto, _ = parse_protocol_text(text, sc.protocol_file)
                 self.protocols[sc.protocol_file] = (proto, text)
             except SpecError as exc:
                 pout.items.extend(exc.diagnostics)
-                self.protocols[sc.protocol_file] = None
-            except OSError as exc:
-                pout.error(None, "protocol", f"cannot read {sc.protocol_file}: {exc}")
                 self.protocols[sc.protocol_file] = None
             out.items.extend(pout.items)
         return self.protocols[sc.protocol_file]

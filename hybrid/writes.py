@@ -6,7 +6,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+import os
+import tempfile
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -42,4 +44,43 @@ def make_folder(path: Path, option: str) -> None:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise scenario_error(f"cannot create the folder {path}: {exc.strerror or exc}",
+                             option) from None
+
+
+def same_file(a: Path, b: Path) -> bool:
+    """Whether ``a`` and ``b`` are one file (a link, another spelling of the path), or would
+    be once written."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        pass
+    try:
+        return a.resolve() == b.resolve()
+    except (OSError, RuntimeError):
+        return False
+
+
+def check_not_input(outputs: Iterable[tuple[Path, str]], inputs: Iterable[Path]) -> None:
+    """Refuse, before any work, an output file (given by its option) that is one of the
+    ``inputs``: writing it would destroy the input (a report over its own results table)."""
+    ins = list(inputs)
+    for path, option in outputs:
+        for inp in ins:
+            if same_file(path, inp):
+                same = ("an input of this command" if str(path) == str(inp)
+                        else f"the same file as the input {inp}")
+                raise scenario_error(f"{path} is {same}: writing it would overwrite the input",
+                                     option, "give another file or folder for the output")
+
+
+def check_writable(path: Path, option: str) -> None:
+    """Create the output folder ``path`` and write (and remove) a file in it, before any
+    work, or raise a usage error naming the option."""
+    make_folder(path, option)
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".write-check-", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise scenario_error(f"cannot write in the folder {path}: {exc.strerror or exc}",
                              option) from None

@@ -73,7 +73,8 @@ def test_missing_protocol_and_bad_overrides_exit_2(tmp_path: Path,
     assert main(["simulate", "example", "--duration", "-1"]) == 2
     assert main(["simulate", "no_such_file.yaml"]) == 2
     err = capsys.readouterr().err
-    assert "protocol file not found" in err and "cannot read file" in err
+    assert "protocol file not found" in err and \
+        "no_such_file.yaml:1:1: error: cannot read a scenario file: No such file" in err
 
 
 def test_builtin_protocols_are_copies_of_the_examples() -> None:
