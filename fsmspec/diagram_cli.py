@@ -179,8 +179,12 @@ def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
 
 
 def _verdict_line(report: CheckReport) -> str:
-    if report.verdict == "holds":
-        return "verdict: holds, no deadlock is reachable"
+    if report.verdict == "holds":  # the safety search's verdict: say what it does not cover
+        p = report.network.protocol
+        invariants = " or invariant violation" if p.invariants else ""
+        progress = any(s.progress for t in p.templates for s in t.states)
+        return (f"verdict: holds, no deadlock{invariants} is reachable"
+                + ("; livelocks not checked (fsmspec check -p livelock)" if progress else ""))
     if report.verdict == "inconclusive":
         return f"verdict: inconclusive ({report.limit})"
     what = "deadlock" if report.kind == "deadlock" else "violation"

@@ -136,3 +136,15 @@ def test_product_diagram_under_discrete_time(capsys) -> None:
     assert "verdict: holds" in out and "DEADLOCK" not in out
     assert any(label == "tick" for _, _, label in parsed["edges"])
     assert "link->1=Wait@" in out
+
+
+def test_a_product_that_holds_says_what_its_verdict_covers(capsys) -> None:
+    """hold.yaml livelocks untimed, and its product said "verdict: holds": the note names the
+    safety search it reports, and the livelock check it is not."""
+    from pathlib import Path
+
+    hold = Path(__file__).parents[2] / "docs" / "examples" / "hold.yaml"
+    code, out, _ = run_cli(capsys, "diagram", hold, "--product", "-n", "2")
+    assert code == 0
+    assert ("verdict: holds, no deadlock is reachable; livelocks not checked (fsmspec check "
+            "-p livelock)") in out
