@@ -91,6 +91,11 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     if args.topology != "ring" and not args.product:
         raise _usage("--topology", "--topology draws the reachable product",
                      "add --product (without it, one diagram per template is drawn)")
+    for option, given in (("--time", args.time != "untimed"),
+                          ("--max-states", args.max_states != PRODUCT_LIMIT)):
+        if given and not args.product:  # they shape the product only: not silently ignored
+            raise _usage(option, f"{option} applies to the reachable product",
+                         "add --product (without it, one diagram per template is drawn)")
     if args.max_states < 1:
         raise _usage("--max-states", f"expected at least 1 state, got {args.max_states}")
     if fmt in ("svg", "png") and render_dot.dot_program() is None:

@@ -148,3 +148,11 @@ def test_a_product_that_holds_says_what_its_verdict_covers(capsys) -> None:
     assert code == 0
     assert ("verdict: holds, no deadlock is reachable; livelocks not checked (fsmspec check "
             "-p livelock)") in out
+
+
+@pytest.mark.parametrize("option", [["--time", "discrete"], ["--max-states", "10"]])
+def test_product_options_without_product_are_refused(capsys, option) -> None:
+    """They were silently ignored, as --vehicles and --topology are not."""
+    code, out, err = run_cli(capsys, "diagram", ACS, *option)
+    assert code == 2 and out == ""
+    assert f"{option[0]} applies to the reachable product" in err and "add --product" in err
