@@ -537,6 +537,7 @@ def add_export_parser(sub, epilog: str) -> None:
 
 
 def cmd_export(args) -> int:
+    import shlex
     import sys
 
     from .errors import EXIT_HOLDS
@@ -563,7 +564,7 @@ def cmd_export(args) -> int:
     search = "-l -f " if args.livelock else ""
     print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
           f"{len(net.machines)} machine processes{', discrete time' if net.timed else ''}; "
-          f"verify with: spin -o2 -a {args.promela} && "
+          f"verify with: spin -o2 -a {shlex.quote(args.promela)} && "
           f"gcc -O2 {build} -o pan pan.c && ./pan {search}-m10000000")
     return EXIT_HOLDS
 

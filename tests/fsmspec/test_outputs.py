@@ -108,3 +108,9 @@ def test_a_large_output_into_a_closed_pipe_exits_141() -> None:
 def test_an_endless_input_is_refused(capsys) -> None:
     assert main(["validate", "/dev/zero"]) == 2
     assert "/dev/zero:1:1: error: file is larger than 64 MiB" in capsys.readouterr().err
+
+
+def test_the_spin_command_line_quotes_the_model_path(tmp_path, capsys) -> None:
+    out = tmp_path / "a b.pml"
+    assert main(["export", HELLO, "-n", "2", "--promela", str(out)]) == 0
+    assert f"verify with: spin -o2 -a '{out}' && gcc" in capsys.readouterr().out
