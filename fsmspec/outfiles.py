@@ -49,10 +49,13 @@ def refuse_inputs(path: str | Path | None, option: str, inputs: Iterable[str | P
 def write_file(path: str | Path, data: bytes) -> None:
     """Write `data` to `path` (see the module docstring); raises OSError (or ValueError for
     an empty or NUL-bearing path) with the file as it was before."""
-    if str(path) == "-":
-        sys.stdout.flush()
-        sys.stdout.buffer.write(data)
-        sys.stdout.buffer.flush()
+    if str(path) == "-":  # as text when it is, so the command line's stdout guard sees it
+        try:
+            sys.stdout.write(data.decode("utf-8"))
+        except UnicodeDecodeError:  # a PNG
+            sys.stdout.flush()
+            sys.stdout.buffer.write(data)
+            sys.stdout.buffer.flush()
         return
     target = Path(os.path.realpath(path))  # a link: replace the file it names, not the link
     try:

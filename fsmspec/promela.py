@@ -562,10 +562,13 @@ def cmd_export(args) -> int:
               f"exported with --time discrete", file=sys.stderr)
     build = " ".join(pan_flags(text, args.livelock))
     search = "-l -f " if args.livelock else ""
-    print(f"{args.promela}: Promela model of '{protocol.name}', N={net.n}, "
-          f"{len(net.machines)} machine processes{', discrete time' if net.timed else ''}; "
-          f"verify with: spin -o2 -a {shlex.quote(args.promela)} && "
-          f"gcc -O2 {build} -o pan pan.c && ./pan {search}-m10000000")
+    piped = args.promela == "-"  # the model is stdout: this line goes to stderr
+    print(f"{'<stdout>' if piped else args.promela}: Promela model of '{protocol.name}', "
+          f"N={net.n}, {len(net.machines)} machine processes"
+          f"{', discrete time' if net.timed else ''}; verify with: spin -o2 -a "
+          f"{'OUT.pml' if piped else shlex.quote(args.promela)} && "
+          f"gcc -O2 {build} -o pan pan.c && ./pan {search}-m10000000",
+          file=sys.stderr if piped else sys.stdout)
     return EXIT_HOLDS
 
 

@@ -114,3 +114,16 @@ def test_the_spin_command_line_quotes_the_model_path(tmp_path, capsys) -> None:
     out = tmp_path / "a b.pml"
     assert main(["export", HELLO, "-n", "2", "--promela", str(out)]) == 0
     assert f"verify with: spin -o2 -a '{out}' && gcc" in capsys.readouterr().out
+
+
+def test_dash_is_standard_output(tmp_path, capsys, monkeypatch) -> None:
+    """`--promela -` and `diagram -o -` wrote a file named '-'; the model is stdout and the
+    export's summary line goes to stderr, so the output pipes straight into a tool."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", HELLO, "-n", "2", "--promela", "-"]) == 0
+    out, err = capsys.readouterr()
+    assert out.startswith("/* Promela model of protocol 'hello'") and "verify with" not in out
+    assert err.startswith("<stdout>: Promela model of 'hello'")
+    assert main(["diagram", HELLO, "-o", "-"]) == 0
+    assert capsys.readouterr().out.startswith("stateDiagram-v2")
+    assert not (tmp_path / "-").exists()
