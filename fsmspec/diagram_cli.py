@@ -74,8 +74,13 @@ def add_diagram_parser(sub, epilog: str) -> argparse.ArgumentParser:
 def _format(args: argparse.Namespace) -> str:
     if args.format:
         return args.format
-    if args.output:
-        return _SUFFIX_FORMAT.get(Path(args.output).suffix.lower(), "mermaid")
+    if args.output and args.output != "-":
+        name = Path(args.output).name.lower()
+        suffix = Path(name).suffix or (name if name.startswith(".") else "")  # -o .png
+        if suffix not in _SUFFIX_FORMAT:  # -o out.pdf wrote Mermaid text into out.pdf
+            raise _usage("--output", f"cannot tell the format of '{args.output}'",
+                         "name a " + ", ".join(_SUFFIX_FORMAT) + " file, or give --format")
+        return _SUFFIX_FORMAT[suffix]
     return "mermaid"
 
 

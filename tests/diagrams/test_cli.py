@@ -156,3 +156,16 @@ def test_product_options_without_product_are_refused(capsys, option) -> None:
     code, out, err = run_cli(capsys, "diagram", ACS, *option)
     assert code == 2 and out == ""
     assert f"{option[0]} applies to the reachable product" in err and "add --product" in err
+
+
+def test_an_output_name_whose_format_is_unknown_is_refused(capsys, tmp_path) -> None:
+    """`-o out.pdf` wrote Mermaid text into out.pdf; `-o .png`, a name that is all suffix,
+    wrote Mermaid too."""
+    code, _, err = run_cli(capsys, "diagram", ACS, "-o", tmp_path / "out.pdf")
+    assert code == 2 and "cannot tell the format of" in err and "or give --format" in err
+    assert not (tmp_path / "out.pdf").exists()
+    assert run_cli(capsys, "diagram", ACS, "-f", "mermaid", "-o", tmp_path / "out.txt")[0] == 0
+    assert (tmp_path / "out.txt").read_text().startswith("stateDiagram-v2")
+    assert run_cli(capsys, "diagram", ACS, "-f", "dot", "-o", tmp_path / ".gv")[0] == 0
+    code, _, _ = run_cli(capsys, "diagram", ACS, "-o", tmp_path / ".gv")
+    assert code == 0 and (tmp_path / ".gv").read_text().startswith("digraph")
