@@ -25,7 +25,7 @@ from .diagram import (
     sequence_chart,
     template_graph,
 )
-from .errors import EXIT_HOLDS, Diagnostic, SpecError, did_you_mean
+from .errors import EXIT_HOLDS, Diagnostic, Location, SpecError, did_you_mean
 from .model import Protocol
 from .network import compile_network
 from .outfiles import refuse_inputs, write_file
@@ -39,8 +39,9 @@ _SUFFIX_FORMAT = {".mmd": "mermaid", ".mermaid": "mermaid", ".md": "mermaid", ".
 TRACE_SUFFIXES = (".md", ".mmd", ".svg", ".json")
 
 
-def _usage(path: str, message: str, hint: str = "") -> SpecError:
-    return SpecError([Diagnostic("error", None, path, message, hint)])
+def _usage(option: str, message: str, hint: str = "") -> SpecError:
+    """A usage error located at its option, as the other command-line errors are."""
+    return SpecError([Diagnostic("error", Location(option, 1, 1), "", message, hint)])
 
 
 # ---- fsmspec diagram ------------------------------------------------------------------------
@@ -87,6 +88,7 @@ def _format(args: argparse.Namespace) -> str:
 def cmd_diagram(args: argparse.Namespace) -> int:
     from . import render_dot, render_mermaid  # noqa: PLC0415 (renderers load on demand)
 
+    refuse_inputs(args.output, "--output", [args.file])  # first: the worst mistake
     fmt = _format(args)
     if fmt == "png" and not args.output:
         raise _usage("--format", "png is binary: it needs -o FILE.png")
@@ -106,7 +108,6 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     if fmt in ("svg", "png") and render_dot.dot_program() is None:
         raise _usage("--format", f"Graphviz is not installed, so {fmt} cannot be drawn",
                      render_dot.INSTALL_HINT)
-    refuse_inputs(args.output, "--output", [args.file])
     protocol, warnings = load_protocol_with_warnings(args.file)
     for w in warnings:
         print(w, file=sys.stderr)
