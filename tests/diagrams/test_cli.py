@@ -155,7 +155,8 @@ def test_product_options_without_product_are_refused(capsys, option) -> None:
     """They were silently ignored, as --vehicles and --topology are not."""
     code, out, err = run_cli(capsys, "diagram", ACS, *option)
     assert code == 2 and out == ""
-    assert f"{option[0]} applies to the reachable product" in err and "add --product" in err
+    assert f"{option[0]}:1:1: error: {option[0]} applies to the reachable product" in err
+    assert "add --product" in err
 
 
 def test_an_output_name_whose_format_is_unknown_is_refused(capsys, tmp_path) -> None:
