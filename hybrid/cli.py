@@ -87,14 +87,9 @@ SWEEP_EPILOG = """exit codes:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     from hybrid.sweep import load_sweep
-    from hybrid.sweeprun import check_scheduler, run_sweep
+    from hybrid.sweeprun import check_pool, run_sweep
 
-    if args.jobs is not None and args.jobs < 1:
-        raise scenario_error(f"expected a positive number of jobs, got {args.jobs}", "--jobs")
-    if args.jobs is not None and args.scheduler:
-        raise scenario_error("give either --jobs (local pool) or --scheduler (Dask)", "--jobs")
-    if args.scheduler is not None:
-        check_scheduler(args.scheduler)
+    check_pool(args.jobs, args.scheduler)
     sweep = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path("runs") / sweep.name
     check_not_input([(out / "results.csv", "--out"), (out / "results.csv.tmp", "--out")],

@@ -327,16 +327,21 @@ class _Loader:
                 speed=self.start_speed(get(st, "speed"), f"{p}.start.speed", u_f, params)))
         return tuple(out)
 
-    def offset(self, node: Node | None, path: str) -> float:
-        """A lane offset within +-MAX_OFFSET (inner arcs are checked by :meth:`lanes`)."""
+    def within(self, node: Node | None, path: str, limit: float, what: str,
+               hint: str) -> float:
+        """A length in metres within +-limit (default 0; 0 after the error when it is not)."""
         d = self.f.number(node, path, 0.0)
-        if abs(d) > MAX_OFFSET:
-            self.f.err(node, path, f"lane offset {d:g} m is out of range "
-                       f"[{-MAX_OFFSET:g}, {MAX_OFFSET:g}]",
-                       "an offset is the lateral distance of the vehicle's lane from the path, "
-                       "metres to hundreds of metres in a formation")
+        if abs(d) > limit:
+            self.f.err(node, path, f"{what} {d:g} m is out of range [{-limit:g}, {limit:g}]",
+                       hint)
             return 0.0
         return d
+
+    def offset(self, node: Node | None, path: str) -> float:
+        """A lane offset within +-MAX_OFFSET (inner arcs are checked by :meth:`lanes`)."""
+        return self.within(node, path, MAX_OFFSET, "lane offset",
+                           "an offset is the lateral distance of the vehicle's lane from the "
+                           "path, metres to hundreds of metres in a formation")
 
     def start_speed(self, node: Node | None, path: str, u_f: float,
                     params: VehicleParams) -> float:
@@ -380,14 +385,9 @@ class _Loader:
     def start_s(self, node: Node | None, path: str) -> float:
         """A start arc length within +-MAX_START_S: farther out a float arc length is too
         coarse for the vehicle to move along it (at 1e20 m its spacing is 16 km)."""
-        s = self.f.number(node, path, 0.0)
-        if abs(s) > MAX_START_S:
-            self.f.err(node, path, f"start arc length {s:g} m is out of range "
-                       f"[{-MAX_START_S:g}, {MAX_START_S:g}]",
-                       "farther out the arc length is too coarse to move along; on a closed "
-                       "path, a start whole laps earlier is the same place")
-            return 0.0
-        return s
+        return self.within(node, path, MAX_START_S, "start arc length",
+                           "farther out the arc length is too coarse to move along; on a "
+                           "closed path, a start whole laps earlier is the same place")
 
     def lanes(self, node: Node | None, vehicles: tuple[VehicleSpec, ...], path: P.Path) -> None:
         """Every lane offset must keep the lane inside each arc of the path on its side."""

@@ -28,7 +28,7 @@ from hybrid.report import groups, plot, summary
 from hybrid.results import read_table
 from hybrid.scenario import scenario_error
 from hybrid.sweep import Sweep, load_sweep
-from hybrid.sweeprun import check_scheduler, run_sweep
+from hybrid.sweeprun import check_pool, run_sweep
 from hybrid.writes import EXIT_WRITE, WriteError, check_not_input, check_writable, writing
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -75,12 +75,7 @@ def _shown(p: Path) -> Path:
 def prepare(a: argparse.Namespace) -> tuple[list[Sweep], str]:
     """Check the options and the outputs and load the sweeps and the text, before any run
     (raises SpecError)."""
-    if a.jobs is not None and a.jobs < 1:
-        raise scenario_error(f"expected a positive number of jobs, got {a.jobs}", "--jobs")
-    if a.jobs is not None and a.scheduler:
-        raise scenario_error("give either --jobs (local pool) or --scheduler (Dask)", "--jobs")
-    if a.scheduler is not None:
-        check_scheduler(a.scheduler)
+    check_pool(a.jobs, a.scheduler)
     text = read_input(ROOT / TEXT, "the study's text")
     sweeps = [load_sweep(ROOT / s) for s in SWEEPS]
     runs, out, figures = Path(a.runs), Path(a.out), Path(a.figures)

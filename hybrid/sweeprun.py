@@ -189,6 +189,17 @@ def _pool_results(todo: list[RunSpec], jobs: int | None) -> Generator[dict, None
         yield lost_row(r, why)
 
 
+def check_pool(jobs: int | None, scheduler: str | None) -> None:
+    """The pool options of `hybrid sweep` and the study: at least one job, or a scheduler
+    (raises a SpecError naming the option)."""
+    if jobs is not None and jobs < 1:
+        raise scenario_error(f"expected a positive number of jobs, got {jobs}", "--jobs")
+    if jobs is not None and scheduler:
+        raise scenario_error("give either --jobs (local pool) or --scheduler (Dask)", "--jobs")
+    if scheduler is not None:
+        check_scheduler(scheduler)
+
+
 def check_scheduler(address: str) -> None:
     """Reject a --scheduler that dask.distributed cannot use (missing, or a bad address)
     before anything runs."""

@@ -12,6 +12,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from fsmspec.outfiles import same_file  # one test of sameness for both tools
 from hybrid.scenario import scenario_error
 
 EXIT_WRITE = 3
@@ -45,19 +46,6 @@ def make_folder(path: Path, option: str) -> None:
     except OSError as exc:
         raise scenario_error(f"cannot create the folder {path}: {exc.strerror or exc}",
                              option) from None
-
-
-def same_file(a: Path, b: Path) -> bool:
-    """Whether ``a`` and ``b`` are one file (a link, another spelling of the path), or would
-    be once written."""
-    try:
-        return os.path.samefile(a, b)
-    except OSError:
-        pass
-    try:
-        return a.resolve() == b.resolve()
-    except (OSError, RuntimeError):
-        return False
 
 
 def check_not_input(outputs: Iterable[tuple[Path, str]], inputs: Iterable[Path]) -> None:
