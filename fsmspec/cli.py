@@ -192,7 +192,7 @@ def _stopped(limit: str) -> str:
 def _print_diagnostics(diags: Sequence[Diagnostic]) -> None:
     for d in diags:
         print(d, file=sys.stderr)
-    n = sum(d.severity == "error" for d in diags)
+    n = sum(d.count for d in diags if d.severity == "error")
     if n:
         print(f"{n} error{'s' if n != 1 else ''}", file=sys.stderr)
 

@@ -33,10 +33,11 @@ class Diagnostic:
     path: str
     message: str
     hint: str = ""
+    count: int = 1  # the errors it stands for ("and 79,263 more errors": that many)
 
     def __str__(self) -> str:
         where = f"{self.location}: " if self.location else ""
-        at = f" (at {self.path})" if self.path else ""
+        at = f" (at {quote(self.path, 120)})" if self.path else ""
         hint = f"; {self.hint}" if self.hint else ""
         return f"{where}{self.severity}: {self.message}{at}{hint}"
 
@@ -56,6 +57,8 @@ class SpecError(Exception):
 def quote(text: object, limit: int = 80) -> str:
     """`text` for a message, cut to `limit` characters (a generated guard can be huge)."""
     s = str(text)
+    if "\n" in s or "\r" in s:  # a message is one line
+        s = " ".join(s.split())
     return s if len(s) <= limit else s[:limit - 3] + "..."
 
 
@@ -64,9 +67,23 @@ def article(word: str) -> str:
     return f"an {word}" if word[0] in "aeiou" else f"a {word}"
 
 
+MAX_CANDIDATES = 200  # names a 'did you mean' compares with (difflib is slow on thousands)
+
+
 def did_you_mean(name: str, known: Iterable[str]) -> str:
     """A 'did you mean …' hint when a known name is close to the unknown one."""
-    close = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+    name = str(name)
+    if len(name) > 200:
+        return ""
+    # A ratio of at least 0.6 (2 * matches / total length) needs similar lengths; of those
+    # names, the ones sharing most letters with `name` are compared.
+    n = len(name)
+    pool = [k for k in dict.fromkeys(known)
+            if isinstance(k, str) and 2 * min(n, len(k)) >= 0.6 * (n + len(k))]
+    if len(pool) > MAX_CANDIDATES:
+        letters = set(name)
+        pool = sorted(pool, key=lambda k: -len(letters & set(k)))[:MAX_CANDIDATES]
+    close = difflib.get_close_matches(name, pool, n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else ""
 
 
@@ -89,11 +106,33 @@ class Collector:
 
     def raise_if_errors(self) -> None:
         if self.has_errors:
-            raise SpecError(sorted(self.items, key=_order))
+            raise SpecError(_capped(sorted(self.items, key=_order)))
 
     @property
     def warnings(self) -> tuple[Diagnostic, ...]:
         return tuple(d for d in self.items if d.severity == "warning")
+
+
+MAX_REPORTED = 100  # errors a SpecError lists (a generated file can have a hundred thousand)
+
+
+def _capped(items: list[Diagnostic]) -> list[Diagnostic]:
+    """The first MAX_REPORTED errors (and the warnings among them), then how many more."""
+    kept: list[Diagnostic] = []
+    errors = 0
+    for d in items:
+        if d.severity == "error":
+            errors += 1
+            if errors > MAX_REPORTED:
+                continue
+        elif errors >= MAX_REPORTED:
+            continue
+        kept.append(d)
+    if errors > MAX_REPORTED:
+        kept.append(Diagnostic("error", None, "", f"and {errors - MAX_REPORTED:,} more errors "
+                               f"(only the first {MAX_REPORTED} are shown)",
+                               count=errors - MAX_REPORTED))
+    return kept
 
 
 def _order(d: Diagnostic) -> tuple[int, int, int]:

@@ -13,7 +13,7 @@ import operator
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from .errors import did_you_mean
+from .errors import did_you_mean, quote
 
 
 class ExprError(Exception):
@@ -69,10 +69,19 @@ MAX_DEPTH = 200  # nested subexpressions (parsing, checking and evaluating recur
 def parse_bounded(src: str) -> ast.Expression:
     """`ast.parse(src, mode="eval")`, with a syntax error, or a tree nested deeper than
     MAX_DEPTH (Python's parser and the evaluators recurse), as an ExprError."""
+    # One line (a line break is a space, as YAML folds them), so that every offset counts
+    # from the start of the text.
+    src = src.replace("\r", " ").replace("\n", " ")
     try:
         tree = ast.parse(src, mode="eval")
     except SyntaxError as exc:
-        raise ExprError(f"syntax error: {exc.msg}", max((exc.offset or 1) - 1, 0)) from None
+        msg = exc.msg
+        if "int_max_str_digits" in msg or "Exceeds the limit" in msg:
+            msg = "an integer literal has too many digits"
+        # ExprError offsets are UTF-8 bytes, as ast's col_offset (a SyntaxError's are characters)
+        chars = min(max((exc.offset or 1) - 1, 0), len(src))
+        raise ExprError(f"syntax error: {quote(msg, 200)}", len(src[:chars].encode("utf-8"))
+                        ) from None
     except (RecursionError, MemoryError):
         tree = None
     stack = [] if tree is None else [(tree.body, 1)]
@@ -169,6 +178,14 @@ class _Checker:
         return safe
 
     @staticmethod
+    def _arith(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+        return lambda env: op(left(env), right(env))
+
+    @staticmethod
+    def _negate(inner: Evaluator) -> Evaluator:
+        return lambda env: -inner(env)  # type: ignore[operator]
+
+    @staticmethod
     def _compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
         def cmp(env: Env) -> bool:
             values = [f(env) for f in fns]
@@ -183,8 +200,7 @@ class _Checker:
         if isinstance(node.op, ast.Not):
             return BOOL, self._not(self._expect(node.operand, BOOL))
         if isinstance(node.op, ast.USub):
-            inner = self._expect(node.operand, INT)
-            return INT, lambda env: -inner(env)  # type: ignore[operator]
+            return INT, self._negate(self._expect(node.operand, INT))
         raise ExprError("only 'not' and unary '-' are allowed", node.col_offset)
 
     def _BinOp(self, node: ast.BinOp) -> tuple[Type, Evaluator]:
@@ -196,7 +212,7 @@ class _Checker:
         right = self._expect(node.right, INT)
         if op in (operator.floordiv, operator.mod):
             return INT, self._divide(op, left, right)
-        return INT, lambda env: op(left(env), right(env))
+        return INT, self._arith(op, left, right)
 
     def _Compare(self, node: ast.Compare) -> tuple[Type, Evaluator]:
         operands = [node.left, *node.comparators]

@@ -25,13 +25,15 @@ from __future__ import annotations
 import ast
 import functools
 import math
+import operator
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
-from .errors import Collector, did_you_mean
+from .errors import Collector, did_you_mean, quote
+from .exact_ints import SAFE, exact, magnitude
 from .expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker, parse_bounded
 from .model import Channel, InvariantDecl, Template
 
@@ -69,7 +71,7 @@ class _Reader:
         m = self.net._machine_of.get((template, i, j))
         if m is None:
             where = f"({i})" if j is None else f"({i}, {j})"
-            raise ExprError(f"there is no machine {template}{where} on this topology")
+            raise ExprError(f"there is no machine {template}{where}")
         return m
 
     def slot(self, slot: int) -> object:
@@ -103,25 +105,42 @@ class _InvChecker(_Checker):
     def _not(inner: Evaluator) -> Evaluator:
         return lambda env: np.logical_not(inner(env))
 
+    # Integers are exact, as in Python: where an operation could pass int64, its operands
+    # become arrays of Python ints (`_exact`).
     @staticmethod
     def _divide(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
         def safe(env: Env) -> object:
-            a, b = left(env), right(env)
+            a, b = exact(left(env), right(env), bound=max)
             zero = np.equal(b, 0)
             env["__z__"].append(zero)  # type: ignore[attr-defined]
-            return op(a, np.where(zero, 1, b))
+            return op(a, np.where(zero, 1, b) if isinstance(b, np.ndarray) else (b or 1))
         return safe
+
+    @staticmethod
+    def _arith(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+        bound = operator.mul if op is operator.mul else operator.add
+        return lambda env: op(*exact(left(env), right(env), bound=bound))
+
+    @staticmethod
+    def _negate(inner: Evaluator) -> Evaluator:
+        return lambda env: -exact(inner(env), 0, bound=max)[0]
 
     @staticmethod
     def _compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
         def cmp(env: Env) -> object:
-            values = [f(env) for f in fns]
+            values = exact(*(f(env) for f in fns), bound=max)
             return _all([op(a, b) for op, a, b in zip(ops, values, values[1:], strict=False)])
         return cmp
 
     @staticmethod
     def _ifexp(cond: Evaluator, yes: Evaluator, no: Evaluator) -> Evaluator:
-        return lambda env: np.where(cond(env), yes(env), no(env))
+        def choose(env: Env) -> object:
+            c = cond(env)
+            a, b = yes(env), no(env)
+            if max(magnitude(a), magnitude(b)) >= SAFE:
+                a, b = np.asarray(a, dtype=object), np.asarray(b, dtype=object)
+            return np.where(c, a, b)
+        return choose
 
     def _static(self, node: ast.expr, want: Type = INT) -> Evaluator:
         """A vehicle-id argument or a quantifier's `if`: an expression over quantified names,
@@ -136,7 +155,14 @@ class _InvChecker(_Checker):
         if typ.kind != want.kind:
             what = "a vehicle id (int)" if want.kind == "int" else "a condition (bool)"
             raise ExprError(f"'{ast.unparse(node)}' is {typ}, expected {what}", node.col_offset)
-        return ev
+
+        def static(env: Env) -> object:
+            try:
+                return ev(env)
+            except ZeroDivisionError:
+                raise ExprError(f"division by zero in '{quote(ast.unparse(node))}' "
+                                f"(N = {env.get('N')})", node.col_offset) from None
+        return static
 
     def _name_arg(self, node: ast.expr, known: tuple[str, ...], what: str) -> str:
         if not isinstance(node, ast.Name) or node.id not in known:
@@ -210,7 +236,7 @@ class _InvChecker(_Checker):
             i, j = src(env), dst(env)
             slot = r.net._queue_slot.get((chan, i, j))
             if slot is None:
-                raise ExprError(f"there is no queue {chan} {i} -> {j} on this topology")
+                raise ExprError(f"there is no queue {chan} {i} -> {j}")
             lengths = [len(c) for c in r.net._contents[r.net._chan_id[chan]]]
             return np.asarray(lengths, np.int64)[r.slot(slot)]
         return INT, queued
@@ -245,8 +271,18 @@ class _InvChecker(_Checker):
             typ, inner = body.visit(gen.elt)
             if typ.kind not in ("int", "bool"):
                 raise ExprError(f"sum needs int or bool terms, got {typ}", gen.elt.col_offset)
-            return INT, lambda env: sum((np.asarray(inner(e), np.int64) for e in domains(env)),
-                                        np.int64(0))
+
+            def total(env: Env) -> object:
+                acc: object = 0
+                for e in domains(env):
+                    term = inner(e)
+                    if isinstance(term, np.ndarray) and term.dtype == bool:
+                        term = term.astype(np.int64)
+                    elif isinstance(term, bool | np.bool_):
+                        term = int(term)
+                    acc = operator.add(*exact(acc, term, bound=operator.add))
+                return acc
+            return INT, total
         inner = body._expect(gen.elt, BOOL)
         if fname == "all":
             return BOOL, lambda env: _all([inner(e) for e in domains(env)])
@@ -256,6 +292,7 @@ class _InvChecker(_Checker):
         """The checker for the body and a function listing the environments of the bindings."""
         checker: _InvChecker = self
         steps: list[tuple[str, Callable[[Env], list[int]], list[Evaluator]]] = []
+        sizes: list[Callable[[Env], int]] = []  # at most how many values each name takes
         for comp in gen.generators:
             if not isinstance(comp.target, ast.Name) or comp.is_async:
                 raise ExprError("bind one name per 'for': for i in vehicles",
@@ -267,12 +304,14 @@ class _InvChecker(_Checker):
             if isinstance(it, ast.Name) and it.id == "vehicles":
                 def dom(env: Env) -> list[int]:
                     return list(range(env["N"]))  # type: ignore[arg-type]
+                sizes.append(lambda env: env["N"])  # type: ignore[arg-type,return-value]
             elif (isinstance(it, ast.Call) and isinstance(it.func, ast.Name)
                   and it.func.id == "neighbours" and len(it.args) == 1):
                 of = checker._static(it.args[0])
 
                 def dom(env: Env, of=of) -> list[int]:
                     return list(env["__r__"].net.neighbours.get(of(env), ()))  # type: ignore
+                sizes.append(_max_degree)
             else:
                 raise ExprError(f"'{ast.unparse(it)}': quantify over vehicles or neighbours(i)",
                                 it.col_offset)
@@ -281,10 +320,12 @@ class _InvChecker(_Checker):
             steps.append((name, dom, conds))
 
         def domains(env: Env) -> list[Env]:
+            _count_bindings(env, [size(env) for size in sizes], gen)
             envs = [dict(env)]
             for name, dom, conds in steps:
                 envs = [{**e, name: v} for e in envs for v in dom(e)]
                 envs = [e for e in envs if all(c(e) for c in conds)]
+                _spend_bindings(env, len(envs))
             return envs
         return checker, domains
 
@@ -311,6 +352,42 @@ class _InvChecker(_Checker):
                 return np.logical_not(found) if negate else found
             return BOOL, member
         return super()._Compare(node)
+
+
+MAX_BINDINGS = 1_000_000  # quantifier bindings one invariant may enumerate on a topology
+
+
+def _max_degree(env: Env) -> int:
+    neighbours = env["__r__"].net.neighbours  # type: ignore[attr-defined]
+    return max((len(v) for v in neighbours.values()), default=0)
+
+
+def _count_bindings(env: Env, sizes: list[int], gen: ast.GeneratorExp) -> None:
+    """Refuse a quantifier whose names range over more than MAX_BINDINGS combinations, before
+    enumerating them."""
+    bound = math.prod(sizes)
+    if bound > MAX_BINDINGS:
+        names = ", ".join(c.target.id for c in gen.generators  # type: ignore[attr-defined]
+                          if isinstance(c.target, ast.Name))
+        raise ExprError(f"the quantifier over {names} has up to {_magnitude(bound)} bindings "
+                        f"(N = {env.get('N')}), at most {MAX_BINDINGS:,} can be evaluated",
+                        gen.col_offset, _FEWER)
+
+
+def _spend_bindings(env: Env, count: int) -> None:
+    """Count the bindings an invariant's quantifiers enumerated: nested quantifiers multiply,
+    so the whole invariant stops at MAX_BINDINGS too."""
+    budget = env.get("__b__")
+    if not isinstance(budget, list):
+        return
+    budget[0] += count
+    if budget[0] > MAX_BINDINGS:
+        raise ExprError(f"the invariant's quantifiers have more than {MAX_BINDINGS:,} "
+                        f"bindings in all (N = {env.get('N')}), at most {MAX_BINDINGS:,} can "
+                        "be evaluated", hint=_FEWER)
+
+
+_FEWER = "quantify over fewer names, or over neighbours(i), or check fewer vehicles"
 
 
 def _all(values: list) -> object:
@@ -382,7 +459,7 @@ class Direct:
     divs: tuple[int, ...]
 
     def holds_in(self, net, state) -> bool:
-        return bool(_truth(net, self.evaluate, self.env, {
+        return bool(_truth(net, self.evaluate, {**self.env, "__b__": [0]}, {
             s: (int(state[s]) // d) * d
             for s, d in zip(self.conjunct.slots, self.divs, strict=True)}))
 
@@ -415,7 +492,7 @@ def compile_invariants(net, errors: Collector, large: Collector | None = None,
     for inv in p.invariants:
         tree, _ = check_text(inv.expr, ctx)
         parts: list[tuple[ast.expr, _InvChecker, dict, tuple]] = []
-        base = {"N": net.n, "__r__": _Reader(net, {})}
+        base = {"N": net.n, "__r__": _Reader(net, {}), "__b__": [0]}
         try:
             _split(tree, _InvChecker({"N": INT}, ctx, frozenset()), base, (), parts)
             for node, checker, env, binding in parts:

@@ -189,6 +189,9 @@ class InvariantDecl:
     loc: Location | None = None  # of the expression text
 
 
+MAX_TICKS = 1 << 31  # of a timeout or a delay bound: the clocks count ticks in machine integers
+
+
 @dataclass(frozen=True)
 class TimeDecl:
     """The `time:` section: the length of one tick of the discrete clocks, in seconds."""
@@ -197,8 +200,12 @@ class TimeDecl:
     loc: Location | None = None
 
     def ticks(self, seconds: float) -> int | None:
-        """`seconds` as a whole number of ticks, None when it is not a multiple of the tick."""
-        n = round(seconds / self.tick)
+        """`seconds` as a whole number of ticks, None when it is not a multiple of the tick
+        or is more than MAX_TICKS ticks (the parser reports those)."""
+        q = seconds / self.tick
+        if not abs(q) <= MAX_TICKS:  # also NaN, and inf (1e308 / 0.5)
+            return None
+        n = round(q)
         return n if abs(n * self.tick - seconds) <= 1e-9 * max(1.0, seconds) else None
 
 

@@ -23,7 +23,7 @@ from .model import (
     Template,
     VarDecl,
 )
-from .parse_reader import IDENT, RESERVED, is_int, node_text
+from .parse_reader import IDENT, RESERVED, expr_location, is_int, reserved
 from .parse_time import check_multiple, parse_inputs, parse_time
 from .parse_transitions import TransitionReader
 from .yamlload import Node, load_yaml, read_yaml_file
@@ -81,7 +81,7 @@ class _Parser(TransitionReader):
         name = self.default_name
         if (n := root.get("protocol")) is not None:
             name = self.name(n, "protocol", "protocol") or name
-        description = node_text(root.get("description"))
+        description = self.text(root.get("description"), "description")
         if root.get("signals") is None:
             self.err(root, "signals", "missing key 'signals'", "expected a list of signal names")
         self.signals = self.name_list(root.get("signals"), "signals", "signal")
@@ -128,12 +128,12 @@ class _Parser(TransitionReader):
             path = f"invariants.{name}"
             if not _LABEL.match(name):
                 self.err(node.key_locs[name], path,  # type: ignore[index]
-                         f"'{name}' is not a valid invariant name",
+                         f"'{quote(name)}' is not a valid invariant name",
                          "use letters, digits, '_', '-' and '.', starting with a letter")
             description = ""
             if inode.is_map:
                 self.keys(inode, INVARIANT_KEYS, path)
-                description = node_text(inode.get("description"))
+                description = self.text(inode.get("description"), path + ".description")
                 if inode.get("expr") is None:
                     self.err(inode, path, "missing key 'expr'", "expected the invariant's "
                              "expression, e.g. expr: \"all(... for i in vehicles)\"")
@@ -149,14 +149,11 @@ class _Parser(TransitionReader):
             try:
                 check_text(text, ctx)
             except ExprError as exc:
-                shift = exc.offset + (1 if inode.quoted else 0)
-                loc = Location(inode.loc.file, inode.loc.line, inode.loc.column + shift)
+                loc = expr_location(inode, text, exc.offset)
                 self.err(loc, path, f"in invariant '{quote(text)}': {exc.message}", exc.hint)
                 continue
-            shift = 1 if inode.quoted else 0
             result.append(InvariantDecl(name, text.strip(), description,
-                                        Location(inode.loc.file, inode.loc.line,
-                                                 inode.loc.column + shift)))
+                                        expr_location(inode, text, None)))
         return tuple(result)
 
     def _unique_across(self, root: Node) -> None:
@@ -172,7 +169,7 @@ class _Parser(TransitionReader):
     def channel(self, name: str, node: Node, kloc: Location) -> Channel | None:
         path = f"channels.{name}"
         if not IDENT.match(name) or name in RESERVED:
-            self.err(kloc, path, f"invalid channel name '{name}'")
+            self.err(kloc, path, f"invalid channel name '{quote(name)}'", reserved(name))
             return None
         node = self.mapping(node, path, "channel settings")  # type: ignore[assignment]
         if node is None:
@@ -200,7 +197,7 @@ class _Parser(TransitionReader):
             capacity = cap_node.value
             if not is_int(capacity) or not 1 <= capacity <= 8:
                 self.err(cap_node, path + ".capacity",
-                         f"capacity must be an integer from 1 to 8, got {capacity!r}")
+                         f"capacity must be an integer from 1 to 8, got {cap_node.show()}")
                 capacity = 1  # keep the channel, so its uses do not report it as unknown
         else:
             if cap_node is not None:
@@ -215,7 +212,7 @@ class _Parser(TransitionReader):
     def template(self, name: str, node: Node, kloc: Location) -> Template | None:
         path = f"templates.{name}"
         if not IDENT.match(name) or name in RESERVED:
-            self.err(kloc, path, f"invalid template name '{name}'")
+            self.err(kloc, path, f"invalid template name '{quote(name)}'", reserved(name))
             return None
         node = self.mapping(node, path, "template body")  # type: ignore[assignment]
         if node is None:
@@ -261,7 +258,8 @@ class _Parser(TransitionReader):
             vpath = f"{path}.{vname}"
             kloc = node.key_locs[vname]  # type: ignore[index]
             if not IDENT.match(vname) or vname in RESERVED:
-                self.err(kloc, vpath, f"invalid or reserved variable name '{vname}'")
+                self.err(kloc, vpath, f"invalid or reserved variable name '{quote(vname)}'",
+                         reserved(vname))
                 continue
             vnode = self.mapping(vnode, vpath, "variable declaration")
             if vnode is None:
@@ -332,7 +330,8 @@ class _Parser(TransitionReader):
             spath = f"{path}.{sname}"
             kloc = node.key_locs[sname]  # type: ignore[index]
             if not IDENT.match(sname) or sname in RESERVED:
-                self.err(kloc, spath, f"invalid or reserved state name '{sname}'")
+                self.err(kloc, spath, f"invalid or reserved state name '{quote(sname)}'",
+                         reserved(sname))
                 continue
             snode = self.mapping(snode, spath, "state flags")
             if snode is None:
@@ -352,7 +351,7 @@ class _Parser(TransitionReader):
                 sname, self.flag(snode.get("initial"), spath + ".initial"),
                 self.flag(snode.get("end"), spath + ".end"),
                 self.flag(snode.get("progress"), spath + ".progress"), timeout,
-                node_text(snode.get("description")), kloc)
+                self.text(snode.get("description"), spath + ".description"), kloc)
         initials = [s for s in states.values() if s.initial]
         if states and len(initials) != 1:
             found = ", ".join(s.name for s in initials) or "none"
@@ -364,20 +363,24 @@ class _Parser(TransitionReader):
 
     # ---- warnings ------------------------------------------------------------------------
     def _template_warnings(self, t: Template, path: str) -> None:
+        succ: dict[str, set[str]] = {}
+        timed = set()
+        for tr in t.transitions:
+            succ.setdefault(tr.src, set()).add(tr.dst)
+            if tr.trigger.kind == "timeout":
+                timed.add(tr.src)
         reach = {t.initial.name} if any(s.initial for s in t.states) else set()
         frontier = list(reach)
         while frontier:
-            s = frontier.pop()
-            for tr in t.transitions:
-                if tr.src == s and tr.dst not in reach:
-                    reach.add(tr.dst)
-                    frontier.append(tr.dst)
+            for dst in succ.get(frontier.pop(), ()):
+                if dst not in reach:
+                    reach.add(dst)
+                    frontier.append(dst)
         for s in t.states:
             if reach and s.name not in reach:
                 self.out.warning(s.loc, f"{path}.states.{s.name}",
                                  f"state '{s.name}' is unreachable in template '{t.name}'")
-            if s.timeout is not None and not any(
-                    tr.src == s.name and tr.trigger.kind == "timeout" for tr in t.transitions):
+            if s.timeout is not None and s.name not in timed:
                 self.out.warning(s.loc, f"{path}.states.{s.name}",
                                  f"state '{s.name}' has a timeout but no timeout transition")
 

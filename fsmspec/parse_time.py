@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import math
 
-from .model import InputDelay, TimeDecl
+from .errors import quote
+from .model import MAX_TICKS, InputDelay, TimeDecl
 from .parse_reader import Reader
 from .yamlload import Node
 
@@ -46,6 +47,10 @@ def check_multiple(p: Reader, time: TimeDecl | None, seconds: float, node: Node,
                    path: str, what: str) -> None:
     """Report `seconds` (a timeout or a delay bound) when it is not a whole number of ticks."""
     if time is None or time.ticks(seconds) is not None:
+        return
+    if not abs(seconds / time.tick) <= MAX_TICKS:
+        p.err(node, path, f"{what} {seconds:g} s is more than {MAX_TICKS:,} ticks "
+              f"(time.tick is {time.tick:g} s)", "use a shorter duration, or a longer tick")
         return
     p.err(node, path, f"{what} {seconds:g} s is not a whole number of ticks "
           f"(time.tick is {time.tick:g} s)",
@@ -92,7 +97,8 @@ def _delay(p: Reader, node: Node, path: str, time: TimeDecl | None
     """[MIN, MAX] seconds with 0 <= MIN <= MAX, each a whole number of ticks."""
     v = node.value
     if not node.is_seq or len(v) != 2 or not all(_number(x.value) for x in v):
-        p.err(node, path, f"expected [MIN, MAX] in seconds, got {node.plain()!r}",
+        got = node.kind() if not node.is_seq else "[" + ", ".join(x.show() for x in v) + "]"
+        p.err(node, path, f"expected [MIN, MAX] in seconds, got {quote(got, 80)}",
               "e.g. delay: [2, 6]")
         return None
     lo, hi = (float(x.value) for x in v)

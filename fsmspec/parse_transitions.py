@@ -6,7 +6,7 @@ docs/language.md, sections "Transitions", "Triggers", "Guards and expressions" a
 
 from __future__ import annotations
 
-from .errors import Location, did_you_mean, quote
+from .errors import did_you_mean, quote
 from .expr import ExprError, Type, assignable, compile_expr
 from .model import (
     ALL,
@@ -23,7 +23,7 @@ from .model import (
     Trigger,
     VarDecl,
 )
-from .parse_reader import BUILTINS, Reader, is_int, node_text
+from .parse_reader import BUILTINS, Reader, expr_location, is_int
 from .yamlload import Node
 
 TRANSITION_KEYS = ("name", "from", "to", "on", "guard", "do")
@@ -83,7 +83,7 @@ class TransitionReader(Reader):
                 self.err(g, path + ".guard", f"a guard must be bool, got {guard.type}")
                 guard = None
         actions = self.actions(node.get("do"), path + ".do", variables, scope, per, trigger)
-        name = node_text(node.get("name"))
+        name = self.text(node.get("name"), path + ".name")
         if dst is None or trigger is None or actions is None:
             return []
         out = []
@@ -176,8 +176,7 @@ class TransitionReader(Reader):
         try:
             return compile_expr(str(text), scope)
         except ExprError as exc:
-            shift = exc.offset + (1 if node.quoted else 0)
-            loc = Location(node.loc.file, node.loc.line, node.loc.column + shift)
+            loc = expr_location(node, str(text), exc.offset)
             self.err(loc, path, f"in expression '{quote(text)}': {exc.message}", exc.hint)
             return None
 

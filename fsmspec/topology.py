@@ -10,7 +10,7 @@ from pathlib import Path
 
 import networkx as nx
 
-from .errors import Collector, Diagnostic, Location, SpecError, did_you_mean
+from .errors import Collector, Diagnostic, Location, SpecError, did_you_mean, quote
 from .yamlload import read_yaml_file, unknown_keys
 
 NAMED = ("complete", "ring", "line", "star")
@@ -105,7 +105,8 @@ def _from_file(path: str, n: int | None, out: Collector) -> nx.Graph | None:
         pair = e.plain()
         if not (isinstance(pair, list) and len(pair) == 2
                 and all(isinstance(x, int) and not isinstance(x, bool) for x in pair)):
-            out.error(e.loc, f"edges[{k}]", f"expected a pair of vehicle ids [I, J], got {pair!r}")
+            out.error(e.loc, f"edges[{k}]", "expected a pair of vehicle ids [I, J], got "
+                      f"{quote(repr(pair), 60)}")
             continue
         edges.append(((pair[0], pair[1]), e.loc, k))
     return _graph(edges, n, out)

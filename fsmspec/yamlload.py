@@ -24,6 +24,8 @@ class Node:
     loc: Location
     key_locs: dict[str, Location] | None = None
     quoted: bool = False
+    style: str = ""  # a scalar's YAML style: "" plain, "'", '"', "|" or ">"
+    raw: str = ""  # a string scalar's source text, quotes and block header included
 
     def get(self, key: str) -> Node | None:
         return self.value.get(key) if isinstance(self.value, dict) else None
@@ -45,7 +47,7 @@ class Node:
             return "a list"
         if v is None:
             return "nothing"
-        return f"{type(v).__name__} {v!r}"
+        return f"{type(v).__name__} {quote(repr(v), 60)}"
 
     def show(self) -> str:
         """The value as a message quotes it: a scalar's repr (cut at 60 characters), or what
@@ -72,7 +74,8 @@ def unknown_keys(node: Node, allowed: tuple[str, ...], path: str, out: Collector
             hint = did_you_mean(key, allowed) or f"expected one of: {', '.join(allowed)}"
             if " " in key:
                 hint += "; a comma inside {...} starts a new key: quote text with commas"
-            out.error(kloc, f"{path}.{key}" if path else key, f"unknown key '{key}'", hint)
+            out.error(kloc, f"{path}.{key}" if path else key, f"unknown key '{quote(key)}'",
+                      hint)
 
 
 def _loc(file: str, mark: yaml.Mark) -> Location:
@@ -80,16 +83,32 @@ def _loc(file: str, mark: yaml.Mark) -> Location:
 
 
 _CORE = "tag:yaml.org,2002:"
-_IMPLICIT = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "seq",
-                                  "timestamp")}
+_SCALAR_TAGS = {_CORE + t for t in ("str", "int", "float", "bool", "null")}
+_TAGS = {yaml.ScalarNode: _SCALAR_TAGS, yaml.MappingNode: {_CORE + "map"},
+         yaml.SequenceNode: {_CORE + "seq"}}
+_SHOWN = 60  # characters of a value a message quotes
+
+
+def _tag(node: yaml.Node) -> str:
+    return str(node.tag).replace(_CORE, "!!")
 
 
 def _tagged(file: str, node: yaml.Node, out: Collector, path: str) -> bool:
-    """Whether `node` carries an explicit tag (`!custom`, `!!python/...`): a located error."""
-    if node.tag in _IMPLICIT:
+    """Whether `node` carries a tag that it cannot have: a custom or Python tag (`!custom`,
+    `!!python/...`, `!!timestamp`), or a core tag of another kind of node (`!!map x`,
+    `!!int [1]`); a located error."""
+    tag = str(node.tag)
+    if tag in _TAGS.get(type(node), ()):
         return False
+    core = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "seq")}
+    if tag in core:
+        what = {yaml.ScalarNode: "a plain value", yaml.MappingNode: "a mapping",
+                yaml.SequenceNode: "a list"}[type(node)]
+        out.error(_loc(file, node.start_mark), path,
+                  f"cannot read {what} as {_tag(node)}", "write the plain value, without the tag")
+        return True
     out.error(_loc(file, node.start_mark), path,
-              f"YAML tags are not supported: {node.tag.replace(_CORE, '!!')}",
+              f"YAML tags are not supported: {quote(_tag(node), _SHOWN)}",
               "write the plain value, without the tag")
     return True
 
@@ -101,9 +120,24 @@ def _scalar(file: str, node: yaml.Node, out: Collector, path: str) -> Any:
         return node.value
     try:
         return _CONSTRUCTOR.construct_object(node)  # type: ignore[arg-type]
-    except (yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
-        out.error(_loc(file, node.start_mark), path, f"cannot read this value: {exc}")
+    except Exception as exc:  # noqa: BLE001 - PyYAML's constructors raise all kinds
+        why = str(exc) if isinstance(exc, ValueError) else ""
+        out.error(_loc(file, node.start_mark), path,
+                  f"cannot read {quote(repr(node.value), _SHOWN)} as {_tag(node)}",
+                  why if "digits" in why else _EXPECTED.get(_tag(node), ""))
         return node.value
+
+
+_EXPECTED = {"!!bool": "expected true or false",
+             "!!int": "expected an integer: digits, 0o octal or 0x hexadecimal",
+             "!!float": "expected a number", "!!null": "expected nothing (null or ~)"}
+
+
+def _key(file: str, node: yaml.ScalarNode, out: Collector, path: str) -> str:
+    """A mapping key: names are text, so a key that YAML reads as another value (`null:`,
+    `010:`, `true:`, `.inf:`) stays the text it is written as."""
+    value = _scalar(file, node, out, path)
+    return value if isinstance(value, str) else str(node.value)
 
 
 def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
@@ -123,12 +157,12 @@ def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
                 out.error(_loc(file, key_node.start_mark), path,
                           f"a key must be a plain name, got {what}")
                 continue
-            key = str(_scalar(file, key_node, out, path))
+            key = _key(file, key_node, out, path)
             kloc = _loc(file, key_node.start_mark)
             if key in result:
                 first = key_locs[key]
                 out.error(kloc, f"{path}.{key}" if path else key,
-                          f"duplicate key '{key}'", f"first defined at line {first.line}")
+                          f"duplicate key '{quote(key)}'", f"first defined at line {first.line}")
                 continue
             key_locs[key] = kloc
             result[key] = _convert(file, value_node, out, f"{path}.{key}" if path else key)
@@ -136,27 +170,95 @@ def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
     if isinstance(node, yaml.SequenceNode):
         return Node([_convert(file, v, out, f"{path}[{i}]") for i, v in enumerate(node.value)], loc)
     value = _scalar(file, node, out, path)
-    return Node(value, loc, None, getattr(node, "style", None) in ("'", '"'))
+    style = getattr(node, "style", None) or ""
+    raw = ""
+    if isinstance(value, str) and node.end_mark is not None and node.start_mark.buffer:
+        raw = node.start_mark.buffer[node.start_mark.index:node.end_mark.index]
+    return Node(value, loc, None, style in ("'", '"'), style, raw)
+
+
+MAX_ALIASED = 100_000  # nodes that aliases repeat (a "billion laughs" file repeats 10^9)
+
+
+class AliasBomb(yaml.MarkedYAMLError):
+    """Aliases that repeat more than MAX_ALIASED nodes, raised at the alias that passes it."""
 
 
 class _Loader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 booleans (only true/false, so `on:` stays the string "on")
-    and YAML 1.2 floats (`1e3`, `1e-3` without a dot are numbers, not strings)."""
+    """SafeLoader with the YAML 1.2 core schema: booleans are only true/false (so `on:` stays
+    the string "on"), integers are decimal, 0o octal or 0x hexadecimal (`010` is 10; `1_0`,
+    `0b11` and `1:30` are strings), floats need no dot (`1e3`), and there are no timestamps
+    (`2024-01-01` is a string). Aliases may repeat at most MAX_ALIASED nodes in all."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.aliased = 0
+        self.sizes: dict[int, int] = {}
+
+    def compose_node(self, parent, index):  # type: ignore[no-untyped-def]
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            node = super().compose_node(parent, index)
+            self.aliased += self._size(node)
+            if self.aliased > MAX_ALIASED:
+                raise AliasBomb(None, None, f"aliases repeat more than {MAX_ALIASED:,} "
+                                "nodes (each alias stands for a copy of what its anchor holds)",
+                                event.start_mark)
+            return node
+        return super().compose_node(parent, index)
+
+    def _size(self, root: yaml.Node) -> int:
+        """How many nodes `root` stands for, aliases expanded (memoised, without recursion)."""
+        sizes, active = self.sizes, set()
+        stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+        while stack:
+            node, done = stack.pop()
+            kids = [] if isinstance(node, yaml.ScalarNode) else (
+                [n for pair in node.value for n in pair] if isinstance(node, yaml.MappingNode)
+                else node.value)
+            if done:  # a node inside itself (`&a [*a]`) counts once
+                sizes[id(node)] = 1 + sum(sizes.get(id(k), 0) for k in kids)
+            elif id(node) not in sizes and id(node) not in active:
+                active.add(id(node))
+                stack.append((node, True))
+                stack.extend((k, False) for k in kids if id(k) not in sizes)
+        return sizes[id(root)]
 
 
+_DROPPED = {_CORE + t for t in ("bool", "int", "float", "timestamp")}
 _Loader.yaml_implicit_resolvers = {
-    ch: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    ch: [(tag, rx) for tag, rx in resolvers if tag not in _DROPPED]
     for ch, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
 }
-for _ch in "tTfF":
-    _Loader.yaml_implicit_resolvers.setdefault(_ch, []).insert(
-        0, ("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")))
+for _tag_name, _rx, _first in (
+        ("bool", r"true|True|TRUE|false|False|FALSE", "tTfF"),
+        ("int", r"[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+", "-+0123456789"),
+        ("float", r"[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                  r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN)", "-+.0123456789")):
+    for _ch in _first:
+        _Loader.yaml_implicit_resolvers.setdefault(_ch, []).append(
+            (_CORE + _tag_name, re.compile(rf"^(?:{_rx})$")))
 
-_FLOAT_12 = re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
-for _ch in "-+0123456789":
-    _Loader.yaml_implicit_resolvers.setdefault(_ch, []).insert(
-        0, ("tag:yaml.org,2002:float", _FLOAT_12))
+MAX_DIGITS = 100  # of an integer (Python refuses to read more than 4,300)
+_INT = {10: re.compile(r"[0-9]+"), 8: re.compile(r"[0-7]+"), 16: re.compile(r"[0-9a-fA-F]+")}
 
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    """A YAML 1.2 core integer: [-+]digits, 0o octal or 0x hexadecimal."""
+    text = str(loader.construct_scalar(node))
+    sign, digits = (-1, text[1:]) if text[:1] == "-" else (1, text[1:] if text[:1] == "+"
+                                                            else text)
+    base = {"0o": 8, "0x": 16}.get(digits[:2], 10)
+    if base != 10:
+        digits = digits[2:]
+    if not _INT[base].fullmatch(digits):
+        raise ValueError(_EXPECTED["!!int"])
+    if len(digits) > MAX_DIGITS:
+        raise ValueError(f"an integer has at most {MAX_DIGITS} digits")
+    return sign * int(digits, base)
+
+
+_Loader.add_constructor(_CORE + "int", _construct_int)
 _CONSTRUCTOR = _Loader("")
 MAX_NESTING = 100  # lists and mappings inside each other (PyYAML's composer recurses)
 
@@ -165,6 +267,11 @@ def load_yaml(text: str, file: str, out: Collector) -> Node | None:
     """Parse YAML text into located nodes; syntax errors go to `out` with their position."""
     try:
         root = yaml.compose(text, Loader=_Loader)
+    except AliasBomb as exc:
+        assert exc.problem_mark is not None
+        out.error(_loc(file, exc.problem_mark), "", str(exc.problem),
+                  "write the values out, or use fewer aliases")
+        return None
     except RecursionError:
         out.error(Location(file, 1, 1), "", f"YAML nested too deeply (at most {MAX_NESTING} "
                   "levels of lists and mappings)")

@@ -457,7 +457,7 @@ def test_a_wide_int_range_is_refused_by_its_size(capsys, tmp_path, lo, hi):
 
 @pytest.mark.parametrize("line, message", [
     ("protocol: !custom demo", "1:11: error: YAML tags are not supported: !custom"),
-    ("protocol: !!int demo", "1:11: error: cannot read this value: invalid literal for int()"),
+    ("protocol: !!int demo", "1:11: error: cannot read 'demo' as !!int"),
     ("protocol: !!python/object:os.system demo",
      "1:11: error: YAML tags are not supported: !!python/object:os.system"),
 ])
