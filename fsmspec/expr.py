@@ -72,6 +72,10 @@ def parse_bounded(src: str) -> ast.Expression:
     # One line (a line break is a space, as YAML folds them), so that every offset counts
     # from the start of the text.
     src = src.replace("\r", " ").replace("\n", " ")
+    if "#" in src:  # Python would read the rest as a comment: "k == 0 # and false" is k == 0
+        raise ExprError("'#' is not part of the expression language (Python would drop the "
+                        "rest of the text as a comment)", len(src[:src.index("#")].encode()),
+                        hint="remove it; YAML comments go outside quoted or plain values")
     try:
         tree = ast.parse(src, mode="eval")
     except SyntaxError as exc:

@@ -381,3 +381,13 @@ def test_invariant_errors_in_a_multi_line_double_quoted_scalar(capsys, tmp_path)
                     '           and m(i).kk == 1 for i in vehicles)"\n')
     assert_error(capsys, tmp_path, text, _at(text, ".kk") if False else _at(text, "m(i).kk"),
                  "has no variable 'kk'")
+
+
+def test_a_hash_in_an_expression_is_no_comment(capsys, tmp_path):
+    """`guard: "k == 0 # and false"` was k == 0: Python's parser dropped the rest."""
+    text = ("protocol: h\nsignals: []\ntemplates:\n  m:\n"
+            "    variables: {k: {type: int, min: 0, max: 3}}\n"
+            "    states:\n      A: {initial: true, end: true}\n    transitions:\n"
+            '      - {from: A, to: A, guard: "k == 0 # and false", do: [{set: {k: 1}}]}\n')
+    assert_error(capsys, tmp_path, text, "9:41", "in expression 'k == 0 # and false': '#' is "
+                 "not part of the expression language")
