@@ -391,3 +391,15 @@ def test_a_hash_in_an_expression_is_no_comment(capsys, tmp_path):
             '      - {from: A, to: A, guard: "k == 0 # and false", do: [{set: {k: 1}}]}\n')
     assert_error(capsys, tmp_path, text, "9:41", "in expression 'k == 0 # and false': '#' is "
                  "not part of the expression language")
+
+
+@pytest.mark.parametrize("timeout", ["1e-9", "5.000000001"])
+def test_a_duration_off_the_tick_by_a_hair_is_refused(capsys, tmp_path, timeout):
+    """Within 1e-9 s of a multiple of the tick counted as one: 1e-9 s at a 5 s tick was a
+    timeout of 0 ticks (float noise, as 0.3 s at a 0.1 s tick, is still a whole number)."""
+    text = ("protocol: h\nsignals: []\ntime: {tick: 5}\ntemplates:\n  m:\n    states:\n"
+            f"      A: {{initial: true, timeout: {timeout}}}\n      B: {{end: true}}\n"
+            "    transitions:\n      - {from: A, to: B, on: timeout}\n")
+    assert_error(capsys, tmp_path, text, r"7:\d+", "is not a whole number of ticks")
+    assert run(capsys, tmp_path, text.replace("tick: 5", "tick: 0.1").replace(
+        timeout, "0.3"))[0] == 0
