@@ -7,13 +7,13 @@ Each must give located errors (`file:line:col: error: ...`, exit 2) quickly, nev
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fsmspec.cli import main
+from tests.fsmspec.test_errors import errors, run  # one runner for the error tests
 
 SMALL = """\
 protocol: p
@@ -27,18 +27,6 @@ templates:
     transitions:
       - {from: A, to: A, on: {internal: true}, guard: "k < 3", do: [{set: {k: k + 1}}]}
 """
-
-
-def run(capsys, tmp_path: Path, text: str, *args: str, command: str = "validate"):
-    path = tmp_path / "p.yaml"
-    path.write_text(text, encoding="utf-8")
-    code = main([command, str(path), *args])
-    out, err = capsys.readouterr()
-    return code, out, err, str(path)
-
-
-def errors(err: str) -> list[str]:
-    return [line for line in err.splitlines() if ": error: " in line]
 
 
 def assert_error(capsys, tmp_path, text, where: str, message: str, *args: str,
