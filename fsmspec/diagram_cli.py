@@ -28,9 +28,9 @@ from .diagram import (
 from .errors import EXIT_HOLDS, Diagnostic, Location, SpecError, did_you_mean
 from .model import Protocol
 from .network import compile_network
-from .outfiles import refuse_inputs, write_file
+from .outfiles import check_output, write_file
 from .parse import load_protocol_with_warnings
-from .topology import build_topology
+from .topology import build_topology, topology_files
 from .trace import trace_json
 
 FORMATS = ("mermaid", "dot", "svg", "png")
@@ -88,7 +88,7 @@ def _format(args: argparse.Namespace) -> str:
 def cmd_diagram(args: argparse.Namespace) -> int:
     from . import render_dot, render_mermaid  # noqa: PLC0415 (renderers load on demand)
 
-    refuse_inputs(args.output, "--output", [args.file])  # first: the worst mistake
+    check_output(args.output, "--output", [args.file])  # first: the worst mistake
     fmt = _format(args)
     if fmt == "png" and not args.output:
         raise _usage("--format", "png is binary: it needs -o FILE.png")
@@ -215,8 +215,7 @@ def check_trace_out(args: argparse.Namespace, runs: list) -> None:
     path = getattr(args, "trace_out", None)
     if path is None:
         return
-    topologies = (getattr(args, "topology", None) or "").split(",")
-    refuse_inputs(path, "--trace-out", [args.file, *(t for t in topologies if Path(t).is_file())])
+    check_output(path, "--trace-out", [args.file, *topology_files(getattr(args, "topology", None))])
     if Path(path).suffix.lower() not in TRACE_SUFFIXES:
         raise _usage("--trace-out", f"cannot tell the format of '{path}'",
                      "name a .md, .mmd, .svg or .json file")

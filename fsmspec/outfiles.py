@@ -1,9 +1,9 @@
 """Files the command lines write (a Promela model, a diagram, a counterexample chart).
 
-One writer, so every output option keeps the same promises: the input protocol file is never
-the output (`refuse_inputs`); a regular file is replaced whole or not at all (written beside
-it, then renamed: a full disk leaves the old file as it was, and nothing half-written); a
-device, pipe or socket (/dev/stdout, /dev/full, a FIFO) is written in place and never removed;
+One writer, so every output option keeps the same promises: an output is never an input nor
+a folder path (`check_output`); a regular file is replaced whole or not at all (written
+beside it, then renamed: a full disk leaves the old file as it was, and nothing half-written);
+a device, pipe or socket (/dev/stdout, /dev/full, a FIFO) is written in place and never removed;
 "-" is standard output.
 """
 
@@ -28,9 +28,10 @@ def same_file(a: str | Path, b: str | Path) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
-def refuse_inputs(path: str | Path | None, option: str, inputs: Iterable[str | Path]) -> None:
-    """Raise a located usage error when the output `path` of `option` is one of `inputs`
-    (`fsmspec export --promela acs.yaml acs.yaml` replaced the protocol by its model)."""
+def check_output(path: str | Path | None, option: str, inputs: Iterable[str | Path]) -> None:
+    """Raise a located usage error, before any work, when the output `path` of `option` is
+    one of `inputs` (`fsmspec export --promela acs.yaml acs.yaml` replaced the protocol by
+    its model) or a folder path (`x.md/`)."""
     if path is None or str(path) == "-":
         return
     for i in inputs:

@@ -487,9 +487,7 @@ def spin_limits(net: Network, text: str) -> None:
         errors.append(Diagnostic("error", None, "signals",
                                  f"{len(net.protocol.signals)} signals: SPIN's mtype holds at "
                                  f"most {SPIN_MAX}"))
-    counts = (("processes", len(re.findall(r"^active proctype ", text, re.M))),
-              ("channels", len(re.findall(r"^chan ", text, re.M))))
-    for what, count in counts:
+    for what, count in zip(("processes", "channels"), declared(text), strict=True):
         if count > SPIN_MAX:
             errors.append(Diagnostic(
                 "error", None, "--vehicles", f"the model of N={net.n} has {count:,} {what}; "
@@ -499,19 +497,24 @@ def spin_limits(net: Network, text: str) -> None:
         raise SpecError(errors)
 
 
+def declared(text: str) -> tuple[int, int]:
+    """The processes and channels an exported model declares (one line each)."""
+    return (len(re.findall(r"^active proctype ", text, re.M)),
+            len(re.findall(r"^chan ", text, re.M)))
+
+
 def pan_flags(text: str, livelock: bool = False) -> list[str]:
     """The gcc flags that build SPIN's verifier `pan` for exported model `text`: exact storage,
     safety or weakly fair non-progress search, and, when pan's default of 1,024 bytes might not
     hold the state vector, `-DVECTORSZ` (pan stops at depth 0 with "VECTORSZ too small" and
     "errors: 1" otherwise: the complete graph of 7 of acs_naive needs 1,028)."""
-    processes = text.count("active proctype")
+    processes, channels = declared(text)
     flags = ["-DNOREDUCE", *(["-DNP", f"-DNFAIR={processes + 3}"] if livelock else ["-DSAFETY"])]
     # A bound, not the size: 16 bytes a process, 4 a variable, 8 a channel and 4 a field of
     # each of its slots, 64 for pan's own fields.
     variables = len(re.findall(r"^\s*(?:bit|bool|byte|short|int|mtype)\s+\w", text, re.M))
     slots = sum((int(k) or 1) * (fields.count(",") + 1) for k, fields in
                 re.findall(r"^chan \w+ = \[(\d+)\] of \{([^}]*)\}", text, re.M))
-    channels = len(re.findall(r"^chan ", text, re.M))
     bound = 16 * (processes + 1) + 4 * variables + 8 * channels + 4 * slots + 64
     if bound > 1024:
         flags.append(f"-DVECTORSZ={1 << (bound - 1).bit_length()}")
@@ -542,10 +545,10 @@ def cmd_export(args) -> int:
 
     from .errors import EXIT_HOLDS
     from .network import compile_network
-    from .outfiles import refuse_inputs, write_file
+    from .outfiles import check_output, write_file
     from .parse import load_protocol_with_warnings
-    from .topology import build_topology
-    refuse_inputs(args.promela, "--promela", [args.file, *_topology_files(args.topology)])
+    from .topology import build_topology, topology_files
+    check_output(args.promela, "--promela", [args.file, *topology_files(args.topology)])
     protocol, warnings = load_protocol_with_warnings(args.file)
     topology_warnings: list = []
     graph = build_topology(args.topology, args.vehicles, topology_warnings)
@@ -570,14 +573,6 @@ def cmd_export(args) -> int:
           f"gcc -O2 {build} -o pan pan.c && ./pan {search}-m10000000",
           file=sys.stderr if piped else sys.stdout)
     return EXIT_HOLDS
-
-
-def _topology_files(topology: str | None) -> list[str]:
-    """The topology files a --topology value names (outputs must not replace them)."""
-    from pathlib import Path
-
-    from .topology import split_topologies
-    return [t for t in split_topologies(topology or "") if Path(t).is_file()]
 
 
 def _cannot_write(path: str, exc: Exception):

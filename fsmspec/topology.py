@@ -43,6 +43,11 @@ def split_topologies(spec: str) -> list[str]:
     return [spec]
 
 
+def topology_files(spec: str | None) -> list[str]:
+    """The existing files a --topology value names (an output must not replace them)."""
+    return [t for t in split_topologies(spec or "") if Path(t).is_file()]
+
+
 def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
     spec = spec.strip()
     where = Location("--topology", 1, 1)
