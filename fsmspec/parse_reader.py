@@ -19,14 +19,13 @@ IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # \Z: "$" also matches before a
 BUILTINS = ("self", "peer", "degree", "N")
 # What expressions would read otherwise: Python's keywords, and the invariant language's
 # functions and domains (docs/language.md, "Names").
-EXPR_NAMES = {"all", "any", "sum", "implies", "owns", "queued", "vehicles", "neighbours"}
+EXPR_NAMES = ("all", "any", "sum", "implies", "owns", "queued", "vehicles", "neighbours")
 RESERVED = set(BUILTINS) | {PEER, ANY, ALL, SENDER, "true", "false", "timeout", "internal"} \
-    | set(keyword.kwlist) | EXPR_NAMES
+    | set(keyword.kwlist) | set(EXPR_NAMES)
 
 
-_RESERVED_WHY = ("Python keywords, true/false, and the names expressions use (self, peer, "
-                 "degree, N, all, any, sum, implies, owns, queued, vehicles, neighbours) are "
-                 "reserved")
+_RESERVED_WHY = ("Python keywords, true/false, and the names expressions use "
+                 f"({', '.join((*BUILTINS, *EXPR_NAMES))}) are reserved")
 
 
 def reserved(name: str) -> str:

@@ -86,6 +86,7 @@ _CORE = "tag:yaml.org,2002:"
 _SCALAR_TAGS = {_CORE + t for t in ("str", "int", "float", "bool", "null")}
 _TAGS = {yaml.ScalarNode: _SCALAR_TAGS, yaml.MappingNode: {_CORE + "map"},
          yaml.SequenceNode: {_CORE + "seq"}}
+_CORE_TAGS = set().union(*_TAGS.values())
 _SHOWN = 60  # characters of a value a message quotes
 
 
@@ -100,8 +101,7 @@ def _tagged(file: str, node: yaml.Node, out: Collector, path: str) -> bool:
     tag = str(node.tag)
     if tag in _TAGS.get(type(node), ()):
         return False
-    core = {_CORE + t for t in ("str", "int", "float", "bool", "null", "map", "seq")}
-    if tag in core:
+    if tag in _CORE_TAGS:
         what = {yaml.ScalarNode: "a plain value", yaml.MappingNode: "a mapping",
                 yaml.SequenceNode: "a list"}[type(node)]
         out.error(_loc(file, node.start_mark), path,
