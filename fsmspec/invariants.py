@@ -35,10 +35,9 @@ from numba import njit
 from .errors import Collector, did_you_mean, quote
 from .exact_ints import SAFE, exact, magnitude
 from .expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker, parse_bounded
-from .model import Channel, InvariantDecl, Template
+from .model import INVARIANT_FUNCS, Channel, InvariantDecl, Template
 
 MAX_TABLE = 1 << 22  # entries of one conjunct's truth table (4 M: 16 MiB of int32)
-_FUNCS = ("owns", "queued", "implies", "all", "any", "sum")
 
 
 @dataclass(frozen=True)
@@ -201,9 +200,9 @@ class _InvChecker(_Checker):
                 mi = r.net._minfo[m]
                 return np.asarray(mi.controls)[mi.split(r.slot(m))[0]]
             return Type("enum", states), control
-        if fname not in _FUNCS:
+        if fname not in INVARIANT_FUNCS:
             raise ExprError(f"unknown function '{fname}'", node.col_offset,
-                            did_you_mean(fname, list(self.ctx.templates) + list(_FUNCS))
+                            did_you_mean(fname, list(self.ctx.templates) + list(INVARIANT_FUNCS))
                             or "call a template, owns, queued, implies, all, any or sum")
         if fname in ("all", "any", "sum"):
             return self._quantifier(node, fname)

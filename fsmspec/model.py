@@ -17,6 +17,10 @@ PEER = "peer"      # the link's neighbour (per-link templates only)
 ANY = "any"        # any neighbour (receive only)
 ALL = "all"        # every neighbour (send only; FIFO channels)
 SENDER = "sender"  # the vehicle whose message triggered this transition (send only)
+# The invariant language's functions and the domains its quantifiers range over
+# (fsmspec.invariants); protocol names may not take them (fsmspec.parse_reader.RESERVED).
+INVARIANT_FUNCS = ("all", "any", "sum", "implies", "owns", "queued")
+INVARIANT_DOMAINS = ("vehicles", "neighbours")
 
 
 @dataclass(frozen=True)

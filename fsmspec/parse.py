@@ -48,7 +48,7 @@ def load_protocol(path: str | Path) -> Protocol:
 
 def load_protocol_with_warnings(path: str | Path) -> tuple[Protocol, tuple]:
     out = Collector(str(path))
-    root = read_yaml_file(path, out)
+    root = read_yaml_file(path, out, "a protocol file")
     return _finish(root, out, Path(path).stem)
 
 

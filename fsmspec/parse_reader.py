@@ -12,14 +12,24 @@ import re
 from collections.abc import Iterable
 
 from .errors import Collector, Location, article, did_you_mean, quote
-from .model import ALL, ANY, PEER, SENDER, Channel, InputDelay, TimeDecl
+from .model import (
+    ALL,
+    ANY,
+    INVARIANT_DOMAINS,
+    INVARIANT_FUNCS,
+    PEER,
+    SENDER,
+    Channel,
+    InputDelay,
+    TimeDecl,
+)
 from .yamlload import Node, unknown_keys
 
 IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")  # \Z: "$" also matches before a final "\n"
 BUILTINS = ("self", "peer", "degree", "N")
 # What expressions would read otherwise: Python's keywords, and the invariant language's
 # functions and domains (docs/language.md, "Names").
-EXPR_NAMES = ("all", "any", "sum", "implies", "owns", "queued", "vehicles", "neighbours")
+EXPR_NAMES = INVARIANT_FUNCS + INVARIANT_DOMAINS
 RESERVED = set(BUILTINS) | {PEER, ANY, ALL, SENDER, "true", "false", "timeout", "internal"} \
     | set(keyword.kwlist) | set(EXPR_NAMES)
 

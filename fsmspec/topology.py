@@ -38,14 +38,20 @@ def split_topologies(spec: str) -> list[str]:
     and has a '-' is one edge list ("0-1,1-2")."""
     parts = [p.strip() for p in spec.split(",")]
     if "-" not in spec or any(p in NAMED or Path(p).suffix in (".yaml", ".yml")
-                              or Path(p).is_file() for p in parts):
+                              or _exists(p) for p in parts):
         return parts
     return [spec]
 
 
 def topology_files(spec: str | None) -> list[str]:
     """The existing files a --topology value names (an output must not replace them)."""
-    return [t for t in split_topologies(spec or "") if Path(t).is_file()]
+    return [t for t in split_topologies(spec or "") if _exists(t)]
+
+
+def _exists(p: str) -> bool:
+    """Whether ``p`` names something to read, a file or not (a pipe, `<(...)`; a folder or a
+    device, refused when read with the reason)."""
+    return Path(p).exists()
 
 
 def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
@@ -70,7 +76,7 @@ def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
             return nx.path_graph(n)
         return {"complete": nx.complete_graph, "ring": nx.cycle_graph,
                 "line": nx.path_graph, "star": nx.star_graph}[spec](n if spec != "star" else n - 1)
-    if Path(spec).suffix in (".yaml", ".yml") or Path(spec).is_file():
+    if Path(spec).suffix in (".yaml", ".yml") or _exists(spec):
         return _from_file(spec, n, out)
     if "-" in spec:
         return _from_pairs(spec, n, out, where)
@@ -96,7 +102,7 @@ def _from_pairs(spec: str, n: int | None, out: Collector, where: Location) -> nx
 
 def _from_file(path: str, n: int | None, out: Collector) -> nx.Graph | None:
     file_out = Collector(path)
-    root = read_yaml_file(path, file_out)
+    root = read_yaml_file(path, file_out, "a topology file")
     out.items.extend(file_out.items)
     if root is None:
         return None

@@ -13,7 +13,8 @@ from typing import Any
 
 import yaml
 
-from .errors import Collector, Location, did_you_mean, quote
+from .errors import Collector, Location, SpecError, did_you_mean, quote
+from .inputs import read_input
 
 
 @dataclass(frozen=True)
@@ -320,21 +321,13 @@ def _too_deep(root: yaml.Node) -> yaml.Node | None:
 MAX_FILE_BYTES = 64 << 20  # a YAML input larger than this is no protocol (nor an endless one)
 
 
-def read_yaml_file(path: str | Path, out: Collector) -> Node | None:
-    """Read and parse a YAML file; a missing or unreadable file is a located error too."""
-    p = Path(path)
+def read_yaml_file(path: str | Path, out: Collector,
+                   what: str = "a YAML protocol or topology file") -> Node | None:
+    """Read (`fsmspec.inputs.read_input`, capped at ``MAX_FILE_BYTES``) and parse a YAML file;
+    a file that cannot be read is a located error in ``out`` and None."""
     try:
-        with open(p, "rb") as f:  # a FIFO (<(...)) reads as well; /dev/zero stops here
-            data = f.read(MAX_FILE_BYTES + 1)
-        if len(data) > MAX_FILE_BYTES:
-            out.error(Location(str(p), 1, 1), "", f"file is larger than "
-                      f"{MAX_FILE_BYTES >> 20} MiB", "expected a YAML protocol or topology file")
-            return None
-        text = data.decode("utf-8")
-    except OSError as exc:
-        out.error(Location(str(p), 1, 1), "", f"cannot read file: {exc.strerror or exc}")
+        text = read_input(path, what, limit=MAX_FILE_BYTES)
+    except SpecError as exc:
+        out.items.extend(exc.diagnostics)
         return None
-    except UnicodeDecodeError as exc:
-        out.error(Location(str(p), 1, 1), "", f"file is not UTF-8 text: {exc.reason}")
-        return None
-    return load_yaml(text, str(p), out)
+    return load_yaml(text, str(path), out)

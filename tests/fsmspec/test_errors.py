@@ -141,7 +141,8 @@ def test_missing_file(capsys, tmp_path, command):
     out, err = capsys.readouterr()
     assert code == 2
     assert out == ""
-    assert errors(err) == [f"{missing}:1:1: error: cannot read file: No such file or directory"]
+    assert errors(err) == [f"{missing}:1:1: error: cannot read a protocol file: No such file or "
+                           "directory"]
 
 
 def test_on_key_stays_the_string_on():

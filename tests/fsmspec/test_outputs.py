@@ -106,8 +106,30 @@ def test_a_large_output_into_a_closed_pipe_exits_141() -> None:
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
 def test_an_endless_input_is_refused(capsys) -> None:
+    """A device is refused before it is read (it read 64 MiB of /dev/zero first)."""
     assert main(["validate", "/dev/zero"]) == 2
-    assert "/dev/zero:1:1: error: file is larger than 64 MiB" in capsys.readouterr().err
+    assert capsys.readouterr().err.startswith("/dev/zero:1:1: error: is not a regular file (a "
+                                              "character device); expected a protocol file")
+
+
+def test_a_protocol_and_a_topology_are_read_through_pipes(tmp_path) -> None:
+    """`fsmspec check <(...) --topology <(...)`: pipes are read, once for a sweep over N
+    (the second N read an empty topology), and an endless one (`yes`) is refused at the 64 MiB
+    cap with exit 2, as a file over the cap is; a folder is named as one."""
+    edges = tmp_path / "line.yaml"
+    edges.write_text("edges: [[0, 1], [1, 2]]\n", encoding="utf-8")
+    fsmspec = f"{sys.executable} -c 'import sys; from fsmspec.cli import main; sys.exit(main())'"
+    cmd = (f"{fsmspec} check <(cat {HELLO}) -n 3..4 --topology <(cat {edges}) -q; echo $?; "
+           f"{fsmspec} check {HELLO} -n 3 --topology {tmp_path} 2>&1; echo $?; "
+           f"{fsmspec} validate <(yes) 2>&1; echo $?")
+    run = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=120)
+    lines = run.stdout.splitlines()
+    rows = [line.split()[:4] for line in lines if line.startswith("  ") and "holds" in line]
+    assert [r[0] for r in rows] == ["3", "3", "4", "4"] and lines[7] == "0", run.stdout
+    assert lines[8:11] == [f"{tmp_path}:1:1: error: is a folder; expected a topology file",
+                           "1 error", "2"], run.stdout
+    assert "error: is larger than 64 MiB, the most an input file may have; expected a " \
+        "protocol file" in run.stdout and lines[-1] == "2", run.stdout
 
 
 def test_the_spin_command_line_quotes_the_model_path(tmp_path, capsys) -> None:

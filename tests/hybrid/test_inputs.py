@@ -1,13 +1,18 @@
-"""Input files read with one capped helper (`hybrid.inputs`): devices, pipes and files over the
-cap are located errors before anything is read or run; no command writes over its inputs."""
+"""Input files read with one capped helper (`fsmspec.inputs`, hybrid's cap): devices and files
+over the cap are located errors before anything is read or run, a pipe is read up to the cap;
+no command writes over its inputs."""
 
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import threading
 from pathlib import Path
 
 import pytest
 
+import fsmspec.inputs
 import hybrid.inputs
 import hybrid.simulate
 from fsmspec.errors import SpecError
@@ -62,7 +67,7 @@ def test_a_results_table_that_is_a_device_is_refused_before_any_run(tmp_path: Pa
 
 def test_a_file_over_the_cap_is_refused(tmp_path: Path, capsys, monkeypatch) -> None:
     table, _ = hand_table(tmp_path)
-    monkeypatch.setattr(hybrid.inputs, "MAX_INPUT_BYTES", 500)
+    monkeypatch.setattr(fsmspec.inputs, "MAX_INPUT_BYTES", 500)
     assert table.stat().st_size > 500
     assert main(["report", str(table)]) == 2
     assert capsys.readouterr().err.startswith(
@@ -84,11 +89,23 @@ def test_the_default_cap_is_256_mib_and_a_sparse_giant_is_not_read(tmp_path: Pat
         read_input(p, "a results table")
 
 
-def test_a_pipe_is_refused_without_waiting_for_a_writer(tmp_path: Path) -> None:
+def test_a_pipe_is_read_and_an_endless_one_stops_at_the_cap(tmp_path: Path) -> None:
+    """A pipe (`hybrid report <(zcat results.csv.gz)`) is read as a file is, the same rule as
+    fsmspec's protocol files; one that never ends is refused at the cap, not read whole."""
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
-    with pytest.raises(SpecError, match=r"is not a regular file \(a pipe\)"):
-        read_input(fifo, "a results table")
+    writer = threading.Thread(target=fifo.write_text, args=("run,key\n",))
+    writer.start()
+    assert read_input(fifo, "a results table") == "run,key\n"
+    writer.join()
+    endless = subprocess.Popen([sys.executable, "-c", "import sys\nwhile True: "
+                                "sys.stdout.write('x' * 4096)"], stdout=subprocess.PIPE)
+    assert endless.stdout is not None
+    with pytest.raises(SpecError, match="is larger than 1000 bytes"):
+        read_input(f"/dev/fd/{endless.stdout.fileno()}", "a results table", limit=1000)
+    endless.kill()
+    endless.wait()
+    assert hybrid.inputs.read_input is fsmspec.inputs.read_input
 
 
 def test_a_byte_order_mark_is_skipped_and_bad_bytes_located_after_it(tmp_path: Path) -> None:
