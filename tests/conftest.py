@@ -64,3 +64,10 @@ def pytest_configure(config: pytest.Config) -> None:
 
 def pytest_runtest_logstart(nodeid: str, location: tuple) -> None:
     _current["test"] = nodeid
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The tests marked `slow` (a minute or more of SPIN cross-checks, the oracles) first, so
+    that the workers of `-n auto` start on them and finish together (collected last, they were
+    the run's tail)."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -1,8 +1,8 @@
 """External tools some tests need (SPIN, gcc, Graphviz's dot).
 
 Where one is missing, its tests are skipped, so that `python -m pytest` runs on any machine;
-with FSMSPEC_REQUIRE_TOOLS=1 (CI sets it, `.ci/run`) a missing tool is a collection error and a
-cross-check that did not run fails, so a green CI run has cross-checked against SPIN."""
+with FSMSPEC_REQUIRE_TOOLS=1 (CI sets it, `.ci/run`) a missing tool is a collection error, so
+a green CI run has cross-checked against SPIN (each random cross-check counts its own models)."""
 
 from __future__ import annotations
 
@@ -22,9 +22,3 @@ def needs(*tools: str, reason: str) -> pytest.MarkDecorator:
                            f"{reason}")
     return pytest.mark.skipif(bool(missing), reason=reason)
 
-
-def did_not_run(what: str) -> None:
-    """A test that counts what an earlier test checked, when that test did not run."""
-    if REQUIRED:
-        pytest.fail(f"{what} did not run in this session (FSMSPEC_REQUIRE_TOOLS=1)")
-    pytest.skip(f"{what} did not run in this session")

@@ -465,6 +465,7 @@ def hold_like(draw) -> str:
         "    transitions:", *lines]) + "\n"
 
 
+@pytest.mark.slow
 @settings(max_examples=80, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.data())
 def test_livelock_holds_with_windows_implies_the_full_check_holds(data):

@@ -456,6 +456,7 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
     return f"{report.kind}, {size} states"
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(protocol_yaml(), topologies())
@@ -465,6 +466,7 @@ def test_network_agrees_with_reference_explorer(text, topo):
     event(outcome)  # see the mix with --hypothesis-show-statistics
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(protocol_yaml(timed=True), topologies())

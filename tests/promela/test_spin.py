@@ -29,13 +29,15 @@ from fsmspec import (
 )
 from fsmspec.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
-from tests.tools import did_not_run, needs
+from tests.tools import needs
 
 pytestmark = needs("spin", "gcc", reason="SPIN (apt-get install spin) and gcc are needed to "
                    "cross-check the Promela export")
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
-JOBS = max(os.cpu_count() or 1, 1)
+# SPIN runs in parallel, one per core this test process has to itself (pytest -n gives each
+# worker its share: more would oversubscribe the cores and let a pan run past its timeout)
+JOBS = max((os.cpu_count() or 1) // int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")), 1)
 
 
 def ours(net, cap: int = 200_000):
@@ -116,7 +118,7 @@ SPIN_BATCHES = settings(max_examples=10, deadline=None, derandomize=True, databa
 
 @SPIN_BATCHES
 @given(st.lists(st.tuples(protocol_yaml(), topologies()), min_size=BATCH, max_size=BATCH))
-def test_random_protocols_agree_with_spin(cases):
+def _random_protocols_agree_with_spin_batches(cases):
     models = []
     for text, (spec, n, _) in cases:
         net = generated_network(text, spec, n)
@@ -134,9 +136,10 @@ def test_random_protocols_agree_with_spin(cases):
         CHECKED.append(verdict(mine[0]))
 
 
-def test_enough_random_protocols_were_checked():
-    if not CHECKED:
-        did_not_run("the random cross-check")
+@pytest.mark.slow
+def test_random_protocols_agree_with_spin():
+    CHECKED.clear()
+    _random_protocols_agree_with_spin_batches()
     assert len(CHECKED) >= 200, f"only {len(CHECKED)} random protocols cross-checked"
 
 

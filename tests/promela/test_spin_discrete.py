@@ -33,7 +33,6 @@ from tests.promela.test_spin import (  # pytestmark: skip without SPIN
     verdict,
 )
 from tests.promela.test_spin_livelock import spin_livelock
-from tests.tools import did_not_run
 from verify import Limits
 
 DOCS = Path(__file__).parents[2] / "docs" / "examples"
@@ -62,7 +61,7 @@ CHECKED: list[str] = []
 @SPIN_BATCHES
 @given(st.lists(st.tuples(protocol_yaml(timed=True), topologies()), min_size=BATCH,
                 max_size=BATCH))
-def test_random_timed_protocols_agree_with_spin(cases):
+def _random_timed_protocols_agree_with_spin_batches(cases):
     models = []
     for text, (spec, n, _) in cases:
         net = generated_network(text, spec, n, "discrete")
@@ -79,9 +78,10 @@ def test_random_timed_protocols_agree_with_spin(cases):
         CHECKED.append(verdict(mine[0]))
 
 
-def test_enough_random_timed_protocols_were_checked():
-    if not CHECKED:
-        did_not_run("the random discrete-time cross-check")
+@pytest.mark.slow
+def test_random_timed_protocols_agree_with_spin():
+    CHECKED.clear()
+    _random_timed_protocols_agree_with_spin_batches()
     assert len(CHECKED) >= 200, f"only {len(CHECKED)} random timed protocols cross-checked"
     assert 0.1 <= CHECKED.count("holds") / len(CHECKED) <= 0.9, CHECKED
 
@@ -92,7 +92,7 @@ LIVELOCK: list[tuple[str, bool]] = []
 @SPIN_BATCHES
 @given(st.lists(st.tuples(livelock_protocol_yaml(timed=True), topologies()), min_size=BATCH,
                 max_size=BATCH))
-def test_random_timed_livelocks_agree_with_spin(cases):
+def _random_timed_livelocks_agree_with_spin_batches(cases):
     models = []
     for text, (spec, n, _) in cases:
         net = generated_network(text, spec, n, "discrete")
@@ -110,9 +110,10 @@ def test_random_timed_livelocks_agree_with_spin(cases):
         LIVELOCK.append((report.verdict, found))
 
 
-def test_enough_random_timed_livelocks_were_checked():
-    if not LIVELOCK:
-        did_not_run("the random discrete-time livelock cross-check")
+@pytest.mark.slow
+def test_random_timed_livelocks_agree_with_spin():
+    LIVELOCK.clear()
+    _random_timed_livelocks_agree_with_spin_batches()
     assert len(LIVELOCK) >= 200, f"only {len(LIVELOCK)} random timed protocols cross-checked"
     share = sum(found for _, found in LIVELOCK) / len(LIVELOCK)
     assert 0.15 <= share <= 0.85, f"SPIN finds a non-progress cycle in {share:.0%} of them"

@@ -21,7 +21,6 @@ from fsmspec.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.fsmspec.test_invariants import BASE, invariant, with_invariants
 from tests.promela.test_spin import JOBS, SPIN_BATCHES, ours, pytestmark, spin, verdict
-from tests.tools import did_not_run
 
 __all__ = ["pytestmark"]
 BATCH = 20
@@ -30,7 +29,7 @@ CHECKED: list[str] = []
 
 @settings(SPIN_BATCHES, max_examples=6)
 @given(st.data())
-def test_random_invariants_agree_with_spin(data):
+def _random_invariants_agree_with_spin_batches(data):
     models = []
     for _ in range(BATCH):
         text = data.draw(protocol_yaml())
@@ -57,9 +56,10 @@ def test_random_invariants_agree_with_spin(data):
         CHECKED.append(verdict(mine[0]))
 
 
-def test_enough_invariants_were_cross_checked():
-    if not CHECKED:
-        did_not_run("the random invariant cross-check")
+@pytest.mark.slow
+def test_random_invariants_agree_with_spin():
+    CHECKED.clear()
+    _random_invariants_agree_with_spin_batches()
     assert len(CHECKED) >= 100, f"only {len(CHECKED)} random invariants cross-checked"
     assert sum("violation" in v for v in CHECKED) >= 20, "too few violated invariants drawn"
     assert sum("violation" not in v for v in CHECKED) >= 20, "too few holding invariants drawn"

@@ -14,6 +14,7 @@ import tempfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -28,7 +29,6 @@ from tests.promela.test_spin import (  # pytestmark: skip without SPIN
     SPIN_BATCHES,
     pytestmark,  # noqa: F401
 )
-from tests.tools import did_not_run
 from verify import Limits
 
 
@@ -60,6 +60,7 @@ def test_livelock_export_differs_only_for_loss():
 CASES = [(p, t, n) for p in EXAMPLES for t, n in (("line", 2), ("line", 3), ("ring", 3))]
 
 
+@pytest.mark.slow
 def test_examples_agree_with_spin():
     nets = [compile_network(load_protocol(p), build_topology(t, n)) for p, t, n in CASES]
     with ThreadPoolExecutor(JOBS) as pool:
@@ -75,7 +76,7 @@ VERDICTS: list[str] = []
 
 @SPIN_BATCHES
 @given(st.lists(st.tuples(livelock_protocol_yaml(), topologies()), min_size=BATCH, max_size=BATCH))
-def test_random_protocols_agree_with_spin(cases):
+def _random_protocols_agree_with_spin_batches(cases):
     models = []
     for text, (spec, n, _) in cases:
         net = generated_network(text, spec, n)
@@ -93,9 +94,10 @@ def test_random_protocols_agree_with_spin(cases):
         VERDICTS.append(verdict)
 
 
-def test_enough_random_protocols_of_both_verdicts():
-    if not VERDICTS:
-        did_not_run("the random livelock cross-check")
+@pytest.mark.slow
+def test_random_protocols_agree_with_spin():
+    VERDICTS.clear()
+    _random_protocols_agree_with_spin_batches()
     assert len(VERDICTS) >= 200, f"only {len(VERDICTS)} random protocols cross-checked"
     share = VERDICTS.count("violated") / len(VERDICTS)
     print(f"livelock in {share:.0%} of {len(VERDICTS)} random protocols")
