@@ -61,7 +61,7 @@ CHECKED: list[str] = []
 @SPIN_BATCHES
 @given(st.lists(st.tuples(protocol_yaml(timed=True), topologies()), min_size=BATCH,
                 max_size=BATCH))
-def _random_timed_protocols_agree_with_spin_batches(cases):
+def test_random_timed_protocols_agree_with_spin(cases):
     models = []
     for text, (spec, n, _) in cases:
         net = generated_network(text, spec, n, "discrete")
@@ -78,10 +78,16 @@ def _random_timed_protocols_agree_with_spin_batches(cases):
         CHECKED.append(verdict(mine[0]))
 
 
+# run, and its models counted, by
+# test_enough_random_timed_protocols_were_checked; not a test itself
+# (derandomize draws the examples from its name and source, kept as they were)
+test_random_timed_protocols_agree_with_spin.__test__ = False
+
+
 @pytest.mark.slow
-def test_random_timed_protocols_agree_with_spin():
+def test_enough_random_timed_protocols_were_checked():
     CHECKED.clear()
-    _random_timed_protocols_agree_with_spin_batches()
+    test_random_timed_protocols_agree_with_spin()
     assert len(CHECKED) >= 200, f"only {len(CHECKED)} random timed protocols cross-checked"
     assert 0.1 <= CHECKED.count("holds") / len(CHECKED) <= 0.9, CHECKED
 
@@ -92,7 +98,7 @@ LIVELOCK: list[tuple[str, bool]] = []
 @SPIN_BATCHES
 @given(st.lists(st.tuples(livelock_protocol_yaml(timed=True), topologies()), min_size=BATCH,
                 max_size=BATCH))
-def _random_timed_livelocks_agree_with_spin_batches(cases):
+def test_random_timed_livelocks_agree_with_spin(cases):
     models = []
     for text, (spec, n, _) in cases:
         net = generated_network(text, spec, n, "discrete")
@@ -110,10 +116,16 @@ def _random_timed_livelocks_agree_with_spin_batches(cases):
         LIVELOCK.append((report.verdict, found))
 
 
+# run, and its models counted, by
+# test_enough_random_timed_livelocks_were_checked; not a test itself
+# (derandomize draws the examples from its name and source, kept as they were)
+test_random_timed_livelocks_agree_with_spin.__test__ = False
+
+
 @pytest.mark.slow
-def test_random_timed_livelocks_agree_with_spin():
+def test_enough_random_timed_livelocks_were_checked():
     LIVELOCK.clear()
-    _random_timed_livelocks_agree_with_spin_batches()
+    test_random_timed_livelocks_agree_with_spin()
     assert len(LIVELOCK) >= 200, f"only {len(LIVELOCK)} random timed protocols cross-checked"
     share = sum(found for _, found in LIVELOCK) / len(LIVELOCK)
     assert 0.15 <= share <= 0.85, f"SPIN finds a non-progress cycle in {share:.0%} of them"

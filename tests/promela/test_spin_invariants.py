@@ -29,7 +29,7 @@ CHECKED: list[str] = []
 
 @settings(SPIN_BATCHES, max_examples=6)
 @given(st.data())
-def _random_invariants_agree_with_spin_batches(data):
+def test_random_invariants_agree_with_spin(data):
     models = []
     for _ in range(BATCH):
         text = data.draw(protocol_yaml())
@@ -56,10 +56,16 @@ def _random_invariants_agree_with_spin_batches(data):
         CHECKED.append(verdict(mine[0]))
 
 
+# run, and its models counted, by
+# test_enough_invariants_were_cross_checked; not a test itself
+# (derandomize draws the examples from its name and source, kept as they were)
+test_random_invariants_agree_with_spin.__test__ = False
+
+
 @pytest.mark.slow
-def test_random_invariants_agree_with_spin():
+def test_enough_invariants_were_cross_checked():
     CHECKED.clear()
-    _random_invariants_agree_with_spin_batches()
+    test_random_invariants_agree_with_spin()
     assert len(CHECKED) >= 100, f"only {len(CHECKED)} random invariants cross-checked"
     assert sum("violation" in v for v in CHECKED) >= 20, "too few violated invariants drawn"
     assert sum("violation" not in v for v in CHECKED) >= 20, "too few holding invariants drawn"
