@@ -2,7 +2,7 @@
 complete graphs, each run in a fresh process so that memory is measured per run, for both
 engines: "compiled" (fsmspec.fastcheck) and "python" (verify.explore).
 
-    python benchmarks/bench_checker.py [--protocol examples/protocols/acs.yaml] [--limit 60]
+    python benchmarks/bench_checker.py [--protocol examples/protocols/acs_v2.yaml] [--limit 60]
         [--engines compiled,python] [--max-n 8] [--min-n 2] [--threads 1,2]
 
 --threads runs the compiled engine with each FSMSPEC_THREADS value in turn, interleaved per
@@ -51,7 +51,7 @@ def run(protocol: str, topo: str, n: int, limit: float, engine: str,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--protocol", default="examples/protocols/acs.yaml")
+    ap.add_argument("--protocol", default="examples/protocols/acs_v2.yaml")
     ap.add_argument("--limit", type=float, default=60.0, help="seconds per check")
     ap.add_argument("--max-n", type=int, default=8)
     ap.add_argument("--min-n", type=int, default=2)

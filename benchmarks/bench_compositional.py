@@ -1,7 +1,7 @@
 """The compositional check (`--compositional`): time to a verdict as N grows, ACS and SCS on
 rings and complete graphs, untimed and under discrete time; each check in a fresh process.
 
-    PYTHONPATH=. python benchmarks/bench_compositional.py [--max-n 10] [--protocols acs,scs]
+    PYTHONPATH=. python benchmarks/bench_compositional.py [--max-n 10] [--protocols acs_v2,scs_v2]
 
 Time includes compiling the full network (its invariant tables are what the link networks are
 checked against) and building every link network. States are those of the link networks,
@@ -36,7 +36,7 @@ print(json.dumps({"verdict": r.verdict, "states": r.stats.states,
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-n", type=int, default=10)
-    ap.add_argument("--protocols", default="acs,scs")
+    ap.add_argument("--protocols", default="acs_v2,scs_v2")
     args = ap.parse_args()
     print(f"# machine: {platform.machine()}, {os.cpu_count()} cores, Python "
           f"{platform.python_version()}; load average {os.getloadavg()[0]:.2f}")

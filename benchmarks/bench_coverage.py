@@ -22,7 +22,7 @@ from verify import Limits
 from verify.fastbfs import STATES
 
 ROOT = Path(__file__).resolve().parents[1]
-ACS = ROOT / "examples" / "protocols" / "acs.yaml"
+ACS = ROOT / "examples" / "protocols" / "acs_v2.yaml"
 
 
 def main() -> None:

@@ -1,7 +1,7 @@
 """The livelock check against the deadlock check: time and memory on the same networks, each
 check in a fresh process (compiled engine, kernels warmed up on a small network first).
 
-    PYTHONPATH=. python benchmarks/bench_liveness.py [--cases acs:ring:3,acs:ring:4:discrete,...]
+    PYTHONPATH=. python benchmarks/bench_liveness.py [--cases acs_v2:ring:3,acs_v2:ring:4:discrete,...]
         [--limit 120] [--max-states S] [--only livelock]
 
 A case is protocol:topology:N, with :discrete for discrete time. bytes/state = (peak RSS of the
@@ -39,8 +39,8 @@ print(json.dumps({"verdict": r.verdict, "states": s.states, "transitions": s.tra
                   "bytes_per_state": (s.peak_rss - base) / max(s.states, 1)}))
 """
 
-CASES = ("acs:ring:3,scs:ring:3,acs_naive:ring:3,scs_naive:ring:3,acs_naive:ring:4,"
-         "scs_naive:ring:4,acs:complete:3")
+CASES = ("acs_v2:ring:3,scs_v2:ring:3,acs_naive:ring:3,scs_naive:ring:3,acs_naive:ring:4,"
+         "scs_naive:ring:4,acs_v2:complete:3")
 
 
 def run(protocol: str, topo: str, n: int, limit: float, prop: str,

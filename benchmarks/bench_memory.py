@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-ACS = str(ROOT / "examples" / "protocols" / "acs.yaml")
+ACS = str(ROOT / "examples" / "protocols" / "acs_v2.yaml")
 
 
 def cases(quick: bool) -> list[tuple[str, list[str]]]:

@@ -1,7 +1,7 @@
 """Untimed against discrete time: verdict, states and time of the compiled checker per protocol,
 tick, N and topology, each check in a fresh process after a warm-up check.
 
-    python benchmarks/bench_time.py [--protocols examples/protocols/acs.yaml,...]
+    python benchmarks/bench_time.py [--protocols examples/protocols/acs_v2.yaml,...]
         [--ticks 10,5] [--sizes 2,3] [--topologies line,ring] [--limit 120]
 
 A protocol without a `time:` section is checked under discrete time with `time: {tick: T}`
@@ -55,8 +55,8 @@ def variants(path: str, ticks: list[str]) -> list[tuple[str, str, str]]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--protocols", default="examples/protocols/acs.yaml,"
-                                           "examples/protocols/scs.yaml")
+    ap.add_argument("--protocols", default="examples/protocols/acs_v2.yaml,"
+                                           "examples/protocols/scs_v2.yaml")
     ap.add_argument("--ticks", default="10,5")
     ap.add_argument("--sizes", default="2,3")
     ap.add_argument("--topologies", default="line,ring")

@@ -45,8 +45,8 @@ from fsmspec.promela import export_promela, pan_flags
 from verify import Limits
 
 ROOT = Path(__file__).resolve().parents[1] / "examples" / "protocols"
-EXAMPLES = ("acs", "scs", "acs_naive", "scs_naive", "acs_v1", "scs_v1", "acs_symmetric",
-            "ranging")
+EXAMPLES = ("acs", "scs", "acs_naive", "scs_naive", "acs_v1", "scs_v1", "acs_v2", "scs_v2",
+            "acs_symmetric", "ranging")
 
 
 def spin_verdict(net, limit: float, livelock: bool = False,

@@ -54,7 +54,7 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for n in range(3, args.max_n + 1):
         print(row("hold", hold, n, n <= args.full_max_n), flush=True)
-    for name in ("acs", "scs"):
+    for name in ("acs_v2", "scs_v2", "acs", "scs"):  # before the poll, and the shipped ones
         for n in (3, 4):
             path = ROOT / "examples" / "protocols" / f"{name}.yaml"
             print(row(name, path, n, n <= 4), flush=True)

@@ -4,17 +4,24 @@
 # th (input `threshold`) the machine asks its neighbour over the acoustic modem, waits for the
 # answer, points and searches with the optical modem (one per vehicle: resource `modem`),
 # exchanges path parameters in both directions over the optical link, and returns.
-# Every Wait and Search state has a timeout that cancels (the seed's fix), and crossing requests
-# are resolved by vehicle id: the higher id yields and answers the lower id's request. Two more
-# rules, found by the livelock check under discrete time: the initiator reserves its modem when
-# it asks (a request made while the modem serves another link could otherwise let the peer's
-# Serve timer run out before the search starts, forever), and a cancel that arrives while
-# waiting is stale (it belongs to an earlier, lost round) and is dropped, not obeyed.
+# Every state that waits has a timeout (the seed's fix; Poll's, Search's and Serve's cancel), and
+# crossing requests are resolved by vehicle id: the higher id yields and answers the lower id's
+# request. Two more rules, found by the livelock check under discrete time: the initiator
+# reserves its modem when it asks (a request made while the modem serves another link could
+# otherwise let the peer's Serve timer run out before the search starts, forever), and a cancel
+# that arrives while waiting is stale (it belongs to an earlier, lost round) and is dropped.
+# And one found by the livelock check link by link (acs_v2.yaml lacks it): Wait's timeout polls
+# the peer and waits once more (Poll) instead of giving up. The poll queues behind a request
+# that a busy peer has not taken yet, so Poll's time starts no sooner than the peer takes it,
+# and the answer sent then always comes first; giving up at Wait's timeout raced that answer
+# and could lose it on every round. With it, each link is proved free of deadlock and livelock
+# on its own under discrete time, and so the whole team for any N and topology
+# (`fsmspec check --time discrete --compositional`).
 # `time:` and the delay of `aligned` (the optical search takes 5 to 15 s) are read by
 # `fsmspec check --time discrete`; the simulator uses its own channel and search models.
 protocol: acs
-description: Asynchronous strategy, per-link handshake with timeouts, cancel, id priority and a modem reserved at the request.
-signals: [req, ack, cancel, data]
+description: Asynchronous strategy, per-link handshake with timeouts, cancel, id priority, a modem reserved at the request and a poll before giving up.
+signals: [req, ack, cancel, data, poll]
 time: {tick: 5}
 inputs: [threshold, {name: aligned, delay: [5, 15]}]
 resources: [modem]
@@ -27,6 +34,7 @@ templates:
     states:
       Idle: {initial: true, end: true, description: nothing pending on this link}
       Wait: {timeout: 10, description: 'request sent, waiting for the answer'}
+      Poll: {timeout: 10, description: 'no answer yet: polled the peer, waiting once more'}
       Search: {timeout: 20, description: initiator points and sweeps the optical modem}
       Serve: {timeout: 20, description: responder points and waits for the optical exchange}
       Comm: {progress: true, description: path parameters exchanged over the optical link}
@@ -35,7 +43,9 @@ templates:
       - {from: Idle, to: Wait, on: {input: threshold},
          do: [{acquire: modem}, {send: req, to: peer, via: acoustic}]}
       - {from: Wait, to: Search, on: {receive: ack, via: acoustic}}
-      - {from: Wait, to: Idle, on: timeout,
+      - {from: Wait, to: Poll, on: timeout, do: [{send: poll, to: peer, via: acoustic}]}
+      - {from: Poll, to: Search, on: {receive: ack, via: acoustic}}
+      - {from: Poll, to: Idle, on: timeout,
          do: [{release: modem}, {send: cancel, to: peer, via: acoustic}]}
       - {from: Search, to: Comm, on: {input: aligned}, do: [{send: data, to: peer, via: optical}]}
       - {from: Search, to: Idle, on: timeout,
@@ -52,18 +62,29 @@ templates:
       - {from: Wait, to: Serve, on: {receive: req, via: acoustic}, guard: self > peer,
          do: [{send: ack, to: peer, via: acoustic}]}
       - {from: Wait, to: Wait, on: {receive: req, via: acoustic}, guard: self < peer}
+      - {from: Poll, to: Serve, on: {receive: req, via: acoustic}, guard: self > peer,
+         do: [{send: ack, to: peer, via: acoustic}]}
+      - {from: Poll, to: Poll, on: {receive: req, via: acoustic}, guard: self < peer}
       # stale messages left by a cancel are discarded
       - {from: Idle, to: Idle, on: {receive: cancel, via: acoustic}}
       - {from: Wait, to: Wait, on: {receive: cancel, via: acoustic}}
+      - {from: Poll, to: Poll, on: {receive: cancel, via: acoustic}}
+      # a poll only asks the peer to answer: it is dropped in every state
+      - {from: Idle, to: Idle, on: {receive: poll, via: acoustic}}
+      - {from: Wait, to: Wait, on: {receive: poll, via: acoustic}}
+      - {from: Poll, to: Poll, on: {receive: poll, via: acoustic}}
+      - {from: Search, to: Search, on: {receive: poll, via: acoustic}}
+      - {from: Serve, to: Serve, on: {receive: poll, via: acoustic}}
+      - {from: Comm, to: Comm, on: {receive: poll, via: acoustic}}
       - {from: Idle, to: Idle, on: {receive: ack, via: acoustic}}
       - {from: Comm, to: Idle, do: [{release: modem}]}
 invariants:
   modem-serves-one-link:
-    expr: "all(sum(link(i, j) in (Wait, Search, Serve, Comm) for j in neighbours(i)) <= 1
+    expr: "all(sum(link(i, j) in (Wait, Poll, Search, Serve, Comm) for j in neighbours(i)) <= 1
            for i in vehicles)"
     description: a vehicle's optical modem serves at most one link at a time
   modem-held-while-pointing:
-    expr: "all((link(i, j) in (Wait, Search, Serve, Comm)) == owns(link(i, j), modem)
+    expr: "all((link(i, j) in (Wait, Poll, Search, Serve, Comm)) == owns(link(i, j), modem)
            for i in vehicles for j in neighbours(i))"
     description: a link machine holds its vehicle's modem exactly while it points or exchanges
   no-crossed-search:

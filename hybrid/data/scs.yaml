@@ -9,11 +9,14 @@
 # vehicle updates its neighbours one after another. Timeouts cancel (the seed's fix) and
 # crossing requests are resolved by vehicle id: the higher id serves first. As in acs.yaml the
 # initiator reserves its modem when it asks and drops a stale cancel while it waits (both found
-# by the livelock check under discrete time); `time:` and the delay of `aligned` are read by
+# by the livelock check under discrete time), and Wait's timeout polls the peer and waits once
+# more instead of giving up (found by the livelock check link by link; scs_v2.yaml lacks it): the
+# poll queues behind a request a busy peer has not taken, so the answer it sends when it takes
+# the request always comes before Poll's timeout. `time:` and the delay of `aligned` are read by
 # `fsmspec check --time discrete`.
 protocol: scs
-description: Synchronous strategy, one-way updates per link with timeouts, cancel, id priority and a modem reserved at the request.
-signals: [req, ack, cancel, update]
+description: Synchronous strategy, one-way updates per link with timeouts, cancel, id priority, a modem reserved at the request and a poll before giving up.
+signals: [req, ack, cancel, update, poll]
 time: {tick: 5}
 inputs: [threshold, {name: aligned, delay: [5, 15]}]
 resources: [modem]
@@ -26,6 +29,7 @@ templates:
     states:
       Idle: {initial: true, end: true, description: nothing pending on this link}
       Wait: {timeout: 10, description: 'update announced, waiting for the answer'}
+      Poll: {timeout: 10, description: 'no answer yet: polled the peer, waiting once more'}
       Search: {timeout: 20, description: initiator points and sweeps the optical modem}
       Listen: {timeout: 20, description: neighbour points and waits for the update}
       Sent: {progress: true, description: the update reached the neighbour}
@@ -35,7 +39,9 @@ templates:
       - {from: Idle, to: Wait, on: {input: threshold},
          do: [{acquire: modem}, {send: req, to: peer, via: acoustic}]}
       - {from: Wait, to: Search, on: {receive: ack, via: acoustic}}
-      - {from: Wait, to: Idle, on: timeout,
+      - {from: Wait, to: Poll, on: timeout, do: [{send: poll, to: peer, via: acoustic}]}
+      - {from: Poll, to: Search, on: {receive: ack, via: acoustic}}
+      - {from: Poll, to: Idle, on: timeout,
          do: [{release: modem}, {send: cancel, to: peer, via: acoustic}]}
       - {from: Search, to: Sent, on: {input: aligned},
          do: [{send: update, to: peer, via: optical}]}
@@ -55,17 +61,29 @@ templates:
       - {from: Wait, to: Listen, on: {receive: req, via: acoustic}, guard: self > peer,
          do: [{send: ack, to: peer, via: acoustic}]}
       - {from: Wait, to: Wait, on: {receive: req, via: acoustic}, guard: self < peer}
+      - {from: Poll, to: Listen, on: {receive: req, via: acoustic}, guard: self > peer,
+         do: [{send: ack, to: peer, via: acoustic}]}
+      - {from: Poll, to: Poll, on: {receive: req, via: acoustic}, guard: self < peer}
       # stale messages left by a cancel are discarded
       - {from: Idle, to: Idle, on: {receive: cancel, via: acoustic}}
       - {from: Wait, to: Wait, on: {receive: cancel, via: acoustic}}
+      - {from: Poll, to: Poll, on: {receive: cancel, via: acoustic}}
+      # a poll only asks the peer to answer: it is dropped in every state
+      - {from: Idle, to: Idle, on: {receive: poll, via: acoustic}}
+      - {from: Wait, to: Wait, on: {receive: poll, via: acoustic}}
+      - {from: Poll, to: Poll, on: {receive: poll, via: acoustic}}
+      - {from: Search, to: Search, on: {receive: poll, via: acoustic}}
+      - {from: Listen, to: Listen, on: {receive: poll, via: acoustic}}
+      - {from: Sent, to: Sent, on: {receive: poll, via: acoustic}}
+      - {from: Got, to: Got, on: {receive: poll, via: acoustic}}
       - {from: Idle, to: Idle, on: {receive: ack, via: acoustic}}
 invariants:
   modem-serves-one-link:
-    expr: "all(sum(link(i, j) in (Wait, Search, Listen, Sent, Got) for j in neighbours(i)) <= 1
+    expr: "all(sum(link(i, j) in (Wait, Poll, Search, Listen, Sent, Got) for j in neighbours(i)) <= 1
            for i in vehicles)"
     description: a vehicle's optical modem serves at most one link at a time
   modem-held-while-pointing:
-    expr: "all((link(i, j) in (Wait, Search, Listen, Sent, Got)) == owns(link(i, j), modem)
+    expr: "all((link(i, j) in (Wait, Poll, Search, Listen, Sent, Got)) == owns(link(i, j), modem)
            for i in vehicles for j in neighbours(i))"
     description: a link machine holds its vehicle's modem exactly while it points or exchanges
   no-crossed-search:

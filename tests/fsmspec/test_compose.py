@@ -278,7 +278,7 @@ def test_link_network_of_two_vehicles_is_the_full_network(capsys):
                  build_topology("line", 2), properties=("deadlock", "invariants"),
                  time="discrete")
     assert comp.verdict == full.verdict == "holds"
-    assert comp.stats.states == full.stats.states == 322
+    assert comp.stats.states == full.stats.states == 139
 
 
 def test_naive_protocol_is_not_passed_and_the_path_is_shown(capsys):
@@ -334,12 +334,12 @@ def test_symmetry_does_not_combine_with_it(capsys):
     assert code == 2 and "choose one" in err
 
 
-def test_livelock_link_by_link_shows_why_it_cannot_conclude_for_acs(capsys):
-    # another link may hold the peer's modem exactly until the request times out, forever:
-    # the stand-in does, and so do the stand-ins beyond a window of three links of the ring
-    # of 4, so the check stays inconclusive and shows the window's lasso (the full check
-    # proves ACS free of livelock on the ring of 4)
-    path = str(EXAMPLES / "acs.yaml")
+def test_livelock_link_by_link_shows_why_it_cannot_conclude_for_acs_v2(capsys):
+    # another link may hold the peer's modem until the request's Wait is due, and the timeout
+    # then wins over the answer, forever: the stand-in does, and so do the stand-ins beyond a
+    # window of three links of the ring of 4, so the check stays inconclusive and shows the
+    # window's lasso (the full check proves acs_v2 free of livelock on the ring of 4)
+    path = str(EXAMPLES / "acs_v2.yaml")
     code, out, _ = _run(capsys, path, "-n", "4", "--time", "discrete", "-p", "livelock",
                         "--compositional")
     assert code == 3
@@ -353,6 +353,23 @@ def test_livelock_link_by_link_shows_why_it_cannot_conclude_for_acs(capsys):
     assert code == 0 and "HOLDS — no weakly fair cycle without progress" in out
     assert "1 window (a link with the links that share its vehicles), the largest with " \
            "305,419 states" in out
+
+
+@pytest.mark.parametrize("name", ["acs", "scs"])
+def test_the_poll_proves_acs_and_scs_free_of_livelock_link_by_link(capsys, name):
+    """With the poll (Wait's timeout polls and waits once more), no link network of acs.yaml
+    or scs.yaml has a fair cycle without progress: the check holds without any window, for
+    any N and topology, and the full check agrees where it completes."""
+    path = str(EXAMPLES / f"{name}.yaml")
+    for topology, n in (("ring", 6), ("complete", 6), ("star", 5), ("line", 7)):
+        code, out, _ = _run(capsys, path, "-n", str(n), "-t", topology, "--time", "discrete",
+                            "--compositional")
+        assert code == 0, out
+        assert "HOLDS — no weakly fair cycle without progress" in out and "window" not in out
+    net = compile_network(parse_protocol_text(Path(path).read_text(), path)[0],
+                          build_topology("ring", 4), "discrete")
+    assert check_compositional_livelock(net).verdict == "holds"
+    assert check_livelock(net).verdict == "holds"
 
 
 HOLD = str(Path(__file__).parents[2] / "docs" / "examples" / "hold.yaml")

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-ACS = str(ROOT / "examples" / "protocols" / "acs.yaml")
+ACS = str(ROOT / "examples" / "protocols" / "acs_v2.yaml")
 MAIN = "import sys; from fsmspec.cli import main; sys.exit(main(sys.argv[1:]))"
 
 

@@ -122,7 +122,7 @@ def test_symmetric_examples_agree_on_a_ring_of_three(name) -> None:
 
 
 def test_a_trivial_group_runs_unreduced() -> None:
-    net = network(str(EXAMPLES / "acs.yaml"), "line", 2, "discrete")
+    net = network(str(EXAMPLES / "acs_v2.yaml"), "line", 2, "discrete")
     report = check_livelock_reduced(net)
     assert report.verdict == "holds" and report.symmetry.group.trivial
     assert report.symmetry.states_full == report.stats.states == 322

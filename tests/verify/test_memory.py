@@ -22,7 +22,7 @@ ACS_RING_3_DISCRETE = 305_419  # states (README)
 @pytest.mark.parametrize("engine_args", [[], ["-p", "livelock"], ["--search", "dfs"]])
 def test_the_cli_stops_at_the_memory_limit_with_its_statistics(capsys, engine_args) -> None:
     """1 MiB is below what the process already occupies: the first check stops the search."""
-    code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "--time", "discrete",
+    code = main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "3", "--time", "discrete",
                  "--max-memory", "1M", "--json", "-p", "deadlock,invariants", *engine_args])
     out = json.loads(capsys.readouterr().out)
     assert code == 3 and out["verdict"] == "inconclusive"
@@ -44,7 +44,7 @@ def test_the_store_grows_only_while_the_memory_lasts(monkeypatch) -> None:
     """The compiled store, reserved small here, must grow; with 1 MiB to spare above what the
     process occupies (held still, so only the growth decides) it cannot and the search stops
     before allocating; with 1 GiB it grows and ends."""
-    net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 3),
+    net = compile_network(load_protocol(str(EXAMPLES / "acs_v2.yaml")), build_topology("ring", 3),
                           "discrete")
     monkeypatch.setattr(fastbfs, "reservable", lambda _: 1 << 20)  # reserve the least
     now = rss_bytes()
@@ -66,13 +66,13 @@ def test_the_default_budget_is_most_of_the_memory() -> None:
 def test_the_livelock_check_names_the_cap_it_took_from_the_memory(capsys) -> None:
     """Without --max-states the livelock check stores what fits in three quarters of the
     memory left under the limit and searches it; the report says that cap, not a "max
-    states" never asked for. (acs on the ring of 4 has 20.8 M states under discrete time.)"""
+    states" never asked for. (acs_v2 on the ring of 4 has 20.8 M states under discrete time.)"""
     import fsmspec.liveness as liveness
     limit = rss_bytes() + (64 << 20)
-    code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", "4", "--time", "discrete",
+    code = main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "4", "--time", "discrete",
                  "-p", "livelock", "--json", "--max-memory", f"{limit >> 10}k"])
     out = json.loads(capsys.readouterr().out)
-    net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 4),
+    net = compile_network(load_protocol(str(EXAMPLES / "acs_v2.yaml")), build_topology("ring", 4),
                           "discrete")
     per_state = liveness.BYTES_PER_STATE_COMPILED + fastbfs.packed_width(
         fastbfs.slot_bits(net._flat.radix))
@@ -153,7 +153,7 @@ def test_a_livelock_whose_lasso_does_not_fit_is_said_so(monkeypatch, capsys) -> 
 
 def test_progress_on_a_terminal_shows_the_memory_against_its_limit(monkeypatch, capsys) -> None:
     monkeypatch.setattr("sys.stderr.isatty", lambda: True)
-    assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "4", "--time", "discrete",
+    assert main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "4", "--time", "discrete",
                  "--max-states", "3000000", "--max-memory", "20G"]) == 3  # a few seconds
     err = capsys.readouterr().err
     assert "\rN=4 ring: " in err and " states/s, " in err and " of 20,480 MiB" in err
@@ -177,7 +177,7 @@ def test_a_check_runs_under_an_address_space_limit(args) -> None:
     def cap() -> None:
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
-    acs = str(Path(__file__).resolve().parents[2] / "examples" / "protocols" / "acs.yaml")
+    acs = str(Path(__file__).resolve().parents[2] / "examples" / "protocols" / "acs_v2.yaml")
     done = subprocess.run(
         [sys.executable, "-c", "import sys; from fsmspec.cli import main; sys.exit(main("
          "sys.argv[1:]))", "check", acs, "-n", "3", "-q", "-p", "deadlock,invariants", *args],
