@@ -15,7 +15,7 @@ def test_diagram_mermaid_to_stdout(capsys) -> None:
     code, out, _ = run_cli(capsys, "diagram", ACS)
     assert code == 0
     parsed = lint_state_diagram(out)
-    assert set(parsed["states"].values()) == {"Idle", "Wait", "Search", "Serve", "Comm"}
+    assert set(parsed["states"].values()) == {"Idle", "Wait", "Poll", "Search", "Serve", "Comm"}
     assert any("timeout 10 s" in d for d in sum(parsed["descriptions"].values(), []))
 
 

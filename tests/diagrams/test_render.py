@@ -192,7 +192,7 @@ def test_sequence_chart_of_a_rendezvous_is_one_solid_arrow() -> None:
     p = load_protocol(str(EXAMPLES[0].parent / "acs.yaml"))
     net = compile_network(p, build_topology("ring", 2))
     g = product_graph(net, None, limit=500)
-    joint = [e for e in g.edges if "→Comm" in e.label]
+    joint = [e for e in g.edges if "Search→Comm" in e.label]
     assert joint and all(" + " in e.label for e in joint)
     rep = check(load_protocol(str(EXAMPLES[0].parent / "acs_naive.yaml")),
                 build_topology("ring", 3))

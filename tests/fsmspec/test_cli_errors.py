@@ -261,8 +261,8 @@ HELLO = str(EXAMPLES.parent.parent / "docs" / "examples" / "hello.yaml")
 @pytest.mark.parametrize("args", [
     ["check", HELLO, "-n", "1", "-p", "deadlock"],
     ["check", HELLO, "-n", "1", "--json"],
-    ["check", str(EXAMPLES / "acs.yaml"), "-n", "1", "--symmetry"],
-    ["check", str(EXAMPLES / "acs.yaml"), "-n", "1", "-p", "livelock"],
+    ["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "1", "--symmetry"],
+    ["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "1", "-p", "livelock"],
     ["check", HELLO, "-n", "1", "--compositional"],
     ["diagram", HELLO, "--product", "-n", "1"],
 ])
@@ -279,7 +279,7 @@ def test_a_network_without_machines_is_refused(capsys, args):
         assert doc["errors"][0]["hint"] == "use at least 2 vehicles"
     else:
         assert out == ""
-    assert ":8:3: error: " in err or ":25:3: error: " in err  # the template's `per: link`
+    assert ":8:3: error: " in err or ":30:3: error: " in err  # the template's `per: link`
     assert ("the network has no machine: every template is per link, and the graph of 1 "
             "vehicle has no link (at templates.link.per); use at least 2 vehicles") in err
 
@@ -298,18 +298,18 @@ def test_a_sweep_without_machines_somewhere_is_refused_before_it_runs(capsys, tm
 
 def test_a_sweep_with_an_invariant_too_large_at_some_n_is_refused_before_it_runs(
         capsys, monkeypatch):
-    """acs.yaml's modem-serves-one-link reads a vehicle's 10 link machines on the complete
+    """acs_v2.yaml's modem-serves-one-link reads a vehicle's 10 link machines on the complete
     graph of 11, past what can be tabled: the sweep 10..11 is refused before N=10 runs (it
     ran N=10, then stopped at N=11 and lost its row), and the error names the run."""
     import fsmspec.cli as cli
 
     ran = []
     monkeypatch.setattr(cli, "check_network", lambda *a, **k: ran.append(a) or 1 / 0)
-    assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "10..11", "-t", "complete",
+    assert main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "10..11", "-t", "complete",
                  "-p", "deadlock,invariants", "--max-states", "1000"]) == 2
     out, err = capsys.readouterr()
     assert ran == [] and out == ""
-    assert ":62:12: error: N=11 complete, on this topology: one instance reads 10 state " \
+    assert ":66:12: error: N=11 complete, on this topology: one instance reads 10 state " \
            "slots" in err, err
     assert "check without the invariants (-p deadlock,livelock)" in err
 
@@ -386,18 +386,18 @@ def test_a_team_past_the_compiler_is_refused(capsys, monkeypatch, n, topology):
 
 
 def test_an_invariant_too_large_to_table_stops_only_the_checks_that_read_it(capsys):
-    """acs.yaml on the complete graph of 12: `modem-serves-one-link` sums 11 machines of one
+    """acs_v2.yaml on the complete graph of 12: `modem-serves-one-link` sums 11 machines of one
     vehicle (48,828,125 combinations). The deadlock check runs without it; asking for the
     invariants (the default) is a located error that says so; N = 45 (whose count overflowed
     numpy's product) gives the same error, not a 9 GiB allocation."""
-    acs = str(EXAMPLES / "acs.yaml")
+    acs = str(EXAMPLES / "acs_v2.yaml")
     assert main(["check", acs, "-n", "12", "-t", "complete", "-p", "deadlock",
                  "--max-states", "1000"]) == 3
     assert "no deadlock among the states explored" in capsys.readouterr().out
     for n, combos in (("12", "48,828,125"), ("45", "about 10^30")):
         assert main(["check", acs, "-n", n, "-t", "complete", "--max-states", "10"]) == 2
         out, err = capsys.readouterr()
-        assert out == "" and "acs.yaml:62:12: error: on this topology: one instance " in err
+        assert out == "" and "acs_v2.yaml:66:12: error: on this topology: one instance " in err
         assert f"state slots ({combos} combinations, at most 4,194,304 can be tabled) (at " \
                "invariants.modem-serves-one-link); check without the invariants " \
                "(-p deadlock,livelock)" in err, err

@@ -402,7 +402,7 @@ def test_a_window_that_is_the_whole_network_reports_the_livelock():
 
 
 def test_a_window_past_the_states_limit_is_named(capsys):
-    path = str(EXAMPLES / "acs.yaml")
+    path = str(EXAMPLES / "acs_v2.yaml")
     code, out, _ = _run(capsys, path, "-n", "4", "-t", "complete", "--time", "discrete", "-p",
                         "livelock", "--compositional", "--max-states", "20000")
     assert code == 3

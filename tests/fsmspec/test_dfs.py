@@ -86,7 +86,7 @@ def test_depth_first_finds_the_naive_deadlock_quickly(capsys, name):
 
 
 def test_depth_first_proves_what_breadth_first_proves(capsys):
-    code = main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "--search", "dfs",
+    code = main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "3", "--search", "dfs",
                  "-p", "deadlock,invariants"])
     out = capsys.readouterr().out
     assert code == 0 and "states: 219,024" in out

@@ -338,7 +338,7 @@ def test_a_states_limit_finds_the_livelock_of_a_large_network() -> None:
 
 
 def test_cli_reports_what_a_states_limit_left(capsys) -> None:
-    acs = str(ROOT / "examples/protocols/acs.yaml")
+    acs = str(ROOT / "examples/protocols/acs_v2.yaml")
     args = ["check", acs, "-n", "3", "-t", "ring", "--time", "discrete", "-p", "livelock",
             "--max-states", "2000"]
     assert main(args) == 3
