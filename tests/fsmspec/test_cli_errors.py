@@ -279,7 +279,7 @@ def test_a_network_without_machines_is_refused(capsys, args):
         assert doc["errors"][0]["hint"] == "use at least 2 vehicles"
     else:
         assert out == ""
-    assert ":8:3: error: " in err or ":30:3: error: " in err  # the template's `per: link`
+    assert ":8:3: error: " in err or ":29:3: error: " in err  # the template's `per: link`
     assert ("the network has no machine: every template is per link, and the graph of 1 "
             "vehicle has no link (at templates.link.per); use at least 2 vehicles") in err
 
