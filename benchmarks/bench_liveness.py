@@ -1,7 +1,7 @@
 """The livelock check against the deadlock check: time and memory on the same networks, each
 check in a fresh process (compiled engine, kernels warmed up on a small network first).
 
-    PYTHONPATH=. python benchmarks/bench_liveness.py [--cases acs_v2:ring:3,acs_v2:ring:4:discrete,...]
+    PYTHONPATH=. python benchmarks/bench_liveness.py [--cases acs_v2:ring:3,...]
         [--limit 120] [--max-states S] [--only livelock]
 
 A case is protocol:topology:N, with :discrete for discrete time. bytes/state = (peak RSS of the
