@@ -19,12 +19,21 @@ from dataclasses import replace
 
 from verify import Limits, Stats
 
+from . import sigint
 from .check import PROPERTIES, SAFETY, check_network, default_properties
 from .clocks import TIMES, time_label
 from .compose import applicability
 from .compose_livelock import check_compositional_livelock
 from .diagram_cli import add_diagram_parser, add_trace_out_option, check_trace_out, write_trace_out
-from .errors import EXIT_HOLDS, EXIT_INVALID, Diagnostic, Location, SpecError, did_you_mean
+from .errors import (
+    EXIT_HOLDS,
+    EXIT_INCONCLUSIVE,
+    EXIT_INVALID,
+    Diagnostic,
+    Location,
+    SpecError,
+    did_you_mean,
+)
 from .liveness import check_livelock
 from .network import compile_network, require_machines
 from .parse import load_protocol_with_warnings
@@ -166,6 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _run(argv: Sequence[str] | None) -> int:
     args = build_parser().parse_args(argv)
+    sigint.install()  # Ctrl-C while numba compiles waits for it (a traceback, or a hang)
     try:
         return int(args.func(args))
     except SpecError as exc:
@@ -175,6 +185,9 @@ def _run(argv: Sequence[str] | None) -> int:
                 _diagnostic_dict(d) for d in exc.diagnostics if d.severity == "error"]},
                 indent=2))
         return EXIT_INVALID
+    except KeyboardInterrupt:  # before a search began (a search reports its own statistics)
+        print(f"fsmspec {args.command}: stopped by Ctrl-C before a verdict", file=sys.stderr)
+        return EXIT_INCONCLUSIVE
 
 
 def _diagnostic_dict(d: Diagnostic) -> dict:

@@ -19,6 +19,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from fsmspec import sigint
 from fsmspec.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
 from fsmspec.stdout import run_guarded
 from hybrid.scenario import builtin_scenarios, load_scenario, scenario_error
@@ -154,6 +155,7 @@ def run_command(argv: Sequence[str] | None) -> int:
     """Parse ``argv`` and run its command; input errors and failed file writes become their
     exit codes."""
     args = build_parser().parse_args(argv)
+    sigint.install()  # Ctrl-C while numba compiles waits for it (fsmspec.sigint)
     try:
         return int(args.func(args))
     except SpecError as exc:

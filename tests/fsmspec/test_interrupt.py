@@ -16,15 +16,41 @@ ACS = str(ROOT / "examples" / "protocols" / "acs_v2.yaml")
 MAIN = "import sys; from fsmspec.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def interrupted(*args: str, after: float = 3.0, file: str = ACS) -> tuple[int, str, str]:
-    """Run `fsmspec check FILE args` and send it SIGINT after `after` seconds."""
+def interrupted(*args: str, after: float = 3.0, file: str = ACS,
+                env: dict[str, str] | None = None) -> tuple[int, str, str]:
+    """Run `fsmspec check FILE args` and send it SIGINT after `after` seconds. The same check
+    on two vehicles runs first, so that `after` is spent searching, not compiling kernels (a
+    fresh checkout compiles them; under pytest -n a test here may be the first to need them)."""
+    if env is None:
+        warm = [a if args[k - 1:k] != ("-n",) else "2" for k, a in enumerate(args)]
+        subprocess.run([sys.executable, "-c", MAIN, "check", file, *warm], cwd=ROOT,
+                       capture_output=True, timeout=600)
     p = subprocess.Popen([sys.executable, "-c", MAIN, "check", file, *args],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
-    time.sleep(after)
-    assert p.poll() is None, "the check ended before it could be interrupted"
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=120)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                         env=env)
+    try:
+        time.sleep(after)
+        assert p.poll() is None, "the check ended before it could be interrupted"
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=120)
+    finally:
+        p.kill()  # never left running (a hung check ate a core for the rest of the run)
+        p.wait()
     return p.returncode, out, err
+
+
+def test_ctrl_c_while_numba_compiles_waits_for_it(tmp_path) -> None:
+    """Regression: Ctrl-C while numba compiled a kernel (the first run after an install) was
+    a traceback ("RuntimeError: no compiled object yet") and exit 1, or a check that ignored
+    every later Ctrl-C; now it is kept until the kernel is compiled (fsmspec.sigint), or, before
+    any search, stops the check with exit 3. An empty NUMBA_CACHE_DIR makes numba compile."""
+    import os
+    for after in (1.0, 2.5):
+        env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / f"cache{after}"))
+        code, out, err = interrupted("-n", "2..6", "-t", "ring,complete", "-q", "--json",
+                                     "-p", "deadlock,invariants", after=after, env=env)
+        assert code == 3 and "Traceback" not in err, (after, code, err[-2000:])
+        assert "stopped by Ctrl-C" in err, err
 
 
 @pytest.mark.parametrize("args, verdict", [
