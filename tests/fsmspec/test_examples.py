@@ -167,7 +167,7 @@ templates:
     ("docs/examples/relay.yaml", "ring", 4, "untimed", (("link", ("Relay",)),)),
     ("docs/examples/relay.yaml", "star", 4, "untimed", ()),
     ("examples/protocols/ranging.yaml", "line", 2, "discrete", (("link", ("GaveUp",)),)),
-    ("examples/protocols/acs.yaml", "ring", 3, "untimed", ()),
+    ("examples/protocols/acs.yaml", "ring", 3, "discrete", ()),
 ])
 def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, time,
                                                              expected) -> None:

@@ -25,9 +25,11 @@ def interrupted(*args: str, after: float = 3.0, file: str = ACS,
         warm = [a if args[k - 1:k] != ("-n",) else "2" for k, a in enumerate(args)]
         subprocess.run([sys.executable, "-c", MAIN, "check", file, *warm], cwd=ROOT,
                        capture_output=True, timeout=600)
+    # SIGINT as a terminal delivers it: a pytest -n worker ignores SIGINT, and a child that
+    # inherits that ignores Ctrl-C (Python then installs no handler), as it should under nohup
     p = subprocess.Popen([sys.executable, "-c", MAIN, "check", file, *args],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                         env=env)
+                         env=env, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         time.sleep(after)
         assert p.poll() is None, "the check ended before it could be interrupted"
@@ -45,7 +47,7 @@ def test_ctrl_c_while_numba_compiles_waits_for_it(tmp_path) -> None:
     every later Ctrl-C; now it is kept until the kernel is compiled (fsmspec.sigint), or, before
     any search, stops the check with exit 3. An empty NUMBA_CACHE_DIR makes numba compile."""
     import os
-    for after in (1.0, 2.5):
+    for after in (2.5, 4.0):  # after the imports (a Ctrl-C there is Python's own traceback)
         env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / f"cache{after}"))
         code, out, err = interrupted("-n", "2..6", "-t", "ring,complete", "-q", "--json",
                                      "-p", "deadlock,invariants", after=after, env=env)
