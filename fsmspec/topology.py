@@ -37,21 +37,20 @@ def split_topologies(spec: str) -> list[str]:
     ("ring,complete", "ring,links-a.yaml", "a.topo,b.topo"); a list that names none of them
     and has a '-' is one edge list ("0-1,1-2")."""
     parts = [p.strip() for p in spec.split(",")]
-    if "-" not in spec or any(p in NAMED or Path(p).suffix in (".yaml", ".yml")
-                              or _exists(p) for p in parts):
+    if "-" not in spec or any(p in NAMED or _names_file(p) for p in parts):
         return parts
     return [spec]
 
 
 def topology_files(spec: str | None) -> list[str]:
     """The existing files a --topology value names (an output must not replace them)."""
-    return [t for t in split_topologies(spec or "") if _exists(t)]
+    return [t for t in split_topologies(spec or "") if Path(t).exists()]
 
 
-def _exists(p: str) -> bool:
-    """Whether ``p`` names something to read, a file or not (a pipe, `<(...)`; a folder or a
-    device, refused when read with the reason)."""
-    return Path(p).exists()
+def _names_file(p: str) -> bool:
+    """Whether a --topology value is read as a file: a YAML name, or any path that exists (a
+    pipe, `<(...)`; a folder or a device is refused when read, with the reason)."""
+    return Path(p).suffix in (".yaml", ".yml") or Path(p).exists()
 
 
 def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
@@ -76,7 +75,7 @@ def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
             return nx.path_graph(n)
         return {"complete": nx.complete_graph, "ring": nx.cycle_graph,
                 "line": nx.path_graph, "star": nx.star_graph}[spec](n if spec != "star" else n - 1)
-    if Path(spec).suffix in (".yaml", ".yml") or _exists(spec):
+    if _names_file(spec):
         return _from_file(spec, n, out)
     if "-" in spec:
         return _from_pairs(spec, n, out, where)
