@@ -317,16 +317,7 @@ def test_messages_do_not_leak_internals(capsys, tmp_path, old, new, absent):
 
 
 # ---- 7. columns of errors inside expressions ----------------------------------------------------
-BLOCK = """\
-protocol: p
-signals: [a]
-templates:
-  m:
-    variables:
-      k: {type: int, min: 1, max: 3}
-    states:
-      A: {initial: true, end: true}
-    transitions:
+BLOCK = SMALL[:SMALL.index("      - {from")] + """\
       - from: A
         to: A
         on: {internal: true}
