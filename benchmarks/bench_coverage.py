@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.coverage import Coverage
-from fsmspec.fastcheck import explore_network
+from fsmspec.checks.coverage import Coverage
+from fsmspec.checks.safety import explore_network
 from verify import Limits
 from verify.fastbfs import STATES
 

@@ -28,14 +28,14 @@ from scipy.integrate import solve_ivp
 ROOT = FsPath(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hybrid import paths as P  # noqa: E402
-from hybrid.consensus import ConsensusParams  # noqa: E402
-from hybrid.control import SurgeController, design_yaw_lqr  # noqa: E402
-from hybrid.dynamics import rhs_numpy  # noqa: E402
-from hybrid.estimators import EstimatorConfig  # noqa: E402
-from hybrid.formation import Formation, FormationConfig  # noqa: E402
 from hybrid.numerics import machine_description, wrap_angles  # noqa: E402
-from hybrid.presets import FAROL  # noqa: E402
+from hybrid.team.consensus import ConsensusParams  # noqa: E402
+from hybrid.team.estimators import EstimatorConfig  # noqa: E402
+from hybrid.team.formation import Formation, FormationConfig  # noqa: E402
+from hybrid.vehicle import paths as P  # noqa: E402
+from hybrid.vehicle.control import SurgeController, design_yaw_lqr  # noqa: E402
+from hybrid.vehicle.dynamics import rhs_numpy  # noqa: E402
+from hybrid.vehicle.presets import FAROL  # noqa: E402
 
 
 def build(n: int, strategy: str = "exact", dt: float = 0.01) -> Formation:

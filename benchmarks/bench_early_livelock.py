@@ -14,9 +14,9 @@ from __future__ import annotations
 import sys
 import time
 
-import fsmspec.liveness as liveness
+import fsmspec.checks.liveness as liveness
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.liveness import check_livelock
+from fsmspec.checks.liveness import check_livelock
 
 
 def main() -> None:

@@ -22,7 +22,7 @@ import sys
 CHILD = r"""
 import json, resource, sys
 from fsmspec import load_protocol, build_topology, compile_network, check_network
-from fsmspec.liveness import check_livelock
+from fsmspec.checks.liveness import check_livelock
 from verify import Limits
 path, topo, n, limit, prop = sys.argv[1], sys.argv[2], int(sys.argv[3]), float(sys.argv[4]), \
     sys.argv[5]

@@ -36,7 +36,7 @@ def cases(quick: bool) -> list[tuple[str, list[str]]]:
 
 def run(args: list[str], limit: str) -> tuple[dict, int, float]:
     """(the JSON report, the child's peak RSS in bytes, seconds)."""
-    cmd = [sys.executable, "-m", "fsmspec.cli", "check", ACS, *args, "--max-memory", limit,
+    cmd = [sys.executable, "-m", "fsmspec.cli.main", "check", ACS, *args, "--max-memory", limit,
            "--json"]
     t0 = time.perf_counter()
     with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,

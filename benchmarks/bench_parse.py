@@ -17,7 +17,7 @@ import platform
 import time
 
 from fsmspec import parse_protocol_text
-from fsmspec.errors import SpecError
+from textio.errors import SpecError
 
 HEAD = "protocol: p\nsignals: [a]\ntemplates:\n  m:\n    states:\n"
 

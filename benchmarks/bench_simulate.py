@@ -27,9 +27,9 @@ sys.path.insert(0, str(HERE))
 from bench_dynamics import bench_solve_ivp  # noqa: E402
 
 from hybrid.numerics import machine_description  # noqa: E402
-from hybrid.outputs import write_run  # noqa: E402
-from hybrid.scenario import load_scenario  # noqa: E402
-from hybrid.simulate import simulate  # noqa: E402
+from hybrid.run.outputs import write_run  # noqa: E402
+from hybrid.run.simulate import simulate  # noqa: E402
+from hybrid.scenario.loader import load_scenario  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -24,8 +24,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from hybrid.numerics import machine_description  # noqa: E402
-from hybrid.sweep import load_sweep  # noqa: E402
-from hybrid.sweeprun import run_one, run_sweep  # noqa: E402
+from hybrid.sweeps.runner import run_one, run_sweep  # noqa: E402
+from hybrid.sweeps.spec import load_sweep  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> None:

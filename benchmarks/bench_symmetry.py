@@ -29,8 +29,8 @@ import sys
 CHILD = r"""
 import json, sys, time
 from fsmspec import load_protocol, build_topology, compile_network, check_network
-from fsmspec.liveness import check_livelock
-from fsmspec.symlive import check_livelock_reduced
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 from verify import Limits
 path, topo, n, budget, memory, sym, prop, semantics = sys.argv[1:9]
 n, budget, memory, sym = int(n), float(budget), float(memory), sym == "1"

@@ -40,8 +40,8 @@ import time
 from pathlib import Path
 
 from fsmspec import build_topology, check_network, compile_network, load_protocol
-from fsmspec.liveness import check_livelock
-from fsmspec.promela import export_promela, pan_flags
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.output.promela import export_promela, pan_flags
 from verify import Limits
 
 ROOT = Path(__file__).resolve().parents[1] / "examples" / "protocols"

@@ -18,8 +18,8 @@ import time
 from pathlib import Path
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.compose_livelock import check_compositional_livelock
-from fsmspec.liveness import check_livelock
+from fsmspec.checks.compose.livelock import check_compositional_livelock
+from fsmspec.checks.liveness import check_livelock
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,8 +7,12 @@
     ('violated', 'deadlock')
 """
 
-from .check import CheckReport, check, check_network
-from .errors import (
+from fsmspec.checks.api import CheckReport, check, check_network
+from fsmspec.lang.parse import load_protocol, load_protocol_with_warnings, parse_protocol_text
+from fsmspec.output.trace import Trace, format_table, label_trace, trace_json
+from fsmspec.semantics.network import Machine, Message, Move, Network, Step, compile_network
+from fsmspec.semantics.topology import build_topology
+from textio.errors import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,
     EXIT_INVALID,
@@ -16,10 +20,6 @@ from .errors import (
     Diagnostic,
     SpecError,
 )
-from .network import Machine, Message, Move, Network, Step, compile_network
-from .parse import load_protocol, load_protocol_with_warnings, parse_protocol_text
-from .topology import build_topology
-from .trace import Trace, format_table, label_trace, trace_json
 
 __all__ = [
     "EXIT_HOLDS", "EXIT_INCONCLUSIVE", "EXIT_INVALID", "EXIT_VIOLATED",

@@ -9,6 +9,6 @@ the simulator: ``scenario`` (YAML files), ``runtime`` (protocol steps in simulat
 """
 
 from hybrid.numerics import wrap_angle, wrap_angles
-from hybrid.presets import DEFAULT_PRESET, PRESETS, VehicleParams, get_preset
+from hybrid.vehicle.presets import DEFAULT_PRESET, PRESETS, VehicleParams, get_preset
 
 __all__ = ["DEFAULT_PRESET", "PRESETS", "VehicleParams", "get_preset", "wrap_angle", "wrap_angles"]

@@ -19,11 +19,11 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from fsmspec import sigint
-from fsmspec.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
-from fsmspec.stdout import run_guarded
-from hybrid.scenario import builtin_scenarios, load_scenario, scenario_error
-from hybrid.writes import EXIT_WRITE, WriteError, check_not_input, make_folder
+from hybrid.run.writes import EXIT_WRITE, WriteError, check_not_input, make_folder
+from hybrid.scenario.loader import builtin_scenarios, load_scenario, scenario_error
+from textio.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
+from textio.stdout import run_guarded
+from verify import sigint
 
 EXIT_OK = 0
 EXIT_INTERRUPTED = 130
@@ -87,8 +87,8 @@ SWEEP_EPILOG = """exit codes:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from hybrid.sweep import load_sweep
-    from hybrid.sweeprun import check_pool, run_sweep
+    from hybrid.sweeps.runner import check_pool, run_sweep
+    from hybrid.sweeps.spec import load_sweep
 
     check_pool(args.jobs, args.scheduler)
     sweep = load_sweep(args.sweep)
@@ -112,8 +112,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from hybrid.inputs import read_input
-    from hybrid.report import FIGURE, write_report
+    from hybrid.scenario.inputs import read_input
+    from hybrid.sweeps.report import FIGURE, write_report
 
     table = Path(args.results)
     out = Path(args.out) if args.out else table.with_name("report.md")
@@ -186,8 +186,8 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hybrid.outputs import PLOT_FILES, RUN_FILES, metrics, write_run
-    from hybrid.simulate import simulate
+    from hybrid.run.outputs import PLOT_FILES, RUN_FILES, metrics, write_run
+    from hybrid.run.simulate import simulate
 
     sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"
@@ -200,7 +200,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     try:
         write_run(res, out, m)
         if not args.no_plots and not res.interrupted:
-            from hybrid.plots import plot_run
+            from hybrid.run.plots import plot_run
             plot_run(res, out / "plots")
     except WriteError as exc:
         print(summary(m, out))

@@ -39,8 +39,9 @@ except ImportError:  # pragma: no cover - exercised only without numba
 
 # The modules whose compiled functions call each other (and whose constants they freeze): a
 # cached kernel is dropped when any of them changes (verify.jitcache explains why).
-KERNEL_MODULES = ("numerics", "presets", "dynamics", "control", "guidance", "paths",
-                  "estimators", "consensus", "channels", "formation")
+KERNEL_MODULES = ("numerics", "vehicle/presets", "vehicle/dynamics", "vehicle/control",
+                  "vehicle/guidance", "vehicle/paths", "team/estimators", "team/consensus",
+                  "comms/channels", "team/formation")
 _refreshed: set[str] = set()
 
 

@@ -14,7 +14,7 @@ from array import array
 from collections.abc import Callable, Hashable, Iterable, Sequence
 from dataclasses import dataclass, field
 
-from .memory import budget, over_budget, peak_rss, rss_bytes
+from verify.memory import budget, over_budget, peak_rss, rss_bytes
 
 S = Hashable
 

@@ -42,8 +42,8 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .bfs import Limits, Result, Stats, Watch
-from .memory import over_budget, peak_rss, reservable, rss_bytes
+from verify.bfs import Limits, Result, Stats, Watch
+from verify.memory import over_budget, peak_rss, reservable, rss_bytes
 
 DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES, FULL = range(7)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)

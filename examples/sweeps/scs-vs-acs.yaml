@@ -1,6 +1,6 @@
 # SCS against ACS on the built-in example scenario (starts 4 m ahead and 3 m behind the
 # leader), over the threshold th and ten seeds (acoustic losses, MAC delays, choices), 600 s
-# each. Part of the study docs/study-scs-vs-acs.md (python -m hybrid.study); on its own:
+# each. Part of the study docs/study-scs-vs-acs.md (python -m tools.study); on its own:
 #   hybrid sweep examples/sweeps/scs-vs-acs.yaml       # -> runs/scs-vs-acs/results.csv
 #   hybrid report runs/scs-vs-acs/results.csv          # -> runs/scs-vs-acs/report.md
 sweep: scs-vs-acs

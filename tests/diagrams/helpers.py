@@ -6,7 +6,7 @@ import subprocess
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from fsmspec.cli import main
+from fsmspec.cli.main import main
 from tests.tools import needs
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -1,10 +1,10 @@
-"""docs/protocols/ is what `python -m fsmspec.docgen` generates from examples/protocols/.
+"""docs/protocols/ is what `python -m tools.docgen` generates from examples/protocols/.
 
 Every part of a page except its verdict rows is regenerated and compared byte for byte. The
 verdict rows are a deterministic function of (protocol, N, topology, state limit) — breadth-first
 search in the network's fixed successor order, stopped at MAX_STATES, no timings — so the
 recorded rows are re-rendered, and every cheap row (at most CHEAP_STATES states) is recomputed
-and compared. FSMSPEC_DOCS_FULL=1 recomputes every row (minutes; `python -m fsmspec.docgen
+and compared. FSMSPEC_DOCS_FULL=1 recomputes every row (minutes; `python -m tools.docgen
 --check` does the same from the command line).
 """
 
@@ -14,13 +14,13 @@ import os
 
 import pytest
 
-from fsmspec import docgen
+from tools import docgen
 
 from .helpers import EXAMPLES
 
 CHEAP_STATES = 20_000
 FULL = os.environ.get("FSMSPEC_DOCS_FULL") == "1"
-REGEN = "regenerate with `python -m fsmspec.docgen` and commit docs/protocols/"
+REGEN = "regenerate with `python -m tools.docgen` and commit docs/protocols/"
 
 
 def _recorded(path) -> tuple[str, list[docgen.Row]]:

@@ -13,11 +13,11 @@ from fsmspec import (
     compile_network,
     load_protocol,
     parse_protocol_text,
-    render_dot,
-    render_mermaid,
-    render_svg,
 )
-from fsmspec.diagram import (
+from fsmspec.output import dot as render_dot
+from fsmspec.output import mermaid as render_mermaid
+from fsmspec.output import svg as render_svg
+from fsmspec.output.diagram import (
     Arrow,
     Edge,
     Graph,

@@ -13,7 +13,7 @@ from __future__ import annotations
 from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
-from fsmspec.model import ALL, ANY, PEER, SENDER
+from fsmspec.lang.model import ALL, ANY, PEER, SENDER
 
 # ---------------------------------------------------------------------------------------------
 # Random protocols, rendered as YAML text

@@ -12,7 +12,7 @@ import sys
 
 import pytest
 
-from fsmspec.cli import main
+from fsmspec.cli.main import main
 from tests.fsmspec.test_errors import BASE, EXAMPLES, at, edit, errors, run
 from verify.bfs import Limits
 
@@ -225,7 +225,7 @@ def test_an_export_that_fails_leaves_every_file_as_it_was(capsys, tmp_path, monk
     device (here a link to /dev/full) is written in place and never removed (the export
     unlinked its path on any write error: as root it deleted /dev/full itself); the input
     protocol is never the output."""
-    import fsmspec.outfiles as outfiles
+    import textio.outfiles as outfiles
 
     path = tmp_path / "p.yaml"
     path.write_text(BASE)
@@ -301,7 +301,7 @@ def test_a_sweep_with_an_invariant_too_large_at_some_n_is_refused_before_it_runs
     """acs_v2.yaml's modem-serves-one-link reads a vehicle's 10 link machines on the complete
     graph of 11, past what can be tabled: the sweep 10..11 is refused before N=10 runs (it
     ran N=10, then stopped at N=11 and lost its row), and the error names the run."""
-    import fsmspec.cli as cli
+    import fsmspec.cli.main as cli
 
     ran = []
     monkeypatch.setattr(cli, "check_network", lambda *a, **k: ran.append(a) or 1 / 0)
@@ -355,7 +355,7 @@ def test_stdout_that_cannot_be_written(capsys, monkeypatch, exc, code, said):
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="no /dev/full")
 def test_a_verdict_to_dev_full_keeps_its_exit_code_without_a_traceback():
     with open("/dev/full", "w", encoding="utf-8") as full:
-        proc = subprocess.run([sys.executable, "-m", "fsmspec.cli", "check",
+        proc = subprocess.run([sys.executable, "-m", "fsmspec.cli.main", "check",
                                str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock"],
                               stdout=full, stderr=subprocess.PIPE, text=True, timeout=300,
                               check=False)
@@ -370,7 +370,7 @@ def test_a_team_past_the_compiler_is_refused(capsys, monkeypatch, n, topology):
     buffers), on the complete graph of 200 the kernel's OOM kill. The graph's size is capped
     first; step buffers the system refuses (here every time, whatever the host's overcommit
     policy: their reservation raises) are a located error."""
-    from fsmspec import kernel
+    from fsmspec.semantics import kernel
 
     def refused(self):
         raise MemoryError(f"{self.bound} steps")

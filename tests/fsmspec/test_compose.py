@@ -1,4 +1,4 @@
-"""The compositional check (`fsmspec check --compositional`, fsmspec/compose.py).
+"""The compositional check (`fsmspec check --compositional`, fsmspec/checks/compose/safety.py).
 
 Soundness against the full product on random per-link protocols whose links meet only through
 a resource: whenever the check says "holds" the full search must find no deadlock, broken
@@ -18,11 +18,12 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
-from fsmspec.cli import main
-from fsmspec.compose import applicability, link_network
-from fsmspec.compose_livelock import check_compositional_livelock
-from fsmspec.liveness import check_livelock
+from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
+from fsmspec.checks import api as check
+from fsmspec.checks.compose.livelock import check_compositional_livelock
+from fsmspec.checks.compose.safety import applicability, link_network
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.cli.main import main
 from tests.fsmspec.strategies import topologies
 from tests.fsmspec.test_invariants import invariant, reachable, with_invariants
 from tests.fsmspec.test_liveness import RETRY_TEXT, assert_lasso

@@ -19,8 +19,9 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
-from fsmspec.cli import main
+from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
+from fsmspec.checks import api as check
+from fsmspec.cli.main import main
 from tests.fsmspec.strategies import protocol_yaml, topologies
 from verify import Limits
 
@@ -102,7 +103,7 @@ def test_a_full_depth_first_stack_stops_inconclusive(monkeypatch) -> None:
     """Regression: the stack is sized from the memory it may reserve, and the store may outgrow it
     (swap, or a RAM size that cannot be read); the search then stops, inconclusive, instead of
     writing past the stack (numba does not check bounds)."""
-    import fsmspec.fastcheck as fastcheck
+    import fsmspec.checks.safety as fastcheck
     from fsmspec import load_protocol
     net = compile_network(load_protocol(str(EXAMPLES / "acs.yaml")), build_topology("ring", 3))
     monkeypatch.setattr(fastcheck, "reservable", lambda _: 4 * 5_000)
@@ -225,8 +226,8 @@ def test_the_time_limit_counts_the_probe(monkeypatch):
     """The breadth-first search (plain, or reduced for livelock) after a probe counts its time
     limit and elapsed time from the probe's start: it was handed a shifted clock, which its own
     `start = clock()` cancelled, so the probe's time was left out of both."""
-    from fsmspec import fastcheck
-    from fsmspec.symlive import check_livelock_reduced
+    from fsmspec.checks import safety as fastcheck
+    from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 
     seen = []
     explore_rows = fastcheck.explore_rows

@@ -13,9 +13,9 @@ from pathlib import Path
 import pytest
 
 from fsmspec import SpecError, parse_protocol_text
-from fsmspec.cli import main
-from fsmspec.errors import Collector
-from fsmspec.yamlload import load_yaml
+from fsmspec.cli.main import main
+from textio.errors import Collector
+from textio.yamlload import load_yaml
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "protocols"
 

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, check, compile_network, load_protocol
-from fsmspec.cli import main
+from fsmspec import build_topology, compile_network, load_protocol
+from fsmspec.checks import api as check
+from fsmspec.cli.main import main
 from verify import Limits
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "protocols"
@@ -173,7 +174,7 @@ def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, 
                                                              expected) -> None:
     """fsmspec.coverage: the compiled breadth- and depth-first searches and the explicit
     engine name the same control states; a search cut by a limit names none."""
-    from fsmspec.check import check_network
+    from fsmspec.checks.api import check_network
 
     root = Path(__file__).resolve().parents[2]
     net = compile_network(load_protocol(root / path), build_topology(topology, n), time)
@@ -193,7 +194,7 @@ def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, 
 def test_the_default_checks_everything_the_file_declares(capsys) -> None:
     """No --property: deadlocks, the invariants if declared, livelock if a progress state is
     declared (the issue: "the default checks all that the file declares")."""
-    from fsmspec.check import default_properties
+    from fsmspec.checks.api import default_properties
 
     modem = EXAMPLES.parent.parent / "docs" / "examples" / "modem.yaml"
     assert default_properties(load_protocol(modem)) == ("deadlock", "invariants")

@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from fsmspec import build_topology, check_network, compile_network, parse_protocol_text
-from fsmspec.check import CheckReport
+from fsmspec.checks.api import CheckReport
 from verify import Limits
 
 from .strategies import generated_network, protocol_yaml, topologies
@@ -156,7 +156,7 @@ def test_automatic_threads_switch_once_a_trial_wins(monkeypatch):
     for compiling); smoothed into every later estimate, it kept a search on one thread for
     millions of states although two were faster. A trial's measurement now replaces the
     estimate, so two threads take over at their first trial that wins."""
-    from fsmspec import fastcheck
+    from fsmspec.checks import safety as fastcheck
     from verify.fastbfs import CURSOR, STATES
 
     clock = [0.0]

@@ -25,9 +25,9 @@ from fsmspec import (
     compile_network,
     parse_protocol_text,
 )
-from fsmspec import invariants as invariants_module
-from fsmspec.cli import main
-from fsmspec.invariants import conjunct_tables
+from fsmspec.cli.main import main
+from fsmspec.lang import invariants as invariants_module
+from fsmspec.lang.invariants import conjunct_tables
 from tests.fsmspec.strategies import protocol_yaml, topologies
 from verify import Limits
 

@@ -21,8 +21,8 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from fsmspec import build_topology, compile_network, load_protocol, parse_protocol_text
-from fsmspec.cli import main
-from fsmspec.liveness import build_graph, check_livelock, step_movers
+from fsmspec.checks.liveness import build_graph, check_livelock, step_movers
+from fsmspec.cli.main import main
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from verify import Limits
 
@@ -469,7 +469,7 @@ def test_the_compiled_graph_is_the_explicit_one(name, time, monkeypatch) -> None
     """`build_graph` (what the compositional livelock check hands to verify.liveness): the
     compiled listing of every stored state's steps, 7 states per call, equals
     `Network._expand`'s, edge for edge."""
-    monkeypatch.setattr("fsmspec.liveness.EDGE_STATES", 7)
+    monkeypatch.setattr("fsmspec.checks.liveness.EDGE_STATES", 7)
     protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
     for spec, n in (("line", 2), ("ring", 3)):  # the ring: the examples under 20,000 states
         net = compile_network(protocol, build_topology(spec, n), time)
@@ -489,7 +489,7 @@ def test_the_component_search_resumes_where_it_paused(monkeypatch) -> None:
     net = compile_network(load_protocol(ROOT / "examples/protocols/acs_v1.yaml"),
                           build_topology("ring", 3))
     whole = check_livelock(net)
-    monkeypatch.setattr("fsmspec.liveness.SCC_CHUNK", 3)
+    monkeypatch.setattr("fsmspec.checks.liveness.SCC_CHUNK", 3)
     paused = check_livelock(net)
     assert whole.verdict == "violated"
     assert (paused.verdict, paused.components, paused.cycle_start, paused.trace) == \
@@ -507,7 +507,7 @@ def test_the_lasso_does_not_depend_on_how_the_component_is_listed(name, time,
     key = ("verdict", "reason", "components", "cycle_start", "trace")
     whole = check_livelock(net, engine="compiled")
     assert whole.verdict == "violated"
-    monkeypatch.setattr("fsmspec.liveness.EDGE_STATES", 1)
+    monkeypatch.setattr("fsmspec.checks.liveness.EDGE_STATES", 1)
     split = check_livelock(net, engine="compiled")
     assert [getattr(split, k) for k in key] == [getattr(whole, k) for k in key]
     assert_lasso(net, split)
@@ -526,8 +526,8 @@ def test_the_states_stored_so_far_are_searched_while_the_search_goes_on(
     net = compile_network(protocol, build_topology("ring", 3), time)
     full = check_livelock(net, Limits(max_states=3_000_000))
     assume_fits = full.verdict != "inconclusive"
-    monkeypatch.setattr("fsmspec.liveness.EARLY_FIRST", 40)
-    monkeypatch.setattr("fsmspec.liveness.EARLY_FACTOR", 2)
+    monkeypatch.setattr("fsmspec.checks.liveness.EARLY_FIRST", 40)
+    monkeypatch.setattr("fsmspec.checks.liveness.EARLY_FACTOR", 2)
     early = check_livelock(net, Limits(max_states=3_000_000))
     if not assume_fits:
         assert early.verdict in ("violated", "inconclusive")
@@ -548,7 +548,7 @@ def test_the_states_stored_so_far_are_searched_while_the_search_goes_on(
 def test_early_checks_agree_with_the_full_search(text, topo, first) -> None:
     """Random protocols, early checks from a random first checkpoint: the same verdict as the
     search without them, and every lasso found early replays on the network."""
-    import fsmspec.liveness as liveness
+    import fsmspec.checks.liveness as liveness
 
     spec, n, _ = topo
     net = generated_network(text, spec, n)
@@ -583,7 +583,7 @@ def test_a_limit_during_an_early_search_reports_the_states_stored(monkeypatch) -
     """Regression: a time limit that passed while the states stored so far were searched
     reported the checkpoint's count (33,554,432 for ranging on the complete graph of 5) as the
     states explored; it is the count stored."""
-    import fsmspec.liveness as liveness
+    import fsmspec.checks.liveness as liveness
 
     net = compile_network(load_protocol(ROOT / "examples/protocols/acs_naive.yaml"),
                           build_topology("ring", 4))

@@ -9,8 +9,9 @@ from __future__ import annotations
 import json
 from collections import deque
 
-from fsmspec import Message, build_topology, check, compile_network, parse_protocol_text
-from fsmspec.cli import main
+from fsmspec import Message, build_topology, compile_network, parse_protocol_text
+from fsmspec.checks import api as check
+from fsmspec.cli.main import main
 
 
 def network(text: str, topology: str, n: int):

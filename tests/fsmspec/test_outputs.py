@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec.cli import main
+from fsmspec.cli.main import main
 from tests.diagrams.helpers import needs_dot
 from tests.fsmspec.test_errors import EXAMPLES
 

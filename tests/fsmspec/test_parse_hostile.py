@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fsmspec.cli import main
+from fsmspec.cli.main import main
 from tests.fsmspec.test_errors import errors, run  # one runner for the error tests
 
 SMALL = """\
@@ -185,7 +185,7 @@ def test_too_many_quantifier_bindings_are_refused_before_enumerating(capsys, tmp
 
 
 def test_nested_quantifiers_count_together(capsys, tmp_path, monkeypatch):
-    from fsmspec import invariants
+    from fsmspec.lang import invariants
 
     monkeypatch.setattr(invariants, "MAX_BINDINGS", 5_000)
     inner = " ".join(f"for {n} in vehicles" for n in "abc")
@@ -260,8 +260,8 @@ def test_null_key_is_not_the_name_none(capsys, tmp_path):
                                              ("1:30", "1:30"), ("2024-01-01", "2024-01-01"),
                                              ("-7", -7), ("1e3", 1000.0)])
 def test_yaml_1_2_core_numbers(text, value):
-    from fsmspec.errors import Collector
-    from fsmspec.yamlload import load_yaml
+    from textio.errors import Collector
+    from textio.yamlload import load_yaml
 
     out = Collector("x")
     node = load_yaml(f"v: {text}\n", "x", out)

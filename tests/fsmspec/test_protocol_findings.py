@@ -12,9 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, check, parse_protocol_text
-from fsmspec.liveness import check_livelock
-from fsmspec.network import compile_network
+from fsmspec import build_topology, parse_protocol_text
+from fsmspec.checks import api as check
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.semantics.network import compile_network
 
 EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
 

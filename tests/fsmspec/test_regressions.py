@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
-from fsmspec.expr import INT, Type, compile_expr
+from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
+from fsmspec.checks import api as check
+from fsmspec.lang.expr import INT, Type, compile_expr
 
 RV_TO_ID = """\
 protocol: rv_to_id

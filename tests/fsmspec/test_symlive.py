@@ -17,10 +17,10 @@ from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.cli import main
-from fsmspec.liveness import check_livelock
-from fsmspec.symlive import PROBE_STATES, check_livelock_reduced
-from fsmspec.symmetry import symmetry_group
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.checks.symmetry.group import symmetry_group
+from fsmspec.checks.symmetry.livelock import PROBE_STATES, check_livelock_reduced
+from fsmspec.cli.main import main
 from tests.fsmspec.strategies import generated_network
 from tests.fsmspec.test_liveness import assert_lasso, livelock_protocol_yaml
 from tests.fsmspec.test_symmetry import reachable
@@ -165,7 +165,7 @@ def test_a_lift_grows_and_resumes(monkeypatch) -> None:
     """The compiled lift starts with room for LIFT_FIRST states, grows its arrays as it goes,
     and returns to Python every LIFT_CHUNK expansions (limits, Ctrl-C): with room for one
     state and one expansion a call, the same report (hold.yaml, a ring of 4)."""
-    from fsmspec import symlive
+    from fsmspec.checks.symmetry import livelock as symlive
 
     net = network(HOLD, "ring", 4)
     expected = check_livelock_reduced(net, probe=False)

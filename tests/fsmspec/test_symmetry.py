@@ -18,9 +18,9 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
 
 from fsmspec import SpecError, build_topology, check_network, compile_network, parse_protocol_text
-from fsmspec.cli import main
-from fsmspec.model import Assign, Send
-from fsmspec.symmetry import symmetry_group
+from fsmspec.checks.symmetry.group import symmetry_group
+from fsmspec.cli.main import main
+from fsmspec.lang.model import Assign, Send
 from verify import Limits
 
 from .strategies import protocol_yaml

@@ -94,7 +94,7 @@ def commands(block: Block) -> list[Command]:
 
 def run_session(block: Block) -> list[str]:
     """Run the commands of a console block from the repository root; their outputs in order."""
-    from fsmspec.cli import main
+    from fsmspec.cli.main import main
 
     outputs: list[str] = []
     status = 0

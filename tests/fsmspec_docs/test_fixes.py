@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
-from fsmspec.model import Send
+from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
+from fsmspec.checks import api as check
+from fsmspec.lang.model import Send
 
 SEND_KEY_NOT_FIRST = """\
 signals: [a]

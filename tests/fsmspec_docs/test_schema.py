@@ -10,9 +10,9 @@ import pytest
 from jsonschema import Draft202012Validator
 
 from fsmspec import SpecError, parse_protocol_text
-from fsmspec.errors import Collector
-from fsmspec.schema import protocol_schema, schema_path
-from fsmspec.yamlload import load_yaml
+from fsmspec.lang.schema import protocol_schema, schema_path
+from textio.errors import Collector
+from textio.yamlload import load_yaml
 
 from .doc_blocks import ROOT, blocks
 

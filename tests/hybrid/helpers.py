@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from hybrid.control import SurgeController, YawLQR, yaw_moment
-from hybrid.dynamics import ALLOC_YAW_PRIORITY, allocate, rk4_step
-from hybrid.presets import VehicleParams
+from hybrid.vehicle.control import SurgeController, YawLQR, yaw_moment
+from hybrid.vehicle.dynamics import ALLOC_YAW_PRIORITY, allocate, rk4_step
+from hybrid.vehicle.presets import VehicleParams
 
 
 def heading_step(params: VehicleParams, ctrl: YawLQR, step: float, u0: float = 0.5,

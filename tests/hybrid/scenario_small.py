@@ -9,11 +9,11 @@ import sys
 
 import numpy as np
 
-from hybrid import paths as P
-from hybrid.consensus import ConsensusParams
-from hybrid.estimators import EstimatorConfig
-from hybrid.formation import Formation, FormationConfig
-from hybrid.guidance import GuidanceParams
+from hybrid.team.consensus import ConsensusParams
+from hybrid.team.estimators import EstimatorConfig
+from hybrid.team.formation import Formation, FormationConfig
+from hybrid.vehicle import paths as P
+from hybrid.vehicle.guidance import GuidanceParams
 
 
 def run(steps: int = 400) -> np.ndarray:

@@ -9,8 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hybrid import paths as P
-from hybrid.channels import (
+from hybrid.comms.channels import (
     WATER_ATTENUATION,
     AcousticConfig,
     AcousticState,
@@ -25,6 +24,7 @@ from hybrid.channels import (
     thorp_db_per_km,
     transmit,
 )
+from hybrid.vehicle import paths as P
 
 coord = st.floats(-200.0, 200.0)
 angle = st.floats(-10.0, 10.0)

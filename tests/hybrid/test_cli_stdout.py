@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec.stdout import EXIT_BROKEN_PIPE
 from hybrid.cli import main
+from textio.stdout import EXIT_BROKEN_PIPE
 
 FULL = "error: cannot write <stdout>: No space left on device\n"
 

@@ -9,7 +9,7 @@ import warnings
 import numpy as np
 import pytest
 
-from hybrid.control import (
+from hybrid.vehicle.control import (
     SurgeController,
     YawDesignError,
     bryson_weights,
@@ -17,8 +17,8 @@ from hybrid.control import (
     surge_force,
     sway_yaw_linearization,
 )
-from hybrid.dynamics import ALLOC_YAW_PRIORITY, allocate, rhs, rk4_step
-from hybrid.presets import FAROL, IST2013, NOMINAL_SPEED
+from hybrid.vehicle.dynamics import ALLOC_YAW_PRIORITY, allocate, rhs, rk4_step
+from hybrid.vehicle.presets import FAROL, IST2013, NOMINAL_SPEED
 from tests.hybrid.helpers import heading_step, settling_time
 
 

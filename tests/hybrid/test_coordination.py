@@ -6,16 +6,16 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from hybrid import paths as P
-from hybrid.consensus import (
+from hybrid.team.consensus import (
     ConsensusParams,
     adjacency_matrix,
     consensus_speed,
     disagreement,
     laplacian,
 )
-from hybrid.estimators import EstimatorBank, EstimatorConfig, estimator_count
-from hybrid.formation import Formation, FormationConfig
+from hybrid.team.estimators import EstimatorBank, EstimatorConfig, estimator_count
+from hybrid.team.formation import Formation, FormationConfig
+from hybrid.vehicle import paths as P
 
 
 def kinematic_consensus(graph: nx.Graph, S0: np.ndarray, cp: ConsensusParams, T: float,

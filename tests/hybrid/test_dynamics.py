@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from hybrid.dynamics import (
+from hybrid.numerics import wrap_angle, wrap_angles
+from hybrid.vehicle.dynamics import (
     ALLOC_CLIP,
     ALLOC_YAW_PRIORITY,
     allocate,
@@ -19,8 +20,7 @@ from hybrid.dynamics import (
     rk4_step,
     simulate_open_loop,
 )
-from hybrid.numerics import wrap_angle, wrap_angles
-from hybrid.presets import FAROL, IST2013, get_preset, pack_params
+from hybrid.vehicle.presets import FAROL, IST2013, get_preset, pack_params
 
 finite = st.floats(-1e6, 1e6, allow_nan=False)
 

@@ -10,10 +10,10 @@ from pathlib import Path as FsPath
 import numpy as np
 import pytest
 
-from hybrid import paths as P
-from hybrid.estimators import EstimatorConfig
-from hybrid.formation import Z_S, Formation, FormationConfig
 from hybrid.numerics import JIT_ENABLED
+from hybrid.team.estimators import EstimatorConfig
+from hybrid.team.formation import Z_S, Formation, FormationConfig
+from hybrid.vehicle import paths as P
 from tests.hybrid import scenario_small
 
 ROOT = FsPath(__file__).resolve().parents[2]

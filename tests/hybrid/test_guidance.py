@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hybrid import paths as P
-from hybrid.formation import Z_S, Z_YE, Formation, FormationConfig
-from hybrid.guidance import (
+from hybrid.team.formation import Z_S, Z_YE, Formation, FormationConfig
+from hybrid.vehicle import paths as P
+from hybrid.vehicle.guidance import (
     GUIDANCE_ILOS,
     GUIDANCE_LOS,
     GuidanceParams,

@@ -1,4 +1,4 @@
-"""Input files read with one capped helper (`fsmspec.inputs`, hybrid's cap): devices and files
+"""Input files read with one capped helper (`textio.inputs`, hybrid's cap): devices and files
 over the cap are located errors before anything is read or run, a pipe is read up to the cap;
 no command writes over its inputs."""
 
@@ -12,14 +12,14 @@ from pathlib import Path
 
 import pytest
 
-import fsmspec.inputs
-import hybrid.inputs
-import hybrid.simulate
-from fsmspec.errors import SpecError
+import hybrid.run.simulate
+import hybrid.scenario.inputs
+import textio.inputs
 from hybrid.cli import main
-from hybrid.inputs import read_input
-from hybrid.scenario import DATA
+from hybrid.scenario.inputs import read_input
+from hybrid.scenario.loader import DATA
 from tests.hybrid.test_sweep_report import hand_table
+from textio.errors import SpecError
 
 SWEEP = "sweep: tiny\nbase: example\nset: {duration: 2}\nvary: {seed: [1, 2]}\n"
 DEVICE = f"{os.devnull}:1:1: error: is not a regular file (a character device); expected "
@@ -67,7 +67,7 @@ def test_a_results_table_that_is_a_device_is_refused_before_any_run(tmp_path: Pa
 
 def test_a_file_over_the_cap_is_refused(tmp_path: Path, capsys, monkeypatch) -> None:
     table, _ = hand_table(tmp_path)
-    monkeypatch.setattr(fsmspec.inputs, "MAX_INPUT_BYTES", 500)
+    monkeypatch.setattr(textio.inputs, "MAX_INPUT_BYTES", 500)
     assert table.stat().st_size > 500
     assert main(["report", str(table)]) == 2
     assert capsys.readouterr().err.startswith(
@@ -81,7 +81,7 @@ def test_a_file_over_the_cap_is_refused(tmp_path: Path, capsys, monkeypatch) -> 
 
 
 def test_the_default_cap_is_256_mib_and_a_sparse_giant_is_not_read(tmp_path: Path) -> None:
-    assert hybrid.inputs.MAX_INPUT_BYTES == 256 * 2**20
+    assert hybrid.scenario.inputs.MAX_INPUT_BYTES == 256 * 2**20
     p = tmp_path / "results.csv"
     with open(p, "wb") as fh:
         fh.truncate(257 * 2**20)  # sparse: no disk, and never read
@@ -105,7 +105,7 @@ def test_a_pipe_is_read_and_an_endless_one_stops_at_the_cap(tmp_path: Path) -> N
         read_input(f"/dev/fd/{endless.stdout.fileno()}", "a results table", limit=1000)
     endless.kill()
     endless.wait()
-    assert hybrid.inputs.read_input is fsmspec.inputs.read_input
+    assert hybrid.scenario.inputs.read_input is textio.inputs.read_input
 
 
 def test_a_byte_order_mark_is_skipped_and_bad_bytes_located_after_it(tmp_path: Path) -> None:

@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from hybrid import paths as P
 from hybrid.numerics import wrap_angle
+from hybrid.vehicle import paths as P
 
 
 @st.composite

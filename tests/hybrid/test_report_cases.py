@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 
 from hybrid.cli import main
-from hybrid.report import labels
-from hybrid.results import METRICS, cell, columns
+from hybrid.sweeps.report import labels
+from hybrid.sweeps.results import METRICS, cell, columns
 from tests.hybrid.test_sweep_report import hand_table
 
 ERRORS = ("along_path_error_m", "formation_spread_m", "cross_track_error_m",

@@ -8,9 +8,9 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec.errors import SpecError
 from hybrid.cli import main
-from hybrid.scenario import DATA, builtin_scenarios, load_scenario
+from hybrid.scenario.loader import DATA, builtin_scenarios, load_scenario
+from textio.errors import SpecError
 
 ROOT = Path(__file__).resolve().parents[2]
 

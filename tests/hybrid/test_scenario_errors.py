@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from hybrid.cli import main
-from hybrid.scenario import DATA, load_scenario
+from hybrid.scenario.loader import DATA, load_scenario
 
 EXAMPLE = (DATA / "example.scenario.yaml").read_text(encoding="utf-8").replace(
     "duration: 600", "duration: 3")

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fsmspec.network import Network
+from fsmspec.semantics.network import Network
 from hybrid.cli import main
-from hybrid.formation import Z_SN
-from hybrid.outputs import metrics, timeseries_columns, write_run
-from hybrid.scenario import Scenario, load_scenario
-from hybrid.simulate import SimResult, simulate
+from hybrid.run.outputs import metrics, timeseries_columns, write_run
+from hybrid.run.simulate import SimResult, simulate
+from hybrid.scenario.loader import Scenario, load_scenario
+from hybrid.team.formation import Z_SN
 
 HOLDING = {"Wait", "Search", "Serve", "Comm", "Listen", "Sent", "Got"}  # modem-holding states
 

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import pytest
 
-import hybrid.outputs
-import hybrid.scenario
-import hybrid.simulate
+import hybrid.run.outputs
+import hybrid.run.simulate
+import hybrid.scenario.loader
 from hybrid.cli import main
-from hybrid.monitor import Violation
+from hybrid.comms.monitor import Violation
 
 ROOT = Path(__file__).resolve().parents[2]
 QUICK = ["simulate", "example", "--duration", "3", "--no-plots"]
@@ -73,7 +73,7 @@ def test_a_failed_write_is_a_clean_error_with_the_summary(tmp_path: Path, capsys
 
 def test_ctrl_c_writes_the_partial_run_and_exits_130(tmp_path: Path, capsys,
                                                      monkeypatch) -> None:
-    real, calls = hybrid.simulate.formation_kernel, [0]
+    real, calls = hybrid.run.simulate.formation_kernel, [0]
 
     def kernel(*args: object) -> int:
         calls[0] += 1
@@ -145,5 +145,5 @@ def test_the_monitor_checks_invariants_too_large_to_table(tmp_path, capsys) -> N
     assert main(["simulate", str(scenario), "--no-plots", "--out", str(out)]) == 0
     steps = re.search(r"protocol steps: (\d+)", capsys.readouterr().out)
     assert steps and int(steps.group(1)) > 20  # each checked against all 12 instances
-    sim = hybrid.simulate.Simulation(hybrid.scenario.load_scenario(str(scenario)))
+    sim = hybrid.run.simulate.Simulation(hybrid.scenario.loader.load_scenario(str(scenario)))
     assert len(sim.net.direct_conjuncts) == 12 and sim.net.invariant_errors

@@ -1,4 +1,4 @@
-"""`python -m hybrid.study`: options and outputs checked before the first run; a failed write
+"""`python -m tools.study`: options and outputs checked before the first run; a failed write
 is one error line and its exit code, never a traceback."""
 
 from __future__ import annotations
@@ -7,12 +7,12 @@ from pathlib import Path
 
 import pytest
 
-import hybrid.study
-from hybrid.study import ROOT, TEXT, main
-from hybrid.sweep import Sweep
-from hybrid.sweeprun import SweepOutcome
-from hybrid.writes import WriteError
+import tools.study
+from hybrid.run.writes import WriteError
+from hybrid.sweeps.runner import SweepOutcome
+from hybrid.sweeps.spec import Sweep
 from tests.hybrid.test_sweep_report import hand_table
+from tools.study import ROOT, TEXT, main
 
 
 @pytest.fixture
@@ -20,7 +20,7 @@ def no_runs(monkeypatch: pytest.MonkeyPatch) -> None:
     """Make any sweep fail the test: the error must come before the first run."""
     def refuse(*_a: object, **_k: object) -> None:
         raise AssertionError("ran a sweep before checking the options")
-    monkeypatch.setattr(hybrid.study, "run_sweep", refuse)
+    monkeypatch.setattr(tools.study, "run_sweep", refuse)
 
 
 def outputs(tmp_path: Path) -> list[str]:
@@ -70,7 +70,7 @@ def test_a_results_table_that_cannot_be_written_is_exit_3_in_one_line(
 
     def full(*_a: object, **_k: object) -> None:
         raise WriteError(table, "No space left on device")
-    monkeypatch.setattr(hybrid.study, "run_sweep", full)
+    monkeypatch.setattr(tools.study, "run_sweep", full)
     assert main(outputs(tmp_path)) == 3
     err = capsys.readouterr().err
     assert err == (f"error: cannot write {table}: No space left on device; the finished runs "
@@ -90,11 +90,11 @@ def test_the_document_from_tables_and_a_failed_figure_or_document(tmp_path: Path
 
     def done(sweep: Sweep, *_a: object, **_k: object) -> SweepOutcome:
         return SweepOutcome(table, len(sweep.runs), len(sweep.runs), 0, 0, 0)
-    monkeypatch.setattr(hybrid.study, "run_sweep", done)
+    monkeypatch.setattr(tools.study, "run_sweep", done)
     if fail == "figure":
         def full(_g: object, path: Path) -> None:
             raise WriteError(path, "No space left on device")
-        monkeypatch.setattr(hybrid.study, "plot", full)
+        monkeypatch.setattr(tools.study, "plot", full)
     out = tmp_path / "doc" / "study.md"
     if fail == "document":
         def no_space(*_a: object, **_k: object) -> None:

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec.errors import SpecError
 from hybrid.cli import main
-from hybrid.sweep import apply_timeouts, load_sweep
-from hybrid.sweeprun import _protocol
+from hybrid.sweeps.runner import _protocol
+from hybrid.sweeps.spec import apply_timeouts, load_sweep
+from textio.errors import SpecError
 
 ROOT = Path(__file__).resolve().parents[2]
 

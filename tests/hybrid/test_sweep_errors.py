@@ -8,12 +8,12 @@ from pathlib import Path
 
 import pytest
 
-import hybrid.results
-from fsmspec.errors import SpecError
+import hybrid.sweeps.results
 from hybrid.cli import main
-from hybrid.results import columns, read_table
-from hybrid.scenario import DATA
-from hybrid.sweep import load_sweep
+from hybrid.scenario.loader import DATA
+from hybrid.sweeps.results import columns, read_table
+from hybrid.sweeps.spec import load_sweep
+from textio.errors import SpecError
 
 SWEEP = "sweep: tiny\nbase: example\nset: {duration: 2}\nvary: {seed: [1, 2, 3]}\n"
 GARBAGE = b"hello,world\n\x00\x01\xff garbage\n"
@@ -68,14 +68,14 @@ def test_unreadable_results_table_is_located_and_left_alone(tmp_path: Path, caps
 
 def test_full_disk_stops_the_sweep_cleanly_and_a_rerun_continues(tmp_path: Path, capsys,
                                                                  monkeypatch) -> None:
-    real, calls = hybrid.results.os.fsync, [0]
+    real, calls = hybrid.sweeps.results.os.fsync, [0]
 
     def fsync(fd: int) -> None:
         calls[0] += 1  # 1: the new table's header, 2: the first run, 3: the second run
         if calls[0] == 3:
             raise OSError(errno.ENOSPC, "No space left on device")
         real(fd)
-    monkeypatch.setattr(hybrid.results.os, "fsync", fsync)
+    monkeypatch.setattr(hybrid.sweeps.results.os, "fsync", fsync)
     out = tmp_path / "out"
     assert sweep(tmp_path, "--out", str(out)) == 3
     err = capsys.readouterr().err
@@ -83,7 +83,7 @@ def test_full_disk_stops_the_sweep_cleanly_and_a_rerun_continues(tmp_path: Path,
     assert (f"error: cannot write {table}: No space left on device; the finished runs are in "
             f"{table}; rerun to continue") in err
     assert "Traceback" not in err and sorted(p.name for p in out.iterdir()) == ["results.csv"]
-    monkeypatch.setattr(hybrid.results.os, "fsync", real)
+    monkeypatch.setattr(hybrid.sweeps.results.os, "fsync", real)
     assert sweep(tmp_path, "--out", str(out)) == 0
     assert "3 runs, 2 already done, 1 run now" in capsys.readouterr().out
 
@@ -92,7 +92,7 @@ def test_a_failed_rewrite_removes_its_temporary_file(tmp_path: Path, capsys,
                                                      monkeypatch) -> None:
     def full(_fd: int) -> None:
         raise OSError(errno.ENOSPC, "No space left on device")
-    monkeypatch.setattr(hybrid.results.os, "fsync", full)
+    monkeypatch.setattr(hybrid.sweeps.results.os, "fsync", full)
     out = tmp_path / "out"
     assert sweep(tmp_path, "--out", str(out)) == 3
     assert "results.csv.tmp: No space left on device" in capsys.readouterr().err

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from hybrid.cli import main
-from hybrid.report import eta_squared, fmt
-from hybrid.results import METRICS, cell, columns
+from hybrid.sweeps.report import eta_squared, fmt
+from hybrid.sweeps.results import METRICS, cell, columns
 
 SWEEP = """\
 sweep: tiny

@@ -13,11 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec.errors import SpecError
 from hybrid.cli import main
-from hybrid.results import TIMING
-from hybrid.sweep import load_sweep
-from hybrid.sweeprun import Progress, run_sweep
+from hybrid.sweeps.results import TIMING
+from hybrid.sweeps.runner import Progress, run_sweep
+from hybrid.sweeps.spec import load_sweep
+from textio.errors import SpecError
 
 ROOT = Path(__file__).resolve().parents[2]
 

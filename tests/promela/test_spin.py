@@ -5,7 +5,7 @@ For each model: `spin -o2 -a`, `gcc -DNOREDUCE -DSAFETY -DMEMLIM=1024`, `./pan -
 violated") must be exactly the kinds of error states of a full exploration of the compiled
 network (deadlock: no successor, not all machines at end, no violation enabled; violation:
 `net.violation`), and SPIN's "states, stored" must equal the number of reachable states
-(offset 0, see fsmspec/promela.py).
+(offset 0, see fsmspec/output/promela.py).
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from fsmspec import (
     compile_network,
     load_protocol,
 )
-from fsmspec.promela import export_promela
+from fsmspec.output.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.tools import needs
 
@@ -157,7 +157,7 @@ def test_pan_flags_give_room_for_the_state_vector(name, topo, n, livelock):
     bytes); pan stopped at depth 0 with "errors: 1" and "0 states", which the benchmark read as
     "holds" (acs_naive on the complete graph of 7). `pan_flags` sizes VECTORSZ from the model,
     and the vector pan reports fits it."""
-    from fsmspec.promela import pan_flags
+    from fsmspec.output.promela import pan_flags
     net = compile_network(load_protocol(EXAMPLES[0].parent / f"{name}.yaml"),
                           build_topology(topo, n))
     text = export_promela(net, livelock=livelock)

@@ -1,6 +1,6 @@
 """Cross-check the discrete-time Promela export (`export_promela` of a network compiled with
 `time="discrete"`) against SPIN: each clock is a byte, and a process `tick` advances them
-when no urgent step is enabled (fsmspec/promela.py).
+when no urgent step is enabled (fsmspec/output/promela.py).
 
 Safety: SPIN's errors and its "states, stored" (-DNOREDUCE) equal a full exploration's, on
 every example with a `time:` section and on random timed protocols. Livelock: SPIN's weak
@@ -19,8 +19,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.liveness import check_livelock
-from fsmspec.promela import export_promela
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.output.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.fsmspec.test_liveness import livelock_protocol_yaml
 from tests.promela.test_spin import (  # pytestmark: skip without SPIN

@@ -1,7 +1,7 @@
 """Cross-check the export of invariants against SPIN: random invariants on random protocols.
 
 The export asserts the conjunction of the invariants in a monitor process that waits at an end
-label (fsmspec/promela.py), so SPIN's "assertion violated" must appear exactly when some reachable
+label (fsmspec/output/promela.py), so SPIN's "assertion violated" must appear exactly when some reachable
 state breaks an invariant or has a semantic error, and when nothing is violated SPIN gives the
 same deadlock verdict and stores as many states as the checker reaches (the monitor's location
 never changes).
@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fsmspec import parse_protocol_text
-from fsmspec.promela import export_promela
+from fsmspec.output.promela import export_promela
 from tests.fsmspec.strategies import generated_network, protocol_yaml, topologies
 from tests.fsmspec.test_invariants import BASE, invariant, with_invariants
 from tests.promela.test_spin import JOBS, SPIN_BATCHES, ours, pytestmark, spin, verdict

@@ -19,8 +19,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.liveness import check_livelock
-from fsmspec.promela import export_promela
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.output.promela import export_promela
 from tests.fsmspec.strategies import generated_network, topologies
 from tests.fsmspec.test_liveness import livelock_protocol_yaml
 from tests.promela.test_spin import (  # pytestmark: skip without SPIN

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.promela import export_promela
+from fsmspec.output.promela import export_promela
 from tests.promela.test_spin import ours, pytestmark, spin, verdict  # noqa: F401
 
 STATES = 300

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.cli import build_parser, main
-from fsmspec.fastcheck import explore_network
+from fsmspec.checks.safety import explore_network
+from fsmspec.cli.main import build_parser, main
 from verify import Limits, bfs, explore, fastbfs, memory
 from verify.memory import budget, cgroup_files, ram_bytes, rss_bytes
 
@@ -67,7 +67,7 @@ def test_the_livelock_check_names_the_cap_it_took_from_the_memory(capsys) -> Non
     """Without --max-states the livelock check stores what fits in three quarters of the
     memory left under the limit and searches it; the report says that cap, not a "max
     states" never asked for. (acs_v2 on the ring of 4 has 20.8 M states under discrete time.)"""
-    import fsmspec.liveness as liveness
+    import fsmspec.checks.liveness as liveness
     limit = rss_bytes() + (64 << 20)
     code = main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "4", "--time", "discrete",
                  "-p", "livelock", "--json", "--max-memory", f"{limit >> 10}k"])
@@ -131,7 +131,7 @@ def test_a_livelock_whose_lasso_does_not_fit_is_said_so(monkeypatch, capsys) -> 
     """The fair component is found, but listing its steps for the lasso would pass the limit
     (held at it from the first listing on): inconclusive, saying that a livelock exists, not
     that none was found."""
-    import fsmspec.liveness as liveness
+    import fsmspec.checks.liveness as liveness
     retry = str(Path(__file__).parents[2] / "docs" / "examples" / "retry.yaml")
     args = ["check", retry, "-n", "2", "-t", "line", "-p", "livelock", "--max-states", "100000",
             "--max-memory", "1T"]

@@ -1,0 +1,285 @@
+"""The `fsmspec diagram` subcommand and `fsmspec check --trace-out`, kept out of cli.py.
+
+    fsmspec diagram FILE [--template NAME] [--format mermaid|dot|svg|png] [-o OUT]
+    fsmspec diagram FILE --product --vehicles N [--topology T] [--max-states K] [...]
+    fsmspec check FILE ... --trace-out trace.md|trace.mmd|trace.svg|trace.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from pathlib import Path
+
+from fsmspec.checks.api import CheckReport, check_network
+from fsmspec.lang.model import Protocol
+from fsmspec.lang.parse import load_protocol_with_warnings
+from fsmspec.output.diagram import (
+    PRODUCT_LIMIT,
+    Graph,
+    ProductTooLarge,
+    chart_as_dict,
+    product_graph,
+    sequence_chart,
+    template_graph,
+)
+from fsmspec.output.trace import trace_json
+from fsmspec.semantics.clocks import TIMES, time_label
+from fsmspec.semantics.network import compile_network
+from fsmspec.semantics.topology import build_topology, topology_files
+from textio.errors import EXIT_HOLDS, Diagnostic, Location, SpecError, did_you_mean
+from textio.outfiles import check_output, write_file
+
+FORMATS = ("mermaid", "dot", "svg", "png")
+_SUFFIX_FORMAT = {".mmd": "mermaid", ".mermaid": "mermaid", ".md": "mermaid", ".dot": "dot",
+                  ".gv": "dot", ".svg": "svg", ".png": "png"}
+TRACE_SUFFIXES = (".md", ".mmd", ".svg", ".json")
+
+
+def _usage(option: str, message: str, hint: str = "") -> SpecError:
+    """A usage error located at its option, as the other command-line errors are."""
+    return SpecError([Diagnostic("error", Location(option, 1, 1), "", message, hint)])
+
+
+# ---- fsmspec diagram ------------------------------------------------------------------------
+def add_diagram_parser(sub, epilog: str) -> argparse.ArgumentParser:
+    d = sub.add_parser(
+        "diagram", help="draw each template, or the reachable product for small N",
+        description="Draw one state diagram per template (states with their flags, transitions "
+                    "labelled 'trigger [guard] / actions'), or with --product the reachable "
+                    "global states for N vehicles, deadlocks and the counterexample highlighted. "
+                    "mermaid and dot need nothing; svg and png run Graphviz's 'dot'.",
+        epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)
+    d.add_argument("file")
+    d.add_argument("--template", default=None, help="draw only this template")
+    d.add_argument("--format", "-f", choices=FORMATS, default=None,
+                   help="default: from the -o suffix (.mmd .md .dot .gv .svg .png), else mermaid")
+    d.add_argument("-o", "--output", default=None,
+                   help="write here (several templates: STEM.TEMPLATE.SUFFIX, or all in one .md)")
+    d.add_argument("--product", action="store_true",
+                   help="draw the reachable product of --vehicles N on --topology T")
+    d.add_argument("--vehicles", "-n", type=int, default=None, help="N, with --product")
+    d.add_argument("--topology", "-t", default="ring", help="with --product (default ring)")
+    d.add_argument("--time", choices=TIMES, default="untimed",
+                   help="with --product: untimed (default) or discrete (clocks as in "
+                        "'fsmspec check --time discrete'; states show @ticks, steps 'tick')")
+    d.add_argument("--max-states", type=int, default=PRODUCT_LIMIT,
+                   help=f"refuse a product with more states (default {PRODUCT_LIMIT})")
+    d.set_defaults(func=cmd_diagram)
+    return d
+
+
+def _format(args: argparse.Namespace) -> str:
+    if args.format:
+        return args.format
+    if args.output and args.output != "-":
+        name = Path(args.output).name.lower()
+        suffix = Path(name).suffix or (name if name.startswith(".") else "")  # -o .png
+        if suffix not in _SUFFIX_FORMAT:  # -o out.pdf wrote Mermaid text into out.pdf
+            raise _usage("--output", f"cannot tell the format of '{args.output}'",
+                         "name a " + ", ".join(_SUFFIX_FORMAT) + " file, or give --format")
+        return _SUFFIX_FORMAT[suffix]
+    return "mermaid"
+
+
+def cmd_diagram(args: argparse.Namespace) -> int:
+    from fsmspec.output import dot as render_dot  # noqa: PLC0415 (renderers load on demand)
+    from fsmspec.output import mermaid as render_mermaid  # noqa: PLC0415 (renderers load on demand)
+
+    check_output(args.output, "--output", [args.file])  # first: the worst mistake
+    fmt = _format(args)
+    if fmt == "png" and not args.output:
+        raise _usage("--format", "png is binary: it needs -o FILE.png")
+    if args.vehicles is not None and not args.product:
+        raise _usage("--vehicles", "--vehicles draws the reachable product",
+                     "add --product (without it, one diagram per template is drawn)")
+    if args.topology != "ring" and not args.product:
+        raise _usage("--topology", "--topology draws the reachable product",
+                     "add --product (without it, one diagram per template is drawn)")
+    for option, given in (("--time", args.time != "untimed"),
+                          ("--max-states", args.max_states != PRODUCT_LIMIT)):
+        if given and not args.product:  # they shape the product only: not silently ignored
+            raise _usage(option, f"{option} applies to the reachable product",
+                         "add --product (without it, one diagram per template is drawn)")
+    if args.max_states < 1:
+        raise _usage("--max-states", f"expected at least 1 state, got {args.max_states}")
+    if fmt in ("svg", "png") and render_dot.dot_program() is None:
+        raise _usage("--format", f"Graphviz is not installed, so {fmt} cannot be drawn",
+                     render_dot.INSTALL_HINT)
+    protocol, warnings = load_protocol_with_warnings(args.file)
+    for w in warnings:
+        print(w, file=sys.stderr)
+    graphs = [_product(args, protocol)] if args.product else _templates(args, protocol)
+
+    def render(g: Graph) -> bytes:
+        if fmt == "mermaid":
+            return render_mermaid.graph(g).encode("utf-8")
+        dot = render_dot.graph(g)
+        return dot.encode("utf-8") if fmt == "dot" else render_dot.run_dot(dot, fmt)
+
+    out = Path(args.output) if args.output else None
+    if out is not None and out.suffix.lower() == ".md" and fmt == "mermaid":
+        page = [f"# {protocol.name}: diagrams\n"]
+        for g in graphs:
+            page += [f"\n## {g.title}\n", "\n" + render_mermaid.fenced(render_mermaid.graph(g))]
+        _write(out, "".join(page).encode("utf-8"))
+        return EXIT_HOLDS
+    if len(graphs) > 1 and out is None and fmt in ("svg", "png"):
+        raise _usage("--output", f"{len(graphs)} templates give {len(graphs)} {fmt} files",
+                     "name -o OUT.svg (written as OUT.TEMPLATE.svg) or pick one with --template")
+    if out is None:
+        sep = "%% ----\n" if fmt == "mermaid" else ""
+        sys.stdout.write(sep.join(render(g).decode("utf-8") for g in graphs))
+        return EXIT_HOLDS
+    for g in graphs:
+        path = out if len(graphs) == 1 else out.with_name(f"{out.stem}.{g.name}{out.suffix}")
+        _write(path, render(g))
+    return EXIT_HOLDS
+
+
+def _write(path: Path, data: bytes) -> None:
+    try:
+        write_file(path, data)
+    except (OSError, ValueError) as exc:
+        raise _usage("--output", f"cannot write {path}: "
+                     f"{getattr(exc, 'strerror', None) or exc}") from None
+    if str(path) != "-":
+        print(f"wrote {path}", file=sys.stderr)
+
+
+def _templates(args: argparse.Namespace, protocol: Protocol) -> list[Graph]:
+    templates = list(protocol.templates)
+    if args.template is not None:
+        names = [t.name for t in templates]
+        if args.template not in names:
+            raise _usage("--template", f"no template '{args.template}' in {args.file}",
+                         did_you_mean(args.template, names) or f"templates: {', '.join(names)}")
+        templates = [protocol.template(args.template)]
+    return [template_graph(t, protocol.name) for t in templates]
+
+
+def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
+    if args.vehicles is None:
+        raise _usage("--vehicles", "--product needs the number of vehicles",
+                     "e.g. --product --vehicles 2 --topology ring")
+    if args.template is not None:
+        raise _usage("--template", "--product draws every machine; --template does not apply")
+    warnings: list = []
+    graph = build_topology(args.topology, args.vehicles, warnings)
+    for w in warnings:
+        print(w, file=sys.stderr)
+    net = compile_network(protocol, graph, args.time)
+    semantics = "" if args.time == "untimed" else f", {time_label(protocol, args.time)}"
+    where = f"'{protocol.name}' on {args.topology}, N={net.n}{semantics}"
+    try:
+        # Explore first: it refuses a large product before the checker would search it.
+        product_graph(net, None, args.max_states)
+    except ProductTooLarge as exc:
+        raise _usage("--max-states", f"the reachable product of {where} has "
+                     f"{exc.states:,} states" if exc.exact else
+                     f"the reachable product of {where} has more than {exc.states - 1:,} states",
+                     f"a product diagram is limited to {exc.limit:,} states (--max-states); "
+                     "draw a smaller N, or use 'fsmspec check' for this one") from None
+    report = check_network(net)
+    g = product_graph(net, report.trace, args.max_states,
+                      title=f"{protocol.name} on {args.topology}, N={net.n}{semantics}: "
+                            "reachable product")
+    return dataclasses.replace(g, notes=g.notes + (_verdict_line(report),))
+
+
+def _verdict_line(report: CheckReport) -> str:
+    if report.verdict == "holds":  # the safety search's verdict: say what it does not cover
+        p = report.network.protocol
+        invariants = " or invariant violation" if p.invariants else ""
+        progress = any(s.progress for t in p.templates for s in t.states)
+        return (f"verdict: holds, no deadlock{invariants} is reachable"
+                + ("; livelocks not checked (fsmspec check -p livelock)" if progress else ""))
+    if report.verdict == "inconclusive":
+        return f"verdict: inconclusive ({report.limit})"
+    what = "deadlock" if report.kind == "deadlock" else "violation"
+    shortest = "shortest " if report.shortest else ""
+    return f"verdict: {what}, {shortest}counterexample of {len(report.trace)} steps highlighted"
+
+
+# ---- fsmspec check --trace-out --------------------------------------------------------------
+def add_trace_out_option(c: argparse.ArgumentParser) -> None:
+    c.add_argument("--trace-out", metavar="FILE", default=None,
+                   help="write the counterexample as a sequence chart: .md (Mermaid in "
+                        "Markdown), .mmd (Mermaid), .svg, or .json")
+
+
+def check_trace_out(args: argparse.Namespace, runs: list) -> None:
+    """Usage errors of --trace-out, raised before anything is explored."""
+    path = getattr(args, "trace_out", None)
+    if path is None:
+        return
+    check_output(path, "--trace-out", [args.file, *topology_files(getattr(args, "topology", None))])
+    if Path(path).suffix.lower() not in TRACE_SUFFIXES:
+        raise _usage("--trace-out", f"cannot tell the format of '{path}'",
+                     "name a .md, .mmd, .svg or .json file")
+    if len(runs) != 1:
+        raise _usage("--trace-out", f"--trace-out writes one counterexample, but {len(runs)} "
+                     "checks were asked for", "give a single --vehicles N and --topology T")
+    target, folder = Path(path), Path(path).parent
+    if target.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK) or (
+            target.exists() and not os.access(target, os.W_OK)):
+        why = ("it is a folder" if target.is_dir() else
+               f"no folder {folder}" if not folder.is_dir() else "not writable")
+        raise _usage("--trace-out", f"cannot write '{path}': {why}",
+                     "checked before the search, so that its result is not lost")
+
+
+def trace_verdict(report: CheckReport) -> str:
+    net = report.network
+    if report.kind == "deadlock":
+        last = report.trace.states[-1]
+        stuck = ", ".join(net.machines[m].full_name for m in net.not_at_end(last))
+        return f"DEADLOCK: {report.reason}; not in a valid end state: {stuck}"
+    if report.kind == "livelock":
+        return f"LIVELOCK: {report.reason}; the cycle starts after step {report.cycle_start}"
+    return f"VIOLATION: {report.reason}"
+
+
+def trace_chart_text(report: CheckReport, protocol_name: str, n: int, topology: str,
+                     suffix: str, file: str = "") -> str:
+    """The counterexample of `report` in the --trace-out format named by `suffix`."""
+    from fsmspec.output import mermaid as render_mermaid  # noqa: PLC0415
+    from fsmspec.output import svg as render_svg  # noqa: PLC0415
+
+    title = f"{protocol_name} on {topology}, N={n}: counterexample, {len(report.trace)} steps"
+    chart = sequence_chart(report.network, report.trace, title, trace_verdict(report))
+    if suffix == ".svg":
+        return render_svg.sequence(chart)
+    if suffix == ".json":
+        return json.dumps({"protocol": protocol_name, "file": file, "vehicles": n,
+                           "topology": topology, "verdict": report.verdict,
+                           "property": report.kind, "reason": report.reason,
+                           "counterexample": trace_json(report.network, report.trace),
+                           "sequence": chart_as_dict(chart)}, indent=2,
+                          ensure_ascii=False) + "\n"
+    text = render_mermaid.sequence(chart)
+    if suffix == ".md":
+        return f"# {title}\n\n{render_mermaid.fenced(text)}"
+    return text
+
+
+def write_trace_out(args: argparse.Namespace, protocol_name: str, n: int, topology: str,
+                    report: CheckReport) -> None:
+    path = getattr(args, "trace_out", None)
+    if path is None:
+        return
+    if report.trace is None:
+        print(f"no counterexample ({report.verdict}): {path} not written", file=sys.stderr)
+        return
+    text = trace_chart_text(report, protocol_name, n, topology, Path(path).suffix.lower(),
+                            args.file)
+    try:
+        write_file(path, text.encode("utf-8"))
+    except (OSError, ValueError) as exc:
+        print(f"--trace-out:1:1: error: cannot write {path}: {exc.strerror or exc}; the "
+              "counterexample is above", file=sys.stderr)
+        return
+    print(f"wrote the counterexample chart to {path}", file=sys.stderr)

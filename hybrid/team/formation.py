@@ -1,0 +1,278 @@
+"""The continuous layer of the hybrid simulator: one compiled step for a whole formation.
+
+Per fixed step dt, for every vehicle: closest point on its own lane (local search from the
+previous parameter), cross-track error, LOS/ILOS heading reference, consensus surge reference
+from the estimates of its neighbours, LQR yaw moment and surge force, thruster allocation with
+saturation, and one RK4 step of the 3-DOF dynamics with the thrusts held.  After the step the
+outputs (path parameter S, errors) and the estimator triggers are refreshed, so the state is
+always consistent at the current time t = k dt.
+
+The discrete layer (protocol runtime, channels) is stepped by the simulator between calls; it
+mutates the :class:`~hybrid.estimators.EstimatorBank` arrays in place.  ``advance`` can run many
+steps in one compiled call and stop at the first step where an estimator trigger fires.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from hybrid.numerics import jit
+from hybrid.team.consensus import ConsensusParams, adjacency_matrix, consensus_speeds
+from hybrid.team.estimators import EST_EXACT, EstimatorBank, EstimatorConfig, compute_triggers
+from hybrid.vehicle.control import (
+    DEFAULT_PSI_MAX,
+    DEFAULT_R_MAX,
+    DEFAULT_SURGE_GAIN,
+    DEFAULT_V_MAX,
+    YawLQR,
+    design_yaw_lqr,
+    surge_force,
+    yaw_moment,
+)
+from hybrid.vehicle.dynamics import ALLOC_CLIP, ALLOC_YAW_PRIORITY, allocate, rk4_vehicle
+from hybrid.vehicle.guidance import GuidanceParams, cross_track_error, guidance
+from hybrid.vehicle.paths import (
+    SRS,
+    Path,
+    abreast,
+    find_segment,
+    pack_paths,
+    path_pose,
+    project_window,
+)
+from hybrid.vehicle.presets import FAROL, P_ARM, P_FMAX, VehicleParams, pack_params
+
+# Columns of the per-vehicle auxiliary array Z.
+Z_S, Z_YINT, Z_FPS, Z_FSB, Z_UREF, Z_PSIREF, Z_YE, Z_SN, Z_ALPHA, Z_UFF = range(10)
+NZ = 10
+# Columns of the per-vehicle controller-gain array C.
+C_KV, C_KR, C_KPSI, C_KSURGE = range(4)
+# Entries of the global parameter vector G.
+(G_DT, G_UF, G_KU, G_KSN, G_UMIN, G_UMAX, G_FORM, G_DELTA, G_SIGMA, G_GMODE, G_WBACK,
+ G_WAHEAD, G_ALLOC, G_VCX, G_VCY, G_EST, G_RATE, G_TH, G_LANEFF) = range(19)
+NG = 19
+_ALLOC = {"yaw_priority": ALLOC_YAW_PRIORITY, "clip": ALLOC_CLIP}
+
+
+@jit
+def update_outputs(X: np.ndarray, Z: np.ndarray, G: np.ndarray, seg: np.ndarray,
+                   meta: np.ndarray) -> None:
+    """Project every vehicle on its lane near its previous parameter; refresh Z outputs."""
+    back = G[G_WBACK]
+    ahead = G[G_WAHEAD]
+    for i in range(X.shape[0]):
+        s_prev = Z[i, Z_S]
+        s, _ = project_window(seg[i], meta[i], X[i, 0], X[i, 1], s_prev - back, s_prev + ahead)
+        xp, yp, alpha, _ = path_pose(seg[i], meta[i], s)
+        Z[i, Z_S] = s
+        Z[i, Z_ALPHA] = alpha
+        Z[i, Z_YE] = cross_track_error(X[i, 0], X[i, 1], xp, yp, alpha)
+        Z[i, Z_SN] = abreast(seg[i], meta[i], s) / G[G_KSN]
+        ff = G[G_UF]
+        if G[G_LANEFF] != 0.0:  # inner lanes are shorter: slow down by ds / ds_ref
+            sl = s
+            if meta[i, 2] != 0.0:
+                sl = s - np.floor(s / meta[i, 1]) * meta[i, 1]
+            k = find_segment(seg[i], int(meta[i, 0]), sl)
+            ff = ff / seg[i, k, SRS]
+        Z[i, Z_UFF] = ff
+
+
+@jit
+def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray, G: np.ndarray,
+                     seg: np.ndarray, meta: np.ndarray, A: np.ndarray, nbr: np.ndarray,
+                     own: np.ndarray, trig: np.ndarray, work: np.ndarray, k0: int,
+                     n_steps: int, stop_on_trigger: bool) -> int:
+    """Advance up to ``n_steps`` steps from step index ``k0``; returns the steps taken.
+
+    Entry assumption: Z outputs are current for X at t = k0 dt.  With ``stop_on_trigger`` the
+    call returns as soon as an estimator trigger is set at the current time (possibly 0 steps).
+    """
+    n = X.shape[0]
+    dt = G[G_DT]
+    est = int(G[G_EST])
+    rate = G[G_RATE]
+    th = G[G_TH]
+    vcx = G[G_VCX]
+    vcy = G[G_VCY]
+    gmode = int(G[G_GMODE])
+    alloc_mode = int(G[G_ALLOC])
+    S = work[:, n]
+    u_ref = work[:, n + 1]
+    u_ff = work[:, n + 2]
+    S_hat = work[:, :n]
+    t = k0 * dt
+    if est != EST_EXACT:
+        if compute_triggers(est, own, A, Z[:, Z_SN], rate, t, th, trig) and stop_on_trigger:
+            return 0
+    for k in range(n_steps):
+        t = (k0 + k) * dt
+        for i in range(n):
+            S[i] = Z[i, Z_SN]
+            u_ff[i] = Z[i, Z_UFF]
+        for i in range(n):
+            for j in range(n):
+                S_hat[i, j] = S[j] if est == EST_EXACT else nbr[i, j] + rate * t
+        consensus_speeds(S, S_hat, A, u_ff, G[G_KU], G[G_KSN], G[G_UMIN], G[G_UMAX],
+                         int(G[G_FORM]), u_ref)
+        for i in range(n):
+            psi_ref, y_int = guidance(gmode, Z[i, Z_ALPHA], Z[i, Z_YE], Z[i, Z_YINT],
+                                      G[G_DELTA], G[G_SIGMA], dt)
+            tau_r = yaw_moment(C[i, C_KV], C[i, C_KR], C[i, C_KPSI], X[i, 4], X[i, 5],
+                               X[i, 2], psi_ref)
+            p = P[i]
+            tau_u = surge_force(C[i, C_KSURGE], p[0], -p[5], -p[4], X[i, 3], u_ref[i], 0.0)
+            f_ps, f_sb = allocate(tau_u, tau_r, p[P_ARM], p[P_FMAX], alloc_mode)
+            arm = p[P_ARM]
+            rk4_vehicle(X, i, f_ps + f_sb, arm * (f_ps - f_sb), p, vcx, vcy, dt)
+            Z[i, Z_YINT] = y_int
+            Z[i, Z_PSIREF] = psi_ref
+            Z[i, Z_UREF] = u_ref[i]
+            Z[i, Z_FPS] = f_ps
+            Z[i, Z_FSB] = f_sb
+        update_outputs(X, Z, G, seg, meta)
+        if est != EST_EXACT:
+            fired = compute_triggers(est, own, A, Z[:, Z_SN], rate, t + dt, th, trig)
+            if fired and stop_on_trigger:
+                return k + 1
+    return n_steps
+
+
+@dataclass(frozen=True, eq=False)
+class FormationConfig:
+    """Everything that defines the continuous layer of a formation (SI units, radians)."""
+
+    paths: tuple[Path, ...]
+    graph: nx.Graph | None = None  # None: complete graph
+    params: VehicleParams | tuple[VehicleParams, ...] = FAROL
+    consensus: ConsensusParams = field(default_factory=ConsensusParams)
+    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    estimators: EstimatorConfig = field(default_factory=lambda: EstimatorConfig("exact"))
+    dt: float = 0.01
+    current: tuple[float, float] = (0.0, 0.0)
+    surge_gain: float = DEFAULT_SURGE_GAIN
+    bryson: tuple[float, float, float] = (DEFAULT_V_MAX, DEFAULT_R_MAX, DEFAULT_PSI_MAX)
+    sway_feedback: bool = False
+    allocation: str = "yaw_priority"
+    lane_feedforward: bool = True
+
+
+@dataclass
+class FormationState:
+    """Mutable state: vehicles X (n, 6), auxiliaries Z (n, NZ), estimators, step counter k."""
+
+    X: np.ndarray
+    Z: np.ndarray
+    bank: EstimatorBank
+    work: np.ndarray
+    k: int = 0
+    dt: float = 0.01
+
+    @property
+    def t(self) -> float:
+        return self.k * self.dt
+
+    @property
+    def S(self) -> np.ndarray:
+        """Normalised path parameters (abreast coordinate / K_sn), a copy."""
+        return self.Z[:, Z_SN].copy()
+
+    @property
+    def cross_track(self) -> np.ndarray:
+        return self.Z[:, Z_YE].copy()
+
+
+@dataclass(frozen=True, eq=False)
+class Formation:
+    """Compiled arrays of a :class:`FormationConfig`; steps a :class:`FormationState`."""
+
+    config: FormationConfig
+    P: np.ndarray
+    C: np.ndarray
+    G: np.ndarray
+    seg: np.ndarray
+    meta: np.ndarray
+    A: np.ndarray
+    yaw: tuple[YawLQR, ...]
+
+    @classmethod
+    def build(cls, config: FormationConfig) -> Formation:
+        n = len(config.paths)
+        if n == 0:
+            raise ValueError("a formation needs at least one path")
+        graph = nx.complete_graph(n) if config.graph is None else config.graph
+        plist = (config.params,) * n if isinstance(config.params, VehicleParams) else config.params
+        cp, gp, ec = config.consensus, config.guidance, config.estimators
+        yaw = tuple(
+            design_yaw_lqr(p, cp.u_f, *config.bryson, sway_feedback=config.sway_feedback)
+            for p in plist
+        )
+        C = np.array([[y.K[0], y.K[1], y.K[2], config.surge_gain] for y in yaw])
+        G = np.zeros(NG)
+        G[G_DT], G[G_UF], G[G_KU], G[G_KSN] = config.dt, cp.u_f, cp.K_u, cp.K_sn
+        G[G_UMIN], G[G_UMAX], G[G_FORM] = cp.u_min, cp.u_max, cp.form_code
+        G[G_DELTA], G[G_SIGMA], G[G_GMODE] = gp.delta, gp.sigma, gp.mode_code
+        G[G_WBACK], G[G_WAHEAD] = gp.window_back, gp.window_ahead
+        G[G_ALLOC] = _ALLOC[config.allocation]
+        G[G_VCX], G[G_VCY] = config.current
+        G[G_EST], G[G_RATE], G[G_TH] = ec.code, ec.rate, ec.th
+        G[G_LANEFF] = float(config.lane_feedforward)
+        seg, meta = pack_paths(config.paths)
+        return cls(config, pack_params(list(plist), n), C, G, seg, meta,
+                   adjacency_matrix(graph, n), yaw)
+
+    @property
+    def n(self) -> int:
+        return int(self.A.shape[0])
+
+    def initial_state(self, X0: np.ndarray | None = None, s0: Sequence[float] | None = None,
+                      speed: float | None = None) -> FormationState:
+        """State at t = 0: given X0, or each vehicle on its lane at s0 (default 0) at speed."""
+        n = self.n
+        u0 = self.config.consensus.u_f if speed is None else speed
+        Z = np.zeros((n, NZ))
+        if X0 is None:
+            X = np.zeros((n, 6))
+            for i, p in enumerate(self.config.paths):
+                s = 0.0 if s0 is None else float(s0[i])
+                x, y, a, _ = p.pose(s)
+                X[i, :4] = (x, y, a, u0)
+                Z[i, Z_S] = s
+        else:
+            X = np.array(X0, dtype=float, copy=True)
+            for i, p in enumerate(self.config.paths):
+                Z[i, Z_S] = p.project(X[i, 0], X[i, 1]) if s0 is None else float(s0[i])
+        bank = EstimatorBank(self.config.estimators, self.A)
+        state = FormationState(X, Z, bank, np.zeros((n, n + 3)), 0, self.config.dt)
+        self.refresh(state)
+        bank.initialize(state.S, 0.0)
+        return state
+
+    def refresh(self, state: FormationState) -> None:
+        """Recompute outputs after X was changed from outside."""
+        update_outputs(state.X, state.Z, self.G, self.seg, self.meta)
+
+    def advance(self, state: FormationState, n_steps: int = 1,
+                stop_on_trigger: bool = False) -> int:
+        """Advance ``state`` by up to ``n_steps``; returns steps taken (see the kernel)."""
+        b = state.bank
+        done = formation_kernel(state.X, state.Z, self.P, self.C, self.G, self.seg, self.meta,
+                                self.A, b.nbr, b.own, b.trig, state.work, state.k, n_steps,
+                                stop_on_trigger)
+        state.k += done
+        return done
+
+    def record(self, state: FormationState, duration: float, every: int = 1) -> dict:
+        """Run ``duration`` seconds (no event handling) and return sampled time series."""
+        steps = int(round(duration / self.config.dt))
+        m = steps // every + 1
+        out = {"t": np.empty(m), "X": np.empty((m, self.n, 6)), "Z": np.empty((m, self.n, NZ))}
+        out["t"][0], out["X"][0], out["Z"][0] = state.t, state.X, state.Z
+        for r in range(1, m):
+            self.advance(state, every)
+            out["t"][r], out["X"][r], out["Z"][r] = state.t, state.X, state.Z
+        return out
