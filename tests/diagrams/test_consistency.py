@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.checks import api as check
+from fsmspec import build_topology, check, compile_network, load_protocol
 from fsmspec.output.diagram import (
     Arrow,
     Note,

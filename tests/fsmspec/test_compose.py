@@ -18,8 +18,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.checks.compose.livelock import check_compositional_livelock
 from fsmspec.checks.compose.safety import applicability, link_network
 from fsmspec.checks.liveness import check_livelock

@@ -19,8 +19,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.cli.main import main
 from tests.fsmspec.strategies import protocol_yaml, topologies
 from verify import Limits

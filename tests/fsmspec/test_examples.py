@@ -7,8 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, compile_network, load_protocol
-from fsmspec.checks import api as check
+from fsmspec import build_topology, check, compile_network, load_protocol
 from fsmspec.cli.main import main
 from verify import Limits
 

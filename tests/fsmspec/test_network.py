@@ -9,8 +9,7 @@ from __future__ import annotations
 import json
 from collections import deque
 
-from fsmspec import Message, build_topology, compile_network, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import Message, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.cli.main import main
 
 

@@ -27,8 +27,7 @@ import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis.control import currently_in_test_context
 
-from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.lang.model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send
 
 from .strategies import protocol_yaml, topologies

@@ -12,8 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import build_topology, check, parse_protocol_text
 from fsmspec.checks.liveness import check_livelock
 from fsmspec.semantics.network import compile_network
 

@@ -9,8 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.checks.api import check_network
 from fsmspec.cli.main import main
 from fsmspec.output.promela import export_promela

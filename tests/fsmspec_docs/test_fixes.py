@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import SpecError, build_topology, compile_network, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
 from fsmspec.lang.model import Send
 
 SEND_KEY_NOT_FIRST = """\

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from fsmspec import build_topology, compile_network, parse_protocol_text
-from fsmspec.checks import api as check
+from fsmspec import build_topology, check, compile_network, parse_protocol_text
 
 
 def net(text: str, topology: str = "line", n: int = 2):

@@ -1,7 +1,8 @@
 """Cross-check the export of invariants against SPIN: random invariants on random protocols.
 
 The export asserts the conjunction of the invariants in a monitor process that waits at an end
-label (fsmspec/output/promela.py), so SPIN's "assertion violated" must appear exactly when some reachable
+label (fsmspec/output/promela.py), so
+SPIN's "assertion violated" must appear exactly when some reachable
 state breaks an invariant or has a semantic error, and when nothing is violated SPIN gives the
 same deadlock verdict and stores as many states as the checker reaches (the monitor's location
 never changes).
