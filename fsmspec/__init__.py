@@ -7,11 +7,13 @@
     ('violated', 'deadlock')
 """
 
-from fsmspec.checks.api import CheckReport, check, check_network
+from fsmspec.checks.api import check, check_network
+from fsmspec.checks.report import CheckReport
 from fsmspec.lang.parse import load_protocol, load_protocol_with_warnings, parse_protocol_text
-from fsmspec.output.trace import Trace, format_table, label_trace, trace_json
+from fsmspec.output.tracetext import format_table, trace_json
 from fsmspec.semantics.network import Machine, Message, Move, Network, Step, compile_network
 from fsmspec.semantics.topology import build_topology
+from fsmspec.semantics.trace import Trace, label_trace
 from textio.errors import (
     EXIT_HOLDS,
     EXIT_INCONCLUSIVE,

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from fsmspec.checks.api import check, check_network
 from fsmspec.checks.compose.safety import applicability
-from fsmspec.cli.diagram import trace_verdict
+from fsmspec.cli.traceout import trace_verdict
 from fsmspec.lang.model import Protocol
 from fsmspec.lang.parse import load_protocol
 from fsmspec.output import mermaid as render_mermaid

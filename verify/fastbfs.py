@@ -208,7 +208,7 @@ def new_table(states: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def _rehash(store, n, table) -> None:
+def rehash(store, n, table) -> None:
     """Enter rows 0 .. n-1 (all different) into an empty table, 64 at a time: hash,
     prefetch, then place."""
     size = table.shape[0] - 1
@@ -383,12 +383,12 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
                         return Result("inconclusive", limit=over_budget(watch.memory),
                                       stats=stats())
                     if cap > store.shape[0]:
-                        store = _grown(store, n, cap)
-                        parent = _grown(parent, n, cap)
+                        store = grown(store, n, cap)
+                        parent = grown(parent, n, cap)
                     if table_full(n, margin, table):
                         del table  # before the new one is allocated: the rows are in the store
                         table = new_table(n + margin)
-                        _rehash(store, n, table)
+                        rehash(store, n, table)
                     continue
                 if code == DONE:
                     return Result("holds", stats=stats())
@@ -433,7 +433,7 @@ def _room(n: int, margin: int, store: np.ndarray, table: np.ndarray, memory: int
     return rows
 
 
-def _grown(a: np.ndarray, n: int, cap: int) -> np.ndarray:
+def grown(a: np.ndarray, n: int, cap: int) -> np.ndarray:
     b = np.empty((cap,) + a.shape[1:], dtype=a.dtype)
     b[:n] = a[:n]
     return b

@@ -58,7 +58,7 @@ class Coverage:
     def __init__(self, net: Network, transitions: bool = False) -> None:
         self.net = net
         self.seen = np.zeros((len(net.machines), max(
-            [mi.size for mi in net._minfo] or [1])), bool)
+            [mi.size for mi in net.machine_info] or [1])), bool)
         self.taken = np.zeros((len(net.machines), max(
             [len(m.template.transitions) for m in net.machines] or [1])), bool) \
             if transitions else None
@@ -89,7 +89,7 @@ class Coverage:
 
     def rows(self, store: np.ndarray, n: int) -> None:
         """The first n rows of a compiled store (packed as `fsmspec.fastcheck` packs them)."""
-        flat = self.net._flat
+        flat = self.net.program
         bits = slot_bits(flat.radix)
         assert store.shape[1] == packed_width(bits)
         nm = len(self.net.machines)
@@ -109,7 +109,7 @@ class Coverage:
 
     def states_used(self) -> dict[str, set[int]]:
         """Per template name, the indices of the control states some instance visits."""
-        minfo = self.net._minfo
+        minfo = self.net.machine_info
         return self._used(
             lambda m: {minfo[m].split(int(v))[0] for v in np.flatnonzero(self.seen[m])})
 

@@ -16,7 +16,7 @@ expanding states again instead of keeping edges (about 23 bytes a state in all);
 stored so far are searched the same way at 65,536, 524,288, ... states, so that a livelock
 near the initial state ends the check early (`EARLY_FIRST`). Otherwise, and
 for the link networks of `fsmspec.compose`, the whole reachable graph is built — through
-`Network._expand`, or by the same compiled search followed by a listing of every stored
+`Network.expand_state`, or by the same compiled search followed by a listing of every stored
 state's steps and who moves on them — and handed to `verify.liveness`, which knows nothing of
 fsmspec. Both report the fair component
 with the first-discovered state (BFS order), so the lasso's stem is a shortest path to it, and
@@ -34,10 +34,10 @@ from numba import njit
 
 from fsmspec.checks import fairscc
 from fsmspec.checks import safety as fastcheck
-from fsmspec.checks.api import CheckReport
-from fsmspec.output.trace import Trace
+from fsmspec.checks.report import CheckReport
 from fsmspec.semantics import kernel
 from fsmspec.semantics.network import Network, State, Step, require_machines
+from fsmspec.semantics.trace import Trace
 from verify import Limits, Stats
 from verify import fastbfs as _fastbfs
 from verify.bfs import Watch
@@ -75,7 +75,7 @@ class Graph:
 def progress_table(net: Network) -> list[tuple[bool, ...]]:
     """Per machine, per local state: whether its control state is flagged `progress`."""
     out = []
-    for m, mi in zip(net.machines, net._minfo, strict=True):
+    for m, mi in zip(net.machines, net.machine_info, strict=True):
         flags = {s.name: s.progress for s in m.template.states}
         out.append(tuple(flags[mi.controls[mi.split(lo)[0]]] for lo in range(mi.size)))
     return out
@@ -91,7 +91,7 @@ def _progress_flags(store, n, bits, width, ptab, locbase, nm) -> np.ndarray:
     return flags
 
 
-def _progress_arrays(net: Network) -> tuple[np.ndarray, np.ndarray]:
+def progress_arrays(net: Network) -> tuple[np.ndarray, np.ndarray]:
     """`progress_table` flattened for the kernels: (flags, each machine's first entry)."""
     tab = progress_table(net)
     locbase = np.concatenate([[0], np.cumsum([len(t) for t in tab])]).astype(np.int64)
@@ -102,7 +102,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
     """The graph through the safety check's search (`fsmspec.fastcheck`, nothing checked),
     then every stored state's steps listed by `fairscc.component_edges` (in BFS order, each
     state's steps in expansion order, as `_graph_python` lists them)."""
-    flat = net._flat
+    flat = net.program
     bits = slot_bits(flat.radix)
     out, desc = flat.buffers()
     width = packed_width(bits)
@@ -130,7 +130,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
     except KeyboardInterrupt:
         return None, _Stop("interrupted", result.stats)
     src, dst, mov = (np.concatenate(p) for p in zip(*parts, strict=True))
-    ptab, locbase = _progress_arrays(net)
+    ptab, locbase = progress_arrays(net)
     row = np.zeros(flat.width, np.uint8)
 
     def decode(k: int) -> bytes:
@@ -145,7 +145,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
 
 def _graph_python(net: Network, limits: Limits, progress,
                   partial: bool = False) -> tuple[Graph | None, object]:
-    """The same graph through `Network._expand` (any states, e.g. tuples). With `partial`, a
+    """The same graph through `Network.expand_state` (any states, e.g. tuples). With `partial`, a
     states limit still gives a graph: the states stored, every step among them, and the
     steps to unstored states ending in one extra progress state (index: the count stored),
     so that they count for who is enabled but belong to no cycle."""
@@ -166,7 +166,7 @@ def _graph_python(net: Network, limits: Limits, progress,
         if stop is None and cursor == level_end:
             depth += 1
             level_end = len(order)
-        for info, succ in net._expand(order[cursor]):
+        for info, succ in net.expand_state(order[cursor]):
             if stop is None:
                 j = index.setdefault(succ, len(order))
                 if j == len(order):
@@ -195,7 +195,7 @@ def _graph_python(net: Network, limits: Limits, progress,
 
 
 def info_movers(net: Network, info: tuple) -> tuple[int, int]:
-    """The agents of a step of `Network._expand` (-1: none), numbered as `fairscc.movers`."""
+    """The agents of a step of `Network.expand_state` (-1: none), numbered as `fairscc.movers`."""
     nm = len(net.machines)
     if info[0] == "loss":
         return nm, -1
@@ -343,11 +343,11 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
     component it finds (`cut`: the states limit that ended the exploration, "" if none; `base`:
     the exploration's statistics). "holds" is only said when `cut` is "" and n is every
     reachable state; a search of the states stored so far asks for "violated" only."""
-    flat = net._flat
+    flat = net.program
     bits = slot_bits(flat.radix)
     out, desc = flat.buffers()
     props = ("livelock",)
-    ptab, locbase = _progress_arrays(net)
+    ptab, locbase = progress_arrays(net)
     counters, arrays = fairscc.new_search(n, len(net.machines), flat.width)
     packed = np.zeros(packed_width(bits), np.uint8)
 
@@ -365,7 +365,7 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
                            props)
     components, c = int(counters[fairscc.COMPONENTS]), int(counters[fairscc.BEST_C])
     if c < 0:
-        return _report(net, cut, stats(), components)
+        return livelock_report(net, cut, stats(), components)
     rindex = arrays[0]
     members = np.flatnonzero(rindex == c)
     # The component's steps, EDGE_STATES states per call: who is enabled where (any step), and
@@ -404,7 +404,7 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
                   base.depth, decode)
     found = (*lasso_trace(net, graph, lasso), lasso.cycle_start)
-    return _report(net, cut, stats(), components, found)
+    return livelock_report(net, cut, stats(), components, found)
 
 
 def check_livelock(net: Network, limits: Limits | None = None,
@@ -427,7 +427,7 @@ def check_livelock(net: Network, limits: Limits | None = None,
     # No states limit: stop where the states and the component search would fill `fraction`
     # of the memory left under the limit, and search the states stored (the memory limit
     # itself would stop the search with nothing searched).
-    width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
+    width = packed_width(slot_bits(net.program.radix)) if compiled else 0
     per_state, fraction = (BYTES_PER_STATE_COMPILED + width, 0.75) if compiled \
         else (BYTES_PER_STATE, 0.5)
     return memory_capped(limits, per_state, fraction, "state",
@@ -465,12 +465,12 @@ def _check(net: Network, limits: Limits, progress: Callable[[Stats], None] | Non
     stats = Stats(states, edges, graph.depth, time.perf_counter() - t0, peak_rss())
     cut = "" if stop is None else stop.limit
     if found.lasso is None:
-        return _report(net, cut, stats, components)
-    return _report(net, cut, stats, components, (*lasso_trace(net, graph, found.lasso),
+        return livelock_report(net, cut, stats, components)
+    return livelock_report(net, cut, stats, components, (*lasso_trace(net, graph, found.lasso),
                                                  found.lasso.cycle_start))
 
 
-def _report(net: Network, cut: str, stats: Stats, components: int,
+def livelock_report(net: Network, cut: str, stats: Stats, components: int,
             found: tuple | None = None) -> CheckReport:
     """The verdict of a finished component search, either engine: `found` is (trace, reason,
     cycle start) of the livelock, or None; `cut` the states limit that stopped the

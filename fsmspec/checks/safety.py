@@ -389,7 +389,7 @@ def explore_network(net: Network, limits: Limits | None = None,
     threads = default_threads() if threads is None else threads
     if not isinstance(net.initial_state, bytes):
         raise TypeError("the compiled checker needs a network whose states are bytes")
-    flat = net._flat
+    flat = net.program
     bits = slot_bits(flat.radix)
     try:
         outs, descs = flat.buffers(2)

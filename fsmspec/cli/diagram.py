@@ -9,39 +9,32 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
-import os
 import sys
 from pathlib import Path
 
-from fsmspec.checks.api import CheckReport, check_network
+from fsmspec.checks.api import check_network
+from fsmspec.checks.report import CheckReport
+from fsmspec.cli.args import usage_error
 from fsmspec.lang.model import Protocol
 from fsmspec.lang.parse import load_protocol_with_warnings
 from fsmspec.output.diagram import (
     PRODUCT_LIMIT,
     Graph,
     ProductTooLarge,
-    chart_as_dict,
     product_graph,
-    sequence_chart,
     template_graph,
 )
-from fsmspec.output.trace import trace_json
 from fsmspec.semantics.clocks import TIMES, time_label
 from fsmspec.semantics.network import compile_network
-from fsmspec.semantics.topology import build_topology, topology_files
-from textio.errors import EXIT_HOLDS, Diagnostic, Location, SpecError, did_you_mean
+from fsmspec.semantics.topology import build_topology
+from textio.errors import EXIT_HOLDS, did_you_mean
 from textio.outfiles import check_output, write_file
 
 FORMATS = ("mermaid", "dot", "svg", "png")
 _SUFFIX_FORMAT = {".mmd": "mermaid", ".mermaid": "mermaid", ".md": "mermaid", ".dot": "dot",
                   ".gv": "dot", ".svg": "svg", ".png": "png"}
-TRACE_SUFFIXES = (".md", ".mmd", ".svg", ".json")
 
 
-def _usage(option: str, message: str, hint: str = "") -> SpecError:
-    """A usage error located at its option, as the other command-line errors are."""
-    return SpecError([Diagnostic("error", Location(option, 1, 1), "", message, hint)])
 
 
 # ---- fsmspec diagram ------------------------------------------------------------------------
@@ -79,7 +72,7 @@ def _format(args: argparse.Namespace) -> str:
         name = Path(args.output).name.lower()
         suffix = Path(name).suffix or (name if name.startswith(".") else "")  # -o .png
         if suffix not in _SUFFIX_FORMAT:  # -o out.pdf wrote Mermaid text into out.pdf
-            raise _usage("--output", f"cannot tell the format of '{args.output}'",
+            raise usage_error("--output", f"cannot tell the format of '{args.output}'",
                          "name a " + ", ".join(_SUFFIX_FORMAT) + " file, or give --format")
         return _SUFFIX_FORMAT[suffix]
     return "mermaid"
@@ -92,22 +85,22 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     check_output(args.output, "--output", [args.file])  # first: the worst mistake
     fmt = _format(args)
     if fmt == "png" and not args.output:
-        raise _usage("--format", "png is binary: it needs -o FILE.png")
+        raise usage_error("--format", "png is binary: it needs -o FILE.png")
     if args.vehicles is not None and not args.product:
-        raise _usage("--vehicles", "--vehicles draws the reachable product",
+        raise usage_error("--vehicles", "--vehicles draws the reachable product",
                      "add --product (without it, one diagram per template is drawn)")
     if args.topology != "ring" and not args.product:
-        raise _usage("--topology", "--topology draws the reachable product",
+        raise usage_error("--topology", "--topology draws the reachable product",
                      "add --product (without it, one diagram per template is drawn)")
     for option, given in (("--time", args.time != "untimed"),
                           ("--max-states", args.max_states != PRODUCT_LIMIT)):
         if given and not args.product:  # they shape the product only: not silently ignored
-            raise _usage(option, f"{option} applies to the reachable product",
+            raise usage_error(option, f"{option} applies to the reachable product",
                          "add --product (without it, one diagram per template is drawn)")
     if args.max_states < 1:
-        raise _usage("--max-states", f"expected at least 1 state, got {args.max_states}")
+        raise usage_error("--max-states", f"expected at least 1 state, got {args.max_states}")
     if fmt in ("svg", "png") and render_dot.dot_program() is None:
-        raise _usage("--format", f"Graphviz is not installed, so {fmt} cannot be drawn",
+        raise usage_error("--format", f"Graphviz is not installed, so {fmt} cannot be drawn",
                      render_dot.INSTALL_HINT)
     protocol, warnings = load_protocol_with_warnings(args.file)
     for w in warnings:
@@ -128,7 +121,7 @@ def cmd_diagram(args: argparse.Namespace) -> int:
         _write(out, "".join(page).encode("utf-8"))
         return EXIT_HOLDS
     if len(graphs) > 1 and out is None and fmt in ("svg", "png"):
-        raise _usage("--output", f"{len(graphs)} templates give {len(graphs)} {fmt} files",
+        raise usage_error("--output", f"{len(graphs)} templates give {len(graphs)} {fmt} files",
                      "name -o OUT.svg (written as OUT.TEMPLATE.svg) or pick one with --template")
     if out is None:
         sep = "%% ----\n" if fmt == "mermaid" else ""
@@ -144,7 +137,7 @@ def _write(path: Path, data: bytes) -> None:
     try:
         write_file(path, data)
     except (OSError, ValueError) as exc:
-        raise _usage("--output", f"cannot write {path}: "
+        raise usage_error("--output", f"cannot write {path}: "
                      f"{getattr(exc, 'strerror', None) or exc}") from None
     if str(path) != "-":
         print(f"wrote {path}", file=sys.stderr)
@@ -155,7 +148,7 @@ def _templates(args: argparse.Namespace, protocol: Protocol) -> list[Graph]:
     if args.template is not None:
         names = [t.name for t in templates]
         if args.template not in names:
-            raise _usage("--template", f"no template '{args.template}' in {args.file}",
+            raise usage_error("--template", f"no template '{args.template}' in {args.file}",
                          did_you_mean(args.template, names) or f"templates: {', '.join(names)}")
         templates = [protocol.template(args.template)]
     return [template_graph(t, protocol.name) for t in templates]
@@ -163,10 +156,10 @@ def _templates(args: argparse.Namespace, protocol: Protocol) -> list[Graph]:
 
 def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
     if args.vehicles is None:
-        raise _usage("--vehicles", "--product needs the number of vehicles",
+        raise usage_error("--vehicles", "--product needs the number of vehicles",
                      "e.g. --product --vehicles 2 --topology ring")
     if args.template is not None:
-        raise _usage("--template", "--product draws every machine; --template does not apply")
+        raise usage_error("--template", "--product draws every machine; --template does not apply")
     warnings: list = []
     graph = build_topology(args.topology, args.vehicles, warnings)
     for w in warnings:
@@ -178,7 +171,7 @@ def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
         # Explore first: it refuses a large product before the checker would search it.
         product_graph(net, None, args.max_states)
     except ProductTooLarge as exc:
-        raise _usage("--max-states", f"the reachable product of {where} has "
+        raise usage_error("--max-states", f"the reachable product of {where} has "
                      f"{exc.states:,} states" if exc.exact else
                      f"the reachable product of {where} has more than {exc.states - 1:,} states",
                      f"a product diagram is limited to {exc.limit:,} states (--max-states); "
@@ -204,82 +197,11 @@ def _verdict_line(report: CheckReport) -> str:
     return f"verdict: {what}, {shortest}counterexample of {len(report.trace)} steps highlighted"
 
 
-# ---- fsmspec check --trace-out --------------------------------------------------------------
-def add_trace_out_option(c: argparse.ArgumentParser) -> None:
-    c.add_argument("--trace-out", metavar="FILE", default=None,
-                   help="write the counterexample as a sequence chart: .md (Mermaid in "
-                        "Markdown), .mmd (Mermaid), .svg, or .json")
 
 
-def check_trace_out(args: argparse.Namespace, runs: list) -> None:
-    """Usage errors of --trace-out, raised before anything is explored."""
-    path = getattr(args, "trace_out", None)
-    if path is None:
-        return
-    check_output(path, "--trace-out", [args.file, *topology_files(getattr(args, "topology", None))])
-    if Path(path).suffix.lower() not in TRACE_SUFFIXES:
-        raise _usage("--trace-out", f"cannot tell the format of '{path}'",
-                     "name a .md, .mmd, .svg or .json file")
-    if len(runs) != 1:
-        raise _usage("--trace-out", f"--trace-out writes one counterexample, but {len(runs)} "
-                     "checks were asked for", "give a single --vehicles N and --topology T")
-    target, folder = Path(path), Path(path).parent
-    if target.is_dir() or not folder.is_dir() or not os.access(folder, os.W_OK) or (
-            target.exists() and not os.access(target, os.W_OK)):
-        why = ("it is a folder" if target.is_dir() else
-               f"no folder {folder}" if not folder.is_dir() else "not writable")
-        raise _usage("--trace-out", f"cannot write '{path}': {why}",
-                     "checked before the search, so that its result is not lost")
 
 
-def trace_verdict(report: CheckReport) -> str:
-    net = report.network
-    if report.kind == "deadlock":
-        last = report.trace.states[-1]
-        stuck = ", ".join(net.machines[m].full_name for m in net.not_at_end(last))
-        return f"DEADLOCK: {report.reason}; not in a valid end state: {stuck}"
-    if report.kind == "livelock":
-        return f"LIVELOCK: {report.reason}; the cycle starts after step {report.cycle_start}"
-    return f"VIOLATION: {report.reason}"
 
 
-def trace_chart_text(report: CheckReport, protocol_name: str, n: int, topology: str,
-                     suffix: str, file: str = "") -> str:
-    """The counterexample of `report` in the --trace-out format named by `suffix`."""
-    from fsmspec.output import mermaid as render_mermaid  # noqa: PLC0415
-    from fsmspec.output import svg as render_svg  # noqa: PLC0415
-
-    title = f"{protocol_name} on {topology}, N={n}: counterexample, {len(report.trace)} steps"
-    chart = sequence_chart(report.network, report.trace, title, trace_verdict(report))
-    if suffix == ".svg":
-        return render_svg.sequence(chart)
-    if suffix == ".json":
-        return json.dumps({"protocol": protocol_name, "file": file, "vehicles": n,
-                           "topology": topology, "verdict": report.verdict,
-                           "property": report.kind, "reason": report.reason,
-                           "counterexample": trace_json(report.network, report.trace),
-                           "sequence": chart_as_dict(chart)}, indent=2,
-                          ensure_ascii=False) + "\n"
-    text = render_mermaid.sequence(chart)
-    if suffix == ".md":
-        return f"# {title}\n\n{render_mermaid.fenced(text)}"
-    return text
 
 
-def write_trace_out(args: argparse.Namespace, protocol_name: str, n: int, topology: str,
-                    report: CheckReport) -> None:
-    path = getattr(args, "trace_out", None)
-    if path is None:
-        return
-    if report.trace is None:
-        print(f"no counterexample ({report.verdict}): {path} not written", file=sys.stderr)
-        return
-    text = trace_chart_text(report, protocol_name, n, topology, Path(path).suffix.lower(),
-                            args.file)
-    try:
-        write_file(path, text.encode("utf-8"))
-    except (OSError, ValueError) as exc:
-        print(f"--trace-out:1:1: error: cannot write {path}: {exc.strerror or exc}; the "
-              "counterexample is above", file=sys.stderr)
-        return
-    print(f"wrote the counterexample chart to {path}", file=sys.stderr)

@@ -108,7 +108,7 @@ def compile_expr(text: str, scope: Mapping[str, Type]) -> Expr:
     if src == "":
         raise ExprError("empty expression")
     tree = parse_bounded(src)
-    checker = _Checker(scope)
+    checker = Checker(scope)
     try:
         typ, ev = checker.visit(tree.body)
     except RecursionError:  # pragma: no cover - parse_bounded keeps the depth far below
@@ -116,14 +116,14 @@ def compile_expr(text: str, scope: Mapping[str, Type]) -> Expr:
     return Expr(src, typ, frozenset(checker.used), ev)
 
 
-class _Checker:
+class Checker:
     def __init__(self, scope: Mapping[str, Type]) -> None:
         self.scope = scope
         self.used: set[str] = set()
         self.enum_values = {v for t in scope.values() if t.kind == "enum" for v in t.values}
 
     def visit(self, node: ast.expr) -> tuple[Type, Evaluator]:
-        method = getattr(self, "_" + type(node).__name__, None)
+        method = getattr(self, "visit_" + type(node).__name__, None)
         if method is None:
             raise ExprError(f"'{ast.unparse(node)}' is not allowed in an expression",
                             node.col_offset,
@@ -131,7 +131,7 @@ class _Checker:
                             "comparisons, + - * // %, x if c else y")
         return method(node)
 
-    def _Constant(self, node: ast.Constant) -> tuple[Type, Evaluator]:
+    def visit_Constant(self, node: ast.Constant) -> tuple[Type, Evaluator]:
         v = node.value
         if isinstance(v, bool):
             return BOOL, lambda env, v=v: v
@@ -142,7 +142,7 @@ class _Checker:
         raise ExprError(f"constant {v!r} is not a bool, an integer or an enum value",
                         node.col_offset)
 
-    def _Name(self, node: ast.Name) -> tuple[Type, Evaluator]:
+    def visit_Name(self, node: ast.Name) -> tuple[Type, Evaluator]:
         name = node.id
         if name in ("true", "True"):
             return BOOL, lambda env: True
@@ -156,24 +156,24 @@ class _Checker:
         raise ExprError(f"unknown name '{name}'", node.col_offset,
                         did_you_mean(name, list(self.scope) + sorted(self.enum_values)))
 
-    def _BoolOp(self, node: ast.BoolOp) -> tuple[Type, Evaluator]:
-        parts = [self._expect(v, BOOL) for v in node.values]
-        return BOOL, self._boolop(isinstance(node.op, ast.And), parts)
+    def visit_BoolOp(self, node: ast.BoolOp) -> tuple[Type, Evaluator]:
+        parts = [self.expect(v, BOOL) for v in node.values]
+        return BOOL, self.make_boolop(isinstance(node.op, ast.And), parts)
 
     # How the checked operators evaluate: scalars, lazily, here (guards and assignments);
     # `fsmspec.invariants` evaluates the same checked trees over whole arrays of states.
     @staticmethod
-    def _boolop(conj: bool, parts: list[Evaluator]) -> Evaluator:
+    def make_boolop(conj: bool, parts: list[Evaluator]) -> Evaluator:
         if conj:
             return lambda env: all(p(env) for p in parts)
         return lambda env: any(p(env) for p in parts)
 
     @staticmethod
-    def _not(inner: Evaluator) -> Evaluator:
+    def make_not(inner: Evaluator) -> Evaluator:
         return lambda env: not inner(env)
 
     @staticmethod
-    def _divide(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+    def make_divide(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
         def safe(env: Env) -> object:
             r = right(env)
             if r == 0:
@@ -182,43 +182,43 @@ class _Checker:
         return safe
 
     @staticmethod
-    def _arith(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+    def make_arith(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
         return lambda env: op(left(env), right(env))
 
     @staticmethod
-    def _negate(inner: Evaluator) -> Evaluator:
+    def make_negate(inner: Evaluator) -> Evaluator:
         return lambda env: -inner(env)  # type: ignore[operator]
 
     @staticmethod
-    def _compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
+    def make_compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
         def cmp(env: Env) -> bool:
             values = [f(env) for f in fns]
             return all(op(a, b) for op, a, b in zip(ops, values, values[1:], strict=False))
         return cmp
 
     @staticmethod
-    def _ifexp(cond: Evaluator, yes: Evaluator, no: Evaluator) -> Evaluator:
+    def make_ifexp(cond: Evaluator, yes: Evaluator, no: Evaluator) -> Evaluator:
         return lambda env: yes(env) if cond(env) else no(env)
 
-    def _UnaryOp(self, node: ast.UnaryOp) -> tuple[Type, Evaluator]:
+    def visit_UnaryOp(self, node: ast.UnaryOp) -> tuple[Type, Evaluator]:
         if isinstance(node.op, ast.Not):
-            return BOOL, self._not(self._expect(node.operand, BOOL))
+            return BOOL, self.make_not(self.expect(node.operand, BOOL))
         if isinstance(node.op, ast.USub):
-            return INT, self._negate(self._expect(node.operand, INT))
+            return INT, self.make_negate(self.expect(node.operand, INT))
         raise ExprError("only 'not' and unary '-' are allowed", node.col_offset)
 
-    def _BinOp(self, node: ast.BinOp) -> tuple[Type, Evaluator]:
+    def visit_BinOp(self, node: ast.BinOp) -> tuple[Type, Evaluator]:
         op = _ARITH.get(type(node.op))
         if op is None:
             raise ExprError(f"operator in '{ast.unparse(node)}' is not allowed",
                             node.col_offset, "allowed arithmetic: + - * // %")
-        left = self._expect(node.left, INT)
-        right = self._expect(node.right, INT)
+        left = self.expect(node.left, INT)
+        right = self.expect(node.right, INT)
         if op in (operator.floordiv, operator.mod):
-            return INT, self._divide(op, left, right)
-        return INT, self._arith(op, left, right)
+            return INT, self.make_divide(op, left, right)
+        return INT, self.make_arith(op, left, right)
 
-    def _Compare(self, node: ast.Compare) -> tuple[Type, Evaluator]:
+    def visit_Compare(self, node: ast.Compare) -> tuple[Type, Evaluator]:
         operands = [node.left, *node.comparators]
         typed = [self.visit(o) for o in operands]
         evs = []
@@ -235,10 +235,10 @@ class _Checker:
                 raise ExprError(f"ordering comparison needs integers, got {lt} and {rt}",
                                 rnode.col_offset)
             evs.append(op)
-        return BOOL, self._compare(evs, [f for _, f in typed])
+        return BOOL, self.make_compare(evs, [f for _, f in typed])
 
-    def _IfExp(self, node: ast.IfExp) -> tuple[Type, Evaluator]:
-        cond = self._expect(node.test, BOOL)
+    def visit_IfExp(self, node: ast.IfExp) -> tuple[Type, Evaluator]:
+        cond = self.expect(node.test, BOOL)
         bt, bf = self.visit(node.body)
         ot, of = self.visit(node.orelse)
         if bt.kind == "enum" and ot.kind == "enum":
@@ -248,9 +248,9 @@ class _Checker:
             raise ExprError(f"branches have different types {bt} and {ot}", node.col_offset)
         else:
             typ = bt
-        return typ, self._ifexp(cond, bf, of)
+        return typ, self.make_ifexp(cond, bf, of)
 
-    def _expect(self, node: ast.expr, want: Type) -> Evaluator:
+    def expect(self, node: ast.expr, want: Type) -> Evaluator:
         typ, ev = self.visit(node)
         if typ.kind != want.kind:
             raise ExprError(f"'{ast.unparse(node)}' is {typ}, expected {want}", node.col_offset)

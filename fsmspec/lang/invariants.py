@@ -33,7 +33,7 @@ import numpy as np
 from numba import njit
 
 from fsmspec.lang.exact_ints import SAFE, exact, magnitude
-from fsmspec.lang.expr import BOOL, INT, Env, Evaluator, ExprError, Type, _Checker, parse_bounded
+from fsmspec.lang.expr import BOOL, INT, Checker, Env, Evaluator, ExprError, Type, parse_bounded
 from fsmspec.lang.model import INVARIANT_FUNCS, Channel, InvariantDecl, Template
 from textio.errors import Collector, did_you_mean, quote
 
@@ -67,7 +67,7 @@ class _Reader:
         self.reads: set[int] = set()
 
     def machine(self, template: str, i: int, j: int | None) -> int:
-        m = self.net._machine_of.get((template, i, j))
+        m = self.net.machine_of.get((template, i, j))
         if m is None:
             where = f"({i})" if j is None else f"({i}, {j})"
             raise ExprError(f"there is no machine {template}{where}")
@@ -78,7 +78,7 @@ class _Reader:
         return self.state.get(slot, 0)
 
 
-class _InvChecker(_Checker):
+class _InvChecker(Checker):
     """The guard-language checker with state readers and quantifiers (see the module doc)."""
 
     def __init__(self, scope: Mapping[str, Type], ctx: Context, bound: frozenset[str]) -> None:
@@ -95,19 +95,19 @@ class _InvChecker(_Checker):
     # finds all the slots read), elementwise with numpy; a division by zero is not raised but
     # noted in env["__z__"] (the combinations where it happens count as violations).
     @staticmethod
-    def _boolop(conj: bool, parts: list[Evaluator]) -> Evaluator:
+    def make_boolop(conj: bool, parts: list[Evaluator]) -> Evaluator:
         if conj:
             return lambda env: _all([p(env) for p in parts])
         return lambda env: _any([p(env) for p in parts])
 
     @staticmethod
-    def _not(inner: Evaluator) -> Evaluator:
+    def make_not(inner: Evaluator) -> Evaluator:
         return lambda env: np.logical_not(inner(env))
 
     # Integers are exact, as in Python: where an operation could pass int64, its operands
     # become arrays of Python ints (`_exact`).
     @staticmethod
-    def _divide(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+    def make_divide(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
         def safe(env: Env) -> object:
             a, b = exact(left(env), right(env), bound=max)
             zero = np.equal(b, 0)
@@ -116,23 +116,23 @@ class _InvChecker(_Checker):
         return safe
 
     @staticmethod
-    def _arith(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
+    def make_arith(op: Callable, left: Evaluator, right: Evaluator) -> Evaluator:
         bound = operator.mul if op is operator.mul else operator.add
         return lambda env: op(*exact(left(env), right(env), bound=bound))
 
     @staticmethod
-    def _negate(inner: Evaluator) -> Evaluator:
+    def make_negate(inner: Evaluator) -> Evaluator:
         return lambda env: -exact(inner(env), 0, bound=max)[0]
 
     @staticmethod
-    def _compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
+    def make_compare(ops: list[Callable], fns: list[Evaluator]) -> Evaluator:
         def cmp(env: Env) -> object:
             values = exact(*(f(env) for f in fns), bound=max)
             return _all([op(a, b) for op, a, b in zip(ops, values, values[1:], strict=False)])
         return cmp
 
     @staticmethod
-    def _ifexp(cond: Evaluator, yes: Evaluator, no: Evaluator) -> Evaluator:
+    def make_ifexp(cond: Evaluator, yes: Evaluator, no: Evaluator) -> Evaluator:
         def choose(env: Env) -> object:
             c = cond(env)
             a, b = yes(env), no(env)
@@ -144,7 +144,7 @@ class _InvChecker(_Checker):
     def _static(self, node: ast.expr, want: Type = INT) -> Evaluator:
         """A vehicle-id argument or a quantifier's `if`: an expression over quantified names,
         N and integers only, so that it does not depend on the state."""
-        plain = _Checker({n: INT for n in self.bound | {"N"}})
+        plain = Checker({n: INT for n in self.bound | {"N"}})
         try:
             typ, ev = plain.visit(node)
         except ExprError as exc:
@@ -186,7 +186,7 @@ class _InvChecker(_Checker):
             return lambda env: env["__r__"].machine(name, args[0](env), args[1](env))
         return lambda env: env["__r__"].machine(name, args[0](env), None)
 
-    def _Call(self, node: ast.Call) -> tuple[Type, Evaluator]:
+    def visit_Call(self, node: ast.Call) -> tuple[Type, Evaluator]:
         if not isinstance(node.func, ast.Name):
             raise ExprError(f"'{ast.unparse(node.func)}' cannot be called", node.col_offset)
         fname = node.func.id
@@ -197,7 +197,7 @@ class _InvChecker(_Checker):
             def control(env: Env) -> object:
                 r: _Reader = env["__r__"]  # type: ignore[assignment]
                 m = mach(env)
-                mi = r.net._minfo[m]
+                mi = r.net.machine_info[m]
                 return np.asarray(mi.controls)[mi.split(r.slot(m))[0]]
             return Type("enum", states), control
         if fname not in INVARIANT_FUNCS:
@@ -209,7 +209,7 @@ class _InvChecker(_Checker):
         if fname == "implies":
             if len(node.args) != 2:
                 raise ExprError("implies takes two arguments: implies(a, b)", node.col_offset)
-            a, b = (self._expect(x, BOOL) for x in node.args)
+            a, b = (self.expect(x, BOOL) for x in node.args)
             return BOOL, lambda env: np.logical_or(np.logical_not(a(env)), b(env))
         if fname == "owns":
             if len(node.args) != 2 or not _is_machine_call(node.args[0], self.ctx):
@@ -221,7 +221,8 @@ class _InvChecker(_Checker):
             def owns(env: Env) -> object:
                 r: _Reader = env["__r__"]  # type: ignore[assignment]
                 m = mach(env)
-                return np.equal(r.slot(r.net._res_slot[(r.net.machines[m].vehicle, res)]), m + 1)
+                slot = r.net.resource_slot[(r.net.machines[m].vehicle, res)]
+                return np.equal(r.slot(slot), m + 1)
             return BOOL, owns
         # queued(channel, i, j)
         if len(node.args) != 3:
@@ -233,14 +234,14 @@ class _InvChecker(_Checker):
         def queued(env: Env) -> object:
             r: _Reader = env["__r__"]  # type: ignore[assignment]
             i, j = src(env), dst(env)
-            slot = r.net._queue_slot.get((chan, i, j))
+            slot = r.net.queue_slot.get((chan, i, j))
             if slot is None:
                 raise ExprError(f"there is no queue {chan} {i} -> {j}")
-            lengths = [len(c) for c in r.net._contents[r.net._chan_id[chan]]]
+            lengths = [len(c) for c in r.net.queue_contents[r.net.channel_id[chan]]]
             return np.asarray(lengths, np.int64)[r.slot(slot)]
         return INT, queued
 
-    def _Attribute(self, node: ast.Attribute) -> tuple[Type, Evaluator]:
+    def visit_Attribute(self, node: ast.Attribute) -> tuple[Type, Evaluator]:
         if not _is_machine_call(node.value, self.ctx):
             raise ExprError(f"'{ast.unparse(node)}': only a machine's variables can be read, "
                             "as template(i, j).variable", node.col_offset)
@@ -256,7 +257,7 @@ class _InvChecker(_Checker):
         def read(env: Env) -> object:
             r: _Reader = env["__r__"]  # type: ignore[assignment]
             m = mach(env)
-            mi = r.net._minfo[m]
+            mi = r.net.machine_info[m]
             return np.asarray([v[var] for v in mi.valuation_list])[mi.split(r.slot(m))[1]]
         return types[var], read
 
@@ -282,7 +283,7 @@ class _InvChecker(_Checker):
                     acc = operator.add(*exact(acc, term, bound=operator.add))
                 return acc
             return INT, total
-        inner = body._expect(gen.elt, BOOL)
+        inner = body.expect(gen.elt, BOOL)
         if fname == "all":
             return BOOL, lambda env: _all([inner(e) for e in domains(env)])
         return BOOL, lambda env: _any([inner(e) for e in domains(env)])
@@ -328,7 +329,7 @@ class _InvChecker(_Checker):
             return envs
         return checker, domains
 
-    def _Compare(self, node: ast.Compare) -> tuple[Type, Evaluator]:
+    def visit_Compare(self, node: ast.Compare) -> tuple[Type, Evaluator]:
         if len(node.ops) == 1 and isinstance(node.ops[0], ast.In | ast.NotIn):
             lt, left = self.visit(node.left)
             seq = node.comparators[0]
@@ -350,7 +351,7 @@ class _InvChecker(_Checker):
                 found = _any([np.equal(x, f(env)) for f in evs])
                 return np.logical_not(found) if negate else found
             return BOOL, member
-        return super()._Compare(node)
+        return super().visit_Compare(node)
 
 
 MAX_BINDINGS = 1_000_000  # quantifier bindings one invariant may enumerate on a topology
@@ -408,7 +409,7 @@ def check_text(text: str, ctx: Context) -> tuple[ast.expr, Evaluator]:
     if not src:
         raise ExprError("empty invariant")
     tree = parse_bounded(src).body
-    return tree, _InvChecker({"N": INT}, ctx, frozenset())._expect(tree, BOOL)
+    return tree, _InvChecker({"N": INT}, ctx, frozenset()).expect(tree, BOOL)
 
 
 # ---- compilation for one network ------------------------------------------------------------
@@ -495,7 +496,7 @@ def compile_invariants(net, errors: Collector, large: Collector | None = None,
         try:
             _split(tree, _InvChecker({"N": INT}, ctx, frozenset()), base, (), parts)
             for node, checker, env, binding in parts:
-                ev = checker._expect(node, BOOL)
+                ev = checker.expect(node, BOOL)
                 probe = _Reader(net, {})
                 ev({**env, "__r__": probe, "__z__": []})
                 slots = tuple(sorted(probe.reads))
@@ -549,16 +550,16 @@ def _magnitude(n: int) -> str:
 def _slot_div(net, slot: int) -> int:
     """Invariants do not read clocks: a machine's local state is seen as local // clocks
     (control × valuation), which keeps the tables of timed networks small."""
-    return net._minfo[slot].clocks if slot < len(net.machines) else 1
+    return net.machine_info[slot].clocks if slot < len(net.machines) else 1
 
 
 def _slot_size(net, slot: int) -> int:
     nm = len(net.machines)
     if slot < nm:
-        return net._minfo[slot].size // net._minfo[slot].clocks
+        return net.machine_info[slot].size // net.machine_info[slot].clocks
     if slot < nm + len(net.queues):
-        chan = net._slot_chan[slot]
-        return len(net._contents[chan])
+        chan = net.slot_channel[slot]
+        return len(net.queue_contents[chan])
     return nm + 1
 
 

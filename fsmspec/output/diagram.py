@@ -23,8 +23,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from fsmspec.lang.model import Template, Transition
-from fsmspec.output.trace import Trace
 from fsmspec.semantics.network import Network, State, Step, require_machines
+from fsmspec.semantics.trace import Trace
 
 NODE_ROLES = ("initial", "end", "progress", "timeout", "deadlock", "violation", "trace")
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from fsmspec.lang.expr import INT, compile_expr
 
 if TYPE_CHECKING:
-    from fsmspec.output.promela import _Exporter
+    from fsmspec.output.promela import Exporter
 
 
 def ident(text: str) -> str:
@@ -88,7 +88,7 @@ class InvariantExpr:
     """Translate one instance of an invariant (`fsmspec.invariants`) into Promela, with its
     quantifiers expanded over the topology and its state readers mapped to the globals."""
 
-    def __init__(self, ex: _Exporter) -> None:
+    def __init__(self, ex: Exporter) -> None:
         self.ex, self.net = ex, ex.net
 
     def invariant(self, text: str) -> str:
@@ -102,7 +102,7 @@ class InvariantExpr:
     def machine(self, n: ast.Call, env: dict) -> int:
         args = [self.static(a, env) for a in n.args]
         key = (n.func.id, args[0], args[1] if len(args) > 1 else None)  # type: ignore
-        return self.net._machine_of[key]
+        return self.net.machine_of[key]
 
     def is_machine(self, n: ast.expr) -> bool:
         return isinstance(n, ast.Call) and isinstance(n.func, ast.Name) and \

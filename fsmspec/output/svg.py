@@ -12,7 +12,7 @@ from xml.sax.saxutils import escape
 
 from fsmspec.output.diagram import Arrow, Note, SequenceChart
 from fsmspec.output.dot import CONTROL
-from fsmspec.output.trace import wrap_words
+from fsmspec.output.tracetext import wrap_words
 
 COL = 230          # distance between lifelines
 MARGIN = 30

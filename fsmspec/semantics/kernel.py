@@ -1,7 +1,8 @@
 """The compiled successor relation: the network's tables flattened into one int32 array, and the
 one numba kernel that expands a global state.
 
-`Network._expand` (hence `successors`, `successor_states`, `violation`, the simulator runtime and
+`Network.expand_state` (hence `successors`, `successor_states`, `violation`, the simulator runtime
+and
 the diagrams) and the compiled checker (`fsmspec.fastcheck`) all call `expand` below, so there is
 one implementation of the semantics described in `fsmspec.network`'s docstring.
 
@@ -23,6 +24,8 @@ import numpy as np
 from numba import njit
 
 LOCAL, RV, LOSS, TICK = 0, 1, 2, 3
+# Effect opcodes of compiled transitions.
+PUSH, ACQ, REL = 0, 1, 2
 
 # Header of the flat program (positions of sizes and of the offsets of its tables).
 H_NM, H_W, H_LOCBASE, H_MVEH, H_END, H_MATPTR, H_MAT, H_ENT, H_OPS, H_LOSSY, H_NLOSSY, \
@@ -41,11 +44,9 @@ class Flat:
     """The tables of a Network as one int32 program, plus the entry objects by number."""
 
     def __init__(self, net) -> None:
-        from fsmspec.semantics.network import PUSH
-
         nm = len(net.machines)
         width = len(net.initial_state)
-        sizes = [mi.size for mi in net._minfo]
+        sizes = [mi.size for mi in net.machine_info]
         locbase = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
         nloc = int(locbase[-1])
         data: list[int] = []
@@ -57,9 +58,9 @@ class Flat:
 
         # Queue tables: head/pop per channel, push as content * (nsig + 1) + signal.
         nsig1 = len(net.signals) + 1
-        head_off = {c: put(t) for c, t in net._head.items()}
-        pop_off = {c: put(t) for c, t in net._pop.items()}
-        push_off = {c: put(v for row in t for v in row) for c, t in net._push.items()}
+        head_off = {c: put(t) for c, t in net.head_tables.items()}
+        pop_off = {c: put(t) for c, t in net.pop_tables.items()}
+        push_off = {c: put(v for row in t for v in row) for c, t in net.push_tables.items()}
         self.entries: list = []
         number: dict[int, int] = {}
         ops: list[int] = []
@@ -73,7 +74,7 @@ class Flat:
             op0 = len(ops) // OP
             for op in e.ops:
                 if op[0] == PUSH:
-                    chan = net._slot_chan[op[1]]
+                    chan = net.slot_channel[op[1]]
                     ops.extend((PUSH, op[1], op[2], push_off[chan]))
                 else:
                     ops.extend((op[0], op[1], 0, 0))
@@ -83,7 +84,7 @@ class Flat:
                             op0, len(e.ops), *rv, int(e.urgent)))
             return number[id(e)]
 
-        cats = (net._active, net._overflow, net._passive, net._passive_overflow)
+        cats = (net.active_rows, net.overflow_rows, net.passive_rows, net.passive_overflow_rows)
         ptrs, ids = [], []
         for table in cats:
             ptr, lst = [0], []
@@ -96,33 +97,34 @@ class Flat:
             assert lst == list(range(lst[0], lst[0] + len(lst))) if lst else True
             ids.append(lst[0] if lst else 0)
         assert len(ptr) == nloc + 1
-        end = put(int(flag) for t in net._end for flag in t)
-        matptr = put(np.cumsum([0] + [len(net._machines_at[v]) for v in range(net.n)]))
-        mat = put(m for v in range(net.n) for m in net._machines_at[v])
-        lossy = put(v for slot in net._lossy_slots for v in (slot, pop_off[net._slot_chan[slot]]))
+        end = put(int(flag) for t in net.end_states for flag in t)
+        matptr = put(np.cumsum([0] + [len(net.machines_at[v]) for v in range(net.n)]))
+        mat = put(m for v in range(net.n) for m in net.machines_at[v])
+        lossy = put(v for slot in net.lossy_slots for v in (slot, pop_off[net.slot_channel[slot]]))
         ent = put(records)
         op_off = put(ops)
         bound = self._bound(net, cats)
         header = [0] * HEADER
         header[H_NM], header[H_W], header[H_NLOSSY], header[H_NSIG1] = \
-            nm, width, len(net._lossy_slots), nsig1
+            nm, width, len(net.lossy_slots), nsig1
         header[H_LOCBASE] = put(locbase[:-1])
         header[H_MVEH] = put(m.vehicle for m in net.machines)
         header[H_END], header[H_MATPTR], header[H_MAT], header[H_ENT], header[H_OPS], \
             header[H_LOSSY], header[H_BOUND] = end, matptr, mat, ent, op_off, lossy, bound
         # Discrete time: the local state after a tick, per machine and local state (0: untimed).
-        header[H_TICK] = put(v for t in net._tick for v in t) if net.timed else 0
-        header[H_HAS_OVER] = int(any(e for t in net._overflow for row in t for e in row))
-        header[H_HAS_POVER] = int(any(e for t in net._passive_overflow for row in t for e in row))
+        header[H_TICK] = put(v for t in net.after_tick for v in t) if net.timed else 0
+        header[H_HAS_OVER] = int(any(e for t in net.overflow_rows for row in t for e in row))
+        header[H_HAS_POVER] = int(any(e for t in net.passive_overflow_rows for row in t
+                                      for e in row))
         header[H_PTR:H_PTR + 4] = ptrs
         header[H_IDS:H_IDS + 4] = ids
         self.prog = np.array(header + data, dtype=np.int32)
         self.width = width
         self.bound = bound
-        self.dtype = np.uint8 if net._pack is bytes else np.int32
+        self.dtype = np.uint8 if net.pack is bytes else np.int32
         # The values a slot can hold: 0 .. radix - 1.
-        self.radix = [mi.size for mi in net._minfo] + \
-            [len(net._contents[net._slot_chan[net._queue_slot[q]]]) for q in net.queues] + \
+        self.radix = [mi.size for mi in net.machine_info] + \
+            [len(net.queue_contents[net.slot_channel[net.queue_slot[q]]]) for q in net.queues] + \
             [nm + 1] * len(net.resource_slots)
 
     @staticmethod
@@ -130,9 +132,9 @@ class Flat:
         """An upper bound of the number of steps `expand` lists, in any mode."""
         longest = [[max((len(r) for r in t), default=0) for t in table] for table in cats]
         starts = max(sum(longest[ACTIVE]), sum(longest[OVERFLOW]))
-        joins = max(max(sum(longest[c][m] for m in net._machines_at[v]) for v in range(net.n))
+        joins = max(max(sum(longest[c][m] for m in net.machines_at[v]) for v in range(net.n))
                     for c in (PASSIVE, PASSIVE_OVERFLOW))
-        return starts * max(1, joins) + len(net._lossy_slots) + 1 + int(net.timed)  # tick
+        return starts * max(1, joins) + len(net.lossy_slots) + 1 + int(net.timed)  # tick
 
     def buffers(self, copies: int | None = None):
         """The successor rows and step descriptions `expand` writes (with `copies`, that many

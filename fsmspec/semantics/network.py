@@ -3,7 +3,7 @@
 This module is the single definition of the protocol semantics. The checker explores it, the
 simulator's protocol runtime steps it, and exports and diagrams read it. It compiles the
 protocol into integer tables; `fsmspec.kernel` flattens them into one array and executes the
-successor relation below in one numba kernel, which `Network._expand` and the compiled checker
+successor relation below in one numba kernel, which `Network.expand_state` and the compiled checker
 (`fsmspec.fastcheck`) both call.
 
 Global state: a tuple of small integers,
@@ -55,6 +55,7 @@ from fsmspec.lang.model import (
 )
 from fsmspec.semantics import kernel
 from fsmspec.semantics.clocks import clock_plan, require_time
+from fsmspec.semantics.kernel import ACQ, PUSH, REL
 from textio.errors import Collector, Diagnostic, Location, SpecError
 
 State = bytes | tuple[int, ...]
@@ -115,8 +116,6 @@ class Step:
     lost: Message | None = None
 
 
-# Effect opcodes of compiled transitions.
-PUSH, ACQ, REL = 0, 1, 2
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,8 +157,8 @@ class Network:
         self.signals = protocol.signals
         self.channels = protocol.channels
         self._sig_id = {s: i + 1 for i, s in enumerate(self.signals)}
-        self._chan_id = {c.name: i for i, c in enumerate(self.channels)}
-        self._machines_at: dict[int, list[int]] = {v: [] for v in range(self.n)}
+        self.channel_id = {c.name: i for i, c in enumerate(self.channels)}
+        self.machines_at: dict[int, list[int]] = {v: [] for v in range(self.n)}
         machines = []
         for v in range(self.n):
             for t in protocol.templates:
@@ -168,9 +167,9 @@ class Network:
                     m = Machine(len(machines), v, t, p)
                     if keep is None or keep(m):
                         machines.append(m)
-                        self._machines_at[v].append(m.index)
+                        self.machines_at[v].append(m.index)
         self.machines: tuple[Machine, ...] = tuple(machines)
-        self._machine_of = {(m.template.name, m.vehicle, m.peer): m.index for m in machines}
+        self.machine_of = {(m.template.name, m.vehicle, m.peer): m.index for m in machines}
         self._layout()
         errors = Collector(protocol.file)
         tables = [self._compile_machine(m, errors) for m in self.machines]
@@ -191,33 +190,34 @@ class Network:
         def passive(e: _Entry) -> bool:
             return e.kind == RECEIVE and e.qslot < 0
 
-        self._active = part(lambda e: not e.overflow and not passive(e))
-        self._passive = part(lambda e: not e.overflow and passive(e))
-        self._overflow = part(lambda e: bool(e.overflow) and not passive(e))
-        self._passive_overflow = part(lambda e: bool(e.overflow) and passive(e))
-        self._end = [tuple(mi.controls[mi.split(lo)[0]] in mi.end_names
-                           for lo in range(mi.size)) for mi in self._minfo]
-        self._tick = [[mi.after_tick(lo) for lo in range(mi.size)] for mi in self._minfo]
-        radix = max([mi.size for mi in self._minfo] + [len(c) for c in self._contents.values()]
+        self.active_rows = part(lambda e: not e.overflow and not passive(e))
+        self.passive_rows = part(lambda e: not e.overflow and passive(e))
+        self.overflow_rows = part(lambda e: bool(e.overflow) and not passive(e))
+        self.passive_overflow_rows = part(lambda e: bool(e.overflow) and passive(e))
+        self.end_states = [tuple(mi.controls[mi.split(lo)[0]] in mi.end_names
+                           for lo in range(mi.size)) for mi in self.machine_info]
+        info = self.machine_info
+        self.after_tick = [[mi.after_tick(lo) for lo in range(mi.size)] for mi in info]
+        radix = max([mi.size for mi in info] + [len(c) for c in self.queue_contents.values()]
                     + [len(self.machines) + 1])
         # States are bytes when every slot fits in one (compact and fast to hash), else tuples.
-        self._pack = bytes if radix <= 256 else tuple
-        self.initial_state: State = self._pack(
+        self.pack = bytes if radix <= 256 else tuple
+        self.initial_state: State = self.pack(
             [self._local_index(m, m.template.initial.name,
                                {d.name: d.init for d in m.template.variables})
              for m in self.machines] + [0] * (len(self.queues) + len(self.resource_slots)))
-        self._flat = kernel.Flat(self)
+        self.program = kernel.Flat(self)
         try:
-            self._out, self._desc = self._flat.buffers()
+            self._out, self._desc = self.program.buffers()
         except MemoryError:
             raise self.too_large() from None
-        self._sbuf = np.zeros(self._flat.width, dtype=self._flat.dtype)
+        self._sbuf = np.zeros(self.program.width, dtype=self.program.dtype)
 
     def too_large(self) -> SpecError:
         """The error for step buffers the system refuses to reserve (one row per step a state
         may have, a bound from the templates that grows as N^5 on a complete graph): a
         located error, not a MemoryError traceback."""
-        flat = self._flat
+        flat = self.program
         need = flat.bound * flat.width * np.dtype(flat.dtype).itemsize
         return SpecError([Diagnostic(
             "error", Location("--vehicles", 1, 1), "",
@@ -232,42 +232,42 @@ class Network:
             (c.name, i, j) for c in self.channels if c.kind == "fifo"
             for i in range(self.n) for j in self.neighbours[i])
         base = len(self.machines)
-        self._queue_slot = {q: base + k for k, q in enumerate(self.queues)}
+        self.queue_slot = {q: base + k for k, q in enumerate(self.queues)}
         self.resource_slots: tuple[tuple[int, str], ...] = tuple(
             (v, r) for v in range(self.n) for r in self.protocol.resources)
         base += len(self.queues)
-        self._res_slot = {q: base + k for k, q in enumerate(self.resource_slots)}
-        self._lossy_slots = tuple(self._queue_slot[q] for q in self.queues
+        self.resource_slot = {q: base + k for k, q in enumerate(self.resource_slots)}
+        self.lossy_slots = tuple(self.queue_slot[q] for q in self.queues
                                   if self.protocol.channel(q[0]).lossy)
-        self._slot_chan = {self._queue_slot[q]: self._chan_id[q[0]] for q in self.queues}
+        self.slot_channel = {self.queue_slot[q]: self.channel_id[q[0]] for q in self.queues}
         # Queue content tables per FIFO channel: contents[c][qid] = tuple of signal ids.
         nsig = len(self.signals)
-        self._contents: dict[int, list[tuple[int, ...]]] = {}
-        self._push: dict[int, list[list[int]]] = {}
-        self._pop: dict[int, list[int]] = {}
-        self._head: dict[int, list[int]] = {}
+        self.queue_contents: dict[int, list[tuple[int, ...]]] = {}
+        self.push_tables: dict[int, list[list[int]]] = {}
+        self.pop_tables: dict[int, list[int]] = {}
+        self.head_tables: dict[int, list[int]] = {}
         for c in self.channels:
             if c.kind != "fifo":
                 continue
-            cid = self._chan_id[c.name]
+            cid = self.channel_id[c.name]
             contents = [tuple(seq) for k in range(c.capacity + 1)
                         for seq in itertools.product(range(1, nsig + 1), repeat=k)]
             where = {q: i for i, q in enumerate(contents)}
-            self._contents[cid] = contents
-            self._push[cid] = [[where.get(q + (s,), -1) for s in range(nsig + 1)]
+            self.queue_contents[cid] = contents
+            self.push_tables[cid] = [[where.get(q + (s,), -1) for s in range(nsig + 1)]
                                for q in contents]
-            self._pop[cid] = [where[q[1:]] if q else 0 for q in contents]
-            self._head[cid] = [q[0] if q else 0 for q in contents]
-        self._minfo = [_MachineInfo(m, clock_plan(self.protocol, m.template, self.time))
+            self.pop_tables[cid] = [where[q[1:]] if q else 0 for q in contents]
+            self.head_tables[cid] = [q[0] if q else 0 for q in contents]
+        self.machine_info = [MachineInfo(m, clock_plan(self.protocol, m.template, self.time))
                        for m in self.machines]
 
     def _local_index(self, m: Machine, control: str, values: dict) -> int:
-        return self._minfo[m.index].index(control, values)
+        return self.machine_info[m.index].index(control, values)
 
     # ---- compilation ------------------------------------------------------------------------
     def _compile_machine(self, m: Machine, errors: Collector) -> list[list[_Entry]]:
         """Every transition of `m` from every local state, guards and assignments evaluated."""
-        mi = self._minfo[m.index]
+        mi = self.machine_info[m.index]
         builtins = {"self": m.vehicle, "degree": len(self.neighbours[m.vehicle]), "N": self.n}
         if m.peer is not None:
             builtins["peer"] = m.peer
@@ -279,13 +279,13 @@ class Network:
             sources: tuple[int, ...] = (-1,)
             if trig.kind == "receive":
                 sources = self._endpoint(m, trig.source, tr.loc, errors, "receive from")
-            chan = self._chan_id.get(trig.channel, -1)
+            chan = self.channel_id.get(trig.channel, -1)
             fifo_receive = chan >= 0 and self.channels[chan].kind == "fifo"
             ci = mi.controls.index(tr.src)
             same = tr.src == tr.dst  # staying in the control state keeps the clock
             for src in sources:
                 ops, rendezvous = self._compile_actions(m, tr.actions, src, errors)
-                qslot = self._queue_slot[(trig.channel, src, m.vehicle)] if fifo_receive else -1
+                qslot = self.queue_slot[(trig.channel, src, m.vehicle)] if fifo_receive else -1
                 for vi, values in enumerate(mi.valuation_list):
                     env = {**builtins, **values}
                     if trig.kind == "receive":
@@ -301,12 +301,12 @@ class Network:
                         table[mi.local(ci, vi, c)].append(_Entry(
                             tr.index, _KIND[trig.kind], trig.name,
                             self._sig_id.get(trig.name, 0), chan, src, qslot,
-                            self._head.get(chan, []), self._pop.get(chan, []),
+                            self.head_tables.get(chan, []), self.pop_tables.get(chan, []),
                             dst + (c if same else 0), ops, rendezvous, overflow, urgent))
         return table
 
     @staticmethod
-    def _guard_can_hold(tr, builtins: dict, mi: _MachineInfo) -> bool:
+    def _guard_can_hold(tr, builtins: dict, mi: MachineInfo) -> bool:
         """Whether the guard of `tr` holds for some valuation on this machine."""
         if tr.guard is None:
             return True
@@ -323,22 +323,22 @@ class Network:
         rendezvous = None
         for a in actions:
             if isinstance(a, Send):
-                chan = self._chan_id[a.channel]
+                chan = self.channel_id[a.channel]
                 dsts = (sender,) if a.to == SENDER else \
                     self._endpoint(m, a.to, a.loc, errors, "send to")
                 sig = self._sig_id[a.signal]
                 if self.channels[chan].kind == "rendezvous":
                     rendezvous = (chan, dsts[0], sig) if dsts else None
                 else:
-                    ops.extend((PUSH, self._queue_slot[(a.channel, m.vehicle, w)], sig,
-                                self._push[chan]) for w in dsts)
+                    ops.extend((PUSH, self.queue_slot[(a.channel, m.vehicle, w)], sig,
+                                self.push_tables[chan]) for w in dsts)
             elif isinstance(a, Acquire):
-                ops.append((ACQ, self._res_slot[(m.vehicle, a.resource)]))
+                ops.append((ACQ, self.resource_slot[(m.vehicle, a.resource)]))
             elif isinstance(a, Release):
-                ops.append((REL, self._res_slot[(m.vehicle, a.resource)]))
+                ops.append((REL, self.resource_slot[(m.vehicle, a.resource)]))
         return tuple(ops), rendezvous
 
-    def _evaluate(self, m: Machine, mi: _MachineInfo, tr, env: dict) -> tuple[int, str] | None:
+    def _evaluate(self, m: Machine, mi: MachineInfo, tr, env: dict) -> tuple[int, str] | None:
         """(destination local state, overflow message) of a transition, None if its guard fails."""
         try:
             if tr.guard is not None and not tr.guard.evaluate(env):
@@ -373,11 +373,11 @@ class Network:
     # ---- the successor relation -------------------------------------------------------------
     def successor_states(self, state: State) -> list[State]:
         """All successor states (with repetitions when two steps lead to the same state)."""
-        return [s for _, s in self._expand(state)]
+        return [s for _, s in self.expand_state(state)]
 
     def successors(self, state: State) -> list[tuple[Step, State]]:
         """All enabled steps with their target states, in a deterministic order."""
-        return [(self._step(state, info), s) for info, s in self._expand(state)]
+        return [(self._step(state, info), s) for info, s in self.expand_state(state)]
 
     def enabled(self, state: State) -> list[Step]:
         return [step for step, _ in self.successors(state)]
@@ -389,23 +389,23 @@ class Network:
                 return target
         raise ValueError(f"step is not enabled in this state: {step}")
 
-    def _expand(self, state: State, rows=None, partners=None) -> list[tuple[tuple, State]]:
+    def expand_state(self, state: State, rows=None, partners=None) -> list[tuple[tuple, State]]:
         """(step info, successor) pairs; the single implementation of the successor relation.
 
         The work is done by the compiled kernel `fsmspec.kernel.expand` (which the compiled
         checker calls too); this decodes its step descriptors into
         ("local", m, entry) | ("rv", m, entry, m2, entry2) | ("loss", slot, content).
-        With `rows=self._overflow` it lists the out-of-range assignments that would otherwise
+        With `rows=self.overflow_rows` it lists the out-of-range assignments that would otherwise
         be enabled (trigger available, not blocked), which `violation` reports; with
-        `partners=self._passive_overflow`, the rendezvous whose receiver's assignment is.
+        `partners=self.passive_overflow_rows`, the rendezvous whose receiver's assignment is.
         """
         buf, out, desc = self._sbuf, self._out, self._desc
-        buf[:] = np.frombuffer(state, np.uint8) if self._pack is bytes else state
-        k = kernel.expand(buf, self._flat.prog, int(rows is self._overflow),
-                          int(partners is self._passive_overflow), rows is None, out, desc)
-        entries = self._flat.entries
-        if self._pack is bytes:
-            blob, w = out[:k].tobytes(), self._flat.width
+        buf[:] = np.frombuffer(state, np.uint8) if self.pack is bytes else state
+        k = kernel.expand(buf, self.program.prog, int(rows is self.overflow_rows),
+                          int(partners is self.passive_overflow_rows), rows is None, out, desc)
+        entries = self.program.entries
+        if self.pack is bytes:
+            blob, w = out[:k].tobytes(), self.program.width
             succ = [blob[i * w:(i + 1) * w] for i in range(k)]
         else:
             succ = [tuple(row) for row in out[:k].tolist()]
@@ -427,7 +427,7 @@ class Network:
         if info[0] == "loss":
             _, slot, content = info
             chan, i, j = self.queues[slot - len(self.machines)]
-            sig = self._contents[self._chan_id[chan]][content][0]
+            sig = self.queue_contents[self.channel_id[chan]][content][0]
             return Step("loss", "loss", "", (), (), (), Message(chan, i, j, self.signals[sig - 1]))
         parts = [(info[1], info[2])]
         if info[0] == "rv":
@@ -455,12 +455,12 @@ class Network:
     # ---- predicates -------------------------------------------------------------------------
     def is_valid_end(self, state: State) -> bool:
         """Every machine rests in a state declared `end`."""
-        end = self._end
+        end = self.end_states
         return all(end[m][state[m]] for m in range(len(self.machines)))
 
     def not_at_end(self, state: State) -> list[int]:
         """The machines that are not resting in an `end` state."""
-        return [m for m in range(len(self.machines)) if not self._end[m][state[m]]]
+        return [m for m in range(len(self.machines)) if not self.end_states[m][state[m]]]
 
     def require_invariants(self) -> None:
         """Raise the SpecError of invariant instances too large to table on this network:
@@ -480,7 +480,7 @@ class Network:
         first, then those too large to table, evaluated directly)."""
         failed = None
         if self.conjuncts:
-            c = holds(np.frombuffer(state, np.uint8) if self._pack is bytes
+            c = holds(np.frombuffer(state, np.uint8) if self.pack is bytes
                       else np.asarray(state, np.int64), self.invariant_program)
             failed = self.conjuncts[c] if c >= 0 else None
         if failed is None:
@@ -493,12 +493,12 @@ class Network:
 
     def semantic_error(self, state: State) -> str | None:
         """An out-of-range assignment or division by zero enabled in `state`, or None."""
-        enabled = self._expand(state, self._overflow)
+        enabled = self.expand_state(state, self.overflow_rows)
         if enabled:
             return enabled[0][0][2].overflow
-        if any(row[state[m]] for m, row in enumerate(self._passive_overflow)):
-            for rows in (self._active, self._overflow):  # the receiver of a rendezvous
-                for info, _ in self._expand(state, rows, self._passive_overflow):
+        if any(row[state[m]] for m, row in enumerate(self.passive_overflow_rows)):
+            for rows in (self.active_rows, self.overflow_rows):  # the receiver of a rendezvous
+                for info, _ in self.expand_state(state, rows, self.passive_overflow_rows):
                     if info[0] == "rv":
                         return info[2].overflow or info[4].overflow
         return None
@@ -506,31 +506,31 @@ class Network:
     # ---- reading a state --------------------------------------------------------------------
     def local(self, state: State, machine: int) -> tuple[str, dict]:
         """(control state, variable values) of one machine."""
-        mi = self._minfo[machine]
+        mi = self.machine_info[machine]
         ci, vi, _ = mi.split(state[machine])
         return mi.controls[ci], dict(mi.valuation_list[vi])
 
     def clock(self, state: State, machine: int) -> int:
         """Ticks since the machine entered its control state, up to the state's cap (0 untimed)."""
-        return self._minfo[machine].split(state[machine])[2]
+        return self.machine_info[machine].split(state[machine])[2]
 
     def clock_matters(self, state: State, machine: int) -> bool:
         """Whether the machine's current control state compares its clock (discrete time)."""
-        mi = self._minfo[machine]
+        mi = self.machine_info[machine]
         return mi.plan.caps[mi.split(state[machine])[0]] > 0
 
     def queue(self, state: State, channel: str, src: int, dst: int) -> tuple[str, ...]:
-        slot = self._queue_slot[(channel, src, dst)]
-        content = self._contents[self._chan_id[channel]][state[slot]]
+        slot = self.queue_slot[(channel, src, dst)]
+        content = self.queue_contents[self.channel_id[channel]][state[slot]]
         return tuple(self.signals[s - 1] for s in content)
 
     def owner(self, state: State, vehicle: int, resource: str) -> int | None:
         """Index of the machine holding a vehicle's resource, or None when free."""
-        o = state[self._res_slot[(vehicle, resource)]]
+        o = state[self.resource_slot[(vehicle, resource)]]
         return None if o == 0 else o - 1
 
     def machines_of(self, vehicle: int) -> Sequence[int]:
-        return tuple(self._machines_at[vehicle])
+        return tuple(self.machines_at[vehicle])
 
     def describe(self, state: State) -> dict:
         """A JSON-ready view of a global state."""
@@ -548,7 +548,7 @@ class Network:
         }
 
 
-class _MachineInfo:
+class MachineInfo:
     """Numbering of a machine's local states: control index × valuation index × clock value
     (mixed radix; one clock value untimed)."""
 

@@ -301,7 +301,7 @@ def test_a_sweep_with_an_invariant_too_large_at_some_n_is_refused_before_it_runs
     """acs_v2.yaml's modem-serves-one-link reads a vehicle's 10 link machines on the complete
     graph of 11, past what can be tabled: the sweep 10..11 is refused before N=10 runs (it
     ran N=10, then stopped at N=11 and lost its row), and the error names the run."""
-    import fsmspec.cli.main as cli
+    import fsmspec.cli.check as cli
 
     ran = []
     monkeypatch.setattr(cli, "check_network", lambda *a, **k: ran.append(a) or 1 / 0)

@@ -218,7 +218,7 @@ def _project(full, ln, state):
             out.append(state[ln.full_index[k]])
     link = set(ln.link)
     for c, i, j in full.queues:  # the other links' queues stay empty there
-        out.append(state[full._queue_slot[(c, i, j)]] if {i, j} == link else 0)
+        out.append(state[full.queue_slot[(c, i, j)]] if {i, j} == link else 0)
     for v, r in full.resource_slots:
         o = full.owner(state, v, r)
         if o is None or v not in link:
@@ -227,7 +227,7 @@ def _project(full, ln, state):
             out.append(ln.full_index.index(o) + 1)
         else:
             out.append(owner_of[(v, r)] + 1)
-    return net._pack(out)
+    return net.pack(out)
 
 
 @settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -193,7 +193,7 @@ def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, 
 def test_the_default_checks_everything_the_file_declares(capsys) -> None:
     """No --property: deadlocks, the invariants if declared, livelock if a progress state is
     declared (the issue: "the default checks all that the file declares")."""
-    from fsmspec.checks.api import default_properties
+    from fsmspec.checks.report import default_properties
 
     modem = EXAMPLES.parent.parent / "docs" / "examples" / "modem.yaml"
     assert default_properties(load_protocol(modem)) == ("deadlock", "invariants")

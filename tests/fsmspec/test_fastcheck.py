@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from fsmspec import build_topology, check_network, compile_network, parse_protocol_text
-from fsmspec.checks.api import CheckReport
+from fsmspec.checks.report import CheckReport
 from verify import Limits
 
 from .strategies import generated_network, protocol_yaml, topologies

@@ -13,7 +13,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 ACS = str(ROOT / "examples" / "protocols" / "acs_v2.yaml")
-MAIN = "import sys; from fsmspec.cli import main; sys.exit(main(sys.argv[1:]))"
+MAIN = "import sys; from fsmspec.cli.main import main; sys.exit(main(sys.argv[1:]))"
 
 
 def interrupted(*args: str, after: float = 3.0, file: str = ACS,

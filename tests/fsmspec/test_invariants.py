@@ -64,7 +64,7 @@ def atom(draw, protocol, link_ok: bool):
     ref = f"{t.name}(i, j)" if t.per == "link" else f"{t.name}(i)"
 
     def machine(net, e):
-        return net._machine_of[(t.name, e["i"], e["j"] if t.per == "link" else None)]
+        return net.machine_of[(t.name, e["i"], e["j"] if t.per == "link" else None)]
     names = [s.name for s in t.states]
     if kind == "state":
         s0, neg = draw(st.sampled_from(names)), draw(st.booleans())
@@ -383,12 +383,13 @@ def test_an_unsplit_invariant_over_many_machines_gets_its_whole_table():
     net = compile_network(protocol, build_topology("complete", 3))
     (slots, table), = conjunct_tables(net)
     assert table.shape == (6,) * 6 + (7,)
-    m01 = net._machine_of[("link", 0, 1)]
-    res = net._res_slot[(0, "modem")]
+    m01 = net.machine_of[("link", 0, 1)]
+    res = net.resource_slot[(0, "modem")]
     for combo in itertools.islice(itertools.product(*(range(k) for k in table.shape)), 0,
                                   None, 97):
         state = dict(zip(slots, combo, strict=True))
-        busy = any(state[m] // net._minfo[m].valuations == 1 for m in range(len(net.machines)))
+        busy = any(state[m] // net.machine_info[m].valuations == 1
+                   for m in range(len(net.machines)))
         assert bool(table[combo]) == (busy or state[res] == m01 + 1), combo
 
 

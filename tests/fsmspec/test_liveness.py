@@ -468,7 +468,7 @@ SMALL = ("acs_naive", "scs_naive", "ranging")
 def test_the_compiled_graph_is_the_explicit_one(name, time, monkeypatch) -> None:
     """`build_graph` (what the compositional livelock check hands to verify.liveness): the
     compiled listing of every stored state's steps, 7 states per call, equals
-    `Network._expand`'s, edge for edge."""
+    `Network.expand_state`'s, edge for edge."""
     monkeypatch.setattr("fsmspec.checks.liveness.EDGE_STATES", 7)
     protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")
     for spec, n in (("line", 2), ("ring", 3)):  # the ring: the examples under 20,000 states

@@ -96,7 +96,7 @@ def test_a_control_character_in_a_name_still_draws_valid_svg(tmp_path) -> None:
 def test_a_large_output_into_a_closed_pipe_exits_141() -> None:
     """3.6 MB into `head -c 10`: the kernel took 64 KiB, Python's text layer dropped the rest
     without an error, and the command exited 0."""
-    fsmspec = f"{sys.executable} -c 'import sys; from fsmspec.cli import main; sys.exit(main())'"
+    fsmspec = f"{sys.executable} -m fsmspec.cli.main"
     cmd = (f"{fsmspec} diagram {EXAMPLES / 'acs_naive.yaml'} --product "
            "-n 3 -t complete --max-states 10000 | head -c 10 > /dev/null; "
            "echo ${PIPESTATUS[0]}")
@@ -118,7 +118,7 @@ def test_a_protocol_and_a_topology_are_read_through_pipes(tmp_path) -> None:
     cap with exit 2, as a file over the cap is; a folder is named as one."""
     edges = tmp_path / "line.yaml"
     edges.write_text("edges: [[0, 1], [1, 2]]\n", encoding="utf-8")
-    fsmspec = f"{sys.executable} -c 'import sys; from fsmspec.cli import main; sys.exit(main())'"
+    fsmspec = f"{sys.executable} -m fsmspec.cli.main"
     cmd = (f"{fsmspec} check <(cat {HELLO}) -n 3..4 --topology <(cat {edges}) -q; echo $?; "
            f"{fsmspec} check {HELLO} -n 3 --topology {tmp_path} 2>&1; echo $?; "
            f"{fsmspec} validate <(yes) 2>&1; echo $?")

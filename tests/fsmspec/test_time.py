@@ -150,7 +150,7 @@ def test_declaring_time_leaves_the_untimed_network_unchanged():
         "inputs: [threshold, {name: aligned, delay: [5, 15]}]", "inputs: [threshold, aligned]")
     assert timed != plain
     a, b = _net(plain, "untimed", "ring", 2), _net(timed, "untimed", "ring", 2)
-    assert np.array_equal(a._flat.prog, b._flat.prog)
+    assert np.array_equal(a.program.prog, b.program.prog)
     assert a.initial_state == b.initial_state
     ra, rb = check_network(a), check_network(b)
     assert (ra.verdict, ra.stats.states, ra.stats.transitions, ra.stats.depth) == \

@@ -28,7 +28,7 @@ DEVICE = f"{os.devnull}:1:1: error: is not a regular file (a character device); 
 def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
     def refuse(*_a: object, **_k: object) -> None:
         raise AssertionError("simulated before checking the inputs")
-    monkeypatch.setattr(hybrid.simulate, "simulate", refuse)
+    monkeypatch.setattr(hybrid.run.simulate, "simulate", refuse)
 
 
 @pytest.mark.parametrize(("command", "what"), [

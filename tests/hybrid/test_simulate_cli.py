@@ -23,7 +23,7 @@ def no_simulation(monkeypatch: pytest.MonkeyPatch) -> None:
     """Make any simulation fail the test: the error must come before it."""
     def refuse(*_a: object, **_k: object) -> None:
         raise AssertionError("simulated before checking the options")
-    monkeypatch.setattr(hybrid.simulate, "simulate", refuse)
+    monkeypatch.setattr(hybrid.run.simulate, "simulate", refuse)
 
 
 @pytest.mark.parametrize(("args", "message"), [
@@ -63,7 +63,7 @@ def test_a_failed_write_is_a_clean_error_with_the_summary(tmp_path: Path, capsys
                                                           monkeypatch) -> None:
     def full(*_a: object, **_k: object) -> None:
         raise OSError(errno.ENOSPC, "No space left on device")
-    monkeypatch.setattr(hybrid.outputs, "write_timeseries", full)
+    monkeypatch.setattr(hybrid.run.outputs, "write_timeseries", full)
     out = tmp_path / "run"
     assert main([*QUICK, "--out", str(out)]) == 3
     cap = capsys.readouterr()
@@ -80,7 +80,7 @@ def test_ctrl_c_writes_the_partial_run_and_exits_130(tmp_path: Path, capsys,
         if calls[0] == 300:
             raise KeyboardInterrupt
         return real(*args)
-    monkeypatch.setattr(hybrid.simulate, "formation_kernel", kernel)
+    monkeypatch.setattr(hybrid.run.simulate, "formation_kernel", kernel)
     out = tmp_path / "run"
     assert main(["simulate", "example", "--duration", "100000", "--no-plots",
                  "--out", str(out)]) == 130

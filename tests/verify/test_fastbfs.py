@@ -39,7 +39,7 @@ def test_table_finds_every_row_across_growth(width, count, seed):
     for n, r in enumerate(rows):
         if (n + 1) * 10 > (table.shape[0] - 1) * fastbfs.FILL_TENTHS:
             table = fastbfs.new_table(n + 1)
-            fastbfs._rehash(store, n, table)
+            fastbfs.rehash(store, n, table)
         assert fastbfs.add(store, table, n, np.frombuffer(r, np.uint8)) == n
     for n, r in enumerate(rows):
         assert fastbfs.add(store, table, len(rows), np.frombuffer(r, np.uint8)) == n

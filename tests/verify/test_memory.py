@@ -75,7 +75,7 @@ def test_the_livelock_check_names_the_cap_it_took_from_the_memory(capsys) -> Non
     net = compile_network(load_protocol(str(EXAMPLES / "acs_v2.yaml")), build_topology("ring", 4),
                           "discrete")
     per_state = liveness.BYTES_PER_STATE_COMPILED + fastbfs.packed_width(
-        fastbfs.slot_bits(net._flat.radix))
+        fastbfs.slot_bits(net.program.radix))
     assert code == 3 and out["verdict"] == "inconclusive", out
     words = out["limit"].split()
     assert out["limit"].startswith("memory's states cap ") and out["limit"].endswith(
@@ -179,7 +179,7 @@ def test_a_check_runs_under_an_address_space_limit(args) -> None:
 
     acs = str(Path(__file__).resolve().parents[2] / "examples" / "protocols" / "acs_v2.yaml")
     done = subprocess.run(
-        [sys.executable, "-c", "import sys; from fsmspec.cli import main; sys.exit(main("
+        [sys.executable, "-c", "import sys; from fsmspec.cli.main import main; sys.exit(main("
          "sys.argv[1:]))", "check", acs, "-n", "3", "-q", "-p", "deadlock,invariants", *args],
         preexec_fn=cap, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]

@@ -18,9 +18,9 @@ import numpy as np
 from fsmspec.checks.compose.safety import (
     CompositionReport,
     LinkNetwork,
-    _left,
-    _links,
     applicability,
+    limits_left,
+    link_edges,
     link_network,
     window_network,
 )
@@ -74,8 +74,8 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     stand-ins): then it is a livelock. A window larger than WINDOW_STATES states (or than
     what --max-states leaves) is not searched, and the link's lasso is reported."""
     require_machines(net.protocol, net.graph)
-    from fsmspec.checks.api import CheckReport
     from fsmspec.checks.liveness import lasso_trace
+    from fsmspec.checks.report import CheckReport
 
     problems = applicability(net.protocol)
     if problems:
@@ -83,7 +83,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
     limits = limits or Limits()
     start = time.perf_counter()
     totals = [0, 0, 0]
-    links = _links(net)
+    links = link_edges(net)
     largest, done, windows, widest = (0, links[0] if links else (0, 0)), 0, 0, 0
 
     def report(verdict: str, reason: str = "", trace=None, cycle: int | None = None,
@@ -102,8 +102,9 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
 
     for i, j in links:
         ln = link_network(net, i, j)
-        graph, found, stop = _own_cycle(ln, {frozenset((i, j))}, _left(limits, totals[0], start),
-                                        progress, len(links) == 1 and not ln.stand_ins)
+        left = limits_left(limits, totals[0], start)
+        graph, found, stop = _own_cycle(ln, {frozenset((i, j))}, left, progress,
+                                        len(links) == 1 and not ln.stand_ins)
         if graph is None:
             totals[0] += stop.stats.states
             return report("inconclusive", limit=stop.limit)
@@ -118,7 +119,7 @@ def check_compositional_livelock(net: Network, limits: Limits | None = None,
         whole = len(window) == len(links)  # then a cycle with any step is a livelock
         if len(window) > 1:
             wn = window_network(net, window)
-            left = _left(limits, totals[0], start)
+            left = limits_left(limits, totals[0], start)
             cap = WINDOW_STATES if left.max_states is None else left.max_states
             mine = {frozenset(e) for e in (window if whole else ((i, j),))}
             wgraph, wfound, wstop = _own_cycle(wn, mine, replace(left, max_states=cap),

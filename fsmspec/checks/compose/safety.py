@@ -61,8 +61,8 @@ from fsmspec.lang.model import (
     Transition,
     Trigger,
 )
-from fsmspec.output.trace import Trace, label_trace
 from fsmspec.semantics.network import Network, State
+from fsmspec.semantics.trace import Trace, label_trace
 from textio.errors import Diagnostic, SpecError
 from verify import Limits, Stats, explore
 from verify.memory import peak_rss
@@ -148,7 +148,7 @@ class LinkNetwork:
         for s in range(nl, len(state)):
             v = state[s]
             out[s - nl + nf] = int(owners[v]) if s >= nl + len(full.queues) else v
-        return full._pack(out)
+        return full.pack(out)
 
 
 def _acquires(template: Template, resource: str) -> bool:
@@ -156,12 +156,12 @@ def _acquires(template: Template, resource: str) -> bool:
                for tr in template.transitions for a in tr.actions)
 
 
-def _links(net: Network) -> list[tuple[int, int]]:
+def link_edges(net: Network) -> list[tuple[int, int]]:
     """The graph's edges (i < j), in order."""
     return [tuple(sorted(e)) for e in sorted(net.graph.edges, key=sorted)]  # type: ignore[misc]
 
 
-def _left(limits: Limits, states: int, start: float) -> Limits:
+def limits_left(limits: Limits, states: int, start: float) -> Limits:
     """What remains of `limits` after `states` states and the time since `start`."""
     return replace(limits, max_states=None if limits.max_states is None else
                    max(limits.max_states - states, 0),
@@ -193,7 +193,7 @@ def window_network(full: Network, links: tuple[tuple[int, int], ...]) -> LinkNet
                     invariants=())
     net = Network(proto, full.graph, full.time, keep)
     index = tuple(-1 if m.template.name in names
-                  else full._machine_of[(m.template.name, m.vehicle, m.peer)]
+                  else full.machine_of[(m.template.name, m.vehicle, m.peer)]
                   for m in net.machines)
     return LinkNetwork(links[0], net, frozenset(k for k, f in enumerate(index) if f < 0), index,
                        links if len(links) > 1 else ())
@@ -271,7 +271,7 @@ def _values(full: Network, ln: LinkNetwork, slot: int, column: np.ndarray) -> np
     """A column of link-network states as values of the full network's `slot`."""
     nf, nq = len(full.machines), len(full.queues)
     if slot < nf:
-        return column // full._minfo[slot].clocks
+        return column // full.machine_info[slot].clocks
     if slot < nf + nq:
         return column.astype(np.int64)
     return ln.owner_map()[column]
@@ -319,8 +319,8 @@ def check_compositional(net: Network, properties: tuple[str, ...],
     that no link network uses. A step of the full network projects onto a step of each link
     network by the same transitions, so what is named is never used by the full network
     either; what a link network uses, the full network may not (its stand-ins do more)."""
-    from fsmspec.checks.api import CheckReport, violation_kind  # check.py dispatches here
     from fsmspec.checks.coverage import Coverage, unreached, untaken
+    from fsmspec.checks.report import CheckReport, violation_kind
 
     problems = applicability(net.protocol)
     if problems:
@@ -331,7 +331,7 @@ def check_compositional(net: Network, properties: tuple[str, ...],
     instances = [_Instance(net, k, slots, table)
                  for k, (slots, table) in enumerate(conjunct_tables(net))] if invariants else []
     totals = [0, 0, 0]  # states, transitions, depth
-    links = _links(net)
+    links = link_edges(net)
     joined = [inst for inst in instances
               if not (len(inst.links) == 1 and inst.within(inst.links[0]))]
     seen: dict[frozenset[int], tuple[LinkNetwork, np.ndarray]] = {}  # states kept for joins
@@ -366,7 +366,7 @@ def check_compositional(net: Network, properties: tuple[str, ...],
                 states.append(s)
 
         result = explore([ln.net.initial_state], predicate.successors, is_deadlock=lambda s: False,
-                         violation=predicate, limits=_left(limits, totals[0], start),
+                         violation=predicate, limits=limits_left(limits, totals[0], start),
                          visit=visit, progress=progress)
         totals[0] += result.stats.states
         totals[1] += result.stats.transitions
@@ -414,16 +414,17 @@ class _LinkPredicate:
                          + len(ln.net.resource_slots))
         # per instance and slot: (column here, clock divisor, whether it is a resource owner)
         nf, nq = len(full.machines), len(full.queues)
-        self.cols = [[(ln.column(full, f), full._minfo[f].clocks if f < nf else 1, f >= nf + nq)
+        info = full.machine_info
+        self.cols = [[(ln.column(full, f), info[f].clocks if f < nf else 1, f >= nf + nq)
                       for f in inst.slots] for inst in local]
         self.owner = ln.owner_map()
         self.choices = [_env_choices(full, ln, inst) for inst in local]
-        self.semantic = any(any(row) for t in ln.net._overflow for row in t) or \
-            any(any(row) for t in ln.net._passive_overflow for row in t)
+        self.semantic = any(any(row) for t in ln.net.overflow_rows for row in t) or \
+            any(any(row) for t in ln.net.passive_overflow_rows for row in t)
 
     def expand(self, s: State) -> list:
         if self.last is None or self.last[0] != s:
-            self.last = (s, self.net._expand(s))
+            self.last = (s, self.net.expand_state(s))
         return self.last[1]
 
     def successors(self, s: State) -> list[State]:
@@ -451,7 +452,7 @@ class _LinkPredicate:
                     "resource (the other links may be waiting for it: a deadlock cannot be "
                     "ruled out link by link)")
         if all(s[r] == 0 for r in self.res):
-            stuck = [net.machines[m].full_name for m in self.links if not net._end[m][s[m]]]
+            stuck = [net.machines[m].full_name for m in self.links if not net.end_states[m][s[m]]]
             if stuck:
                 return f"no step is enabled and {', '.join(stuck)} not in an end state"
         return None
@@ -530,11 +531,11 @@ def _describe_combo(full: Network, inst: _Instance, idx: list[int]) -> str:
     parts = []
     for s, v in zip(inst.slots, idx, strict=True):
         if s < nf:
-            mi = full._minfo[s]
+            mi = full.machine_info[s]
             parts.append(f"{full.machines[s].full_name}={mi.controls[mi.split(v * mi.clocks)[0]]}")
         elif s < nf + nq:
             c, a, b = full.queues[s - nf]
-            content = full._contents[full._chan_id[c]][v]
+            content = full.queue_contents[full.channel_id[c]][v]
             parts.append(f"queue {c}:{a}->{b} [{', '.join(full.signals[x - 1] for x in content)}]")
         else:
             w, r = full.resource_slots[s - nf - nq]

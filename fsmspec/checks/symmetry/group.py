@@ -6,7 +6,8 @@ acts on a global state by moving slots — machine (v, template, peer) → (π v
 FIFO queue (channel, i, j) → (channel, π i, π j), resource (v, r) → (π v, r) — and by relabelling
 the resource-owner values (machine index + 1) through the machine permutation; local states and
 queue contents keep their numbers. That map is an automorphism of the transition system exactly
-when it maps the compiled tables of the network (`Network._active`, `_overflow`, `_passive`,
+when it maps the compiled tables of the network (`Network.active_rows`, `overflow_rows`,
+`passive_rows`,
 `_passive_overflow`: per machine and local state, every entry with its destination local state,
 the queue it reads, the source it accepts, the slots its effects touch and its rendezvous
 partner) onto themselves, so `symmetry_group` keeps only the π for which they are equal as
@@ -248,7 +249,7 @@ _MACHINE, _VEHICLE, _SLOT, _KEEP = range(4)
 
 def _entry_matrix(net: Network) -> tuple[np.ndarray, np.ndarray]:
     """Every compiled entry as a row of ints, and the role of each column."""
-    cats = (net._active, net._overflow, net._passive, net._passive_overflow)
+    cats = (net.active_rows, net.overflow_rows, net.passive_rows, net.passive_overflow_rows)
     nops = max([len(e.ops) for c in cats for t in c for row in t for e in row] + [0])
     roles = [_MACHINE, _KEEP, _KEEP, _KEEP, _KEEP, _KEEP, _KEEP, _VEHICLE, _SLOT, _KEEP, _KEEP,
              _VEHICLE, _KEEP, _KEEP] + [_KEEP, _SLOT, _KEEP] * nops

@@ -28,7 +28,7 @@ The components of Q are tried in the order of their first-discovered representat
 one reported, if any, has the least breadth-first depth of all fair components (the initial
 state is fixed by G): the lasso's stem is a shortest path, as in the unreduced check, and its
 cycle is the one `verify.liveness.fair_lasso` finds in D. The compiled engine lists Q's edges
-(8 bytes each) and lifts with a kernel; the pure engine does the same over `Network._expand`
+(8 bytes each) and lifts with a kernel; the pure engine does the same over `Network.expand_state`
 (states that are tuples, and a cross-check).
 As in `fsmspec.liveness`, a states limit leaves the representatives stored to be searched
 (a fair lift among them is a livelock), and the stored ones are searched while the
@@ -50,7 +50,6 @@ from scipy.sparse.csgraph import connected_components
 from fsmspec.checks import fairscc
 from fsmspec.checks import liveness as _liveness
 from fsmspec.checks import safety as fastcheck
-from fsmspec.checks.api import CheckReport, probe_limits
 from fsmspec.checks.liveness import (
     BYTES_PER_STATE,
     BYTES_PER_STATE_COMPILED,
@@ -59,27 +58,28 @@ from fsmspec.checks.liveness import (
     STATES_LIMITS,
     EarlySearches,
     Graph,
-    _progress_arrays,
-    _report,
     agents,
     check_livelock,
     info_movers,
     lasso_trace,
     memory_capped,
+    progress_arrays,
     progress_table,
 )
+from fsmspec.checks.report import CheckReport
 from fsmspec.checks.symmetry import group as _symmetry
 from fsmspec.checks.symmetry.group import Symmetry, canonical, symmetry_group
 from fsmspec.checks.symmetry.safety import SymmetryReport
-from fsmspec.output.trace import Trace, label_trace
+from fsmspec.checks.unreduced import probe_limits
 from fsmspec.semantics import kernel
 from fsmspec.semantics.network import Network, State, require_machines
+from fsmspec.semantics.trace import Trace, label_trace
 from verify import Limits, Result, Stats
 from verify import fastbfs as _fastbfs
 from verify.bfs import Watch
 from verify.fastbfs import (
-    _grown,
     find,
+    grown,
     insert,
     new_table,
     pack,
@@ -214,11 +214,11 @@ class _CompiledQuotient:
 
     def __init__(self, net: Network, group: Symmetry, store, parent, table) -> None:
         self.net, self.group = net, group
-        flat = net._flat
+        flat = net.program
         self.store, self.parent, self.table = store, parent, table
         self.bits = slot_bits(flat.radix)
         self.out, self.desc = flat.buffers()
-        self.ptab, self.locbase = _progress_arrays(net)
+        self.ptab, self.locbase = progress_arrays(net)
         self.packed = np.zeros(packed_width(self.bits), np.uint8)
         self.sym = (group.src, group.skip, group.owner, group.res_base,
                     np.zeros(flat.width, np.uint8), np.zeros(flat.width, np.int64))
@@ -230,7 +230,7 @@ class _CompiledQuotient:
         src, dst = np.empty(cap, np.int32), np.empty(cap, np.int32)
         for lo in range(0, n, EDGE_STATES):
             e = _quotient_edges(lo, min(n, lo + EDGE_STATES), n, self.store, self.table,
-                                self.bits, self.net._flat.prog, self.ptab, self.locbase,
+                                self.bits, self.net.program.prog, self.ptab, self.locbase,
                                 self.out, self.desc, self.packed, *self.sym, self.state, src, dst)
             parts.append((src[:e].copy(), dst[:e].copy()))
             if (stop := watch.poll(stats)) is not None:
@@ -238,7 +238,7 @@ class _CompiledQuotient:
         return tuple(np.concatenate(p) for p in zip(*parts, strict=True))
 
     def path(self, k):
-        row, out = np.zeros(self.net._flat.width, np.uint8), []
+        row, out = np.zeros(self.net.program.width, np.uint8), []
         while k >= 0:
             unpack(self.store[k], self.bits, row)
             out.append(row.tobytes())
@@ -246,7 +246,7 @@ class _CompiledQuotient:
         return tuple(reversed(out))
 
     def lift(self, start, c, label, n, watch, stats):
-        flat, width = self.net._flat, packed_width(self.bits)
+        flat, width = self.net.program, packed_width(self.bits)
         room = LIFT_FIRST + flat.bound
         lstore, ltable = np.zeros((room, width), np.uint8), new_table(room)
         edges = room * 4
@@ -263,13 +263,13 @@ class _CompiledQuotient:
             count, e = int(counters[COUNT]), int(counters[EDGES])
             if code == GROW_STATES:
                 room = 2 * room
-                lstore, enabled = _grown(lstore, count, room), _grown(enabled, count, room)
+                lstore, enabled = grown(lstore, count, room), grown(enabled, count, room)
                 enabled[count:] = False
                 ltable = new_table(room)
-                _fastbfs._rehash(lstore, count, ltable)
+                _fastbfs.rehash(lstore, count, ltable)
             elif code == GROW_EDGES:
                 edges = 2 * edges
-                lsrc, ldst, lmov = (_grown(x, e, edges) for x in (lsrc, ldst, lmov))
+                lsrc, ldst, lmov = (grown(x, e, edges) for x in (lsrc, ldst, lmov))
             if (stop := watch.poll(stats)) is not None:
                 return stop
         count, e = int(counters[COUNT]), int(counters[EDGES])
@@ -283,7 +283,7 @@ class _CompiledQuotient:
 
 
 class _PythonQuotient:
-    """The reduced breadth-first search itself, over `Network._expand` and `Symmetry.canon`."""
+    """The reduced breadth-first search itself, over `Network.expand_state` and `Symmetry.canon`."""
 
     def __init__(self, net: Network, group: Symmetry, limits: Limits, watch: Watch,
                  t0: float) -> None:
@@ -316,7 +316,7 @@ class _PythonQuotient:
         """Q's edges from representative k (storing new representatives when `store`)."""
         s, group = self.order[k], self.group
         quiet = not self.is_progress(s)
-        for info, t in self.net._expand(s):
+        for info, t in self.net.expand_state(s):
             r = group.canon(t)
             if store:
                 self.transitions += 1
@@ -356,7 +356,7 @@ class _PythonQuotient:
         cursor = 0
         while cursor < len(order):
             here = np.zeros(agents(net), bool)
-            for info, t in net._expand(order[cursor]):
+            for info, t in net.expand_state(order[cursor]):
                 ag = info_movers(net, info)
                 here[[a for a in ag if a >= 0]] = True
                 if info[0] == "loss" or self.is_progress(t):
@@ -382,7 +382,7 @@ class _PythonQuotient:
 def _search(net: Network, q: _Quotient, n: int, cut: str, base: Stats, watch: Watch,
             t0: float, report: SymmetryReport) -> CheckReport:
     """Q's components among the first n representatives, each lifted and tested in turn (see
-    the module docstring); the verdict as `fsmspec.liveness._report` gives it."""
+    the module docstring); the verdict as `fsmspec.checks.liveness` gives it."""
     props = ("livelock",)
 
     def stats() -> Stats:
@@ -425,7 +425,7 @@ def _search(net: Network, q: _Quotient, n: int, cut: str, base: Stats, watch: Wa
     except KeyboardInterrupt:
         return CheckReport(net, "inconclusive", "livelock", "", None, stats(), "interrupted",
                            props, report)
-    return replace(_report(net, cut, stats(), int(count)),
+    return replace(_liveness.livelock_report(net, cut, stats(), int(count)),
                    symmetry=replace(report, lifted=lifted))
 
 
@@ -453,7 +453,7 @@ def _violated(net: Network, d: _Lifted, stem: tuple[State, ...], always: np.ndar
     head = label_trace(net, stem)
     trace = Trace(head.states + cycle.states[1:], head.steps + cycle.steps)
     found = (trace, reason, len(stem) - 1)
-    return replace(_report(net, cut, stats, components, found), symmetry=report)
+    return replace(_liveness.livelock_report(net, cut, stats, components, found), symmetry=report)
 
 
 def check_livelock_reduced(net: Network, limits: Limits | None = None,
@@ -494,7 +494,7 @@ def check_livelock_reduced(net: Network, limits: Limits | None = None,
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if limits.max_states is not None:
         return _check(net, group, limits, progress, compiled, t0)
-    width = packed_width(slot_bits(net._flat.radix)) if compiled else 0
+    width = packed_width(slot_bits(net.program.radix)) if compiled else 0
     per_state = BYTES_PER_STATE_COMPILED + width + QUOTIENT_BYTES if compiled \
         else BYTES_PER_STATE
     return memory_capped(limits, per_state, 0.5, "representative",

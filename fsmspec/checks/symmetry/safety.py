@@ -15,12 +15,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from fsmspec.checks.api import SAFETY, CheckReport, check_network, probed, violation_kind
 from fsmspec.checks.coverage import Coverage
+from fsmspec.checks.report import SAFETY, CheckReport, violation_kind
 from fsmspec.checks.safety import explore_network
 from fsmspec.checks.symmetry.group import Symmetry, symmetry_group
-from fsmspec.output.trace import label_trace
+from fsmspec.checks.unreduced import check_unreduced, probed
 from fsmspec.semantics.network import Network, State
+from fsmspec.semantics.trace import label_trace
 from verify import Limits, Stats, explore
 
 
@@ -73,7 +74,9 @@ def check_reduced(net: Network, limits: Limits | None = None,
     """
     group = symmetry_group(net)
     if group.trivial:
-        report = check_network(net, limits, progress, engine, properties, coverage=coverage)
+        compiled = engine == "compiled" or (engine == "auto"
+                                            and isinstance(net.initial_state, bytes))
+        report = check_unreduced(net, limits, progress, compiled, properties, "bfs", coverage)
         return replace(report, symmetry=SymmetryReport(group, report.stats.states))
     deadlocks, invariants = "deadlock" in properties, "invariants" in properties
     limits = limits or Limits()

@@ -1,4 +1,4 @@
-"""Counterexamples as data: the labelled steps of a trace, a per-vehicle table and JSON.
+"""Counterexamples for readers: a per-vehicle table and JSON of a labelled trace.
 
 A trace from the checker is a sequence of global states; each consecutive pair is matched to the
 step of the network that connects them (the first in the network's deterministic order), so the
@@ -10,32 +10,9 @@ it as `@ticks` (e.g. `link->1=Wait@4`).
 from __future__ import annotations
 
 import textwrap
-from collections.abc import Sequence
-from dataclasses import dataclass
 
 from fsmspec.semantics.network import Network, State, Step
-
-
-@dataclass(frozen=True)
-class Trace:
-    """A counterexample: states s0..sk and the steps between them."""
-
-    states: tuple[State, ...]
-    steps: tuple[Step, ...]
-
-    def __len__(self) -> int:
-        return len(self.steps)
-
-
-def label_trace(net: Network, states: Sequence[State]) -> Trace:
-    """Recover the step between each pair of consecutive states."""
-    steps = []
-    for a, b in zip(states, states[1:], strict=False):
-        step = next((st for st, target in net.successors(a) if target == b), None)
-        if step is None:
-            raise ValueError("the trace does not follow the network's successor relation")
-        steps.append(step)
-    return Trace(tuple(states), tuple(steps))
+from fsmspec.semantics.trace import Trace
 
 
 def vehicle_cells(net: Network, step: Step) -> dict[int, str]:

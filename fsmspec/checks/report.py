@@ -1,0 +1,78 @@
+"""What a check reports: the verdict of one search with its counterexample and statistics,
+and the properties a check can be asked for."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from fsmspec.checks.coverage import Coverage
+from fsmspec.lang.model import Protocol
+from fsmspec.semantics.network import Network
+from fsmspec.semantics.trace import Trace, label_trace
+from verify import Stats
+
+if TYPE_CHECKING:
+    from fsmspec.checks.compose.safety import CompositionReport
+    from fsmspec.checks.symmetry.safety import SymmetryReport
+
+PROPERTIES = ("deadlock", "invariants", "livelock")
+SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first search
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """The verdict of one check, with its counterexample (labelled) and statistics."""
+
+    network: Network
+    verdict: str  # "holds" | "violated" | "inconclusive"
+    kind: str
+    reason: str
+    trace: Trace | None
+    stats: Stats
+    limit: str
+    properties: tuple[str, ...] = SAFETY
+    symmetry: SymmetryReport | None = None  # with symmetry reduction (fsmspec.symcheck)
+    cycle_start: int | None = None  # livelock: the trace state where the cycle begins
+    components: int | None = None  # livelock: strongly connected components examined
+    composition: CompositionReport | None = None  # link by link (fsmspec.compose)
+    # after a search that stored every reachable state: per template, the control states no
+    # instance visits (fsmspec.coverage); None when not known (a search cut short; with
+    # --compositional, those no link network visits)
+    unreached: tuple[tuple[str, tuple[str, ...]], ...] | None = None
+    # the same for transitions (indices in the template), when asked for (coverage=True)
+    untaken: tuple[tuple[str, tuple[int, ...]], ...] | None = None
+    # a violation: whether its counterexample is a shortest one (breadth-first), and, when a
+    # breadth-first search stopped at a limit after a depth-first probe had found it, the
+    # length every counterexample has at least (the depth the search had checked completely)
+    shortest: bool = True
+    at_least: int | None = None
+
+    @property
+    def exit_code(self) -> int:
+        return {"holds": 0, "violated": 1, "inconclusive": 3}[self.verdict]
+
+
+def default_properties(protocol: Protocol) -> tuple[str, ...]:
+    """What `fsmspec check` verifies when no --property is given: everything the file
+    declares. Deadlocks always; the invariants if it declares any; livelock if it declares a
+    progress state (a file that says what progress is asks whether it can be avoided forever)."""
+    declares_progress = any(s.progress for t in protocol.templates for s in t.states)
+    return (("deadlock",) + (("invariants",) if protocol.invariants else ())
+            + (("livelock",) if declares_progress else ()))
+
+
+def safety_report(net: Network, result, properties, search: str, cover: Coverage) -> CheckReport:
+    """The report of a search's `result`, its trace labelled."""
+    trace = label_trace(net, result.trace) if result.trace else None
+    kind = violation_kind(net, result.kind, result.trace)
+    return CheckReport(net, result.verdict, kind, result.reason, trace, result.stats,
+                       result.limit, tuple(p for p in SAFETY if p in properties),
+                       shortest=search == "bfs", **cover.fields(result.verdict))
+
+
+def violation_kind(net: Network, kind: str, trace) -> str:
+    """A "violation" whose final state has no semantic error is a broken invariant."""
+    if kind == "violation" and net.semantic_error(trace[-1]) is None:
+        return "invariant"
+    return kind
