@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../fsmspec/protocol.schema.json
+# yaml-language-server: $schema=../../fsmspec/lang/protocol.schema.json
 protocol: hello
 description: Each vehicle greets each neighbour once and waits for the answer.
 signals: [hello, welcome]

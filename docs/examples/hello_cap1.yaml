@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../fsmspec/protocol.schema.json
+# yaml-language-server: $schema=../../fsmspec/lang/protocol.schema.json
 protocol: hello_cap1
 description: hello with one-message queues (deadlocks).
 signals: [hello, welcome]

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../fsmspec/protocol.schema.json
+# yaml-language-server: $schema=../../fsmspec/lang/protocol.schema.json
 protocol: hold
 description: a link asks its peer over a rendezvous; each vehicle's modem is held only while a link is busy.
 signals: [req]

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../fsmspec/protocol.schema.json
+# yaml-language-server: $schema=../../fsmspec/lang/protocol.schema.json
 protocol: modem
 description: each link points the vehicle's one optical modem; invariants say what must hold.
 signals: [req]

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../fsmspec/protocol.schema.json
+# yaml-language-server: $schema=../../fsmspec/lang/protocol.schema.json
 protocol: relay
 description: a vehicle with three or more neighbours relays what it hears; the others only listen.
 signals: [news]

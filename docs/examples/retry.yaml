@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../fsmspec/protocol.schema.json
+# yaml-language-server: $schema=../../fsmspec/lang/protocol.schema.json
 protocol: retry
 description: both ends ask at once, neither can answer while asking; both time out, cancel and retry.
 signals: [req]

@@ -1,4 +1,4 @@
-# yaml-language-server: $schema=../../fsmspec/protocol.schema.json
+# yaml-language-server: $schema=../../fsmspec/lang/protocol.schema.json
 protocol: zeno
 description: toggles that flip forever while timers run; time could pass in every state of that cycle, so under discrete time it is no livelock (time is fair).
 signals: []
