@@ -1,4 +1,5 @@
-"""Reading the fenced blocks of docs/language.md and running its console sessions.
+"""Reading the fenced blocks of docs/language.md, docs/cli.md and docs/results.md, and running
+their console sessions.
 
 A block may be preceded by HTML comments (one per line, blank lines allowed between them and
 the fence) that say what the test expects of it:
@@ -28,6 +29,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "language.md"
+# The pages whose blocks are executed: the language reference, the command line, the results.
+PAGES = (DOC, ROOT / "docs" / "cli.md", ROOT / "docs" / "results.md")
 
 _FENCE = re.compile(r"^```(\w*)\s*$")
 _MARKER = re.compile(r"^<!--\s*([a-z]+)\s*(?::\s*(.*?))?\s*-->\s*$")
@@ -39,10 +42,17 @@ class Block:
     text: str
     line: int  # 1-based line of the opening fence
     markers: dict[str, str] = field(default_factory=dict)
+    page: str = "docs/language.md"  # relative to the repository
 
     @property
     def id(self) -> str:
-        return f"{self.lang}@L{self.line}"
+        stem = Path(self.page).stem
+        return f"{self.lang}@L{self.line}" if stem == "language" else f"{stem}:{self.lang}@L{self.line}"
+
+
+def all_blocks() -> list[Block]:
+    """Every fenced block of every executed page (PAGES), in order."""
+    return [b for page in PAGES for b in blocks(page)]
 
 
 def blocks(path: Path = DOC) -> list[Block]:
@@ -67,7 +77,8 @@ def blocks(path: Path = DOC) -> list[Block]:
             if mm := _MARKER.match(lines[k]):
                 markers[mm.group(1)] = mm.group(2) or ""
             k -= 1
-        out.append(Block(m.group(1), "\n".join(lines[start + 1:j]) + "\n", start + 1, markers))
+        out.append(Block(m.group(1), "\n".join(lines[start + 1:j]) + "\n", start + 1, markers,
+                         str(path.relative_to(ROOT))))
         i = j + 1
     return out
 
@@ -152,4 +163,4 @@ def update(path: Path = DOC) -> int:
 if __name__ == "__main__":  # pragma: no cover
     if sys.argv[1:] != ["--update"]:
         sys.exit(__doc__)
-    sys.exit(update())
+    sys.exit(max(update(page) for page in PAGES))

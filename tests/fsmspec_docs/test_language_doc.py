@@ -1,5 +1,5 @@
-"""docs/language.md is executable: every YAML example parses (or fails as the page says) and
-every console session prints what the page shows."""
+"""docs/language.md, docs/cli.md and docs/results.md are executable: every YAML example parses (or fails as the page says) and
+every console session prints what the page shows (doc_blocks.PAGES)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ import pytest
 
 from fsmspec import SpecError, build_topology, parse_protocol_text
 
-from .doc_blocks import ROOT, blocks, commands, normalize, run_session
+from .doc_blocks import ROOT, all_blocks, commands, normalize, run_session
 
-BLOCKS = blocks()
+BLOCKS = all_blocks()
 YAML = [b for b in BLOCKS if b.lang == "yaml"]
 CONSOLE = [b for b in BLOCKS if b.lang == "console"]
 KNOWN_MARKERS = {"invalid", "warning", "file", "topology"}
@@ -20,7 +20,7 @@ def test_the_page_has_examples_of_every_kind():
     assert len(CONSOLE) >= 5
     assert any("invalid" in b.markers for b in YAML)
     assert any("warning" in b.markers for b in YAML)
-    assert {b.lang for b in BLOCKS} <= {"yaml", "console", "text"}, "unexpected fence language"
+    assert {b.lang for b in BLOCKS} <= {"yaml", "console", "text", "json"}, "unexpected fence language"
 
 
 @pytest.mark.parametrize("block", BLOCKS, ids=lambda b: b.id)
@@ -31,7 +31,7 @@ def test_markers_are_known(block):
 @pytest.mark.parametrize("block", YAML, ids=lambda b: b.id)
 def test_yaml_example(block):
     # Outside files, pad the text so that diagnostics name the page's own lines.
-    name, text = "docs/language.md", "\n" * block.line + block.text
+    name, text = block.page, "\n" * block.line + block.text
     if "file" in block.markers:
         path = ROOT / block.markers["file"]
         assert path.read_text(encoding="utf-8") == block.text, \
@@ -61,10 +61,10 @@ def test_console_session(block):
         assert normalize(output) == normalize(cmd.expected), f"$ {cmd.line}"
 
 
-def test_every_file_under_docs_examples_is_shown_on_the_page():
+def test_every_file_under_docs_examples_is_shown_on_a_page():
     shown = {b.markers["file"] for b in BLOCKS if "file" in b.markers}
     files = {str(p.relative_to(ROOT)) for p in (ROOT / "docs" / "examples").glob("*.yaml")}
-    assert files <= shown, f"not shown on the page: {sorted(files - shown)}"
+    assert files <= shown, f"not shown on any page: {sorted(files - shown)}"
 
 
 def test_normalize_hides_only_timings():
