@@ -1,6 +1,6 @@
 """Communication channels: acoustic (omnidirectional, slow) and optical (directional, fast).
 
-Domain.md s.7.  Pure functions and small frozen configs plus explicit state arrays, so that the
+docs/model.md §7.  Pure functions and small frozen configs plus explicit state arrays, so that the
 simulator loop can call them per step without hidden state.  Randomness only through the numpy
 ``Generator`` passed in, with a fixed number of draws per call, so a seed fixes every outcome.
 
@@ -27,7 +27,7 @@ from hybrid.numerics import jit, wrap_angle
 from hybrid.vehicle.paths import from_abreast, path_pose
 
 SOUND_SPEED = 1500.0  # m/s
-#: Beer-Lambert attenuation coefficients c [1/m] (domain.md s.7).
+#: Beer-Lambert attenuation coefficients c [1/m] (docs/model.md §7.2).
 WATER_ATTENUATION = {"pure_sea": 0.056, "clear_ocean": 0.151, "coastal": 0.398, "harbour": 2.19}
 
 

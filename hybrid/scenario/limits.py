@@ -1,6 +1,6 @@
 """Limits of a scenario's numbers that are not a type's range: a run is a whole number of
 fixed steps, its samples fit in memory, lanes, paths and speeds are physically sensible (the
-speeds within the vehicles' top speed, docs/domain.md's presets: about 1.6 m/s), the gains
+speeds within the vehicles' top speed, the presets of docs/model.md §2: about 1.6 m/s), the gains
 finite and bounded, and every vehicle's yaw LQR, designed at u_f as the run designs it, stable.
 The checks that need several keys report on a :class:`Fields`, located at the key to change."""
 
@@ -74,8 +74,8 @@ MAX_PATH_LENGTH = 1e9  # one lap or the whole open path [m]
 MAX_HEADING_DEG = 360.0  # |path.heading_deg|: one turn either way (1e300 lost the closure)
 MAX_LEGS = 10_000  # lawn-mower legs: 1e8 legs took minutes to build, then gigabytes per lane
 
-# Gains of the coordination law, the yaw LQR's Bryson maxima and the guidance (docs/domain.md
-# s.3-5): (lo, hi, unit, why). Finite is checked by Fields.number; positive where lo > 0.
+# Gains of the coordination law, the yaw LQR's Bryson maxima and the guidance (docs/model.md
+# §3-5): (lo, hi, unit, why). Finite is checked by Fields.number; positive where lo > 0.
 GAINS: dict[str, tuple[float, float, str, str]] = {
     "coordination.K_u": (0.0, 100.0, "1/s", "at 100 1/s one centimetre of along-path error "
                          "asks for 1 m/s, most of the vehicles' speed range (top speed about "
@@ -159,7 +159,7 @@ def legs(f: Fields, node: Node | None) -> int:
     return n
 
 
-# The masses of the model with added mass (docs/domain.md s.2): (total, rigid, added, what).
+# The masses of the model with added mass (docs/model.md §2): (total, rigid, added, what).
 MASSES = (("m_u", "m", "X_udot", "surge mass", "kg"), ("m_v", "m", "Y_vdot", "sway mass", "kg"),
           ("m_r", "I_z", "N_rdot", "yaw inertia", "kg m^2"))
 

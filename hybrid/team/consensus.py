@@ -1,4 +1,4 @@
-"""Consensus on path parameters: the coordination law acting on surge references (s.5).
+"""Consensus on path parameters: the coordination law on surge references (docs/model.md §5).
 
     u_ref,i = sat( u_ff,i - K_u K_sn sum_j a_ij (S_i - S_hat_ij) )          (Laplacian form)
     u_ref,i = sat( u_ff,i - K_u K_sn (1/deg_i) sum_j a_ij (S_i - S_hat_ij) )  (mean form)

@@ -1,4 +1,4 @@
-"""Event-triggered estimators of path parameters, SCS and ACS (domain.md s.6).
+"""Event-triggered estimators of path parameters, SCS and ACS (docs/model.md §6).
 
 Every estimate runs open loop at the nominal rate u_f / K_sn between communications and is reset
 to the received value (plus rate x delay when the delay is known).  Because the rate is common

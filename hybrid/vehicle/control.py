@@ -1,4 +1,4 @@
-"""Inner loops: LQR yaw controller and nonlinear surge-speed controller (domain.md s.3).
+"""Inner loops: LQR yaw controller and nonlinear surge-speed controller (docs/model.md §3).
 
 Yaw (seed s.3.1.1): the sway-yaw subsystem is linearised at the nominal surge u0 with state
 x = [v, r, psi - psi_ref] and input tau_r; Q and R follow Bryson's rule (diagonal), the gain is
@@ -37,7 +37,7 @@ class YawDesignError(ValueError):
 
 
 def sway_yaw_linearization(params: VehicleParams, u0: float) -> tuple[np.ndarray, np.ndarray]:
-    """(A, B) of the sway-yaw-heading-error model linearised at surge ``u0`` (domain.md s.3)."""
+    """(A, B) of the sway-yaw-heading-error model linearised at ``u0`` (docs/model.md §3.1)."""
     p = params
     d_v0, d_r0 = -p.Y_v, -p.N_r
     a = np.array(

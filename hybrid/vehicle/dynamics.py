@@ -1,4 +1,4 @@
-"""3-DOF MEDUSA dynamics, thruster allocation and a fixed-step RK4 integrator (domain.md s.2).
+"""3-DOF MEDUSA dynamics, thruster allocation and a fixed-step RK4 integrator (docs/model.md §2).
 
 State of vehicle i is the row ``X[i] = (x, y, psi, u, v, r)``; ``X`` has shape (n, 6).
 ``u, v`` are velocities relative to the water: with a constant, irrotational ocean current the

@@ -1,4 +1,4 @@
-"""Line-of-sight (LOS) and integral LOS (ILOS) path-following guidance (domain.md s.4).
+"""Line-of-sight (LOS) and integral LOS (ILOS) path-following guidance (docs/model.md §4.2).
 
 Conventions: alpha is the path tangent angle at the closest point (x_p, y_p), and the cross-track
 error is positive when the vehicle is to starboard of the path direction:

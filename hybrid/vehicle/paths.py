@@ -1,11 +1,11 @@
-"""Planar paths made of straight lines and circular arcs, parameterised by arc length (s.4).
+"""Planar paths of lines and circular arcs, parameterised by arc length (docs/model.md §4.1).
 
 A path is a table of segments, one row each: (s0, L, x0, y0, alpha0, kappa, r0, rs) with s0 the
 arc length where the segment starts, L its length, (x0, y0, alpha0) its start pose, kappa its
 curvature (0 for a line; > 0 turns to starboard, i.e. alpha grows with s), and (r0, rs) the map
 to the *abreast coordinate* s_ref = r0 + rs (s - s0): the arc length of the formation's reference
 path.  Offsetting a path laterally keeps lines and arcs (radius R -/+ offset) and keeps r0, so
-vehicles with equal s_ref are abreast whatever their lane (domain.md s.4).
+vehicles with equal s_ref are abreast whatever their lane (docs/model.md §4.1).
 
 Closed paths (race-track) keep s unwrapped (laps accumulate) so progress is continuous; open
 paths (lawn-mower) are extended beyond both ends by their tangent lines, which is what LOS does

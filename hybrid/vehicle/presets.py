@@ -1,4 +1,4 @@
-"""Vehicle parameter presets for MEDUSA-class vehicles (domain.md section 2).
+"""Vehicle parameter presets for MEDUSA-class vehicles (docs/model.md §2).
 
 Two presets, with SNAME signs (hydrodynamic derivatives negative):
 

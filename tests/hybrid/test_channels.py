@@ -1,4 +1,4 @@
-"""Acoustic and optical channel models (domain.md s.7)."""
+"""Acoustic and optical channel models (docs/model.md §7)."""
 
 from __future__ import annotations
 

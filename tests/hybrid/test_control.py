@@ -23,7 +23,7 @@ from tests.hybrid.helpers import heading_step, settling_time
 
 
 def test_linearization_matches_jacobian_of_nonlinear_model() -> None:
-    """A of domain.md s.3 equals the numerical Jacobian of the full model at (u0, 0, 0)."""
+    """A of docs/model.md §3.1 equals the numerical Jacobian of the full model at (u0, 0, 0)."""
     p = FAROL
     u0 = NOMINAL_SPEED
     a, b = sway_yaw_linearization(p, u0)

@@ -1,4 +1,4 @@
-"""LOS / ILOS: sign conventions and the seed's path-following claims (domain.md s.4)."""
+"""LOS / ILOS: sign conventions and the seed's path-following claims (docs/model.md §4.2)."""
 
 from __future__ import annotations
 
