@@ -43,7 +43,7 @@ def test_the_schema_is_a_valid_draft_2020_12_schema():
 
 def test_the_accessor_returns_the_packaged_file_as_a_fresh_dict():
     path = schema_path()
-    assert path.name == "protocol.schema.json" and path.parent.name == "fsmspec"
+    assert path.name == "protocol.schema.json" and path.parent.name == "lang"
     assert json.loads(path.read_text(encoding="utf-8")) == protocol_schema()
     protocol_schema()["title"] = "changed"
     assert protocol_schema()["title"] == "fsmspec protocol"

@@ -161,7 +161,7 @@ def test_projection_far_out_on_a_closed_path_finishes() -> None:
     """Regression: at s = 1e20 `lap += 1` no longer changed lap and the lap loop of
     project_window spun forever (`hybrid simulate` hung, deaf to Ctrl-C). In a subprocess, so
     that a regression fails on its timeout instead of hanging the suite."""
-    code = ("from hybrid import paths as P\n"
+    code = ("from hybrid.vehicle import paths as P\n"
             "rt = P.race_track(30.0, 12.0)\n"
             "for s in (5e18, 1e19, 1e20):\n"
             "    print(rt.project_local(0.0, 0.0, s, back=5.0, ahead=5.0))\n")
