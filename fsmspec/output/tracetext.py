@@ -11,28 +11,8 @@ from __future__ import annotations
 
 import textwrap
 
-from fsmspec.semantics.network import Network, State, Step
-from fsmspec.semantics.trace import Trace
-
-
-def vehicle_cells(net: Network, step: Step) -> dict[int, str]:
-    """What each vehicle did in one step: moves, sends (!), receives (?) and losses."""
-    cells: dict[int, list[str]] = {}
-    for mv in step.moves:
-        m = net.machines[mv.machine]
-        why = step.input if step.cause == "input" and mv is step.moves[0] else ""
-        if step.cause == "timeout" and mv is step.moves[0]:
-            why = "timeout"
-        text = f"{m.name}: {mv.src}->{mv.dst}" + (f" [{why}]" if why else "")
-        cells.setdefault(m.vehicle, []).append(text)
-    for msg in step.received:
-        cells.setdefault(msg.dst, []).append(f"?{msg.signal}<-{msg.src} ({msg.channel})")
-    for msg in step.sent:
-        cells.setdefault(msg.src, []).append(f"!{msg.signal}->{msg.dst} ({msg.channel})")
-    if step.lost is not None:
-        msg = step.lost
-        cells.setdefault(msg.dst, []).append(f"lost {msg.signal} from {msg.src} ({msg.channel})")
-    return {v: "; ".join(parts) for v, parts in cells.items()}
+from fsmspec.semantics.network import Network, State
+from fsmspec.semantics.trace import Trace, readable, vehicle_cells
 
 
 def format_table(net: Network, trace: Trace, final_note: str = "",
@@ -114,21 +94,4 @@ def wrap_words(text: str, width: int) -> list[str]:
 
 def trace_json(net: Network, trace: Trace) -> list[dict]:
     """The trace as JSON-ready data: for each step, what moved, sent, received, and the state."""
-    out = [{"step": 0, "state": net.describe(trace.states[0])}]
-    for k, (step, state) in enumerate(zip(trace.steps, trace.states[1:], strict=True), 1):
-        out.append({
-            "step": k,
-            "kind": step.kind,
-            "cause": step.cause,
-            "input": step.input or None,
-            "moves": [{"vehicle": net.machines[mv.machine].vehicle,
-                       "machine": net.machines[mv.machine].name,
-                       "from": mv.src, "to": mv.dst,
-                       "transition": mv.transition} for mv in step.moves],
-            "sent": [vars(msg) for msg in step.sent],
-            "received": [vars(msg) for msg in step.received],
-            "lost": vars(step.lost) if step.lost else None,
-            "per_vehicle": {str(v): c for v, c in sorted(vehicle_cells(net, step).items())},
-            "state": net.describe(state),
-        })
-    return out
+    return readable(net, trace).as_json()

@@ -47,7 +47,8 @@ class Block:
     @property
     def id(self) -> str:
         stem = Path(self.page).stem
-        return f"{self.lang}@L{self.line}" if stem == "language" else f"{stem}:{self.lang}@L{self.line}"
+        where = f"{self.lang}@L{self.line}"
+        return where if stem == "language" else f"{stem}:{where}"
 
 
 def all_blocks() -> list[Block]:

@@ -1,5 +1,6 @@
-"""docs/language.md, docs/cli.md and docs/results.md are executable: every YAML example parses (or fails as the page says) and
-every console session prints what the page shows (doc_blocks.PAGES)."""
+"""docs/language.md, docs/cli.md and docs/results.md are executable: every YAML example parses
+(or fails as the page says) and every console session prints what the page shows
+(doc_blocks.PAGES)."""
 
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ def test_the_page_has_examples_of_every_kind():
     assert len(CONSOLE) >= 5
     assert any("invalid" in b.markers for b in YAML)
     assert any("warning" in b.markers for b in YAML)
-    assert {b.lang for b in BLOCKS} <= {"yaml", "console", "text", "json"}, "unexpected fence language"
+    assert {b.lang for b in BLOCKS} <= {"yaml", "console", "text", "json"}, \
+        "unexpected fence language"
 
 
 @pytest.mark.parametrize("block", BLOCKS, ids=lambda b: b.id)
