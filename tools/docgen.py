@@ -20,7 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from fsmspec.checks.api import check, check_network
+from fsmspec.checks.api import check_network, check_safety
 from fsmspec.checks.compose.safety import applicability
 from fsmspec.cli.traceout import trace_verdict
 from fsmspec.lang.model import Protocol
@@ -70,7 +70,7 @@ def compositional_cell(path: str, n: int, topology: str) -> str:
     if applicability(protocol):
         return "—"
     def verdict(time: str) -> str:
-        r = check(protocol, build_topology(topology, n), time=time, compositional=True)
+        r = check_safety(protocol, build_topology(topology, n), time=time, compositional=True)
         return r.kind if r.verdict == "violated" else r.verdict
     if protocol.time is None:
         return verdict("untimed")
@@ -79,7 +79,8 @@ def compositional_cell(path: str, n: int, topology: str) -> str:
 
 def check_row(path: str, n: int, topology: str, max_states: int = MAX_STATES) -> Row:
     """Run one check of the table (in a worker process when run in parallel)."""
-    report = check(load_protocol(path), build_topology(topology, n), Limits(max_states, None))
+    report = check_safety(load_protocol(path), build_topology(topology, n),
+                          Limits(max_states, None))
     verdict = report.kind if report.verdict == "violated" else report.verdict
     return Row(n, topology, verdict, report.stats.states, report.stats.depth,
                len(report.trace) if report.trace is not None else None,
@@ -201,7 +202,7 @@ def _examples(protocol: Protocol, path: Path, rows: Sequence[Row]) -> list[str]:
     bad = [r for r in rows if r.verdict in ("deadlock", "violation")]
     if bad:
         r = min(bad, key=lambda r: (r.n, r.steps or 0))
-        rep = check(protocol, build_topology(r.topology, r.n))
+        rep = check_safety(protocol, build_topology(r.topology, r.n))
         title = f"{protocol.name} on {r.topology}, N={r.n}: counterexample, {len(rep.trace)} steps"
         chart = sequence_chart(rep.network, rep.trace, title, trace_verdict(rep))
         out += [f"## Counterexample, N = {r.n} ({r.topology})\n\n",

@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from os import PathLike
 
 import networkx as nx
 
-from fsmspec.checks.compose.safety import check_compositional
-from fsmspec.checks.report import SAFETY, CheckReport
+from fsmspec.checks.compose.livelock import check_compositional_livelock
+from fsmspec.checks.compose.safety import applicability, check_compositional
+from fsmspec.checks.liveness import check_livelock
+from fsmspec.checks.report import SAFETY, CheckReport, CheckResult, resolve_properties
+from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 from fsmspec.checks.symmetry.safety import check_reduced
 from fsmspec.checks.unreduced import check_unreduced
 from fsmspec.lang.model import Protocol
+from fsmspec.lang.parse import load_protocol
 from fsmspec.semantics.network import Network, compile_network, require_machines
+from fsmspec.semantics.topology import build_topology
+from textio.errors import Diagnostic, SpecError
 from verify import Limits, Stats
 
 ENGINES = ("auto", "compiled", "python")
@@ -63,11 +70,83 @@ def check_network(net: Network, limits: Limits | None = None,
     return check_unreduced(net, limits, progress, compiled, properties, search, coverage)
 
 
-def check(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
+def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: bool = False,
+                  compositional: bool = False, search: str = "bfs",
+                  coverage: bool = False) -> None:
+    """Refuse combinations of the ways to check that cannot run together (a SpecError naming
+    the command line's options, which are the keyword arguments of `check`)."""
+    errors = []
+    if compositional:
+        if symmetry:
+            errors.append(Diagnostic("error", None, "--symmetry",
+                                     "--symmetry and --compositional are two ways to check; "
+                                     "choose one"))
+        if search != "bfs":
+            errors.append(Diagnostic("error", None, "--search",
+                                     "--compositional searches each link network "
+                                     "breadth-first", "drop --search dfs"))
+        errors += applicability(protocol)
+    if search == "dfs" and symmetry:
+        errors.append(Diagnostic("error", None, "--search", "--search dfs runs unreduced",
+                                 "drop --symmetry"))
+    if coverage and not set(properties) & set(SAFETY):
+        errors.append(Diagnostic("error", None, "--coverage",
+                                 "--coverage reports with the search for deadlocks and "
+                                 "invariants", "add -p deadlock"))
+    if errors:
+        raise SpecError(errors)
+
+
+def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None = None,
+               progress: Callable[[Stats], None] | None = None, symmetry: bool = False,
+               compositional: bool = False, search: str = "bfs", coverage: bool = False,
+               engine: str = "auto") -> tuple[CheckReport, ...]:
+    """One report for the safety properties asked for (deadlock, invariants: one search), then
+    one for livelock if asked; a Ctrl-C in the first leaves the second unstarted."""
+    safety = tuple(p for p in properties if p in SAFETY)
+    reports = []
+    if safety:
+        reports.append(check_network(net, limits, progress, engine, safety, symmetry,
+                                     compositional, search, coverage))
+        if reports[-1].limit == "interrupted":
+            return tuple(reports)
+    if "livelock" in properties:
+        reports.append(check_compositional_livelock(net, limits, progress) if compositional
+                       else check_livelock_reduced(net, limits, progress) if symmetry
+                       else check_livelock(net, limits, progress))
+    return tuple(reports)
+
+
+def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "ring",
+          properties: str | Sequence[str] | None = None, *, vehicles: int | None = None,
+          time: str = "untimed", symmetry: bool = False, compositional: bool = False,
+          search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
+          progress: Callable[[Stats], None] | None = None,
+          engine: str = "auto") -> CheckResult:
+    """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
+    `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
+    asked for, or everything the file declares (deadlock; its invariants; livelock when it
+    has a progress state), under `time` ("untimed" or "discrete"), with the same options.
+
+        >>> from fsmspec import check
+        >>> check("examples/protocols/acs_naive.yaml", "ring", vehicles=3).kind
+        'deadlock'
+    """
+    if not isinstance(protocol, Protocol):
+        protocol = load_protocol(protocol)
+    graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
+    asked = resolve_properties(properties, protocol, "properties")
+    check_options(protocol, asked, symmetry, compositional, search, coverage)
+    net = compile_network(protocol, graph, time)
+    return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
+                                  search, coverage, engine))
+
+
+def check_safety(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None, engine: str = "auto",
           properties: tuple[str, ...] = SAFETY, time: str = "untimed",
           symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False) -> CheckReport:
-    """Compile `protocol` on `graph` under `time` ("untimed" or "discrete") and check it."""
+    """One safety search (`check_network`) of `protocol` compiled on `graph` under `time`."""
     return check_network(compile_network(protocol, graph, time), limits, progress, engine,
                          properties, symmetry, compositional, search, coverage)

@@ -3,13 +3,15 @@ and the properties a check can be asked for."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from fsmspec.checks.coverage import Coverage
 from fsmspec.lang.model import Protocol
 from fsmspec.semantics.network import Network
-from fsmspec.semantics.trace import Trace, label_trace
+from fsmspec.semantics.trace import Counterexample, Trace, label_trace, readable
+from textio.errors import Diagnostic, SpecError, did_you_mean
 from verify import Stats
 
 if TYPE_CHECKING:
@@ -52,6 +54,55 @@ class CheckReport:
     def exit_code(self) -> int:
         return {"holds": 0, "violated": 1, "inconclusive": 3}[self.verdict]
 
+    @property
+    def counterexample(self) -> Counterexample | None:
+        """The trace with every machine, state and message named (None when there is none)."""
+        if self.trace is None:
+            return None
+        return readable(self.network, self.trace, self.cycle_start)
+
+
+def worst_exit_code(codes: Iterable[int]) -> int:
+    """1 if any check is violated, else 3 if any is inconclusive, else 0."""
+    codes = set(codes)
+    return 1 if 1 in codes else 3 if 3 in codes else 0
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """Every search one check ran (the safety search, then the livelock search, as asked), and
+    their verdict together: violated if one is, else inconclusive if one is, else holds."""
+
+    reports: tuple[CheckReport, ...]
+
+    @property
+    def exit_code(self) -> int:
+        return worst_exit_code(r.exit_code for r in self.reports)
+
+    @property
+    def verdict(self) -> str:
+        return {0: "holds", 1: "violated", 3: "inconclusive"}[self.exit_code]
+
+    @property
+    def violation(self) -> CheckReport | None:
+        """The first report whose property is violated."""
+        return next((r for r in self.reports if r.verdict == "violated"), None)
+
+    @property
+    def kind(self) -> str:
+        """What is violated: "deadlock", "invariant", "violation" (a semantic error) or
+        "livelock"; "" when nothing is."""
+        return self.violation.kind if self.violation is not None else ""
+
+    @property
+    def counterexample(self) -> Counterexample | None:
+        """The violation's counterexample, for readers."""
+        return self.violation.counterexample if self.violation is not None else None
+
+    @property
+    def properties(self) -> tuple[str, ...]:
+        return tuple(p for r in self.reports for p in r.properties)
+
 
 def default_properties(protocol: Protocol) -> tuple[str, ...]:
     """What `fsmspec check` verifies when no --property is given: everything the file
@@ -76,3 +127,29 @@ def violation_kind(net: Network, kind: str, trace) -> str:
     if kind == "violation" and net.semantic_error(trace[-1]) is None:
         return "invariant"
     return kind
+
+
+def resolve_properties(asked: str | Sequence[str] | None, protocol: Protocol,
+                       where: str = "--property") -> tuple[str, ...]:
+    """The properties to check: those `asked` (a comma-separated text or names), checked
+    against what exists and what the file declares, or, when None, what it declares."""
+    if asked is None:
+        return default_properties(protocol)
+    parts = asked.split(",") if isinstance(asked, str) else asked
+    names = tuple(dict.fromkeys(p.strip() for p in parts if p.strip()))
+    errors = []
+    for name in names:
+        if name not in PROPERTIES:
+            errors.append(Diagnostic("error", None, where, f"unknown property '{name}'",
+                                     did_you_mean(name, PROPERTIES)
+                                     or f"expected some of: {', '.join(PROPERTIES)}"))
+    if "invariants" in names and not protocol.invariants:
+        errors.append(Diagnostic("error", None, where,
+                                 f"{protocol.file} declares no invariants",
+                                 "add an 'invariants:' section or drop 'invariants'"))
+    if not names:
+        errors.append(Diagnostic("error", None, where, "no property named",
+                                 f"expected some of: {', '.join(PROPERTIES)}"))
+    if errors:
+        raise SpecError(errors)
+    return names

@@ -7,12 +7,8 @@ import argparse
 import sys
 from dataclasses import replace
 
-from fsmspec.checks.api import check_network
-from fsmspec.checks.compose.livelock import check_compositional_livelock
-from fsmspec.checks.compose.safety import applicability
-from fsmspec.checks.liveness import check_livelock
-from fsmspec.checks.report import PROPERTIES, SAFETY, default_properties
-from fsmspec.checks.symmetry.livelock import check_livelock_reduced
+from fsmspec.checks.api import check_options, run_checks
+from fsmspec.checks.report import SAFETY, resolve_properties
 from fsmspec.cli.args import print_diagnostics, vehicle_counts
 from fsmspec.cli.report import (
     print_properties,
@@ -28,7 +24,6 @@ from fsmspec.semantics.topology import build_topology, split_topologies
 from textio.errors import (
     Diagnostic,
     SpecError,
-    did_you_mean,
 )
 from verify import Limits
 
@@ -39,16 +34,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     counts = vehicle_counts(args.vehicles, "e.g. --vehicles 3 or --vehicles 2..6")
     topologies = list(dict.fromkeys(split_topologies(args.topology)))  # each once
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
-    args.properties = properties_asked(args.property, protocol)
-    if args.compositional:
-        compositional_usage(args, protocol)
-    if args.search == "dfs" and args.symmetry:
-        raise SpecError([Diagnostic("error", None, "--search",
-                                    "--search dfs runs unreduced", "drop --symmetry")])
-    if args.coverage and not set(args.properties) & set(SAFETY):
-        raise SpecError([Diagnostic("error", None, "--coverage",
-                                    "--coverage reports with the search for deadlocks and "
-                                    "invariants", "add -p deadlock")])
+    args.properties = resolve_properties(args.property, protocol)
+    check_options(protocol, args.properties, args.symmetry, args.compositional, args.search,
+                  args.coverage)
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     topology_warnings: list[Diagnostic] = []
@@ -71,7 +59,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     for k, (t, g) in enumerate(graphs):
         progress = progress_printer(f"N={g.number_of_nodes()} {t}", limits.memory) \
             if show_progress else None
-        for report in run_checks(args, protocol, g, limits, progress):
+        net = compile_network(protocol, g, args.time)  # once, for both searches
+        for report in run_checks(net, args.properties, limits, progress, args.symmetry,
+                                 args.compositional, args.search, args.coverage):
             if show_progress:
                 print(file=sys.stderr)
             reports.append((g.number_of_nodes(), t, report))
@@ -93,63 +83,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     return worst_exit_code(r.exit_code for _, _, r in reports)
 
 
-def run_checks(args, protocol, graph, limits: Limits, progress) -> list:
-    """One report for the safety properties (deadlock, invariants: one search) and one for
-    livelock, as asked."""
-    safety = tuple(p for p in args.properties if p in SAFETY)
-    net = compile_network(protocol, graph, args.time)  # once, for both searches
-    reports = []
-    if safety:
-        reports.append(check_network(net, limits, progress, properties=safety,
-                                     symmetry=args.symmetry, compositional=args.compositional,
-                                     search=args.search, coverage=args.coverage))
-    if reports and reports[-1].limit == "interrupted":
-        return reports  # Ctrl-C: the livelock check is not started
-    if "livelock" in args.properties:
-        reports.append(check_compositional_livelock(net, limits, progress)
-                       if args.compositional
-                       else check_livelock_reduced(net, limits, progress) if args.symmetry
-                       else check_livelock(net, limits, progress))
-    return reports
 
 
 
 
-def compositional_usage(args, protocol) -> None:
-    """--compositional covers the safety properties of protocols made of links."""
-
-    errors = []
-    if args.symmetry:
-        errors.append(Diagnostic("error", None, "--symmetry",
-                                 "--symmetry and --compositional are two ways to check; "
-                                 "choose one"))
-    if args.search != "bfs":
-        errors.append(Diagnostic("error", None, "--search",
-                                 "--compositional searches each link network breadth-first",
-                                 "drop --search dfs"))
-    errors += applicability(protocol)
-    if errors:
-        raise SpecError(errors)
 
 
-def properties_asked(text: str | None, protocol) -> tuple[str, ...]:
-    """The --property list, checked against what exists and what the file declares."""
-    if text is None:
-        return default_properties(protocol)
-    names = tuple(dict.fromkeys(p.strip() for p in text.split(",") if p.strip()))
-    errors = []
-    for name in names:
-        if name not in PROPERTIES:
-            errors.append(Diagnostic("error", None, "--property", f"unknown property '{name}'",
-                                     did_you_mean(name, PROPERTIES)
-                                     or f"expected some of: {', '.join(PROPERTIES)}"))
-    if "invariants" in names and not protocol.invariants:
-        errors.append(Diagnostic("error", None, "--property",
-                                 f"{protocol.file} declares no invariants",
-                                 "add an 'invariants:' section or drop 'invariants'"))
-    if not names:
-        errors.append(Diagnostic("error", None, "--property", "no property named",
-                                 f"expected some of: {', '.join(PROPERTIES)}"))
-    if errors:
-        raise SpecError(errors)
-    return names

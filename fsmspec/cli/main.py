@@ -108,7 +108,7 @@ def _run(argv: Sequence[str] | None) -> int:
     except SpecError as exc:
         print_diagnostics(exc.diagnostics)
         if getattr(args, "json", False):  # a reader of stdout learns why there is no verdict
-            print(json.dumps({"verdict": "invalid", "errors": [
+            print(json.dumps({"verdict": "invalid", "runs": [], "errors": [
                 diagnostic_dict(d) for d in exc.diagnostics if d.severity == "error"]},
                 indent=2))
         return EXIT_INVALID

@@ -7,17 +7,12 @@ import json
 import sys
 
 from fsmspec.checks.compose.safety import applicability
+from fsmspec.checks.report import worst_exit_code
 from fsmspec.checks.symmetry.safety import symmetry_stats_line
 from fsmspec.cli.traceout import write_trace_out
 from fsmspec.output.tracetext import format_table, trace_json
 from fsmspec.semantics.clocks import time_label
 from verify import Stats
-
-
-def worst_exit_code(codes) -> int:
-    """1 if any check is violated, else 3 if any is inconclusive, else 0."""
-    codes = set(codes)
-    return 1 if 1 in codes else 3 if 3 in codes else 0
 
 
 def stopped(limit: str) -> str:
@@ -28,11 +23,7 @@ def stopped(limit: str) -> str:
 def print_properties(args, name: str, reports) -> int:
     """Several properties: each run's report in turn (JSON: a list of them)."""
     if args.json:
-        print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
-            {"vehicles": n, "topology": t, **result_dict(r, args),
-             **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
-             **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
-            for n, t, r in reports], **not_checked(args)}, indent=2))
+        print_json(args, name, reports)
     elif len({(n, t) for n, t, _ in reports}) == 1:
         for n, t, r in reports:
             print_single(args, name, n, t, r)
@@ -56,13 +47,7 @@ def print_properties(args, name: str, reports) -> int:
 
 def print_single(args, name: str, n: int, topo: str, report) -> None:
     if args.json:
-        out = {"protocol": name, "file": args.file, "vehicles": n, "topology": topo,
-               "time": args.time, **result_dict(report, args)}
-        if report.trace is not None:
-            out["counterexample"] = trace_json(report.network, report.trace)
-        if report.cycle_start is not None:
-            out["cycle_start"] = report.cycle_start
-        print(json.dumps(out, indent=2))
+        print_json(args, name, [(n, topo, report)])
         return
     if report.kind == "livelock":
         print_livelock(args, name, n, topo, report)
@@ -203,9 +188,7 @@ def print_livelock(args, name: str, n: int, topo: str, report) -> None:
 
 def print_sweep(args, name: str, reports) -> None:
     if args.json:
-        print(json.dumps({"protocol": name, "file": args.file, "time": args.time, "runs": [
-            {"vehicles": n, "topology": t, **result_dict(r, args)} for n, t, r in reports],
-            **not_checked(args)}, indent=2))
+        print_json(args, name, reports)
         return
     semantics = time_label(reports[0][2].network.protocol, args.time)
     print(f"{args.file}: protocol '{name}', {semantics}")
@@ -237,6 +220,21 @@ def not_checked(args) -> dict:
     """The runs of a sweep that Ctrl-C stopped before they started (JSON: `not_checked`)."""
     left = getattr(args, "not_checked", [])
     return {"not_checked": left} if left else {}
+
+
+def print_json(args, name: str, reports) -> None:
+    """The one JSON document of `fsmspec check --json`, whatever ran: the protocol, the
+    verdict of all runs together, and `runs`, one object per search (a team size, a topology
+    and the properties of that search), each with its counterexample when it has one
+    (fsmspec/cli/check_output.schema.json)."""
+    verdict = {0: "holds", 1: "violated", 3: "inconclusive"}[
+        worst_exit_code(r.exit_code for _, _, r in reports)]
+    runs = [{"vehicles": n, "topology": t, **result_dict(r, args),
+             **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
+             **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
+            for n, t, r in reports]
+    print(json.dumps({"protocol": name, "file": args.file, "time": args.time,
+                      "verdict": verdict, "runs": runs, **not_checked(args)}, indent=2))
 
 
 def result_dict(report, args=None) -> dict:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import build_topology, check, compile_network, load_protocol
+from fsmspec import build_topology, check_safety, compile_network, load_protocol
 from fsmspec.output.diagram import (
     Arrow,
     Note,
@@ -24,7 +24,7 @@ CASES = [(NAIVE, "ring", 2), (NAIVE, "line", 3), (ACS, "ring", 2)]
 @pytest.mark.parametrize(("path", "topo", "n"), CASES, ids=lambda x: getattr(x, "stem", str(x)))
 def test_product_is_the_reachable_state_space(path, topo, n) -> None:
     net = compile_network(load_protocol(str(path)), build_topology(topo, n))
-    report = check(net.protocol, net.graph)
+    report = check_safety(net.protocol, net.graph)
     prod = explore_product(net, limit=10_000)
     g = product_graph(net, report.trace, limit=10_000)
     # the same states and steps as an exhaustive exploration of the checker's successor relation
@@ -76,7 +76,7 @@ def test_product_refuses_beyond_the_limit_and_counts() -> None:
 @pytest.mark.parametrize("path", [p for p in EXAMPLES if "naive" in p.stem], ids=lambda p: p.stem)
 @pytest.mark.parametrize(("topo", "n"), [("ring", 2), ("ring", 3), ("star", 4)])
 def test_sequence_chart_is_the_trace(path, topo, n) -> None:
-    report = check(load_protocol(str(path)), build_topology(topo, n))
+    report = check_safety(load_protocol(str(path)), build_topology(topo, n))
     assert report.trace is not None
     net, trace = report.network, report.trace
     chart = sequence_chart(net, trace, verdict="DEADLOCK")

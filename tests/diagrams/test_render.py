@@ -9,7 +9,7 @@ import pytest
 
 from fsmspec import (
     build_topology,
-    check,
+    check_safety,
     compile_network,
     load_protocol,
     parse_protocol_text,
@@ -91,7 +91,7 @@ def test_template_dot_is_accepted_by_graphviz(name, graph) -> None:
 def test_product_dot_is_accepted_by_graphviz(path) -> None:
     net = compile_network(load_protocol(str(path)), build_topology("ring", 2))
     try:  # the larger products take Graphviz seconds each: the small ones keep the suite fast
-        g = product_graph(net, check(net.protocol, net.graph).trace, limit=40)
+        g = product_graph(net, check_safety(net.protocol, net.graph).trace, limit=40)
     except ProductTooLarge:
         pytest.skip("product larger than 40 states")
     root = dot_to_svg(render_dot.graph(g))
@@ -194,7 +194,7 @@ def test_sequence_chart_of_a_rendezvous_is_one_solid_arrow() -> None:
     g = product_graph(net, None, limit=500)
     joint = [e for e in g.edges if "Search→Comm" in e.label]
     assert joint and all(" + " in e.label for e in joint)
-    rep = check(load_protocol(str(EXAMPLES[0].parent / "acs_naive.yaml")),
+    rep = check_safety(load_protocol(str(EXAMPLES[0].parent / "acs_naive.yaml")),
                 build_topology("ring", 3))
     chart = sequence_chart(rep.network, rep.trace)
     assert all(a.role == "fifo" for a in chart.events if isinstance(a, Arrow))

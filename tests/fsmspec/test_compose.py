@@ -18,7 +18,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import SpecError, build_topology, check_safety, compile_network, parse_protocol_text
 from fsmspec.checks.compose.livelock import check_compositional_livelock
 from fsmspec.checks.compose.safety import applicability, link_network
 from fsmspec.checks.liveness import check_livelock
@@ -106,7 +106,7 @@ def link_protocol(draw, timed: bool = False) -> str:
 
 
 def _full_check(protocol, graph, time):
-    return check(protocol, graph, Limits(max_states=FULL_CAP),
+    return check_safety(protocol, graph, Limits(max_states=FULL_CAP),
                  properties=("deadlock", "invariants") if protocol.invariants else ("deadlock",),
                  time=time, coverage=True)
 
@@ -128,8 +128,8 @@ def _sound(text: str, spec: str, n: int, time: str) -> None:
     graph = build_topology(spec, n)
     props = ("deadlock", "invariants") if protocol.invariants else ("deadlock",)
     try:
-        comp = check(protocol, graph, Limits(max_states=FULL_CAP), properties=props, time=time,
-                     compositional=True, coverage=True)
+        comp = check_safety(protocol, graph, Limits(max_states=FULL_CAP), properties=props,
+                            time=time, compositional=True, coverage=True)
     except SpecError:
         return  # an invariant instance too large for its truth table on this topology
     full = _full_check(protocol, graph, time)
@@ -271,10 +271,10 @@ def test_acs_and_scs_hold_for_n_up_to_6(capsys, name, time):
 
 def test_link_network_of_two_vehicles_is_the_full_network(capsys):
     # no other links, so no stand-ins: the link network's states are the full state space
-    comp = check(parse_protocol_text((EXAMPLES / "acs.yaml").read_text(), "acs.yaml")[0],
+    comp = check_safety(parse_protocol_text((EXAMPLES / "acs.yaml").read_text(), "acs.yaml")[0],
                  build_topology("line", 2), properties=("deadlock", "invariants"),
                  time="discrete", compositional=True)
-    full = check(parse_protocol_text((EXAMPLES / "acs.yaml").read_text(), "acs.yaml")[0],
+    full = check_safety(parse_protocol_text((EXAMPLES / "acs.yaml").read_text(), "acs.yaml")[0],
                  build_topology("line", 2), properties=("deadlock", "invariants"),
                  time="discrete")
     assert comp.verdict == full.verdict == "holds"

@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import SpecError, build_topology, check_safety, compile_network, parse_protocol_text
 from fsmspec.cli.main import main
 from tests.fsmspec.strategies import protocol_yaml, topologies
 from verify import Limits
@@ -61,8 +61,8 @@ def test_depth_first_agrees_with_breadth_first(data):
         return
     protocol, graph, time, net = drawn
     limits = Limits(max_states=20_000)
-    bfs = check(protocol, graph, limits, time=time)
-    dfs = check(protocol, graph, limits, time=time, search="dfs")
+    bfs = check_safety(protocol, graph, limits, time=time)
+    dfs = check_safety(protocol, graph, limits, time=time, search="dfs")
     event(f"bfs {bfs.verdict}, dfs {dfs.verdict}")
     if bfs.verdict == "holds":
         assert dfs.verdict == "holds"
@@ -123,15 +123,15 @@ def test_a_cut_breadth_first_search_keeps_the_probes_violation(data):
     if (drawn := _draw_network(data)) is None:
         return
     protocol, graph, time, net = drawn
-    whole = check(protocol, graph, Limits(max_states=20_000), time=time)
+    whole = check_safety(protocol, graph, Limits(max_states=20_000), time=time)
     if whole.verdict == "inconclusive":
         return
     lo = 0
     if whole.verdict == "violated":  # half of the caps leave the probe room to find one
-        dfs = check(protocol, graph, Limits(max_states=20_000), time=time, search="dfs")
+        dfs = check_safety(protocol, graph, Limits(max_states=20_000), time=time, search="dfs")
         lo = data.draw(st.sampled_from([0, min(dfs.stats.states, whole.stats.states - 1)]))
     cap = data.draw(st.integers(lo, max(whole.stats.states - 1, lo)))
-    cut = check(protocol, graph, Limits(max_states=cap), time=time)
+    cut = check_safety(protocol, graph, Limits(max_states=cap), time=time)
     event(f"{whole.verdict}; cut: {cut.verdict}" + (
         f", shortest {cut.shortest}" if cut.verdict == "violated" else ""))
     if whole.verdict == "violated" and cap >= dfs.stats.states:
@@ -154,7 +154,7 @@ def test_a_deep_deadlock_survives_the_breadth_first_limit(capsys):
     path = str(EXAMPLES / "acs_naive.yaml")
     net = compile_network(parse_protocol_text(Path(path).read_text(), path)[0],
                           build_topology("complete", 5))
-    r = check(net.protocol, build_topology("complete", 5), Limits(max_states=200_000),
+    r = check_safety(net.protocol, build_topology("complete", 5), Limits(max_states=200_000),
               properties=("deadlock",))
     assert r.verdict == "violated" and r.kind == "deadlock" and not r.shortest
     assert _is_counterexample(net, r)
@@ -189,7 +189,7 @@ def test_the_probe_serves_the_reduced_search_too(capsys):
     path = str(EXAMPLES / "acs_naive.yaml")
     protocol = parse_protocol_text(Path(path).read_text(), path)[0]
     net = compile_network(protocol, build_topology("complete", 5))
-    r = check(protocol, build_topology("complete", 5), Limits(max_states=20_000),
+    r = check_safety(protocol, build_topology("complete", 5), Limits(max_states=20_000),
               properties=("deadlock",), symmetry=True)
     assert r.verdict == "violated" and not r.shortest and _is_counterexample(net, r)
     assert r.symmetry is not None and r.symmetry.group.size == 120
@@ -237,7 +237,7 @@ def test_the_time_limit_counts_the_probe(monkeypatch):
 
     monkeypatch.setattr(fastcheck, "explore_rows", spy)
     before = time.perf_counter()
-    check(parse_protocol_text((EXAMPLES / "acs_naive.yaml").read_text())[0],
+    check_safety(parse_protocol_text((EXAMPLES / "acs_naive.yaml").read_text())[0],
           build_topology("ring", 3), properties=("deadlock",))
     (probe_start, _), (started, called) = seen  # the probe, then the breadth-first search
     assert probe_start is None and started is not None and before <= started < called

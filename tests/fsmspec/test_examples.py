@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, check, compile_network, load_protocol
+from fsmspec import build_topology, check_safety, compile_network, load_protocol
 from fsmspec.cli.main import main
 from verify import Limits
 
@@ -29,7 +29,7 @@ def test_examples_validate(name: str, capsys) -> None:
 @pytest.mark.parametrize("name", ["acs", "scs"])
 @pytest.mark.parametrize("topology,n", [("ring", 2), ("line", 3), ("star", 3), ("complete", 2)])
 def test_recommended_protocols_are_deadlock_free(name: str, topology: str, n: int) -> None:
-    report = check(load_protocol(_file(name)), build_topology(topology, n))
+    report = check_safety(load_protocol(_file(name)), build_topology(topology, n))
     assert report.verdict == "holds", report.trace
     assert report.stats.states > 10
 
@@ -37,7 +37,7 @@ def test_recommended_protocols_are_deadlock_free(name: str, topology: str, n: in
 @pytest.mark.parametrize("name", ["acs_naive", "scs_naive"])
 @pytest.mark.parametrize("topology,n", [("ring", 2), ("ring", 3), ("complete", 3), ("line", 4)])
 def test_naive_protocols_deadlock(name: str, topology: str, n: int) -> None:
-    net_report = check(load_protocol(_file(name)), build_topology(topology, n))
+    net_report = check_safety(load_protocol(_file(name)), build_topology(topology, n))
     assert net_report.verdict == "violated" and net_report.kind == "deadlock"
     net, trace = net_report.network, net_report.trace
     # The counterexample replays through the successor relation and ends stuck.
@@ -83,7 +83,7 @@ def test_limits_give_inconclusive_exit_3(capsys) -> None:
           "-p", "deadlock"])
     out = capsys.readouterr().out
     assert "INCONCLUSIVE" in out and "--search dfs" not in out
-    report = check(load_protocol(_file("acs")), build_topology("ring", 3),
+    report = check_safety(load_protocol(_file("acs")), build_topology("ring", 3),
                    Limits(time_limit=0.0))
     assert report.verdict == "inconclusive" and report.limit.startswith("time limit")
 

@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 from fsmspec import (
     SpecError,
     build_topology,
-    check,
     check_network,
+    check_safety,
     compile_network,
     parse_protocol_text,
 )
@@ -196,7 +196,7 @@ def test_random_invariants_agree_with_the_oracle(data):
         if not expected and net.semantic_error(s) is None:
             bad_depths.append(d)
     for engine in ("compiled", "python"):
-        report = check(protocol, build_topology(spec, n), engine=engine,
+        report = check_safety(protocol, build_topology(spec, n), engine=engine,
                        properties=("invariants",))
         if report.kind == "violation":
             continue  # a semantic error (out-of-range assignment) came first
@@ -347,12 +347,12 @@ def test_symmetry_reduction_keeps_invariant_verdicts(data):
     try:
         graph = build_topology(spec, n)
         # Capped: a draw may have tens of millions of states (one had 28.4 M, 50 s, 916 MiB)
-        plain = check(protocol, graph, Limits(max_states=3000), properties=("invariants",))
+        plain = check_safety(protocol, graph, Limits(max_states=3000), properties=("invariants",))
     except SpecError:
         return
     if plain.verdict == "inconclusive":
         return
-    reduced = check(protocol, graph, Limits(max_states=3000), properties=("invariants",),
+    reduced = check_safety(protocol, graph, Limits(max_states=3000), properties=("invariants",),
                     symmetry=True)
     assert (reduced.verdict, reduced.kind) == (plain.verdict, plain.kind)
     if reduced.trace is not None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 from collections import deque
 
-from fsmspec import Message, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import Message, build_topology, check_safety, compile_network, parse_protocol_text
 from fsmspec.cli.main import main
 
 
@@ -85,7 +85,7 @@ def test_fifo_delivers_in_order():
         assert received == [Message("f", 0, 1, "a")], "only the head can be received"
     assert all(control(net, s, 1, "rcv") != "Wrong" for s in states)
     assert any(control(net, s, 1, "rcv") == "R2" for s in states)
-    assert check(net.protocol, net.graph).verdict == "holds"
+    assert check_safety(net.protocol, net.graph).verdict == "holds"
 
 
 def test_send_into_a_full_fifo_blocks():
@@ -106,7 +106,7 @@ def test_send_into_a_full_fifo_blocks():
 def test_full_fifo_blocking_is_a_deadlock_when_not_at_end():
     text = fifo(1).replace("S1: {end: true}", "S1: {}").replace("guard: self == 1}",
                                                                    "guard: self == 9}")
-    report = check(*_protocol_and_graph(text, "line", 2))
+    report = check_safety(*_protocol_and_graph(text, "line", 2))
     assert (report.verdict, report.kind, len(report.trace)) == ("violated", "deadlock", 1)
     assert report.network.queue(report.trace.states[-1], "f", 0, 1) == ("a",)
 
@@ -144,11 +144,11 @@ def test_reliable_fifo_has_no_loss_steps():
 def test_a_lost_message_can_leave_a_receiver_waiting():
     # The receiver waits (not at end) in R1 for b; over a lossy channel b may be lost.
     text = fifo(2, lossy=True).replace("R1: {end: true}", "R1: {}")
-    report = check(*_protocol_and_graph(text, "line", 2))
+    report = check_safety(*_protocol_and_graph(text, "line", 2))
     assert (report.verdict, report.kind) == ("violated", "deadlock")
     assert [st.kind for st in report.trace.steps].count("loss") == 1
     assert control(report.network, report.trace.states[-1], 1, "rcv") == "R1"
-    lossless = check(*_protocol_and_graph(text.replace("lossy: true", "lossy: false"),
+    lossless = check_safety(*_protocol_and_graph(text.replace("lossy: true", "lossy: false"),
                                           "line", 2))
     assert lossless.verdict == "holds"
 
@@ -204,7 +204,7 @@ def test_rendezvous_sender_blocks_without_a_ready_receiver():
     net = network(text, "line", 2)
     assert net.successors(net.initial_state) == []
     text = text.replace("S0: {initial: true, end: true}", "S0: {initial: true}")
-    report = check(*_protocol_and_graph(text, "line", 2))
+    report = check_safety(*_protocol_and_graph(text, "line", 2))
     assert (report.kind, len(report.trace)) == ("deadlock", 0)
 
 
@@ -283,14 +283,14 @@ def test_a_vehicle_resource_is_held_by_one_machine_at_a_time():
         for step in net.enabled(s):
             for mv in step.moves:
                 assert (mv.src, mv.dst) != ("Idle", "Idle")
-    assert check(net.protocol, net.graph).verdict == "holds"
+    assert check_safety(net.protocol, net.graph).verdict == "holds"
 
 
 def test_waiting_for_a_resource_held_forever_is_a_deadlock():
     text = RESOURCE.replace("      - {from: Hold, to: Idle, do: [{release: modem}]}\n", "")
     text = text.replace("Hold: {}", "Hold: {end: true}").replace(
         "Idle: {initial: true, end: true}", "Idle: {initial: true}")
-    report = check(*_protocol_and_graph(text, "star", 3))
+    report = check_safety(*_protocol_and_graph(text, "star", 3))
     assert (report.verdict, report.kind) == ("violated", "deadlock")
     final = report.trace.states[-1]
     waiting = report.network.not_at_end(final)
@@ -322,7 +322,7 @@ def test_out_of_range_assignment_is_a_violation_not_a_step():
     assert net.violation(net.initial_state) is None
     assert net.successor_states(s1) == []
     assert net.violation(s1) == "v0.counter: assignment x := x + 1 gives 2, outside [0, 1]"
-    report = check(net.protocol, net.graph)
+    report = check_safety(net.protocol, net.graph)
     assert (report.verdict, report.kind, len(report.trace)) == ("violated", "violation", 1)
     assert report.exit_code == 1
 
@@ -363,7 +363,7 @@ templates:
     (s1,) = net.successor_states(net.initial_state)
     assert net.local(s1, 0)[1] == {"x": 1} and net.queue(s1, "f", 0, 1) == ("a",)
     assert net.violation(s1) is None
-    assert check(net.protocol, net.graph).verdict == "holds"
+    assert check_safety(net.protocol, net.graph).verdict == "holds"
 
 
 # ---- replies to the sender ----------------------------------------------------------------
@@ -400,7 +400,7 @@ def test_sender_reply_goes_back_to_the_vehicle_that_sent():
     assert replies > 0
     assert {got for s in states for step in net.enabled(s) for got in step.received
             if got.signal == "req"} == {Message("f", 1, 0, "req"), Message("f", 2, 0, "req")}
-    assert check(net.protocol, net.graph).verdict == "holds"
+    assert check_safety(net.protocol, net.graph).verdict == "holds"
     final = [s for s in states if not net.successor_states(s)]
     assert final and all(control(net, s, v) == "Done" for s in final for v in (1, 2))
 
@@ -420,4 +420,4 @@ def test_sender_reply_over_rendezvous():
         assert got.signal == "req" and got.dst == 0
         assert step.sent == (Message("rv", 0, got.src, "ack"),) == (ack,)
         assert net.machines[step.moves[1].machine].vehicle == got.src
-    assert check(net.protocol, net.graph).verdict == "holds"
+    assert check_safety(net.protocol, net.graph).verdict == "holds"

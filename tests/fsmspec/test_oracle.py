@@ -27,7 +27,7 @@ import pytest
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis.control import currently_in_test_context
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import SpecError, build_topology, check_safety, compile_network, parse_protocol_text
 from fsmspec.lang.model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send
 
 from .strategies import protocol_yaml, topologies
@@ -411,7 +411,7 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
 
     deadlocks = {r for r, succ in ograph.items() if not succ and not oracle.all_end(r)}
     bad = deadlocks | oviolating
-    report = check(protocol, graph, time=time, coverage=True)
+    report = check_safety(protocol, graph, time=time, coverage=True)
     if not bad:
         assert report.verdict == "holds"
         assert report.trace is None

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, check, parse_protocol_text
+from fsmspec import build_topology, check_safety, parse_protocol_text
 from fsmspec.checks.liveness import check_livelock
 from fsmspec.semantics.network import compile_network
 
@@ -23,7 +23,7 @@ EXAMPLES = Path(__file__).parents[2] / "examples" / "protocols"
 def test_the_previous_designs_livelock_under_discrete_time(name):
     protocol, _ = parse_protocol_text((EXAMPLES / f"{name}.yaml").read_text(), f"{name}.yaml")
     graph = build_topology("line", 2)
-    assert check(protocol, graph, time="discrete").verdict == "holds"  # deadlock, invariants
+    assert check_safety(protocol, graph, time="discrete").verdict == "holds"  # deadlock, invariants
     report = check_livelock(compile_network(protocol, graph, "discrete"))
     assert report.verdict == "violated" and report.kind == "livelock"
 
@@ -33,5 +33,5 @@ def test_the_previous_designs_livelock_under_discrete_time(name):
 def test_the_fixed_designs_hold_everything_under_discrete_time(name, topo, n):
     protocol, _ = parse_protocol_text((EXAMPLES / f"{name}.yaml").read_text(), f"{name}.yaml")
     graph = build_topology(topo, n)
-    assert check(protocol, graph, time="discrete").verdict == "holds"
+    assert check_safety(protocol, graph, time="discrete").verdict == "holds"
     assert check_livelock(compile_network(protocol, graph, "discrete")).verdict == "holds"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import SpecError, build_topology, check_safety, compile_network, parse_protocol_text
 from fsmspec.lang.expr import INT, Type, compile_expr
 
 RV_TO_ID = """\
@@ -108,7 +108,7 @@ def test_out_of_range_assignment_of_a_rendezvous_receiver_is_a_violation():
     assert net.successor_states(net.initial_state) == []
     reason = net.violation(net.initial_state)
     assert reason is not None and "x := x + 1 gives 1, outside [0, 0]" in reason
-    report = check(protocol, build_topology("line", 2))
+    report = check_safety(protocol, build_topology("line", 2))
     assert (report.verdict, report.kind, len(report.trace)) == ("violated", "violation", 0)
 
 
@@ -116,7 +116,7 @@ def test_rendezvous_receiver_whose_guard_fails_is_no_violation():
     protocol, _ = parse_protocol_text(RV_OVERFLOW.replace("GUARD", "x > 0"))
     net = compile_network(protocol, build_topology("line", 2))
     assert net.violation(net.initial_state) is None
-    assert check(protocol, build_topology("line", 2)).kind == "deadlock"
+    assert check_safety(protocol, build_topology("line", 2)).kind == "deadlock"
 
 
 def test_rendezvous_receiver_violation_next_to_an_enabled_local_step():

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import SpecError, build_topology, check_safety, compile_network, parse_protocol_text
 from fsmspec.checks.api import check_network
 from fsmspec.cli.main import main
 from fsmspec.output.promela import export_promela
@@ -141,7 +141,7 @@ def test_both_engines_agree_under_discrete_time(topology, n):
         assert (a.trace is None) == (b.trace is None)
         if a.trace is not None:
             assert a.trace.states == b.trace.states
-    assert check(short, build_topology(topology, n), time="discrete").kind == "deadlock"
+    assert check_safety(short, build_topology(topology, n), time="discrete").kind == "deadlock"
 
 
 def test_declaring_time_leaves_the_untimed_network_unchanged():

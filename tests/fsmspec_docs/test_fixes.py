@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from fsmspec import SpecError, build_topology, check, compile_network, parse_protocol_text
+from fsmspec import SpecError, build_topology, check_safety, compile_network, parse_protocol_text
 from fsmspec.lang.model import Send
 
 SEND_KEY_NOT_FIRST = """\
@@ -57,7 +57,7 @@ def test_a_vehicle_id_need_not_be_a_neighbour_where_the_guard_excludes_the_trans
     # 'from: 0' used to be an error on vehicle 0 (not its own neighbour) whatever the guard, so
     # a vehicle id could never be used in any template on any topology.
     protocol, _ = parse_protocol_text(LEADER)
-    report = check(protocol, build_topology("star", 3))
+    report = check_safety(protocol, build_topology("star", 3))
     assert report.verdict == "holds"
     assert report.stats.states == 5  # 0 sends to both, each leaf receives: 1 + 1 + 2 + 1
 

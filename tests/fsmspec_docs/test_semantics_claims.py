@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fsmspec import build_topology, check, compile_network, parse_protocol_text
+from fsmspec import build_topology, check_safety, compile_network, parse_protocol_text
 
 
 def net(text: str, topology: str = "line", n: int = 2):
@@ -162,9 +162,9 @@ templates:
       - {from: B, to: B, on: {receive: x}}
 """
     protocol, _ = parse_protocol_text(text.replace("{END}", "{end: true}"))
-    assert check(protocol, build_topology("line", 2)).verdict == "holds"
+    assert check_safety(protocol, build_topology("line", 2)).verdict == "holds"
     protocol, _ = parse_protocol_text(text.replace("{END}", "{}"))
-    report = check(protocol, build_topology("line", 2))
+    report = check_safety(protocol, build_topology("line", 2))
     assert (report.verdict, report.kind) == ("violated", "deadlock")
     assert len(report.trace) == 2  # shortest: both machines move to B
 
@@ -184,7 +184,7 @@ templates:
       - {from: A, to: B, guard: self == 1, on: {receive: y}}
 """
     protocol, _ = parse_protocol_text(text)
-    report = check(protocol, build_topology("line", 2))
+    report = check_safety(protocol, build_topology("line", 2))
     assert report.kind == "deadlock"
     assert report.network.describe(report.trace.states[-1])["queues"] == {"c:0->1": ["x", "y"]}
 

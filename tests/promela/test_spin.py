@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 
 from fsmspec import (
     build_topology,
-    check,
+    check_safety,
     compile_network,
     load_protocol,
 )
@@ -92,7 +92,7 @@ def cross_check(protocol, graph, opt: str = "-O2") -> str:
     theirs = spin(export_promela(net), opt)
     assert verdict(theirs[0]) == verdict(mine[0]), "SPIN's verdict differs"
     assert theirs[1] == mine[1], f"SPIN stored {theirs[1]} states, fsmspec reaches {mine[1]}"
-    report = check(protocol, graph)  # the checker's first error is one of them
+    report = check_safety(protocol, graph)  # the checker's first error is one of them
     assert (report.verdict == "holds") == (not mine[0])
     if report.verdict == "violated":
         assert report.kind in mine[0]
