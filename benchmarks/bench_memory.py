@@ -35,7 +35,7 @@ def cases(quick: bool) -> list[tuple[str, list[str]]]:
 
 
 def run(args: list[str], limit: str) -> tuple[dict, int, float]:
-    """(the JSON report, the child's peak RSS in bytes, seconds)."""
+    """(the JSON report of the one search, the child's peak RSS in bytes, seconds)."""
     cmd = [sys.executable, "-m", "fsmspec.cli.main", "check", ACS, *args, "--max-memory", limit,
            "--json"]
     t0 = time.perf_counter()
@@ -44,7 +44,7 @@ def run(args: list[str], limit: str) -> tuple[dict, int, float]:
         out = child.stdout.read() if child.stdout else b""
         _, _, usage = os.wait4(child.pid, 0)
         child.returncode = 0  # reaped here; Popen must not wait again
-    return json.loads(out), usage.ru_maxrss * 1024, time.perf_counter() - t0
+    return json.loads(out)["runs"][0], usage.ru_maxrss * 1024, time.perf_counter() - t0
 
 
 def main() -> None:

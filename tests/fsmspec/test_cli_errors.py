@@ -304,7 +304,7 @@ def test_a_sweep_with_an_invariant_too_large_at_some_n_is_refused_before_it_runs
     import fsmspec.cli.check as cli
 
     ran = []
-    monkeypatch.setattr(cli, "check_network", lambda *a, **k: ran.append(a) or 1 / 0)
+    monkeypatch.setattr(cli, "run_checks", lambda *a, **k: ran.append(a) or 1 / 0)
     assert main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "10..11", "-t", "complete",
                  "-p", "deadlock,invariants", "--max-states", "1000"]) == 2
     out, err = capsys.readouterr()
@@ -422,14 +422,14 @@ def test_json_says_what_the_text_says(capsys):
     main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock"])
     text = capsys.readouterr().out
     main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock", "--json"])
-    doc = json.loads(capsys.readouterr().out)
+    doc = json.loads(capsys.readouterr().out)["runs"][0]
     assert f"not in a valid end state: {', '.join(doc['not_at_end'])}" in text
     assert len(doc["not_at_end"]) == 6
     assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "3", "--max-states", "100",
                  "-p", "deadlock", "--json"]) == 3
-    doc = json.loads(capsys.readouterr().out)
+    doc = json.loads(capsys.readouterr().out)["runs"][0]
     assert doc["to_go_further"][0].startswith("--search dfs reaches a deep deadlock")
     # compositional: no limit was hit, and --search dfs cannot go with it
     main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "--compositional", "-p",
           "deadlock", "--json"])
-    assert "to_go_further" not in json.loads(capsys.readouterr().out)
+    assert "to_go_further" not in json.loads(capsys.readouterr().out)["runs"][0]

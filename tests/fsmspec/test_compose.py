@@ -638,10 +638,10 @@ def test_cli_names_what_no_link_network_uses(capsys):
     relay = str(EXAMPLES.parents[1] / "docs" / "examples" / "relay.yaml")
     assert main(["check", relay, "-n", "4", "-t", "ring", "--coverage", "--json",
                  "-p", "deadlock"]) == 0
-    full = json.loads(capsys.readouterr().out)
+    full = json.loads(capsys.readouterr().out)["runs"][0]
     assert main(["check", relay, "-n", "4", "-t", "ring", "--coverage", "--json",
                  "--compositional", "-p", "deadlock"]) == 0
-    comp = json.loads(capsys.readouterr().out)
+    comp = json.loads(capsys.readouterr().out)["runs"][0]
     assert comp["unreached_states"] == full["unreached_states"] == {"link": ["Relay"]}
     assert comp["untaken_transitions"] == full["untaken_transitions"]
     assert (comp["coverage_exact"], full["coverage_exact"]) == (False, True)

@@ -170,7 +170,7 @@ def test_a_deep_deadlock_survives_the_breadth_first_limit(capsys):
             f"least {r.at_least} steps") in out
     code = main(["check", path, "-n", "5", "-t", "complete", "--max-states", "200000",
                  "-p", "deadlock", "--json"])
-    doc = json.loads(capsys.readouterr().out)
+    doc = json.loads(capsys.readouterr().out)["runs"][0]
     assert code == 1 and doc["verdict"] == "violated" and doc["limit"] == "max states 200000"
     assert doc["counterexample_shortest"] is False and doc["shortest_at_least"] == r.at_least
 
@@ -178,7 +178,7 @@ def test_a_deep_deadlock_survives_the_breadth_first_limit(capsys):
 def test_a_breadth_first_counterexample_is_marked_shortest(capsys):
     code = main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock",
                  "--json"])
-    doc = json.loads(capsys.readouterr().out)
+    doc = json.loads(capsys.readouterr().out)["runs"][0]
     assert code == 1 and doc["counterexample_shortest"] is True
     assert "shortest_at_least" not in doc
 

@@ -59,7 +59,7 @@ def test_naive_acs_ring2_counterexample_is_the_lost_answer(capsys) -> None:
 
 def test_json_output_carries_the_counterexample(capsys) -> None:
     code = main(["check", _file("scs_naive"), "-n", "2", "-t", "ring", "--json", "-p", "deadlock"])
-    data = json.loads(capsys.readouterr().out)
+    data = json.loads(capsys.readouterr().out)["runs"][0]
     assert code == 1
     assert data["verdict"] == "violated" and data["property"] == "deadlock"
     steps = data["counterexample"]
@@ -110,7 +110,7 @@ def test_holds_exit_0_and_statistics(capsys) -> None:
 def test_custom_topology_file_and_inline_edges(capsys) -> None:
     topo = str(EXAMPLES.parent / "topologies" / "triangle_tail.yaml")
     assert main(["check", _file("scs_naive"), "--topology", topo, "--json", "-p", "deadlock"]) == 1
-    data = json.loads(capsys.readouterr().out)
+    data = json.loads(capsys.readouterr().out)["runs"][0]
     assert data["vehicles"] == 4 and data["property"] == "deadlock"
     graph = build_topology(topo, None)
     assert sorted(graph.edges) == [(0, 1), (0, 2), (1, 2), (2, 3)]

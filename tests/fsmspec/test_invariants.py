@@ -298,7 +298,7 @@ def test_properties_are_validated(tmp_path, capsys):
 def test_json_names_the_properties(tmp_path, capsys):
     code, out, _ = run(tmp_path, '  a: "all(link(i, j).n == 0 for i in vehicles for j in '
                                  'neighbours(i))"\n', "-n", "2", "--json", capsys=capsys)
-    d = json.loads(out)
+    d = json.loads(out)["runs"][0]
     assert code == 0 and d["properties"] == ["deadlock", "invariants"]
     assert d["verdict"] == "holds"
 

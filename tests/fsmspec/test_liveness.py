@@ -346,7 +346,7 @@ def test_cli_reports_what_a_states_limit_left(capsys) -> None:
     assert "stopped at the max states 2000; no weakly fair cycle without progress among the " \
            "2,002 states stored" in out
     assert main([*args, "--json"]) == 3
-    data = json.loads(capsys.readouterr().out)
+    data = json.loads(capsys.readouterr().out)["runs"][0]
     assert (data["verdict"], data["limit"], data["components"]) == \
         ("inconclusive", "max states 2000", 2002)
     v1 = str(ROOT / "examples/protocols/acs_v1.yaml")
@@ -356,7 +356,7 @@ def test_cli_reports_what_a_states_limit_left(capsys) -> None:
     assert "verdict: LIVELOCK" in out and "before the max states 200000)" in out
     assert main(["check", v1, "-n", "2", "-t", "line", "--time", "discrete", "-p", "livelock",
                  "--max-states", "300", "--json"]) == 1
-    data = json.loads(capsys.readouterr().out)
+    data = json.loads(capsys.readouterr().out)["runs"][0]
     assert (data["verdict"], data["limit"]) == ("violated", "max states 300")
 
 
@@ -366,7 +366,7 @@ def test_cli_livelock_counterexample(capsys) -> None:
     assert code == 1
     assert "verdict: LIVELOCK" in out and "cycle:" in out and "↺" in out
     code = main(["check", RETRY, "-n", "2", "-t", "line", "-p", "livelock", "--json"])
-    data = json.loads(capsys.readouterr().out)
+    data = json.loads(capsys.readouterr().out)["runs"][0]
     assert code == 1 and data["property"] == "livelock"
     assert data["cycle_start"] == 0 and len(data["counterexample"]) == 5
 

@@ -334,7 +334,7 @@ def test_out_of_range_assignment_exit_code_1_through_the_cli(capsys, tmp_path):
     out = capsys.readouterr().out
     assert "VIOLATION" in out and "x := x + 1 gives 2, outside [0, 1]" in out
     assert main(["check", str(path), "-n", "2", "-t", "line", "--json"]) == 1
-    data = json.loads(capsys.readouterr().out)
+    data = json.loads(capsys.readouterr().out)["runs"][0]
     assert data["verdict"] == "violated" and data["property"] == "violation"
     assert data["counterexample_length"] == 1
     assert data["counterexample"][-1]["state"]["variables"]["v0.counter"] == {"x": 1}

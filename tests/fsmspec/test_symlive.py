@@ -152,12 +152,12 @@ def test_cli_checks_livelock_under_symmetry(capsys) -> None:
     assert "(found by the unreduced search of all 4,064 states, which runs before the " \
            "reduced one)" in out
     assert main([*args, "--json", "-p", "livelock"]) == 1
-    report = json.loads(capsys.readouterr().out)
+    report = json.loads(capsys.readouterr().out)["runs"][0]
     assert report["verdict"] == "violated" and "group_size" not in report
     assert "which runs before the reduced one" in report["reason"]
     assert main(["check", HOLD, "-n", "4", "-t", "ring", "--symmetry", "--time", "discrete",
                  "-p", "livelock", "--json"]) == 0
-    report = json.loads(capsys.readouterr().out)
+    report = json.loads(capsys.readouterr().out)["runs"][0]
     assert report["verdict"] == "holds" and report["states_lifted"] == 0
 
 

@@ -243,10 +243,10 @@ def test_max_states_counts_representatives():
 def test_cli_reports_both_counts(capsys):
     path = str(EXAMPLES / "acs.yaml")
     assert main(["check", path, "-n", "4", "-t", "star", "--json", "-p", "deadlock"]) == 0
-    plain = json.loads(capsys.readouterr().out)
+    plain = json.loads(capsys.readouterr().out)["runs"][0]
     assert main(["check", path, "-n", "4", "-t", "star", "--json", "--symmetry",
                  "-p", "deadlock,invariants"]) == 0
-    reduced = json.loads(capsys.readouterr().out)
+    reduced = json.loads(capsys.readouterr().out)["runs"][0]
     assert reduced["states_full"] == plain["statistics"]["states"]
     assert reduced["states_reduced"] == reduced["statistics"]["states"] < reduced["states_full"]
     assert reduced["group_size"] == reduced["graph_automorphisms"] == 6
@@ -298,9 +298,9 @@ def test_cli_counterexample_is_concrete(capsys):
     args = ["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-t", "ring", "--json",
             "-p", "deadlock"]
     assert main(args) == 1
-    plain = json.loads(capsys.readouterr().out)
+    plain = json.loads(capsys.readouterr().out)["runs"][0]
     assert main([*args, "--symmetry"]) == 1
-    out = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)["runs"][0]
     assert out["property"] == "deadlock" and out["group_size"] == 6
     assert out["counterexample_length"] == len(out["counterexample"]) - 1 == \
         plain["counterexample_length"]

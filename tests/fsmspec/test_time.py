@@ -198,8 +198,9 @@ def test_a_discrete_counterexample_shows_runs_of_ticks_and_clocks(tmp_path, caps
     assert "link->1: Wait->GaveUp [timeout]" in out
     assert main(["check", str(short), "-n", "2", "-t", "line", "--time", "discrete",
                  "--json", "-p", "deadlock"]) == 1
-    data = json.loads(capsys.readouterr().out)
-    assert data["time"] == "discrete"
+    doc = json.loads(capsys.readouterr().out)
+    data = doc["runs"][0]
+    assert doc["time"] == "discrete"
     ticks = [s for s in data["counterexample"] if s.get("kind") == "tick"]
     assert len(ticks) == 5 and ticks[-1]["state"]["clocks"] == {"v0.link->1": 5,
                                                                 "v1.link->0": 5}

@@ -24,7 +24,7 @@ def test_the_cli_stops_at_the_memory_limit_with_its_statistics(capsys, engine_ar
     """1 MiB is below what the process already occupies: the first check stops the search."""
     code = main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "3", "--time", "discrete",
                  "--max-memory", "1M", "--json", "-p", "deadlock,invariants", *engine_args])
-    out = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)["runs"][0]
     assert code == 3 and out["verdict"] == "inconclusive"
     # the livelock check stores at most what fits (at least 1,000 states) and searches them
     assert out["limit"] == "memory limit 1 MiB" or engine_args and out["limit"].startswith(
@@ -71,7 +71,7 @@ def test_the_livelock_check_names_the_cap_it_took_from_the_memory(capsys) -> Non
     limit = rss_bytes() + (64 << 20)
     code = main(["check", str(EXAMPLES / "acs_v2.yaml"), "-n", "4", "--time", "discrete",
                  "-p", "livelock", "--json", "--max-memory", f"{limit >> 10}k"])
-    out = json.loads(capsys.readouterr().out)
+    out = json.loads(capsys.readouterr().out)["runs"][0]
     net = compile_network(load_protocol(str(EXAMPLES / "acs_v2.yaml")), build_topology("ring", 4),
                           "discrete")
     per_state = liveness.BYTES_PER_STATE_COMPILED + fastbfs.packed_width(
