@@ -1,14 +1,47 @@
-"""Hybrid simulator of a formation of MEDUSA-class marine vehicles: the continuous layer.
+"""Hybrid simulator of a formation of MEDUSA-class marine vehicles running a verified protocol.
 
-Modules: ``presets`` (vehicle parameters), ``dynamics`` (3-DOF model, allocation, RK4),
-``control`` (LQR yaw, surge), ``paths`` (lines/arcs, projection, offsets), ``guidance``
-(LOS/ILOS), ``consensus`` (coordination law), ``estimators`` (SCS/ACS event-triggered),
-``channels`` (acoustic and optical links) and ``formation`` (the compiled per-step kernel);
-the simulator: ``scenario`` (YAML files), ``runtime`` (protocol steps in simulated time),
-``monitor``, ``simulate``, ``outputs``, ``plots`` and ``cli`` (`hybrid simulate`).
+Subpackages: ``vehicle`` (presets, 3-DOF dynamics, LQR yaw and surge control, paths, LOS/ILOS
+guidance), ``team`` (consensus, event-triggered estimators, the compiled formation kernel),
+``comms`` (acoustic and optical channels, the protocol runtime and its monitor), ``scenario``
+(scenario files), ``run`` (simulate, run folders, plots), ``sweeps`` (sweep files, parallel
+runs, results tables, reports) and ``cli`` (`hybrid simulate`, `sweep`, `report`, `list`).
+
+    >>> from hybrid import load_scenario, simulate, metrics
+    >>> run = simulate(load_scenario("example").with_overrides(duration=20.0))
+    >>> m = metrics(run)
+    >>> m["strategy"], m["completed"]
+    ('acs', True)
+
+Names are imported when first used, so that `import hybrid` (and `hybrid --help`) stays quick.
 """
 
-from hybrid.numerics import wrap_angle, wrap_angles
-from hybrid.vehicle.presets import DEFAULT_PRESET, PRESETS, VehicleParams, get_preset
+from __future__ import annotations
 
-__all__ = ["DEFAULT_PRESET", "PRESETS", "VehicleParams", "get_preset", "wrap_angle", "wrap_angles"]
+from importlib import import_module
+from typing import Any
+
+_WHERE = {
+    "DEFAULT_PRESET": "hybrid.vehicle.presets", "PRESETS": "hybrid.vehicle.presets",
+    "VehicleParams": "hybrid.vehicle.presets", "get_preset": "hybrid.vehicle.presets",
+    "wrap_angle": "hybrid.numerics", "wrap_angles": "hybrid.numerics",
+    "Scenario": "hybrid.scenario.loader", "load_scenario": "hybrid.scenario.loader",
+    "builtin_scenarios": "hybrid.scenario.loader",
+    "SimResult": "hybrid.run.simulate", "Simulation": "hybrid.run.simulate",
+    "simulate": "hybrid.run.simulate",
+    "metrics": "hybrid.run.outputs", "write_run": "hybrid.run.outputs",
+    "Sweep": "hybrid.sweeps.spec", "load_sweep": "hybrid.sweeps.spec",
+    "SweepOutcome": "hybrid.sweeps.runner", "run_sweep": "hybrid.sweeps.runner",
+}
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'hybrid' has no attribute {name!r}")
+    value = getattr(import_module(_WHERE[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
