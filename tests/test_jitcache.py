@@ -32,8 +32,11 @@ PACKAGES = ("fsmspec", "verify", "hybrid")
 
 
 def _jitted(module: str) -> bool:
+    """Whether `module` defines compiled code: kernels, an intrinsic (verify.jit's prefetch),
+    a kernel compiled on first use (fsmspec.lang.invariants' `holds`)."""
     path = ROOT / (module.replace(".", "/") + ".py")
-    return path.exists() and "@njit" in path.read_text()
+    return path.exists() and any(mark in path.read_text()
+                                 for mark in ("@njit", "@intrinsic", "njit(cache=True)("))
 
 
 def _imports(tree, package: str) -> dict[str, str]:
@@ -69,7 +72,9 @@ def test_every_cached_module_refreshes_on_the_jitted_modules_it_imports() -> Non
             module = f"{package}.{path.stem}"
             tree = ast.parse(text)
             names = _imports(tree, package)
-            needed = {m for m in names.values() if m != module and _jitted(m)}
+            # verify.jit's `njit` decorates at import; it puts no code of its own in the cache
+            needed = {m for local, m in names.items()
+                      if m != module and _jitted(m) and local != "njit"}
             named = set()
             for node in ast.walk(tree):
                 if isinstance(node, ast.Call) and getattr(node.func, "id", "") == "refresh":

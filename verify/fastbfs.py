@@ -37,13 +37,15 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from llvmlite import ir
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
+from verify import jit
 from verify.bfs import Limits, Result, Stats, Watch
+from verify.jit import prefetch_item as _prefetch_item  # an LLVM intrinsic, or a no-op
+from verify.jitcache import refresh
 from verify.memory import over_budget, peak_rss, reservable, rss_bytes
+
+refresh(__file__, jit.__file__)  # the prefetch intrinsic is compiled into the kernels here
 
 DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES, FULL = range(7)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
@@ -92,21 +94,6 @@ FILL_TENTHS = 7
 def _home(h, size) -> np.uint64:
     """The slot probing starts at: the high 32 bits of h scaled to 0 .. size - 1 (size < 2^32)."""
     return ((h >> np.uint64(32)) * np.uint64(size)) >> np.uint64(32)
-
-
-@intrinsic
-def _prefetch_item(typingctx, arr, idx):
-    """Ask the CPU to fetch arr[idx] into the cache (no effect on the program's values)."""
-    def codegen(context, builder, signature, args):
-        aryty = signature.args[0]
-        ary = context.make_array(aryty)(context, builder, args[0])
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]], wraparound=False)
-        i32 = ir.IntType(32)
-        fnty = ir.FunctionType(ir.VoidType(), [ptr.type, i32, i32, i32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
-        builder.call(fn, [ptr, i32(0), i32(3), i32(1)])
-        return context.get_dummy_value()
-    return types.void(arr, types.intp), codegen
 
 
 @njit(cache=True, inline="always")

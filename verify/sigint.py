@@ -15,36 +15,34 @@ import signal
 import threading
 from types import FrameType
 
+from verify import jit
+
 _pending = threading.Event()
+_listening = threading.Event()  # the release listener is registered (once numba compiles)
 
 
-def _compiling() -> bool:
-    from numba.core.compiler_lock import global_compiler_lock
-    return global_compiler_lock.is_locked()
+def _release() -> None:
+    if _pending.is_set() and not jit.compiler_lock_held():
+        _pending.clear()
+        signal.raise_signal(signal.SIGINT)  # handled at the next bytecode
 
 
 def _on_sigint(signum: int, frame: FrameType | None) -> None:
-    if _compiling():
-        _pending.set()
-        return
+    if jit.compiler_lock_held():
+        if not _listening.is_set() and jit.on_compiler_release(_release):
+            _listening.set()  # registered now, while numba compiles: it is not imported before
+        if _listening.is_set():
+            _pending.set()
+            if jit.compiler_lock_held():
+                return
+            # released while registering: no release event will come for this Ctrl-C
     _pending.clear()
     raise KeyboardInterrupt
 
 
 def install() -> None:
-    """Defer Ctrl-C past numba's compiling, for this process (the main thread's handler)."""
-    from numba.core import event
-
-    class _Release(event.Listener):
-        def on_start(self, ev: event.Event) -> None:
-            pass
-
-        def on_end(self, ev: event.Event) -> None:  # the compiler lock was released
-            if _pending.is_set() and not _compiling():
-                _pending.clear()
-                signal.raise_signal(signal.SIGINT)  # handled at the next bytecode
-
+    """Defer Ctrl-C past numba's compiling, for this process (the main thread's handler).
+    Imports nothing: a command that compiles nothing loads no numba for it."""
     if (threading.current_thread() is threading.main_thread()
             and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
-        event.register("numba:compiler_lock", _Release())
         signal.signal(signal.SIGINT, _on_sigint)

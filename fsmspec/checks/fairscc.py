@@ -19,11 +19,11 @@ lasso is the one the explicit graph gives.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from fsmspec.semantics import kernel
 from verify import fastbfs as _fastbfs
 from verify.fastbfs import find, pack, unpack
+from verify.jit import njit  # _nrt=False where numba has the option
 from verify.jitcache import refresh
 
 refresh(__file__, kernel.__file__, _fastbfs.__file__)

@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from fsmspec.checks.symmetry import group as _symmetry
 from fsmspec.checks.symmetry.group import Symmetry, canonical
@@ -56,6 +56,7 @@ from verify.fastbfs import (
     touch,
     unpack,
 )
+from verify.jit import njit  # _nrt=False where numba has the option
 from verify.jitcache import refresh
 from verify.memory import reservable
 

@@ -43,7 +43,6 @@ from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
-from numba import njit
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -87,6 +86,7 @@ from verify.fastbfs import (
     slot_bits,
     unpack,
 )
+from verify.jit import njit  # _nrt=False where numba has the option
 from verify.jitcache import refresh
 from verify.liveness import fair_lasso
 from verify.memory import peak_rss
