@@ -5,28 +5,43 @@
     ...                build_topology("ring", 2))
     >>> report.verdict, report.kind
     ('violated', 'deadlock')
+
+The names below load their modules on first use (PEP 562), so that `import fsmspec` and the
+command line's start (`fsmspec --help`, `fsmspec validate`) do not import numba, scipy or
+networkx; `from fsmspec import check` imports what `check` needs, then.
 """
 
-from fsmspec.checks.api import check, check_network
-from fsmspec.checks.report import CheckReport
-from fsmspec.lang.parse import load_protocol, load_protocol_with_warnings, parse_protocol_text
-from fsmspec.output.tracetext import format_table, trace_json
-from fsmspec.semantics.network import Machine, Message, Move, Network, Step, compile_network
-from fsmspec.semantics.topology import build_topology
-from fsmspec.semantics.trace import Trace, label_trace
-from textio.errors import (
-    EXIT_HOLDS,
-    EXIT_INCONCLUSIVE,
-    EXIT_INVALID,
-    EXIT_VIOLATED,
-    Diagnostic,
-    SpecError,
-)
+from __future__ import annotations
 
-__all__ = [
-    "EXIT_HOLDS", "EXIT_INCONCLUSIVE", "EXIT_INVALID", "EXIT_VIOLATED",
-    "CheckReport", "Diagnostic", "Machine", "Message", "Move", "Network", "SpecError", "Step",
-    "Trace", "build_topology", "check", "check_network", "compile_network", "format_table",
-    "label_trace", "load_protocol", "load_protocol_with_warnings", "parse_protocol_text",
-    "trace_json",
-]
+import importlib
+
+_MODULES = {
+    "EXIT_HOLDS": "textio.errors", "EXIT_INCONCLUSIVE": "textio.errors",
+    "EXIT_INVALID": "textio.errors", "EXIT_VIOLATED": "textio.errors",
+    "Diagnostic": "textio.errors", "SpecError": "textio.errors",
+    "CheckReport": "fsmspec.checks.report",
+    "check": "fsmspec.checks.api", "check_network": "fsmspec.checks.api",
+    "load_protocol": "fsmspec.lang.parse", "load_protocol_with_warnings": "fsmspec.lang.parse",
+    "parse_protocol_text": "fsmspec.lang.parse",
+    "format_table": "fsmspec.output.tracetext", "trace_json": "fsmspec.output.tracetext",
+    "Machine": "fsmspec.semantics.network", "Message": "fsmspec.semantics.network",
+    "Move": "fsmspec.semantics.network", "Network": "fsmspec.semantics.network",
+    "Step": "fsmspec.semantics.network", "compile_network": "fsmspec.semantics.network",
+    "build_topology": "fsmspec.semantics.topology",
+    "Trace": "fsmspec.semantics.trace", "label_trace": "fsmspec.semantics.trace",
+}
+
+__all__ = sorted(_MODULES)
+
+
+def __getattr__(name: str) -> object:
+    module = _MODULES.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # once: later reads are plain attribute reads
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

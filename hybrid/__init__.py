@@ -6,9 +6,30 @@ Modules: ``presets`` (vehicle parameters), ``dynamics`` (3-DOF model, allocation
 ``channels`` (acoustic and optical links) and ``formation`` (the compiled per-step kernel);
 the simulator: ``scenario`` (YAML files), ``runtime`` (protocol steps in simulated time),
 ``monitor``, ``simulate``, ``outputs``, ``plots`` and ``cli`` (`hybrid simulate`).
+
+The names below load their module on first use (PEP 562): `hybrid --help` and the modules
+that need none of them do not import numpy or numba for them.
 """
 
-from hybrid.numerics import wrap_angle, wrap_angles
-from hybrid.vehicle.presets import DEFAULT_PRESET, PRESETS, VehicleParams, get_preset
+from __future__ import annotations
 
-__all__ = ["DEFAULT_PRESET", "PRESETS", "VehicleParams", "get_preset", "wrap_angle", "wrap_angles"]
+import importlib
+
+_MODULES = {"wrap_angle": "hybrid.numerics", "wrap_angles": "hybrid.numerics",
+            "DEFAULT_PRESET": "hybrid.vehicle.presets", "PRESETS": "hybrid.vehicle.presets",
+            "VehicleParams": "hybrid.vehicle.presets", "get_preset": "hybrid.vehicle.presets"}
+
+__all__ = sorted(_MODULES)
+
+
+def __getattr__(name: str) -> object:
+    module = _MODULES.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # once: later reads are plain attribute reads
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

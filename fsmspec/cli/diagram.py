@@ -11,9 +11,8 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from fsmspec.checks.api import check_network
-from fsmspec.checks.report import CheckReport
 from fsmspec.cli.args import usage_error
 from fsmspec.lang.model import Protocol
 from fsmspec.lang.parse import load_protocol_with_warnings
@@ -25,10 +24,11 @@ from fsmspec.output.diagram import (
     template_graph,
 )
 from fsmspec.semantics.clocks import TIMES, time_label
-from fsmspec.semantics.network import compile_network
-from fsmspec.semantics.topology import build_topology
 from textio.errors import EXIT_HOLDS, did_you_mean
 from textio.outfiles import check_output, write_file
+
+if TYPE_CHECKING:  # the parser is built without the network and the checks (fsmspec --help)
+    from fsmspec.checks.report import CheckReport
 
 FORMATS = ("mermaid", "dot", "svg", "png")
 _SUFFIX_FORMAT = {".mmd": "mermaid", ".mermaid": "mermaid", ".md": "mermaid", ".dot": "dot",
@@ -155,6 +155,10 @@ def _templates(args: argparse.Namespace, protocol: Protocol) -> list[Graph]:
 
 
 def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
+    from fsmspec.checks.api import check_network  # the product needs the network and the check
+    from fsmspec.semantics.network import compile_network
+    from fsmspec.semantics.topology import build_topology
+
     if args.vehicles is None:
         raise usage_error("--vehicles", "--product needs the number of vehicles",
                      "e.g. --product --vehicles 2 --topology ring")

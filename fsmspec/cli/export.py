@@ -6,10 +6,6 @@ import argparse
 import shlex
 import sys
 
-from fsmspec.lang.parse import load_protocol_with_warnings
-from fsmspec.output.promela import export_promela, pan_flags
-from fsmspec.semantics.network import compile_network
-from fsmspec.semantics.topology import build_topology, topology_files
 from textio.errors import (
     EXIT_HOLDS,
     Diagnostic,
@@ -36,6 +32,11 @@ def add_export_parser(sub, epilog: str) -> None:
 
 
 def cmd_export(args) -> int:
+    # here, not above: the parser is built without the network (fsmspec --help)
+    from fsmspec.lang.parse import load_protocol_with_warnings
+    from fsmspec.output.promela import export_promela, pan_flags
+    from fsmspec.semantics.network import compile_network
+    from fsmspec.semantics.topology import build_topology, topology_files
 
     check_output(args.promela, "--promela", [args.file, *topology_files(args.topology)])
     protocol, warnings = load_protocol_with_warnings(args.file)

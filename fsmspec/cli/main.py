@@ -9,32 +9,28 @@ Exit codes (also in `fsmspec check --help`):
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from fsmspec.cli.args import (
-    EXIT_CODES,
-    OTHER_EXIT_CODES,
-    Parser,
-    at_least,
-    diagnostic_dict,
-    memory_size,
-    print_diagnostics,
-)
-from fsmspec.cli.check import cmd_check
-from fsmspec.cli.diagram import add_diagram_parser
-from fsmspec.cli.export import add_export_parser
-from fsmspec.cli.traceout import add_trace_out_option
-from fsmspec.cli.validate import cmd_validate
-from fsmspec.semantics.clocks import TIMES
-from textio.errors import EXIT_INCONCLUSIVE, EXIT_INVALID, SpecError
-from textio.stdout import run_guarded
-from verify import sigint
+if TYPE_CHECKING:
+    import argparse
+
+# Only `sys` is imported above: the console script's `from fsmspec.cli.main import main` is
+# quick and Ctrl-C can reach `main` at once. The parser is built from light modules (argument
+# types, option definitions); each command imports what it needs (numba, networkx, the checks)
+# when it runs, inside `main`'s handling of Ctrl-C.
 
 
 def build_parser() -> argparse.ArgumentParser:
+    import argparse  # noqa: PLC0415 (see the imports)
+
+    from fsmspec.cli.args import EXIT_CODES, OTHER_EXIT_CODES, Parser, at_least, memory_size
+    from fsmspec.cli.diagram import add_diagram_parser
+    from fsmspec.cli.export import add_export_parser
+    from fsmspec.cli.traceout import add_trace_out_option
+    from fsmspec.semantics.clocks import TIMES
+
     parser = Parser(prog="fsmspec", description=__doc__.splitlines()[0],
                      epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
@@ -93,15 +89,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def cmd_validate(args: argparse.Namespace) -> int:
+    from fsmspec.cli.validate import cmd_validate  # noqa: PLC0415 (commands load on demand)
+    return cmd_validate(args)
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from fsmspec.cli.check import cmd_check  # noqa: PLC0415 (commands load on demand)
+    return cmd_check(args)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command and return its exit code. Stdout that cannot be written (a full disk)
     is one line on stderr and exit 2, as any output fsmspec cannot write; a reader that went
-    away (`fsmspec check ... | head`) ends quietly with 141 (`fsmspec.stdout`)."""
-    return run_guarded(lambda: _run(argv), EXIT_INVALID, EXIT_INVALID)
+    away (`fsmspec check ... | head`) ends quietly with 141 (`fsmspec.stdout`). Ctrl-C at any
+    moment, while the modules load too, is one line on stderr and exit 3."""
+    command = ["fsmspec"]  # named once the arguments are parsed
+    try:
+        from textio.errors import EXIT_INVALID  # noqa: PLC0415 (see the imports)
+        from textio.stdout import run_guarded  # noqa: PLC0415
+
+        return run_guarded(lambda: _run(argv, command), EXIT_INVALID, EXIT_INVALID)
+    except KeyboardInterrupt:  # before a search began (a search reports its own statistics)
+        print(f"{' '.join(command)}: stopped by Ctrl-C before a verdict", file=sys.stderr)
+        return 3  # EXIT_INCONCLUSIVE (textio.errors), which may not be loaded yet
 
 
-def _run(argv: Sequence[str] | None) -> int:
+def _run(argv: Sequence[str] | None, command: list[str]) -> int:
+    import json  # noqa: PLC0415 (see the imports)
+
+    from fsmspec.cli.args import diagnostic_dict, print_diagnostics  # noqa: PLC0415
+    from textio.errors import EXIT_INVALID, SpecError  # noqa: PLC0415
+    from verify import sigint  # noqa: PLC0415
+
     args = build_parser().parse_args(argv)
+    command.append(args.command)
     sigint.install()  # Ctrl-C while numba compiles waits for it (a traceback, or a hang)
     try:
         return int(args.func(args))
@@ -112,9 +134,6 @@ def _run(argv: Sequence[str] | None) -> int:
                 diagnostic_dict(d) for d in exc.diagnostics if d.severity == "error"]},
                 indent=2))
         return EXIT_INVALID
-    except KeyboardInterrupt:  # before a search began (a search reports its own statistics)
-        print(f"fsmspec {args.command}: stopped by Ctrl-C before a verdict", file=sys.stderr)
-        return EXIT_INCONCLUSIVE
 
 
 if __name__ == "__main__":  # pragma: no cover

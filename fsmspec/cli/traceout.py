@@ -8,16 +8,17 @@ import json
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from fsmspec.checks.report import CheckReport
 from fsmspec.cli.args import usage_error
 from fsmspec.output.diagram import (
     chart_as_dict,
     sequence_chart,
 )
-from fsmspec.output.tracetext import trace_json
-from fsmspec.semantics.topology import topology_files
 from textio.outfiles import check_output, write_file
+
+if TYPE_CHECKING:  # the option is defined without the checks (fsmspec --help)
+    from fsmspec.checks.report import CheckReport
 
 TRACE_SUFFIXES = (".md", ".mmd", ".svg", ".json")
 
@@ -31,6 +32,8 @@ def add_trace_out_option(c: argparse.ArgumentParser) -> None:
 
 def check_trace_out(args: argparse.Namespace, runs: list) -> None:
     """Usage errors of --trace-out, raised before anything is explored."""
+    from fsmspec.semantics.topology import topology_files  # networkx: loaded by the check
+
     path = getattr(args, "trace_out", None)
     if path is None:
         return
@@ -66,6 +69,7 @@ def trace_chart_text(report: CheckReport, protocol_name: str, n: int, topology: 
     """The counterexample of `report` in the --trace-out format named by `suffix`."""
     from fsmspec.output import mermaid as render_mermaid  # noqa: PLC0415
     from fsmspec.output import svg as render_svg  # noqa: PLC0415
+    from fsmspec.output.tracetext import trace_json  # the network's tables
 
     title = f"{protocol_name} on {topology}, N={n}: counterexample, {len(report.trace)} steps"
     chart = sequence_chart(report.network, report.trace, title, trace_verdict(report))

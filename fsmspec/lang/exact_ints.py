@@ -11,7 +11,9 @@ from __future__ import annotations
 import functools
 from collections.abc import Callable
 
-import numpy as np
+from textio.lazy import LazyModule
+
+np = LazyModule("numpy", globals(), "np")  # imported when an invariant is tabled, not parsed
 
 SAFE = 1 << 62  # magnitudes up to which int64 arithmetic cannot overflow
 

@@ -29,13 +29,14 @@ import operator
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 
-import numpy as np
-from numba import njit
-
 from fsmspec.lang.exact_ints import SAFE, exact, magnitude
 from fsmspec.lang.expr import BOOL, INT, Checker, Env, Evaluator, ExprError, Type, parse_bounded
 from fsmspec.lang.model import INVARIANT_FUNCS, Channel, InvariantDecl, Template
 from textio.errors import Collector, did_you_mean, quote
+from textio.lazy import LazyModule
+
+# numpy runs in the evaluators only, numba in `holds`: parsing a protocol loads neither
+np = LazyModule("numpy", globals(), "np")
 
 MAX_TABLE = 1 << 22  # entries of one conjunct's truth table (4 M: 16 MiB of int32)
 
@@ -563,9 +564,6 @@ def _slot_size(net, slot: int) -> int:
     return nm + 1
 
 
-NO_INVARIANTS = np.zeros(1, dtype=np.int32)
-
-
 def conjunct_tables(net) -> list[tuple[tuple[int, ...], np.ndarray]]:
     """Each invariant instance of `net` as (slots read, truth table shaped by slot domains)."""
     prog, out, p = net.invariant_program, [], 1
@@ -578,8 +576,7 @@ def conjunct_tables(net) -> list[tuple[tuple[int, ...], np.ndarray]]:
     return out
 
 
-@njit(cache=True)
-def holds(state, inv) -> int:
+def _holds(state, inv) -> int:
     """-1 when every conjunct holds in `state`, else the index of the first that fails."""
     p = 1
     for c in range(inv[0]):
@@ -593,3 +590,17 @@ def holds(state, inv) -> int:
             return c
         p += 2 + 3 * ns
     return -1
+
+
+def __getattr__(name: str) -> object:
+    """`holds` (compiled by numba) and NO_INVARIANTS (a numpy array) are made on first use, so
+    that parsing a protocol (`fsmspec validate`) imports neither numba nor numpy."""
+    if name == "holds":
+        from verify.jit import njit
+        value = njit(cache=True)(_holds)
+    elif name == "NO_INVARIANTS":
+        value = np.zeros(1, dtype=np.int32)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value

@@ -21,10 +21,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from fsmspec.lang.model import Template, Transition
-from fsmspec.semantics.network import Network, State, Step, require_machines
-from fsmspec.semantics.trace import Trace
+
+if TYPE_CHECKING:  # annotations only: `fsmspec diagram --help` does not load the network
+    from fsmspec.semantics.network import Network, State, Step
+    from fsmspec.semantics.trace import Trace
 
 NODE_ROLES = ("initial", "end", "progress", "timeout", "deadlock", "violation", "trace")
 
@@ -170,6 +173,8 @@ class Product:
 def explore_product(net: Network, limit: int = PRODUCT_LIMIT,
                     count_cap: int = PRODUCT_COUNT_CAP) -> Product:
     """Every reachable state and step, in breadth-first order (raises ProductTooLarge)."""
+    from fsmspec.semantics.network import require_machines  # noqa: PLC0415 (see the imports)
+
     require_machines(net.protocol, net.graph)
     net.require_invariants()  # its states are marked where one fails
     index: dict[State, int] = {net.initial_state: 0}

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from fsmspec.semantics.network import Network, State, Step
+if TYPE_CHECKING:  # annotations only: a trace is made without importing the network's kernel
+    from fsmspec.semantics.network import Network, State, Step
 
 
 @dataclass(frozen=True)
