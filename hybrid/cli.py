@@ -13,19 +13,24 @@ input or usage, 3 an output (a file, stdout) could not be written, 130 interrupt
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from hybrid.run.writes import EXIT_WRITE, WriteError, check_not_input, make_folder
-from hybrid.scenario.loader import builtin_scenarios, load_scenario, scenario_error
-from textio.errors import EXIT_INVALID, EXIT_VIOLATED, SpecError
-from textio.stdout import run_guarded
-from verify import sigint
+if TYPE_CHECKING:
+    import argparse
+
+# Above, only modules the interpreter has loaded at its start: the console script's
+# `from hybrid.cli import main` costs nothing and Ctrl-C reaches `main` at once. The parser is
+# built from light modules; each command imports the simulator (numpy, numba, networkx) when it
+# runs, all within `main`'s handling of Ctrl-C.
 
 EXIT_OK = 0
+EXIT_VIOLATED = 1  # as textio.errors
+EXIT_INVALID = 2
+EXIT_WRITE = 3  # as hybrid.run.writes
 EXIT_INTERRUPTED = 130
 EPILOG = """exit codes:
   0    the run completed
@@ -37,13 +42,14 @@ EPILOG = """exit codes:
   141  the reader of stdout went away (a closed pipe): the run is written, nothing said"""
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        self.print_usage(sys.stderr)
-        self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
-
-
 def build_parser() -> argparse.ArgumentParser:
+    import argparse
+
+    class _Parser(argparse.ArgumentParser):
+        def error(self, message: str) -> None:  # type: ignore[override]
+            self.print_usage(sys.stderr)
+            self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
+
     p = _Parser(prog="hybrid", description=__doc__.splitlines()[0], epilog=EPILOG,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -87,6 +93,7 @@ SWEEP_EPILOG = """exit codes:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from hybrid.run.writes import WriteError, check_not_input, make_folder
     from hybrid.sweeps.runner import check_pool, run_sweep
     from hybrid.sweeps.spec import load_sweep
 
@@ -112,7 +119,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from hybrid.scenario.inputs import read_input
+    from hybrid.run.writes import WriteError, check_not_input
+    from hybrid.scenario.inputs import read_input, scenario_error
     from hybrid.sweeps.report import FIGURE, write_report
 
     table = Path(args.results)
@@ -147,15 +155,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one command and return its exit code. A failed write to stdout is one line on
     stderr and exit 3 (unless the command failed otherwise: its code is kept); a closed pipe
     (`hybrid list | head -1`) ends quietly with 141, as Unix tools killed by SIGPIPE
-    (`fsmspec.stdout`)."""
-    return run_guarded(lambda: run_command(argv), EXIT_WRITE, EXIT_INVALID)
+    (`fsmspec.stdout`). Ctrl-C at any moment, while the modules load too, is one line on
+    stderr and exit 130."""
+    command = ["hybrid"]  # named once the arguments are parsed
+    try:
+        from textio.stdout import run_guarded
+
+        return run_guarded(lambda: run_command(argv, command), EXIT_WRITE, EXIT_INVALID)
+    except KeyboardInterrupt:
+        print(f"{' '.join(command)}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
-def run_command(argv: Sequence[str] | None) -> int:
+def run_command(argv: Sequence[str] | None, command: list[str] | None = None) -> int:
     """Parse ``argv`` and run its command; input errors and failed file writes become their
-    exit codes."""
+    exit codes (Ctrl-C is `main`'s); `command` gets the command's name."""
+    from hybrid.run.writes import WriteError
+    from textio.errors import SpecError
+    from verify import sigint
+
     args = build_parser().parse_args(argv)
-    sigint.install()  # Ctrl-C while numba compiles waits for it (fsmspec.sigint)
+    if command is not None:
+        command.append(args.command)
+    sigint.install()  # Ctrl-C while numba compiles waits for it (verify.sigint)
     try:
         return int(args.func(args))
     except SpecError as exc:
@@ -163,12 +185,9 @@ def run_command(argv: Sequence[str] | None) -> int:
     except WriteError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_WRITE
-    except KeyboardInterrupt:
-        print(f"hybrid {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
 
 
-def print_errors(exc: SpecError) -> int:
+def print_errors(exc) -> int:
     """Print located diagnostics and their count on stderr; the exit code of invalid input."""
     for d in exc.diagnostics:
         print(d, file=sys.stderr)
@@ -178,6 +197,8 @@ def print_errors(exc: SpecError) -> int:
 
 
 def cmd_list(_args: argparse.Namespace) -> int:
+    from hybrid.scenario.loader import builtin_scenarios, load_scenario
+
     for name, path in builtin_scenarios().items():
         sc = load_scenario(path)
         print(f"{name:12s} {sc.description}  ({sc.n} vehicles, {Path(sc.protocol_file).stem}, "
@@ -188,6 +209,8 @@ def cmd_list(_args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from hybrid.run.outputs import PLOT_FILES, RUN_FILES, metrics, write_run
     from hybrid.run.simulate import simulate
+    from hybrid.run.writes import WriteError, check_not_input, make_folder
+    from hybrid.scenario.loader import load_scenario
 
     sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"

@@ -22,8 +22,7 @@ from pathlib import Path
 
 from hybrid.cli import EXIT_INTERRUPTED, print_errors
 from hybrid.run.writes import EXIT_WRITE, WriteError, check_not_input, check_writable, writing
-from hybrid.scenario.inputs import read_input
-from hybrid.scenario.loader import scenario_error
+from hybrid.scenario.inputs import read_input, scenario_error
 from hybrid.sweeps.report import groups, plot, summary
 from hybrid.sweeps.results import read_table
 from hybrid.sweeps.runner import check_pool, run_sweep

@@ -12,7 +12,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from hybrid.scenario.loader import scenario_error
+from hybrid.scenario.inputs import scenario_error
 from textio.outfiles import same_file  # one test of sameness for both tools
 
 EXIT_WRITE = 3

@@ -9,7 +9,15 @@ from textio.errors import Collector, SpecError
 from textio.inputs import MAX_INPUT_BYTES, read_input
 from textio.yamlload import Node, load_yaml
 
-__all__ = ["MAX_INPUT_BYTES", "read_input", "read_yaml"]
+__all__ = ["MAX_INPUT_BYTES", "read_input", "read_yaml", "scenario_error"]
+
+
+def scenario_error(message: str, where: str = "", hint: str = "") -> SpecError:
+    """A usage error in the same located form as file errors (here, not in the loader: the
+    command line's checks of its options load no numpy)."""
+    c = Collector(where or "<command line>")
+    c.error(None, where, message, hint)
+    return SpecError(c.items)
 
 
 def read_yaml(p: Path | str, out: Collector, what: str) -> tuple[Node | None, str]:

@@ -41,7 +41,7 @@ from hybrid.vehicle import paths as P
 from hybrid.vehicle.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_SURGE_GAIN, DEFAULT_V_MAX
 from hybrid.vehicle.guidance import GuidanceParams
 from hybrid.vehicle.presets import DEFAULT_PRESET, PRESETS, VehicleParams
-from textio.errors import Collector, SpecError, did_you_mean
+from textio.errors import Collector, did_you_mean
 from textio.yamlload import Node
 
 DATA = FsPath(__file__).resolve().parents[1] / "data"
@@ -584,10 +584,3 @@ class _Loader:
                          (2.0 * math.degrees(cfg.search_arc) + 2.0 * aperture) / rate,
                          positive=True)
         return cfg, dwell
-
-
-def scenario_error(message: str, where: str = "", hint: str = "") -> SpecError:
-    """A usage error in the same located form as file errors."""
-    c = Collector(where or "<command line>")
-    c.error(None, where, message, hint)
-    return SpecError(c.items)

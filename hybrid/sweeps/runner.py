@@ -22,7 +22,7 @@ from typing import Any, TextIO
 from fsmspec import parse_protocol_text
 from fsmspec.lang.model import Protocol
 from hybrid.run.writes import WriteError
-from hybrid.scenario.loader import scenario_error
+from hybrid.scenario.inputs import scenario_error
 from hybrid.sweeps.results import ResultsTable, metric_cells
 from hybrid.sweeps.spec import RunSpec, Sweep, apply_timeouts
 
