@@ -66,7 +66,8 @@ def cmd_check(args: argparse.Namespace) -> int:
                 raise SpecError([replace(d, message=f"N={g.number_of_nodes()} {t}, {d.message}")
                                  for d in exc.diagnostics]) from None
             del net
-    show_progress = not args.quiet and not args.json and sys.stderr.isatty()
+    show_progress = not args.quiet and (getattr(args, "progress", False)
+                                        or (not args.json and sys.stderr.isatty()))
     reports = []
     for k, (t, g) in enumerate(graphs):
         progress = progress_printer(f"N={g.number_of_nodes()} {t}", limits.memory) \

@@ -70,6 +70,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "step takes (one more pass over the states)")
     c.add_argument("--json", action="store_true", help="print the result as JSON")
     c.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    c.add_argument("--progress", action="store_true",
+                   help="the progress line on stderr even when it is no terminal (a log, a "
+                        "program that waits for the search to start), with --json too; each "
+                        "report starts with a carriage return")
     c.add_argument("--symmetry", action="store_true",
                    help="symmetry reduction: explore one state per orbit of the vehicle "
                         "permutations (graph automorphisms) that preserve the protocol")
