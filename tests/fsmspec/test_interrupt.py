@@ -107,7 +107,7 @@ def test_ctrl_c_while_the_modules_load_is_one_line_and_exit_3() -> None:
                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         for line in p.stderr:
-            if "| numba." in line:
+            if re.search(r"\|\s+numba\.", line):
                 p.send_signal(signal.SIGINT)
                 break
         else:
