@@ -95,6 +95,40 @@ def test_no_module_imports_another_modules_underscore_names() -> None:
     assert bad == []
 
 
+def module_aliases(name: str) -> dict[str, str]:
+    """Local name -> module of ours, for the modules `name` imports as a whole."""
+    path = MODULES[name]
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    aliases = {}
+    for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(up + ([base] if base else []))
+            for alias in node.names:
+                if f"{base}.{alias.name}" in MODULES:
+                    aliases[alias.asname or alias.name] = f"{base}.{alias.name}"
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.asname and alias.name in MODULES:
+                    aliases[alias.asname] = alias.name
+    return aliases
+
+
+def test_no_module_reads_another_modules_underscore_attributes() -> None:
+    """`module._name` through an imported module is the same reach as importing `_name`."""
+    bad = []
+    for name, path in MODULES.items():
+        aliases = module_aliases(name)
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id in aliases and node.attr.startswith("_")
+                    and not node.attr.startswith("__")):
+                bad.append(f"{name}:{node.lineno} reads {aliases[node.value.id]}.{node.attr}")
+    assert bad == []
+
+
 def _layer(name: str, order: list[str]) -> int | None:
     best = None
     for i, prefix in enumerate(order):
