@@ -616,9 +616,10 @@ templates:
 @pytest.mark.parametrize("max_states", ["6", "12"])
 def test_a_link_without_stand_ins_is_no_livelock_while_other_links_must_move(
         tmp_path, capsys, max_states):
-    """Regression: when a window was cut by its states cap, the link's own cycle was reported as a LIVELOCK of
-    the network if the link had no stand-ins (no resource taken) — but the other links' machines
-    must move too, and here they reach a progress state for good: the network holds."""
+    """Regression: when a window was cut by its states cap, the link's own cycle was reported
+    as a LIVELOCK of the network if the link had no stand-ins (no resource taken) — but the
+    other links' machines must move too, and here they reach a progress state for good: the
+    network holds."""
     path = tmp_path / "spin01.yaml"
     path.write_text(SPIN01)
     assert main(["check", str(path), "-n", "3", "-p", "livelock", "-q"]) == 0  # the truth
