@@ -51,3 +51,13 @@ def test_an_invalid_input_is_a_document_too(tmp_path: Path, capsys) -> None:
     jsonschema.validate(doc, SCHEMA)
     assert doc["verdict"] == "invalid" and doc["runs"] == [] and doc["errors"]
     assert doc["errors"][0]["file"] == str(bad)
+
+
+def test_the_example_in_the_cli_reference_has_the_shape_it_describes() -> None:
+    import re
+
+    text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")
+    examples = [json.loads(m) for m in re.findall(r"```json\n(.*?)```", text, re.S)]
+    assert examples
+    for doc in examples:
+        jsonschema.validate(doc, SCHEMA)
