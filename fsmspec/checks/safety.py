@@ -19,13 +19,14 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numba
 import numpy as np
 from numba import njit, prange
 
 from fsmspec.checks.symmetry import group as _symmetry
-from fsmspec.checks.symmetry.group import Symmetry, canonical
+from fsmspec.checks.symmetry.group import Canon, Symmetry, canonical
 from fsmspec.lang import invariants as _invariants
 from fsmspec.lang.invariants import NO_INVARIANTS, holds
 from fsmspec.semantics import kernel
@@ -62,24 +63,56 @@ from verify.memory import reservable
 refresh(__file__, kernel.__file__, _invariants.__file__, _fastbfs.__file__, _symmetry.__file__)
 
 
+class Tables(NamedTuple):
+    """What a chunk reads besides the store and the group (a `Canon`: src.shape[0] == 1 when
+    trivial, the successors then taken as they are; not a field, as a parallel loop passes
+    only one level of tuples), built once per search. The buffers have a leading axis of two:
+    the state being entered and the next one, expanded meanwhile (for `_chunk_par`, then one
+    axis of BLOCK states: see `Blocks`)."""
+
+    prog: np.ndarray  # the network (`fsmspec.semantics.kernel`)
+    outs: np.ndarray  # successor rows and step descriptions `kernel.expand` writes
+    descs: np.ndarray
+    hashes: np.ndarray  # the successors' hashes, packed rows and stabiliser sizes
+    packed: np.ndarray
+    stabs: np.ndarray
+    states: np.ndarray  # the unpacked state expanded
+    inv: np.ndarray  # the invariants (`fsmspec.lang.invariants`; NO_INVARIANTS: none)
+    deadlocks: bool  # whether a state without successors is a violation
+    semantic: bool  # whether out-of-range assignments are
+    full: np.ndarray  # full[0]: the sum of the orbit sizes of the states stored
+
+
+class Blocks(NamedTuple):
+    """`_chunk_par`'s own state: per half, the successor counts of a prepared block;
+    pending = (whether, first, end, half): a block prepared by the last call; st: the
+    counters while it runs; codes[0]: what the inserting thread returned."""
+
+    ks: np.ndarray
+    pending: np.ndarray
+    st: np.ndarray
+    codes: np.ndarray
+
+
 @njit(cache=True, inline="always")
-def _prepare(store, table, bits, prog, checks, inv, c, state, out, desc, packed, hashes,
-             sym, stabs) -> int:
+def _prepare(store, table, bits, t, sym, checks, c, state, out, desc, packed, hashes,
+             stabs) -> int:
     """Expand store[c]: its successors canonicalised (when the group `sym` is not trivial),
     packed and hashed, their first probes prefetched; returns their number, or -1 when the
     state is a violation (then it is not expanded)."""
+    prog = t.prog
     unpack(store[c], bits, state)
     if checks and kernel.violates(state, prog, out, desc):
         return -1
-    if holds(state, inv) >= 0:
+    if holds(state, t.inv) >= 0:
         return -1
     k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
-    src, skip, owner, res_base, cbuf = sym
-    if src.shape[0] > 1:
+    if sym.src.shape[0] > 1:
         for i in range(k):
-            stabs[i] = canonical(out[i], src, skip, owner, res_base, cbuf[0], cbuf[1])
+            stabs[i] = canonical(out[i], sym.src, sym.skip, sym.owner, sym.res_base, sym.best,
+                                 sym.cand)
             for j in range(out.shape[1]):
-                out[i, j] = cbuf[0, j]
+                out[i, j] = sym.best[j]
     for i in range(k):
         hashes[i] = pack(out[i], bits, packed[i])
         prefetch(table, hashes[i])
@@ -104,15 +137,17 @@ def _orbit(group, stab) -> int:
 
 
 @njit(cache=True, _nrt=False)
-def _chunk(store, parent, table, counters, budget, max_states, margin, bits, prog, outs, descs,
-           hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full) -> int:
+def _chunk(store, parent, table, counters, budget, max_states, margin, bits, t, sym) -> int:
     """Expand up to `budget` states (see verify.fastbfs). Software-pipelined by one state: the
     next state is expanded while the probes of this one's successors are being fetched; it has
     no effect on the store until its turn, so the search order is exactly BFS order.
-    full[0] accumulates the orbit sizes |G| / |Stab| of the states stored."""
+    t (`Tables`): t.full[0] accumulates the orbit sizes |G| / |Stab| of the states stored
+    (sym: `Canon`)."""
     n, cursor, level_end = counters[STATES], counters[CURSOR], counters[LEVEL_END]
     depth, transitions = counters[DEPTH], counters[TRANSITIONS]
-    checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
+    prog, states, stabs, full = t.prog, t.states, t.stabs, t.full
+    outs, descs, packed, hashes = t.outs, t.descs, t.packed, t.hashes
+    checks = t.semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
     code = DONE
     done = 0
     x, ready = 0, False  # buffer x holds the expansion of `cursor` (k_next steps) when `ready`
@@ -130,9 +165,9 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         if ready:
             k = k_next
         else:
-            k = _prepare(store, table, bits, prog, checks, inv, cursor, states[x], outs[x],
-                         descs[x], packed[x], hashes[x], sym, stabs[x])
-        bad = _bad(k, deadlocks, states[x], prog)
+            k = _prepare(store, table, bits, t, sym, checks, cursor, states[x], outs[x], descs[x],
+                         packed[x], hashes[x], stabs[x])
+        bad = _bad(k, t.deadlocks, states[x], prog)
         if bad != DONE:
             code = bad
             break
@@ -140,10 +175,10 @@ def _chunk(store, parent, table, counters, budget, max_states, margin, bits, pro
         y = 1 - x
         ready = cursor + 1 < n
         if ready:
-            k_next = _prepare(store, table, bits, prog, checks, inv, cursor + 1, states[y],
-                              outs[y], descs[y], packed[y], hashes[y], sym, stabs[y])
+            k_next = _prepare(store, table, bits, t, sym, checks, cursor + 1, states[y], outs[y],
+                              descs[y], packed[y], hashes[y], stabs[y])
         hx, px, sx = hashes[x], packed[x], stabs[x]
-        group = sym[0].shape[0]
+        group = sym.src.shape[0]
         for i in range(k):  # probe all, then insert: the memory reads overlap
             hx[k] ^= touch(store, table, hx[i])
         for i in range(k):
@@ -166,23 +201,27 @@ BLOCK = 128  # states a thread expands while the other inserts the previous bloc
 
 
 @njit(cache=True)
-def _prepare_block(store, table, bits, prog, checks, inv, b0, b1, states, out, desc, packed,
-                   hashes, sym, stabs, ks) -> None:
-    """`_prepare` states b0 .. b1-1 (already stored) into one half of the block buffers. The
-    rows and descriptors of the successors go to one scratch buffer (out, desc), reused by each
-    state: the block keeps only what insertion reads, which stays in cache."""
+def _prepare_block(store, table, bits, t, sym, checks, x, b0, b1, ks) -> None:
+    """`_prepare` states b0 .. b1-1 (already stored) into half x of the block buffers (t:
+    `Tables` of blocks), their successor counts into ks. The rows and descriptors of the
+    successors go to one scratch buffer (t.outs[x], t.descs[x]), reused by each state: the
+    block keeps only what insertion reads, which stays in cache."""
+    states, out, desc = t.states[x], t.outs[x], t.descs[x]
+    packed, hashes, stabs = t.packed[x], t.hashes[x], t.stabs[x]
     for j in range(b1 - b0):
-        ks[j] = _prepare(store, table, bits, prog, checks, inv, b0 + j, states[j], out, desc,
-                         packed[j], hashes[j], sym, stabs[j])
+        ks[j] = _prepare(store, table, bits, t, sym, checks, b0 + j, states[j], out, desc,
+                         packed[j], hashes[j], stabs[j])
 
 
 @njit(cache=True)
-def _insert_block(store, parent, table, st, b0, b1, max_states, deadlocks, prog, states,
-                  packed, hashes, stabs, ks, group, full) -> int:
-    """Enter the successors of the prepared states b0 .. b1-1 in order, as `_chunk` does one
-    state (st: the counters, updated); stops at a bad state (st[CURSOR] is then that state)
-    or when more than max_states are stored. The first probes of the whole block are read
-    first, so that their memory reads overlap."""
+def _insert_block(store, parent, table, st, t, group, x, ks, b0, b1, max_states) -> int:
+    """Enter the successors of the states b0 .. b1-1 prepared in half x of the block buffers
+    (t: `Tables` of blocks; ks: their successor counts; group: |G|) in order, as `_chunk`
+    does one state (st: the counters, updated); stops at a bad state (st[CURSOR] is then that
+    state) or when more than max_states are stored. The first probes of the whole block are
+    read first, so that their memory reads overlap."""
+    deadlocks, prog, full = t.deadlocks, t.prog, t.full
+    states, packed, hashes, stabs = t.states[x], t.packed[x], t.hashes[x], t.stabs[x]
     for j in range(b1 - b0):
         k, hx = ks[j], hashes[j]
         for i in range(k):
@@ -213,16 +252,16 @@ def _insert_block(store, parent, table, st, b0, b1, max_states, deadlocks, prog,
 
 
 @njit(cache=True, parallel=True, _nrt=False)
-def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
-               descs, hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full, ks,
-               pending, st, codes) -> int:
+def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits, t, sym,
+               b) -> int:
     """`_chunk` on two threads: while one enters the successors of a block of BLOCK states
     (in order, so the search order, counts and counterexamples are BFS's, exactly), the other
     expands the next block, whose states are already stored. margin must cover a block's
-    successors. pending = (whether, first, end, half): a block prepared by the last call."""
-    checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
+    successors. t: `Tables` of blocks, sym: `Canon`, b: `Blocks`."""
+    checks = t.semantic and (t.prog[kernel.H_HAS_OVER] or t.prog[kernel.H_HAS_POVER])
+    ks, pending, st, codes = b.ks, b.pending, b.st, b.codes
+    group = sym.src.shape[0]
     st[:] = counters
-    group = sym[0].shape[0]
     code = DONE
     done = 0
     while st[CURSOR] < st[STATES]:
@@ -235,20 +274,17 @@ def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits,
         c0 = st[CURSOR]
         if not (pending[0] and pending[1] == c0):
             x, c1 = pending[3], min(c0 + BLOCK, st[STATES])
-            _prepare_block(store, table, bits, prog, checks, inv, c0, c1, states[x], outs[x],
-                           descs[x], packed[x], hashes[x], sym, stabs[x], ks[x])
+            _prepare_block(store, table, bits, t, sym, checks, x, c0, c1, ks[x])
             pending[0], pending[1], pending[2] = 1, c0, c1
         x, b0, b1 = pending[3], pending[1], pending[2]
         y = 1 - x
         e0, e1 = b1, min(b1 + BLOCK, st[STATES])  # the next block, stored before this one ends
-        for t in prange(2):
-            if t == 0:
-                codes[0] = _insert_block(store, parent, table, st, b0, b1, max_states,
-                                         deadlocks, prog, states[x], packed[x], hashes[x],
-                                         stabs[x], ks[x], group, full)
+        for thread in prange(2):
+            if thread == 0:
+                codes[0] = _insert_block(store, parent, table, st, t, group, x, ks[x], b0, b1,
+                                         max_states)
             elif e1 > e0:
-                _prepare_block(store, table, bits, prog, checks, inv, e0, e1, states[y],
-                               outs[y], descs[y], packed[y], hashes[y], sym, stabs[y], ks[y])
+                _prepare_block(store, table, bits, t, sym, checks, y, e0, e1, ks[y])
         done += b1 - b0
         pending[0], pending[1], pending[2], pending[3] = e1 > e0, e0, e1, y
         if codes[0] != DONE:
@@ -259,17 +295,19 @@ def _chunk_par(store, parent, table, counters, budget, max_states, margin, bits,
 
 
 @njit(cache=True, _nrt=False)
-def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits, prog, outs,
-               descs, hashes, packed, states, inv, deadlocks, semantic, sym, stabs, full, stack,
-               top) -> int:
+def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits, t, sym,
+               stack, top) -> int:
     """The depth-first order (as SPIN searches): expand the newest state on `stack` (top[0]
     entries), push its new successors; counters[DEPTH] is the highest the stack has been,
-    counters[CURSOR] the bad state when one is found."""
+    counters[CURSOR] the bad state when one is found (t: `Tables`, its first buffers used;
+    sym: `Canon`)."""
     n, depth, transitions = counters[STATES], counters[DEPTH], counters[TRANSITIONS]
-    checks = semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
+    prog, states, packed, hashes, stabs, full = t.prog, t.states, t.packed, t.hashes, \
+        t.stabs, t.full
+    checks = t.semantic and (prog[kernel.H_HAS_OVER] or prog[kernel.H_HAS_POVER])
     code = DONE
     done = 0
-    group = sym[0].shape[0]
+    group = sym.src.shape[0]
     while top[0] > 0:
         if done == budget:
             code = BUDGET
@@ -281,9 +319,9 @@ def _chunk_dfs(store, parent, table, counters, budget, max_states, margin, bits,
             code = FULL
             break
         c = stack[top[0] - 1]
-        k = _prepare(store, table, bits, prog, checks, inv, c, states[0], outs[0], descs[0],
-                     packed[0], hashes[0], sym, stabs[0])
-        bad = _bad(k, deadlocks, states[0], prog)
+        k = _prepare(store, table, bits, t, sym, checks, c, states[0], t.outs[0], t.descs[0],
+                     packed[0], hashes[0], stabs[0])
+        bad = _bad(k, t.deadlocks, states[0], prog)
         if bad != DONE:
             counters[CURSOR] = c
             code = bad
@@ -336,7 +374,8 @@ class _Threads:
 
     def __call__(self, store, parent, table, counters, budget, max_states, margin, bits,
                  *one) -> int:
-        """One chunk (`verify.fastbfs` convention); `one`: the one-thread chunk's arguments."""
+        """One chunk (`verify.fastbfs` convention); `one`: the one-thread chunk's arguments
+        (its `Tables` and `Canon`)."""
         measure = not self.always and counters[STATES] >= self.FROM
         trial = False
         if self.always:
@@ -399,31 +438,31 @@ def explore_network(net: Network, limits: Limits | None = None,
         raise net.too_large() from None
     states = np.zeros((2, flat.width), np.uint8)
     initial = net.initial_state
+    best, cand = np.zeros(flat.width, np.uint8), np.zeros(flat.width, np.uint8)
     if symmetry is not None and not symmetry.trivial:
         initial, stab = symmetry.canon_and_stabiliser(initial)
-        sym = (symmetry.src, symmetry.skip, symmetry.owner, symmetry.res_base,
-               np.zeros((2, flat.width), np.uint8))
+        sym = symmetry.tables(best, cand)
         first = symmetry.size // stab
     else:
-        sym = (np.zeros((1, 1), np.int64), np.zeros((1, 1), np.int64),
-               np.zeros((1, 1), np.int64), 0, np.zeros((2, flat.width), np.uint8))
+        none = np.zeros((1, 1), np.int64)
+        sym = Canon(none, none, none, 0, best, cand)
         first = 1
     stabs = np.ones((2, flat.bound + 1), np.int64)
     full = np.zeros(1, np.int64) if full is None else full
     full[0] = first
-    args = (flat.prog, outs, descs, hashes, packed, states,
-            net.invariant_program if invariants else NO_INVARIANTS, deadlocks, semantic, sym, stabs,
-            full)
-    chunk, margin = _chunk, flat.bound
+    tables = Tables(flat.prog, outs, descs, hashes, packed, stabs, states,
+                    net.invariant_program if invariants else NO_INVARIANTS, deadlocks, semantic,
+                    full)
+    chunk, args, margin = _chunk, (tables, sym), flat.bound
     if search == "bfs" and threads != 1:
         bshape = (2, BLOCK)
-        two = (flat.prog, outs, descs, np.zeros(bshape + hashes.shape[1:], np.uint64),
-               np.zeros(bshape + packed.shape[1:], np.uint8),
-               np.zeros(bshape + states.shape[1:], np.uint8),
-               *args[6:10],  # inv, deadlocks, semantic, sym: as on one thread
-               np.ones(bshape + stabs.shape[1:], np.int64), full,
-               np.zeros(bshape, np.int64), np.zeros(4, np.int64), np.zeros(5, np.int64),
-               np.zeros(2, np.int64))
+        blocks = tables._replace(
+            hashes=np.zeros(bshape + hashes.shape[1:], np.uint64),
+            packed=np.zeros(bshape + packed.shape[1:], np.uint8),
+            stabs=np.ones(bshape + stabs.shape[1:], np.int64),
+            states=np.zeros(bshape + states.shape[1:], np.uint8))
+        two = (blocks, sym, Blocks(np.zeros(bshape, np.int64), np.zeros(4, np.int64),
+                                   np.zeros(5, np.int64), np.zeros(2, np.int64)))
         chunk, margin = _Threads(two, threads == 2), BLOCK * flat.bound
     if search == "dfs":
         # One entry per state stored (a state costs more than 8 bytes; FULL guards the rest).
@@ -432,7 +471,7 @@ def explore_network(net: Network, limits: Limits | None = None,
             cap = min(cap, limits.max_states + flat.bound + 2)
         stack = np.empty(cap, np.int32)  # pages are touched only as deep as the stack goes
         stack[0] = 0
-        chunk, args = _chunk_dfs, (*args, stack, np.ones(1, np.int64))
+        chunk, args = _chunk_dfs, (tables, sym, stack, np.ones(1, np.int64))
     return explore_rows(initial, bits, chunk, args,
                         margin, reason=lambda s: net.violation(s, invariants) or "",
                         limits=limits,

@@ -24,6 +24,7 @@ orbit of s has |G| / |Stab(s)| states: summed over the representatives, the unre
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import networkx as nx
 import numpy as np
@@ -101,6 +102,18 @@ def _skips(src):
     return skip
 
 
+class Canon(NamedTuple):
+    """What `canonical` reads and writes, for kernels that canonicalise rows: the group's
+    tables (see `Symmetry`) and two scratch rows, best (the representative) and cand."""
+
+    src: np.ndarray
+    skip: np.ndarray
+    owner: np.ndarray
+    res_base: int
+    best: np.ndarray
+    cand: np.ndarray
+
+
 @dataclass(frozen=True, eq=False)
 class Symmetry:
     """The valid group of a network: vehicle permutations and their tables over state slots.
@@ -134,6 +147,10 @@ class Symmetry:
 
     def _pack(self, row: np.ndarray, like: State) -> State:
         return row.tobytes() if isinstance(like, bytes) else tuple(int(x) for x in row)
+
+    def tables(self, best: np.ndarray, cand: np.ndarray) -> Canon:
+        """The group's tables for a kernel, with the scratch rows best and cand."""
+        return Canon(self.src, self.skip, self.owner, self.res_base, best, cand)
 
     def canon_and_stabiliser(self, state: State) -> tuple[State, int]:
         """(the canonical representative of state's orbit, |Stab(state)|)."""
