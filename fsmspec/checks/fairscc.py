@@ -18,6 +18,8 @@ lasso is the one the explicit graph gives.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -30,6 +32,35 @@ refresh(__file__, kernel.__file__, _fastbfs.__file__)
 
 ROOT, SELF = np.uint8(1), np.uint8(2)  # frame flags: still a root; has a non-loss self-loop
 NOT_ROOT = np.uint8(0xFE)
+
+
+class Stored(NamedTuple):
+    """The stored states a kernel searches, and what re-expanding them takes."""
+
+    store: np.ndarray  # the packed rows and their hash table (`verify.fastbfs`)
+    table: np.ndarray
+    bits: np.ndarray  # the packing layout (`verify.fastbfs.slot_bits`)
+    prog: np.ndarray  # the network (`fsmspec.semantics.kernel`)
+    ptab: np.ndarray  # the progress flags (`fsmspec.checks.liveness.progress_arrays`)
+    locbase: np.ndarray
+    out: np.ndarray  # scratch: the successor rows and steps `kernel.expand` writes,
+    desc: np.ndarray
+    packed: np.ndarray  # and one packed row
+
+
+class SccArrays(NamedTuple):
+    """The arrays of a component search (`new_search`) besides its counters."""
+
+    rindex: np.ndarray  # per state: 0 unvisited, then its DFS number, then its component
+    fstate: np.ndarray  # the DFS path: state, next step to follow, flags (ROOT, SELF)
+    fnext: np.ndarray
+    fflag: np.ndarray
+    stack: np.ndarray  # Pearce's S
+    state: np.ndarray  # scratch: an unpacked row,
+    always: np.ndarray  # agents enabled in every state of the component examined,
+    moved: np.ndarray  # agents moving on its inner steps,
+    here: np.ndarray  # agents enabled in one state,
+    ag: np.ndarray  # the agents of one step
 
 
 @njit(cache=True, inline="always")
@@ -55,20 +86,24 @@ def movers(desc, i, loss_agent, out2) -> None:
 
 
 @njit(cache=True, inline="always")
-def _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm, n) -> int:
-    """The stored index of step i's target when the step belongs to the searched graph (not a
-    loss step, target not a progress state, among the first n states stored), else -1."""
-    if desc[i, 0] == kernel.LOSS or is_progress(out[i], ptab, locbase, nm):
+def _inner_target(g, i, nm, n) -> int:
+    """The stored index of step i (in g.out, g.desc; g: `Stored`) 's target when the step
+    belongs to the searched graph (not a loss step, target not a progress state, among the
+    first n states stored), else -1."""
+    out, packed = g.out, g.packed
+    if g.desc[i, 0] == kernel.LOSS or is_progress(out[i], g.ptab, g.locbase, nm):
         return -1
-    w = find(store, table, packed, pack(out[i], bits, packed))
+    w = find(g.store, g.table, packed, pack(out[i], g.bits, packed))
     return w if w < n else -1  # a search still running stores more than the n searched
 
 
 @njit(cache=True, _nrt=False)
-def _examine(c, members, count, store, table, bits, prog, ptab, locbase, rindex, state, out,
-             desc, packed, always, moved, here, ag) -> bool:
-    """Whether component c (states members[0:count]) holds a weakly fair cycle: it has an
-    inner step, and every agent enabled in all its states moves on one of its inner steps."""
+def _examine(c, members, count, g, a) -> bool:
+    """Whether component c (states members[0:count] of g, a `Stored`; a: `SccArrays`) holds a
+    weakly fair cycle: it has an inner step, and every agent enabled in all its states moves
+    on one of its inner steps."""
+    store, bits, prog, out, desc = g.store, g.bits, g.prog, g.out, g.desc
+    rindex, state, always, moved, here, ag = a.rindex, a.state, a.always, a.moved, a.here, a.ag
     nm = prog[kernel.H_NM]
     na = always.shape[0]
     always[:] = True
@@ -81,22 +116,21 @@ def _examine(c, members, count, store, table, bits, prog, ptab, locbase, rindex,
         here[:] = False
         for i in range(k):
             movers(desc, i, nm, ag)
-            for a in ag:
-                if a >= 0:
-                    here[a] = True
-            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm,
-                              rindex.shape[0])
+            for x in ag:
+                if x >= 0:
+                    here[x] = True
+            w = _inner_target(g, i, nm, rindex.shape[0])
             if w >= 0 and rindex[w] == c:
                 inner = True
-                for a in ag:
-                    if a >= 0:
-                        moved[a] = True
-        for a in range(na):
-            always[a] = always[a] and here[a]
+                for x in ag:
+                    if x >= 0:
+                        moved[x] = True
+        for x in range(na):
+            always[x] = always[x] and here[x]
     if not inner:
         return False
-    for a in range(na):
-        if always[a] and not moved[a]:
+    for x in range(na):
+        if always[x] and not moved[x]:
             return False
     return True
 
@@ -104,29 +138,31 @@ def _examine(c, members, count, store, table, bits, prog, ptab, locbase, rindex,
 S0, TOP, INDEX, COMP, SP, COMPONENTS, FAIR, BEST, BEST_C = range(9)  # scc_chunk's counters
 
 
-def new_search(n: int, nm: int, width: int) -> tuple:
+def new_search(n: int, nm: int, width: int) -> tuple[np.ndarray, SccArrays]:
     """The counters and arrays of a component search over n states (nm machines, and the
-    loss and time agents)."""
+    loss and time agents); untouched pages of the DFS path and S cost nothing."""
     counters = np.zeros(9, np.int64)
     counters[INDEX], counters[COMP], counters[BEST], counters[BEST_C] = 1, n, n, -1
-    arrays = (np.zeros(n, np.int32),  # rindex
-              np.empty(n, np.int32), np.empty(n, np.int32), np.empty(n, np.uint8),  # DFS path
-              np.empty(n, np.int32),  # Pearce's S (untouched pages of these cost nothing)
-              np.zeros(width, np.uint8), np.zeros(nm + 2, np.bool_),
-              np.zeros(nm + 2, np.bool_), np.zeros(nm + 2, np.bool_),
-              np.zeros(2, np.int64))  # the agents of one step
+    agents = nm + 2
+    arrays = SccArrays(np.zeros(n, np.int32), np.empty(n, np.int32), np.empty(n, np.int32),
+                       np.empty(n, np.uint8), np.empty(n, np.int32), np.zeros(width, np.uint8),
+                       np.zeros(agents, np.bool_), np.zeros(agents, np.bool_),
+                       np.zeros(agents, np.bool_), np.zeros(2, np.int64))
     return counters, arrays
 
 
 @njit(cache=True, _nrt=False)
-def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out, desc, packed,
-              rindex, fstate, fnext, fflag, stack, state, always, moved, here, ag) -> bool:
-    """Go on with the component search over the n stored states for up to `budget` state
-    expansions; True when it is over. Components are those of the non-progress, non-loss
-    graph (a progress state counts as a component of its own, as in `verify.liveness`).
+def scc_chunk(budget, counters, n, g, a) -> bool:
+    """Go on with the component search over the first n states of g (`Stored`; a: its
+    `SccArrays`) for up to `budget` state expansions; True when it is over. Components are
+    those of the non-progress, non-loss graph (a progress state counts as a component of its
+    own, as in `verify.liveness`).
     counters[FAIR] ends as the number of fair components, counters[BEST_C] as the number of
     the fair one whose first-discovered state, counters[BEST], comes first (-1: none), and
     rindex as each non-progress state's component number."""
+    store, bits, prog, out, desc = g.store, g.bits, g.prog, g.out, g.desc
+    rindex, fstate, fnext, fflag, stack, state = a.rindex, a.fstate, a.fnext, a.fflag, \
+        a.stack, a.state
     nm = prog[kernel.H_NM]
     s0, top, index, c = counters[S0], counters[TOP], counters[INDEX], counters[COMP]
     sp, components, fair = counters[SP], counters[COMPONENTS], counters[FAIR]
@@ -138,7 +174,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
             while s0 < n and top == 0:
                 if rindex[s0] == 0:
                     unpack(store[s0], bits, state)
-                    if is_progress(state, ptab, locbase, nm):
+                    if is_progress(state, g.ptab, g.locbase, nm):
                         components += 1
                     else:
                         fstate[0], fnext[0], fflag[0] = s0, 0, ROOT
@@ -157,7 +193,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
         k = kernel.expand(state, prog, kernel.ACTIVE, 0, True, out, desc)
         down = False
         for i in range(fnext[top - 1], k):
-            w = _inner_target(out, desc, i, store, table, bits, packed, ptab, locbase, nm, n)
+            w = _inner_target(g, i, nm, n)
             if w < 0:
                 continue
             if w == v:
@@ -188,9 +224,7 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
             count = sp + 1 - pos
             components += 1
             done += count  # the examination expands each member once more
-            if (count > 1 or fflag[top] & SELF) and _examine(
-                    c, stack[pos:], count, store, table, bits, prog, ptab, locbase, rindex,
-                    state, out, desc, packed, always, moved, here, ag):
+            if (count > 1 or fflag[top] & SELF) and _examine(c, stack[pos:], count, g, a):
                 fair += 1
                 first = v
                 for t in range(pos, sp):
@@ -214,12 +248,13 @@ def scc_chunk(budget, counters, store, table, n, bits, prog, ptab, locbase, out,
 
 
 @njit(cache=True)
-def component_edges(c, members, store, table, bits, prog, rindex, out, desc, packed,
-                    bound) -> tuple:
-    """Every step leaving the states `members` (in that order, each state's steps in
-    expansion order): source, target (-1: not among the states searched), agents, and
-    whether it is inside component c (not a loss step, target in c: the component's own
-    states are non-progress)."""
+def component_edges(c, members, g, rindex, bound) -> tuple:
+    """Every step leaving the states `members` of g (`Stored`; in that order, each state's
+    steps in expansion order): source, target (-1: not among the states searched), agents,
+    and whether it is inside component c (not a loss step, target in c: the component's own
+    states are non-progress). bound: the most steps a state has."""
+    store, table, bits, prog = g.store, g.table, g.bits, g.prog
+    out, desc, packed = g.out, g.desc, g.packed
     nm = prog[kernel.H_NM]
     state = np.zeros(prog[kernel.H_W], np.uint8)
     cap = members.shape[0] * bound + 1

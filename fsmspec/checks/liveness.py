@@ -117,20 +117,20 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
         return None, result
     store, table, n = last["store"], last["table"], last["n"]
     rindex, packed = np.zeros(n, np.int32), np.zeros(width, np.uint8)
+    ptab, locbase = progress_arrays(net)
+    graph = fairscc.Stored(store, table, bits, flat.prog, ptab, locbase, out, desc, packed)
     parts = []
     watch = Watch(limits, progress, 0.5, time.perf_counter,
                   time.perf_counter() - result.stats.elapsed)
     try:
         for lo in range(0, n, EDGE_STATES):  # a block at a time: bounded buffers, and polls
             parts.append(fairscc.component_edges(-1, np.arange(lo, min(n, lo + EDGE_STATES)),
-                                                 store, table, bits, flat.prog, rindex, out,
-                                                 desc, packed, flat.bound)[:3])
+                                                 graph, rindex, flat.bound)[:3])
             if (stop := watch.poll(lambda: result.stats)) is not None:
                 return None, stop
     except KeyboardInterrupt:
         return None, _Stop("interrupted", result.stats)
     src, dst, mov = (np.concatenate(p) for p in zip(*parts, strict=True))
-    ptab, locbase = progress_arrays(net)
     row = np.zeros(flat.width, np.uint8)
 
     def decode(k: int) -> bytes:
@@ -350,13 +350,13 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
     ptab, locbase = progress_arrays(net)
     counters, arrays = fairscc.new_search(n, len(net.machines), flat.width)
     packed = np.zeros(packed_width(bits), np.uint8)
+    graph = fairscc.Stored(store, table, bits, flat.prog, ptab, locbase, out, desc, packed)
 
     def stats() -> Stats:
         return Stats(n, base.transitions, base.depth, time.perf_counter() - t0, peak_rss())
 
     try:
-        while not fairscc.scc_chunk(SCC_CHUNK, counters, store, table, n, bits, flat.prog,
-                                    ptab, locbase, out, desc, packed, *arrays):
+        while not fairscc.scc_chunk(SCC_CHUNK, counters, n, graph, arrays):
             if (stop := watch.poll(stats)) is not None:
                 return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats,
                                    stop.limit, props)
@@ -366,7 +366,7 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
     components, c = int(counters[fairscc.COMPONENTS]), int(counters[fairscc.BEST_C])
     if c < 0:
         return livelock_report(net, cut, stats(), components)
-    rindex = arrays[0]
+    rindex = arrays.rindex
     members = np.flatnonzero(rindex == c)
     # The component's steps, EDGE_STATES states per call: who is enabled where (any step), and
     # the steps inside it (all the lasso needs), so memory and Ctrl-C wait for one call only.
@@ -380,8 +380,7 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
     try:
         for a in range(0, len(members), EDGE_STATES):
             src, dst, mov, inner = fairscc.component_edges(
-                c, members[a:a + EDGE_STATES], store, table, bits, flat.prog, rindex, out, desc,
-                packed, flat.bound)
+                c, members[a:a + EDGE_STATES], graph, rindex, flat.bound)
             mark_enabled(enabled, members, src, mov)
             kept.append((src[inner], dst[inner], mov[inner]))
             if not watch.fits():
