@@ -40,7 +40,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numba import njit
@@ -103,11 +103,14 @@ LIFT_CHUNK = 1 << 14  # expansions of a lift between two returns to Python (limi
 
 
 @njit(cache=True, _nrt=False)
-def _quotient_edges(lo, hi, n, store, table, bits, prog, ptab, locbase, out, desc, packed,
-                    src_g, skip, owner, res_base, best, cand, state, src, dst) -> int:
-    """Q's edges from the representatives lo .. hi-1 (non-progress ones; non-loss steps to
-    non-progress states whose representative is among the first n stored) into src, dst
-    (room for (hi - lo) * out.shape[0]); returns their number."""
+def _quotient_edges(lo, hi, n, g, sym, state, src, dst) -> int:
+    """Q's edges from the representatives lo .. hi-1 of g (`fairscc.Stored`; non-progress
+    ones; non-loss steps to non-progress states whose representative, by the group sym, a
+    `Canon`, is among the first n stored) into src, dst (room for (hi - lo) * g.out.shape[0]);
+    returns their number."""
+    store, table, bits, prog, ptab, locbase = g.store, g.table, g.bits, g.prog, g.ptab, \
+        g.locbase
+    out, desc, packed, best = g.out, g.desc, g.packed, sym.best
     nm = prog[kernel.H_NM]
     e = 0
     for u in range(lo, hi):
@@ -118,7 +121,7 @@ def _quotient_edges(lo, hi, n, store, table, bits, prog, ptab, locbase, out, des
         for i in range(k):
             if desc[i, 0] == kernel.LOSS or fairscc.is_progress(out[i], ptab, locbase, nm):
                 continue
-            canonical(out[i], src_g, skip, owner, res_base, best, cand)
+            canonical(out[i], sym.src, sym.skip, sym.owner, sym.res_base, best, sym.cand)
             w = find(store, table, packed, pack(best, bits, packed))
             if 0 <= w < n:
                 src[e], dst[e] = u, w
@@ -130,16 +133,34 @@ DONE, BUDGET, GROW_STATES, GROW_EDGES = range(4)  # what _lift_chunk returns
 COUNT, CURSOR, EDGES = range(3)  # its counters
 
 
+class Lift(NamedTuple):
+    """A lift's own arrays (`_lift_chunk`), rebuilt when they grow."""
+
+    store: np.ndarray  # the full states lifted, packed, and their hash table
+    table: np.ndarray
+    src: np.ndarray  # the steps among them: source, target, agents
+    dst: np.ndarray
+    movers: np.ndarray
+    enabled: np.ndarray  # enabled[k, a]: agent a takes part in some step of state k
+    state: np.ndarray  # scratch: an unpacked row, a packed one, a step's agents
+    packed: np.ndarray
+    ag: np.ndarray
+
+
 @njit(cache=True, _nrt=False)
-def _lift_chunk(budget, counters, c, label, n, store, table, bits, prog, ptab, locbase, out,
-                desc, packed, src_g, skip, owner, res_base, best, cand, lstore, ltable, lsrc,
-                ldst, lmov, enabled, state, lpacked, ag) -> int:
-    """Go on, for up to `budget` expansions, with the breadth-first lift into lstore (its
-    first row: where it starts) of the full states reached by non-loss steps to non-progress
-    states whose representative is one of component c's (label[w] == c, w < n). The steps
-    among them go to lsrc, ldst, lmov (agents); enabled[k, a]: agent a takes part in some step
-    of the k-th state. Returns DONE, BUDGET, or GROW_STATES / GROW_EDGES before an expansion
-    whose new states or steps might not fit (the caller grows the arrays and calls again)."""
+def _lift_chunk(budget, counters, c, label, n, g, sym, lift) -> int:
+    """Go on, for up to `budget` expansions, with the breadth-first lift into lift.store (a
+    `Lift`; its first row: where it starts) of the full states reached by non-loss steps to
+    non-progress states whose representative (by sym, a `Canon`) is one of component c's in
+    g, the representatives (`fairscc.Stored`; label[w] == c, w < n). The steps among them go
+    to lift.src, lift.dst, lift.movers, and lift.enabled says who is enabled where. Returns
+    DONE, BUDGET, or GROW_STATES / GROW_EDGES before an expansion whose new states or steps
+    might not fit (the caller grows the arrays and calls again)."""
+    store, table, bits, prog, ptab, locbase = g.store, g.table, g.bits, g.prog, g.ptab, \
+        g.locbase
+    out, desc, packed, best = g.out, g.desc, g.packed, sym.best
+    lstore, ltable, lsrc, ldst, lmov = lift.store, lift.table, lift.src, lift.dst, lift.movers
+    enabled, state, lpacked, ag = lift.enabled, lift.state, lift.packed, lift.ag
     nm = prog[kernel.H_NM]
     bound = out.shape[0]
     count, cursor, e = counters[COUNT], counters[CURSOR], counters[EDGES]
@@ -168,7 +189,7 @@ def _lift_chunk(budget, counters, c, label, n, store, table, bits, prog, ptab, l
             h = pack(out[i], bits, lpacked)
             v = find(lstore, ltable, lpacked, h)
             if v < 0:  # not lifted yet: is its representative one of c's?
-                canonical(out[i], src_g, skip, owner, res_base, best, cand)
+                canonical(out[i], sym.src, sym.skip, sym.owner, sym.res_base, best, sym.cand)
                 w = find(store, table, packed, pack(best, bits, packed))
                 if w < 0 or w >= n or label[w] != c:
                     continue
@@ -217,21 +238,20 @@ class _CompiledQuotient:
         flat = net.program
         self.store, self.parent, self.table = store, parent, table
         self.bits = slot_bits(flat.radix)
-        self.out, self.desc = flat.buffers()
-        self.ptab, self.locbase = progress_arrays(net)
-        self.packed = np.zeros(packed_width(self.bits), np.uint8)
-        self.sym = (group.src, group.skip, group.owner, group.res_base,
-                    np.zeros(flat.width, np.uint8), np.zeros(flat.width, np.int64))
+        out, desc = flat.buffers()
+        ptab, locbase = progress_arrays(net)
+        self.graph = fairscc.Stored(store, table, self.bits, flat.prog, ptab, locbase, out,
+                                    desc, np.zeros(packed_width(self.bits), np.uint8))
+        self.sym = group.tables(np.zeros(flat.width, np.uint8), np.zeros(flat.width, np.int64))
         self.state, self.ag = np.zeros(flat.width, np.uint8), np.zeros(2, np.int64)
 
     def edges(self, n, watch, stats):
         parts = []
-        cap = EDGE_STATES * self.out.shape[0]
+        cap = EDGE_STATES * self.graph.out.shape[0]
         src, dst = np.empty(cap, np.int32), np.empty(cap, np.int32)
         for lo in range(0, n, EDGE_STATES):
-            e = _quotient_edges(lo, min(n, lo + EDGE_STATES), n, self.store, self.table,
-                                self.bits, self.net.program.prog, self.ptab, self.locbase,
-                                self.out, self.desc, self.packed, *self.sym, self.state, src, dst)
+            e = _quotient_edges(lo, min(n, lo + EDGE_STATES), n, self.graph, self.sym,
+                                self.state, src, dst)
             parts.append((src[:e].copy(), dst[:e].copy()))
             if (stop := watch.poll(stats)) is not None:
                 return stop
@@ -255,11 +275,10 @@ class _CompiledQuotient:
         enabled = np.zeros((room, agents(self.net)), np.bool_)
         _fastbfs.add(lstore, ltable, 0, _fastbfs.packed_row(start, self.bits))
         counters = np.array([1, 0, 0], np.int64)
-        lpacked = np.zeros(width, np.uint8)
-        while (code := _lift_chunk(LIFT_CHUNK, counters, c, label, n, self.store, self.table,
-                                   self.bits, flat.prog, self.ptab, self.locbase, self.out,
-                                   self.desc, self.packed, *self.sym, lstore, ltable, lsrc,
-                                   ldst, lmov, enabled, self.state, lpacked, self.ag)) != DONE:
+        lift = Lift(lstore, ltable, lsrc, ldst, lmov, enabled, self.state,
+                    np.zeros(width, np.uint8), self.ag)
+        while (code := _lift_chunk(LIFT_CHUNK, counters, c, label, n, self.graph, self.sym,
+                                   lift)) != DONE:
             count, e = int(counters[COUNT]), int(counters[EDGES])
             if code == GROW_STATES:
                 room = 2 * room
@@ -270,6 +289,8 @@ class _CompiledQuotient:
             elif code == GROW_EDGES:
                 edges = 2 * edges
                 lsrc, ldst, lmov = (grown(x, e, edges) for x in (lsrc, ldst, lmov))
+            lift = lift._replace(store=lstore, table=ltable, src=lsrc, dst=ldst, movers=lmov,
+                                 enabled=enabled)
             if (stop := watch.poll(stats)) is not None:
                 return stop
         count, e = int(counters[COUNT]), int(counters[EDGES])
