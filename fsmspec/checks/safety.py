@@ -67,8 +67,8 @@ class Tables(NamedTuple):
     """What a chunk reads besides the store and the group (a `Canon`: src.shape[0] == 1 when
     trivial, the successors then taken as they are; not a field, as a parallel loop passes
     only one level of tuples), built once per search. The buffers have a leading axis of two:
-    the state being entered and the next one, expanded meanwhile (for `_chunk_par`, then one
-    axis of BLOCK states: see `Blocks`)."""
+    the state being entered and the next one, expanded meanwhile (`_chunk_par`'s: two blocks,
+    hashes, packed, stabs and states then with an axis of BLOCK states after it)."""
 
     prog: np.ndarray  # the network (`fsmspec.semantics.kernel`)
     outs: np.ndarray  # successor rows and step descriptions `kernel.expand` writes
