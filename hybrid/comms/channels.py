@@ -4,11 +4,14 @@ docs/model.md §7.  Pure functions and small frozen configs plus explicit state 
 simulator loop can call them per step without hidden state.  Randomness only through the numpy
 ``Generator`` passed in, with a fixed number of draws per call, so a seed fixes every outcome.
 
-Acoustic: delay d / c (c = 1500 m/s), packet duration bits / bitrate, range limit, loss
-probability (constant, optionally combined with a Thorp-absorption SNR model), half-duplex
-(a modem cannot transmit twice at once and loses what arrives while it transmits) and optional
-collisions (two receptions overlapping at one modem are both lost).  The propagation delay uses
-the distance at send time (vehicles move ~0.5 mm during a 1 ms propagation per metre).
+Acoustic: one shared medium.  Every packet reaches every modem within range after d / c
+(c = 1500 m/s) and lasts bits / bitrate there, addressed to that modem or not; loss from an SNR
+model (practical spreading plus Thorp absorption, with a floor probability) or a constant
+probability; half-duplex (a modem cannot transmit twice at once and loses what arrives while it
+transmits) and optional collisions (two packets overlapping at one modem are both lost, whoever
+they are addressed to).  Channel access is CSMA with a randomized binary exponential back-off.
+The propagation delay uses the distance at send time (vehicles move ~0.5 mm during a 1 ms
+propagation per metre).
 
 Optical: a link (i, j) is up when d_ij <= R_opt and each modem points within half the aperture
 of the other: |wrap(beta_ij - psi_i - theta_i)| <= aperture / 2 and the same from j.  Modems
@@ -29,6 +32,9 @@ from hybrid.vehicle.paths import from_abreast, path_pose
 SOUND_SPEED = 1500.0  # m/s
 #: Beer-Lambert attenuation coefficients c [1/m] (docs/model.md §7.2).
 WATER_ATTENUATION = {"pure_sea": 0.056, "clear_ocean": 0.151, "coastal": 0.398, "harbour": 2.19}
+LOSS_MODELS = ("snr", "fixed")
+#: Listen-before-talk guard [s] around a reception (docs/model.md §7.1).
+GUARD = 0.05
 
 
 # ----------------------------------------------------------------------------- acoustic
@@ -40,14 +46,21 @@ def thorp_db_per_km(f_khz: float) -> float:
     return 0.11 * f2 / (1.0 + f2) + 44.0 * f2 / (4100.0 + f2) + 2.75e-4 * f2 + 0.003
 
 
-def transmission_loss_db(d: float, f_khz: float) -> float:
-    """Practical spreading (15 log10 d) plus Thorp absorption over d metres [dB]."""
-    return 15.0 * math.log10(max(d, 1.0)) + thorp_db_per_km(f_khz) * d / 1000.0
+def transmission_loss_db(d, f_khz: float):
+    """Practical spreading (15 log10 d) plus Thorp absorption over d metres [dB] (d: float or
+    array)."""
+    return 15.0 * np.log10(np.maximum(d, 1.0)) + thorp_db_per_km(f_khz) * np.asarray(d) / 1000.0
 
 
 @dataclass(frozen=True)
 class AcousticConfig:
-    """Acoustic modem and medium; ``snr50_db`` None disables the SNR loss model."""
+    """Acoustic modem and medium (docs/model.md §7.1).
+
+    ``loss_model`` ``snr``: a packet over d metres is lost with probability
+    p_loss + (1 - p_loss) p_snr(d), p_loss the floor and p_snr logistic in
+    SNR = SL - TL(d) - (NL + 10 log10 B) around ``snr50_db``; ``fixed``: p_loss at any distance
+    within range.
+    """
 
     sound_speed: float = SOUND_SPEED
     bitrate: float = 640.0  # bit/s
@@ -55,10 +68,12 @@ class AcousticConfig:
     p_loss: float = 0.0
     half_duplex: bool = True
     collisions: bool = True
+    loss_model: str = "snr"
     freq_khz: float = 25.0
-    source_level_db: float = 170.0
-    noise_level_db: float = 70.0
-    snr50_db: float | None = None  # SNR at which half the packets are lost
+    source_level_db: float = 170.0  # dB re 1 uPa at 1 m
+    noise_level_db: float = 70.0  # noise spectral density, dB re 1 uPa^2/Hz
+    bandwidth_khz: float = 5.0
+    snr50_db: float = 0.0  # SNR at which half the packets are lost
     snr_width_db: float = 2.0
 
     def __post_init__(self) -> None:
@@ -66,6 +81,10 @@ class AcousticConfig:
             raise ValueError("p_loss must be a probability")
         if self.sound_speed <= 0.0 or self.bitrate <= 0.0 or self.range_max <= 0.0:
             raise ValueError("sound speed, bitrate and range must be positive")
+        if self.loss_model not in LOSS_MODELS:
+            raise ValueError(f"loss_model must be one of {LOSS_MODELS}")
+        if self.freq_khz <= 0.0 or self.bandwidth_khz <= 0.0 or self.snr_width_db <= 0.0:
+            raise ValueError("frequency, bandwidth and SNR width must be positive")
 
     def packet_duration(self, bits: int) -> float:
         """Time to emit ``bits`` [s] (64-byte frame at 640 bit/s: 0.8 s)."""
@@ -74,29 +93,40 @@ class AcousticConfig:
     def propagation_delay(self, d: float) -> float:
         return d / self.sound_speed
 
+    def snr_db(self, d):
+        """SNR [dB] at d metres: SL - TL(d) - NL - 10 log10 B (d: float or array)."""
+        return (self.source_level_db - transmission_loss_db(d, self.freq_khz)
+                - self.noise_level_db - 10.0 * math.log10(self.bandwidth_khz * 1000.0))
+
+    def loss_probabilities(self, d: np.ndarray) -> np.ndarray:
+        """Probability that a packet over each distance is lost (1 beyond range)."""
+        d = np.asarray(d, dtype=float)
+        p = np.full(d.shape, self.p_loss)
+        if self.loss_model == "snr":
+            z = np.clip((self.snr_db(d) - self.snr50_db) / self.snr_width_db, -700.0, 700.0)
+            p = 1.0 - (1.0 - p) * (1.0 - 1.0 / (1.0 + np.exp(z)))
+        return np.where(d > self.range_max, 1.0, p)
+
     def loss_probability(self, d: float) -> float:
         """Probability that a packet over distance d is lost (1 beyond range)."""
-        if d > self.range_max:
-            return 1.0
-        p = self.p_loss
-        if self.snr50_db is not None:
-            tl = transmission_loss_db(d, self.freq_khz)
-            snr = self.source_level_db - tl - self.noise_level_db
-            p_snr = 1.0 / (1.0 + math.exp((snr - self.snr50_db) / self.snr_width_db))
-            p = 1.0 - (1.0 - p) * (1.0 - p_snr)
-        return p
+        return float(self.loss_probabilities(np.array([d]))[0])
 
 
 @dataclass
 class AcousticState:
-    """Per-modem rings of recent transmit and receive intervals (explicit, resettable)."""
+    """Per-modem rings of recent transmit and receive intervals (explicit, resettable).
+
+    Every packet is recorded at every modem within range (a receive interval), whether it is
+    addressed to that modem or not; ``cw`` is each modem's back-off window [s].
+    """
 
     n: int
-    ring: int = 8
+    ring: int = 16
     tx: np.ndarray = field(init=False)  # (n, ring, 2) start, end
     rx: np.ndarray = field(init=False)  # (n, ring, 3) start, end, transmission id
     tx_ptr: np.ndarray = field(init=False)
     rx_ptr: np.ndarray = field(init=False)
+    cw: np.ndarray = field(init=False)  # (n,) back-off window; 0 until the first access
     next_id: int = 0
 
     def __post_init__(self) -> None:
@@ -104,6 +134,7 @@ class AcousticState:
         self.rx = np.full((self.n, self.ring, 3), -np.inf)
         self.tx_ptr = np.zeros(self.n, dtype=np.int64)
         self.rx_ptr = np.zeros(self.n, dtype=np.int64)
+        self.cw = np.zeros(self.n)
 
     def busy_until(self, i: int) -> float:
         """End of modem i's latest transmission."""
@@ -112,15 +143,16 @@ class AcousticState:
 
 @dataclass(frozen=True, eq=False)
 class Transmission:
-    """One acoustic packet: per receiver arrival interval and whether the medium delivered it."""
+    """One acoustic packet: per modem arrival interval and whether that modem can decode it."""
 
     tx_id: int
     src: int
     t_start: float
     t_end: float
-    arrive_start: np.ndarray  # (n,) inf where not addressed
+    arrive_start: np.ndarray  # (n,) when the packet would begin at each modem (inf at src)
     arrive_end: np.ndarray
     medium_ok: np.ndarray  # (n,) bool: in range and not lost (collisions checked on delivery)
+    heard: np.ndarray  # (n,) bool: within range (recorded at that modem's receiver)
 
 
 def transmit(cfg: AcousticConfig, st: AcousticState, rng: np.random.Generator, t: float,
@@ -128,48 +160,104 @@ def transmit(cfg: AcousticConfig, st: AcousticState, rng: np.random.Generator, t
              dst_mask: np.ndarray | None = None) -> Transmission | None:
     """Start a packet from ``src`` at time t; None if src is still transmitting (half-duplex).
 
-    Exactly n uniform draws are taken per accepted call, whatever the mask, for determinism.
+    The medium is shared: the packet reaches every modem within range after d / c and is
+    recorded there (it occupies that modem's receiver, so it can collide with other packets and
+    is heard by carrier sense), whoever it is addressed to. ``dst_mask`` is kept for callers
+    that name addressees; it does not limit who hears the packet. Exactly n uniform draws are
+    taken per accepted call, for determinism. O(n) numpy work per packet.
     """
+    del dst_mask
     n = st.n
     if cfg.half_duplex and t < st.busy_until(src):
         return None
     draws = rng.random(n)
     dur = cfg.packet_duration(bits)
-    mask = np.ones(n, dtype=bool) if dst_mask is None else np.asarray(dst_mask, dtype=bool).copy()
-    mask[src] = False
     d = np.hypot(positions[:, 0] - positions[src, 0], positions[:, 1] - positions[src, 1])
-    a_start = np.where(mask, t + d / cfg.sound_speed, np.inf)
+    hears = d <= cfg.range_max
+    hears[src] = False
+    a_start = t + d / cfg.sound_speed
+    a_start[src] = np.inf
     a_end = a_start + dur
-    ok = np.zeros(n, dtype=bool)
+    ok = hears & (draws >= cfg.loss_probabilities(d))
     tx_id = st.next_id
     st.next_id += 1
-    for j in np.flatnonzero(mask):
-        ok[j] = draws[j] >= cfg.loss_probability(float(d[j]))
-        if ok[j]:
-            p = st.rx_ptr[j] % st.ring
-            st.rx[j, p] = (a_start[j], a_end[j], tx_id)
-            st.rx_ptr[j] += 1
+    js = np.flatnonzero(hears)
+    p = st.rx_ptr[js] % st.ring
+    st.rx[js, p, 0] = a_start[js]
+    st.rx[js, p, 1] = a_end[js]
+    st.rx[js, p, 2] = tx_id
+    st.rx_ptr[js] += 1
     p = st.tx_ptr[src] % st.ring
     st.tx[src, p] = (t, t + dur)
     st.tx_ptr[src] += 1
-    return Transmission(tx_id, src, t, t + dur, a_start, a_end, ok)
+    return Transmission(tx_id, src, t, t + dur, a_start, a_end, ok, hears)
 
 
-def delivered(cfg: AcousticConfig, st: AcousticState, tx: Transmission, dst: int) -> bool:
-    """Decide at arrival end whether ``dst`` decoded ``tx`` (medium, half-duplex, collisions)."""
-    if not tx.medium_ok[dst]:
-        return False
+def loss_cause(cfg: AcousticConfig, st: AcousticState, tx: Transmission, dst: int) -> str | None:
+    """Why ``dst`` did not decode ``tx`` (None: it did), decided at arrival end.
+
+    ``range`` (out of range), ``noise`` (the loss draw: SNR model or fixed p_loss),
+    ``half_duplex`` (dst was transmitting during the arrival), ``collision`` (another packet,
+    addressed to dst or not, overlapped the arrival at dst).
+    """
+    if not tx.heard[dst]:
+        return "range"
     a0, a1 = tx.arrive_start[dst], tx.arrive_end[dst]
     if cfg.half_duplex:
         tx_iv = st.tx[dst]
         if np.any((tx_iv[:, 0] < a1) & (tx_iv[:, 1] > a0)):
-            return False
+            return "half_duplex"
     if cfg.collisions:
         rx_iv = st.rx[dst]
         other = rx_iv[:, 2] != tx.tx_id
         if np.any(other & (rx_iv[:, 0] < a1) & (rx_iv[:, 1] > a0)):
-            return False
-    return True
+            return "collision"
+    if not tx.medium_ok[dst]:
+        return "noise"
+    return None
+
+
+def delivered(cfg: AcousticConfig, st: AcousticState, tx: Transmission, dst: int) -> bool:
+    """Decide at arrival end whether ``dst`` decoded ``tx`` (medium, half-duplex, collisions)."""
+    return loss_cause(cfg, st, tx, dst) is None
+
+
+def channel_access(st: AcousticState, rng: np.random.Generator, src: int, t: float,
+                   dur: float, backoff: float, carrier_sense: bool = True,
+                   backoff_max: float | None = None) -> float:
+    """Start time of ``src``'s next packet of ``dur`` seconds, asked for at time t.
+
+    CSMA with random back-off (docs/model.md §7.1): the modem waits until it has finished its
+    own transmission, then a random delay uniform in [0, cw) with cw its back-off window
+    (``backoff`` at first). With ``carrier_sense``, while the packet would overlap a reception
+    at src (any packet src hears, with a guard of ``GUARD``), it defers past that reception
+    plus a new random delay in [0, cw), cw doubling per deferral up to ``backoff_max``
+    (default 8 backoff). :func:`access_result` adapts cw to the outcome. All draws come from
+    ``rng``.
+    """
+    cap = 8.0 * backoff if backoff_max is None else backoff_max
+    cw = st.cw[src] if st.cw[src] > 0.0 else backoff
+    start = max(t, st.busy_until(src)) + cw * rng.random()
+    if not carrier_sense:
+        return start
+    rx = st.rx[src]
+    for _ in range(4 * rx.shape[0] + 1):
+        hit = (rx[:, 0] < start + dur + GUARD) & (rx[:, 1] > start - GUARD)
+        if not hit.any():
+            break
+        cw = min(2.0 * cw, cap)
+        start = float(rx[hit, 1].max()) + GUARD + cw * rng.random()
+    return start
+
+
+def access_result(st: AcousticState, src: int, ok: bool, backoff: float,
+                  backoff_max: float | None = None) -> None:
+    """Binary exponential back-off: src's window doubles after a packet its addressee did not
+    decode (up to ``backoff_max``, default 8 backoff) and returns to ``backoff`` after one it
+    did (the MAC is told the outcome, as a link-layer acknowledgement would)."""
+    cap = 8.0 * backoff if backoff_max is None else backoff_max
+    cw = st.cw[src] if st.cw[src] > 0.0 else backoff
+    st.cw[src] = backoff if ok else min(2.0 * cw, cap)
 
 
 # ----------------------------------------------------------------------------- optical

@@ -18,8 +18,8 @@ coordination: {u_f: 0.5, K_u: 0.1, K_sn: 110, u_min: 0.0, u_max: 1.0, form: lapl
 control: {surge_gain: 1.0, v_max: 1.0, r_max: 0.4, psi_max: 0.15, sway_feedback: false}
 guidance: {mode: ilos, delta: 5, sigma: 0.5}
 acoustic: {sound_speed: 1500, bitrate: 640, packet_bits: 512, range: 2000, p_loss: 0.05,
-           half_duplex: true, collisions: true,
-           backoff: 1.0, carrier_sense: true, inbox_expiry: 30}
+           loss_model: snr, half_duplex: true, collisions: true,  # SNR model over the 5 % floor
+           backoff: 1.0, backoff_max: 8.0, carrier_sense: true, inbox_expiry: 30}
 optical: {range: 100, aperture_deg: 20, rotation_rate_deg: 90, search_arc_deg: 180}
 current: [0.0, 0.0]
 output: {sample_every: 0.1}  # metrics from min(200 s, duration / 3) on: 200 s here

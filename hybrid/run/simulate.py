@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -30,9 +30,11 @@ from fsmspec.semantics.network import Message, Step
 from hybrid.comms.channels import (
     AcousticState,
     OpticalModems,
-    delivered,
+    access_result,
+    channel_access,
     estimated_position,
     link_up,
+    loss_cause,
     nested_scan_offset,
     pointing_angle,
     transmit,
@@ -70,6 +72,8 @@ class SimResult:
     steps: int
     wall_s: float
     interrupted: bool = False  # stopped early by Ctrl-C (run(interruptible=True) only)
+    #: acoustic packets not decoded by their addressee, by cause (channels.loss_cause)
+    acoustic_loss_causes: dict[str, int] = field(default_factory=dict)
 
 
 class Simulation:
@@ -120,6 +124,7 @@ class Simulation:
         self.opt_sent = np.zeros(n, dtype=np.int64)
         self.opt_recv = np.zeros(n, dtype=np.int64)
         self._decided: dict[int, bool] = {}
+        self.loss_causes: dict[str, int] = {}
         self.runtime = ProtocolRuntime(self.net, self, self.rng, expiry=sc.inbox_expiry)
         self.blocked_since: dict[int, float] = {}
         self._tracked = -1
@@ -143,41 +148,29 @@ class Simulation:
         return False
 
     def transmit(self, msg: Message, t: float) -> Packet:
+        """Send ``msg`` as one acoustic packet: CSMA access with random back-off, then the
+        shared medium (every modem in range hears it; docs/model.md §7.1)."""
         src, dst = msg.src, msg.dst
-        start = max(t, self.ac.busy_until(src)) if self.sc.acoustic.half_duplex else t
-        start += self.sc.backoff * self.rng.random()  # random MAC access delay
-        if self.sc.carrier_sense:
-            start = self._clear_slot(src, start)
-        mask = np.zeros(self.n, dtype=bool)
-        mask[dst] = True
-        tx = transmit(self.sc.acoustic, self.ac, self.rng, start, src, self.fs.X[:, :2],
-                      self.sc.packet_bits, mask)
+        ac = self.sc.acoustic
+        dur = ac.packet_duration(self.sc.packet_bits)
+        start = channel_access(self.ac, self.rng, src, t, dur, self.sc.backoff,
+                               self.sc.carrier_sense, self.sc.backoff_max)
+        tx = transmit(ac, self.ac, self.rng, start, src, self.fs.X[:, :2], self.sc.packet_bits)
         assert tx is not None
         self.ac_sent[src] += 1
         return Packet(float(tx.arrive_end[dst]), (tx, dst))
-
-    def _clear_slot(self, src: int, start: float) -> float:
-        """Earliest start at or after ``start`` whose packet overlaps no known reception at src.
-
-        Idealised listen-before-talk: receptions already in the air are avoided (with a guard
-        of 0.05 s for propagation), so two modems rarely talk over each other.
-        """
-        dur = self.sc.acoustic.packet_duration(self.sc.packet_bits)
-        rx = self.ac.rx[src]
-        for _ in range(rx.shape[0] + 1):
-            hit = (rx[:, 0] < start + dur + 0.05) & (rx[:, 1] > start - 0.05)
-            if not hit.any():
-                break
-            start = float(rx[hit, 1].max()) + 0.05
-        return start
 
     def delivered(self, packet: Packet) -> bool:
         tx, dst = packet.token  # type: ignore[misc]
         key = tx.tx_id * self.n + dst
         if key not in self._decided:
-            ok = delivered(self.sc.acoustic, self.ac, tx, dst)
+            cause = loss_cause(self.sc.acoustic, self.ac, tx, dst)
+            ok = cause is None
             self._decided[key] = ok
             self.ac_lost[dst] += not ok
+            if cause is not None:
+                self.loss_causes[cause] = self.loss_causes.get(cause, 0) + 1
+            access_result(self.ac, tx.src, ok, self.sc.backoff, self.sc.backoff_max)
         return self._decided[key]
 
     def on_step(self, step: Step, t: float) -> None:
@@ -350,7 +343,7 @@ class Simulation:
                          rec_est[:r], rec_own[:r], tuple(self.runtime.applied), violation,
                          self.search_time, self.comm_time, self.ac_sent, self.ac_lost,
                          self.opt_sent, self.opt_recv, dict(self.blocked_since), fs.k, wall,
-                         interrupted)
+                         interrupted, dict(sorted(self.loss_causes.items())))
 
 
 def simulate(scenario: Scenario, protocol: Protocol | None = None,

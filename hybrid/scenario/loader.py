@@ -17,6 +17,7 @@ import networkx as nx
 from fsmspec import parse_protocol_text
 from fsmspec.lang.model import Protocol
 from hybrid.comms.channels import (
+    LOSS_MODELS,
     WATER_ATTENUATION,
     AcousticConfig,
     OpticalConfig,
@@ -96,6 +97,7 @@ class Scenario:
     packet_bits: int
     backoff: float
     carrier_sense: bool
+    backoff_max: float
     inbox_expiry: float | None
     optical: OpticalConfig
     dwell: float
@@ -259,7 +261,7 @@ class _Loader:
         if speeds_ok:
             L.yaw_designs(f, self.yaw_cases, r.get("coordination"), ctl, consensus.u_f,
                           bryson, sway)
-        acoustic, bits, backoff, csma, expiry = self.acoustic(r.get("acoustic"))
+        acoustic, bits, backoff, backoff_max, csma, expiry = self.acoustic(r.get("acoustic"))
         optical, dwell = self.optical(r.get("optical"))
         outn = f.mapping(r.get("output"), "output", ("sample_every", "converged_after"))
         step = f.number(r.get("step"), "step", 0.01, positive=True, hi=1.0)
@@ -285,7 +287,8 @@ class _Loader:
             bryson=bryson, sway_feedback=sway,
             allocation=f.choice(get(ctl, "allocation"), "control.allocation",
                                 ("yaw_priority", "clip"), "yaw_priority"),
-            acoustic=acoustic, packet_bits=bits, backoff=backoff, carrier_sense=csma,
+            acoustic=acoustic, packet_bits=bits, backoff=backoff, backoff_max=backoff_max,
+            carrier_sense=csma,
             inbox_expiry=expiry,
             optical=optical, dwell=dwell,
             current=self.current(r.get("current")),
@@ -538,12 +541,15 @@ class _Loader:
                               delta=L.gain(f, get(m, "delta"), "guidance.delta", d.delta),
                               sigma=L.gain(f, get(m, "sigma"), "guidance.sigma", d.sigma))
 
-    def acoustic(self, node: Node | None) -> tuple[AcousticConfig, int, float, bool,
+    def acoustic(self, node: Node | None) -> tuple[AcousticConfig, int, float, float, bool,
                                                    float | None]:
         f = self.f
         m = f.mapping(node, "acoustic", ("sound_speed", "bitrate", "packet_bits", "range",
                                          "p_loss", "half_duplex", "collisions", "backoff",
-                                         "carrier_sense", "inbox_expiry"))
+                                         "backoff_max", "carrier_sense", "inbox_expiry",
+                                         "loss_model", "freq_khz", "source_level_db",
+                                         "noise_level_db", "bandwidth_khz", "snr50_db",
+                                         "snr_width_db"))
         d = AcousticConfig()
         expiry = get(m, "inbox_expiry")
         cfg = AcousticConfig(
@@ -553,9 +559,26 @@ class _Loader:
             range_max=f.number(get(m, "range"), "acoustic.range", d.range_max, positive=True),
             p_loss=f.number(get(m, "p_loss"), "acoustic.p_loss", d.p_loss, lo=0.0, hi=1.0),
             half_duplex=f.boolean(get(m, "half_duplex"), "acoustic.half_duplex", d.half_duplex),
-            collisions=f.boolean(get(m, "collisions"), "acoustic.collisions", d.collisions))
+            collisions=f.boolean(get(m, "collisions"), "acoustic.collisions", d.collisions),
+            loss_model=f.choice(get(m, "loss_model"), "acoustic.loss_model", LOSS_MODELS,
+                                d.loss_model),
+            freq_khz=f.number(get(m, "freq_khz"), "acoustic.freq_khz", d.freq_khz, lo=0.1,
+                              hi=1000.0),
+            source_level_db=f.number(get(m, "source_level_db"), "acoustic.source_level_db",
+                                     d.source_level_db, lo=0.0, hi=300.0),
+            noise_level_db=f.number(get(m, "noise_level_db"), "acoustic.noise_level_db",
+                                    d.noise_level_db, lo=-100.0, hi=300.0),
+            bandwidth_khz=f.number(get(m, "bandwidth_khz"), "acoustic.bandwidth_khz",
+                                   d.bandwidth_khz, lo=1e-3, hi=1000.0),
+            snr50_db=f.number(get(m, "snr50_db"), "acoustic.snr50_db", d.snr50_db, lo=-100.0,
+                              hi=300.0),
+            snr_width_db=f.number(get(m, "snr_width_db"), "acoustic.snr_width_db",
+                                  d.snr_width_db, lo=1e-3, hi=100.0))
+        backoff = f.number(get(m, "backoff"), "acoustic.backoff", 1.0, lo=0.0, hi=1e6)
         return (cfg, f.integer(get(m, "packet_bits"), "acoustic.packet_bits", 512, lo=1),
-                f.number(get(m, "backoff"), "acoustic.backoff", 1.0, lo=0.0),
+                backoff,
+                f.number(get(m, "backoff_max"), "acoustic.backoff_max", 8.0 * backoff,
+                         lo=backoff, hi=1e6),
                 f.boolean(get(m, "carrier_sense"), "acoustic.carrier_sense", True),
                 None if expiry is not None and expiry.value is None else
                 f.number(expiry, "acoustic.inbox_expiry", 30.0, positive=True))

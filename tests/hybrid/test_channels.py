@@ -16,9 +16,11 @@ from hybrid.comms.channels import (
     OpticalConfig,
     OpticalModems,
     beer_lambert_range,
+    channel_access,
     delivered,
     estimated_position,
     link_up,
+    loss_cause,
     nested_scan_offset,
     pointing_angle,
     thorp_db_per_km,
@@ -114,7 +116,7 @@ def test_pointing_uses_the_estimate_on_the_known_path() -> None:
 
 
 def test_acoustic_timing_and_half_duplex() -> None:
-    cfg = AcousticConfig()
+    cfg = AcousticConfig(loss_model="fixed")  # lossless in range (SNR: 4 % lost at 1.5 km)
     assert cfg.packet_duration(64 * 8) == pytest.approx(0.8)
     pos = np.array([[0.0, 0.0], [1500.0, 0.0], [0.0, 3000.0]])
     s = AcousticState(3)
@@ -144,7 +146,7 @@ def test_acoustic_collisions_at_a_receiver() -> None:
 
 
 def run_lossy(seed: int) -> list[tuple[bool, ...]]:
-    cfg = AcousticConfig(p_loss=0.3, snr50_db=20.0)
+    cfg = AcousticConfig(p_loss=0.3, loss_model="fixed")
     s = AcousticState(3)
     rng = np.random.default_rng(seed)
     pos = np.array([[0.0, 0.0], [500.0, 0.0], [0.0, 1800.0]])
@@ -167,3 +169,75 @@ def test_thorp_absorption_values() -> None:
     assert thorp_db_per_km(1.0) == pytest.approx(0.11 / 2 + 44 / 4101 + 2.75e-4 + 0.003)
     assert 5.0 < thorp_db_per_km(25.0) < 7.5
     assert AcousticConfig().loss_probability(2500.0) == 1.0
+
+
+# ---- the shared acoustic medium (docs/model.md §7.1) -------------------------------------------
+
+LINE = np.array([[0.0, 0.0], [8.0, 0.0], [4.0, 6.0]])  # three vehicles 7-8 m apart
+
+
+def test_carrier_sense_hears_a_packet_addressed_to_another_vehicle() -> None:
+    """0 and 1 both address 2: 1 hears 0's packet (not addressed to it) and defers."""
+    cfg = AcousticConfig(p_loss=0.0)
+    s, rng = AcousticState(3), np.random.default_rng(3)
+    dur = cfg.packet_duration(512)
+    a = transmit(cfg, s, rng, channel_access(s, rng, 0, 10.0, dur, 1.0), 0, LINE, 512)
+    b = transmit(cfg, s, rng, channel_access(s, rng, 1, 10.0, dur, 1.0), 1, LINE, 512)
+    assert a is not None and b is not None
+    assert b.t_start >= a.arrive_end[1] + 0.05  # deferred past what it heard
+    assert delivered(cfg, s, a, 2) and delivered(cfg, s, b, 2)
+    # Without listen-before-talk (and no random delay) the same two packets collide at 2.
+    s = AcousticState(3)
+    a = transmit(cfg, s, rng, channel_access(s, rng, 0, 10.0, dur, 0.0, False), 0, LINE, 512)
+    b = transmit(cfg, s, rng, channel_access(s, rng, 1, 10.0, dur, 0.0, False), 1, LINE, 512)
+    assert loss_cause(cfg, s, a, 2) == "collision" and loss_cause(cfg, s, b, 2) == "collision"
+
+
+def test_hidden_terminal_collides_at_the_receiver_between_the_senders() -> None:
+    """0 and 2 are 3 km apart (range 2 km), 1 in the middle: neither hears the other."""
+    cfg = AcousticConfig(p_loss=0.0, loss_model="fixed")
+    pos = np.array([[0.0, 0.0], [1500.0, 0.0], [3000.0, 0.0]])
+    s, rng = AcousticState(3), np.random.default_rng(0)
+    dur = cfg.packet_duration(512)
+    a = transmit(cfg, s, rng, channel_access(s, rng, 0, 0.0, dur, 0.0), 0, pos, 512)
+    b = transmit(cfg, s, rng, channel_access(s, rng, 2, 0.0, dur, 0.0), 2, pos, 512)
+    assert a is not None and b is not None
+    assert b.t_start == 0.0  # carrier sense at 2 heard nothing
+    assert not a.heard[2] and not b.heard[0]
+    assert loss_cause(cfg, s, a, 1) == "collision" and loss_cause(cfg, s, b, 1) == "collision"
+    assert loss_cause(cfg, s, a, 2) == "range"
+
+
+def test_a_packet_for_another_vehicle_blocks_a_receiver() -> None:
+    cfg = AcousticConfig(p_loss=0.0)
+    s, rng = AcousticState(3), np.random.default_rng(0)
+    a = transmit(cfg, s, rng, 0.0, 0, LINE, 512)  # for 1
+    b = transmit(cfg, s, rng, 0.2, 2, LINE, 512)  # for 0, but 1 hears it too
+    assert a is not None and b is not None
+    assert loss_cause(cfg, s, a, 1) == "collision"
+    s = AcousticState(3)
+    a = transmit(cfg, s, rng, 0.0, 0, LINE, 512)  # for 2
+    c = transmit(cfg, s, rng, 0.3, 2, LINE, 512)  # 2 talks to 1 while 0's packet arrives
+    assert c is not None and loss_cause(cfg, s, a, 2) == "half_duplex"
+    assert delivered(cfg, s, c, 1) is False  # 1 heard 0's packet too: collision
+
+
+def test_snr_loss_grows_with_distance_over_the_floor() -> None:
+    cfg = AcousticConfig(p_loss=0.05)
+    d = np.array([1.0, 10.0, 100.0, 500.0, 1000.0, 1500.0, 1800.0, 2000.0])
+    p = cfg.loss_probabilities(d)
+    assert np.all(np.diff(p) >= 0.0) and p[-1] > p[0] + 0.2
+    assert p[:4] == pytest.approx(0.05, abs=1e-4)  # short range: the floor
+    snr = cfg.snr_db(2000.0)  # SL - TL - NL - 10 log B = 170 - 61.7 - 70 - 37 = 1.3 dB
+    assert snr == pytest.approx(170.0 - 15.0 * math.log10(2000.0) - thorp_db_per_km(25.0) * 2.0
+                                - 70.0 - 10.0 * math.log10(5000.0))
+    assert p[-1] == pytest.approx(1.0 - 0.95 * (1.0 - 1.0 / (1.0 + math.exp(snr / 2.0))))
+    assert cfg.loss_probability(2000.1) == 1.0
+    fixed = AcousticConfig(p_loss=0.05, loss_model="fixed")
+    assert np.all(fixed.loss_probabilities(d) == 0.05)
+    # Measured through transmit: 2000 packets from 0 to modems at 100 m and 1900 m.
+    pos = np.array([[0.0, 0.0], [100.0, 0.0], [0.0, 1900.0]])
+    s, rng = AcousticState(3), np.random.default_rng(5)
+    ok = np.array([transmit(cfg, s, rng, 2.0 * k, 0, pos, 512).medium_ok for k in range(2000)])
+    assert ok[:, 1].mean() == pytest.approx(0.95, abs=0.02)
+    assert 1.0 - ok[:, 2].mean() == pytest.approx(cfg.loss_probability(1900.0), abs=0.04)
