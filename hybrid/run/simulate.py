@@ -325,11 +325,11 @@ class Simulation:
                     stop = k + 1
                 done = formation_kernel(fs.X, fs.Z, form.P, form.C, form.G, form.seg,
                                         form.meta, form.A, bank.nbr, own, bank.trig, fs.work,
-                                        k, stop - k, True)
+                                        fs.TH, k, stop - k, True)
                 if done == 0:
                     done = formation_kernel(fs.X, fs.Z, form.P, form.C, form.G, form.seg,
                                             form.meta, form.A, bank.nbr, own, bank.trig,
-                                            fs.work, k, 1, False)
+                                            fs.work, fs.TH, k, 1, False)
                 fs.k += done
                 if searching:
                     self._modems(fs.k * dt)

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 from hybrid.scenario.fields import Fields
-from hybrid.vehicle.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_V_MAX, design_yaw_lqr
+from hybrid.vehicle.control import DEFAULT_V_MAX, design_yaw_lqr
 from hybrid.vehicle.presets import VehicleParams
 from textio.yamlload import Node
 
@@ -172,6 +172,11 @@ def vehicle_params(f: Fields, pn: Node, p: str, params: VehicleParams) -> bool:
         if getattr(params, key) <= 0.0:
             f.err(pn.get(key) or pn, f"{p}.params.{key}", f"{key} must be positive")
             ok = False
+    for key in ("thruster_pole", "thruster_delay", "thruster_dead_zone"):
+        if not getattr(params, key) >= 0.0:
+            f.err(pn.get(key) or pn, f"{p}.params.{key}", f"{key} must be 0 or positive",
+                  "all three 0: ideal thrusters")
+            ok = False
     for total, rigid, added, what, unit in MASSES if ok else ():
         if not getattr(params, total) > 0.0:
             key = added if pn.get(added) is not None or pn.get(rigid) is None else rigid
@@ -227,7 +232,7 @@ def yaw_lqr_errors(case: YawCase, u_f: float, bryson: tuple[float, float, float]
     p, why = case.params, yaw_failure(case.params, u_f, bryson, sway)
     if not why:
         return []
-    default_b = (DEFAULT_V_MAX, DEFAULT_R_MAX, DEFAULT_PSI_MAX)
+    default_b = (DEFAULT_V_MAX, None, None)  # r_max, psi_max: the vehicle's defaults
     lo, hi = u_f / 64.0, u_f
     if not yaw_failure(p, lo, bryson, sway):  # stable at lower speeds: u_f is too fast
         for _ in range(16):

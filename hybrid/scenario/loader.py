@@ -252,8 +252,11 @@ class _Loader:
         comp = f.boolean(get(est, "delay_compensation"), "estimators.delay_compensation", True)
         ctl = f.mapping(r.get("control"), "control", ("surge_gain", "v_max", "r_max", "psi_max",
                                                       "sway_feedback", "allocation"))
+        # r_max, psi_max absent: None, each vehicle's default (control.default_maxima)
         bryson = (L.gain(f, get(ctl, "v_max"), "control.v_max", DEFAULT_V_MAX),
+                  None if get(ctl, "r_max") is None else
                   L.gain(f, get(ctl, "r_max"), "control.r_max", DEFAULT_R_MAX),
+                  None if get(ctl, "psi_max") is None else
                   L.gain(f, get(ctl, "psi_max"), "control.psi_max", DEFAULT_PSI_MAX))
         sway = f.boolean(get(ctl, "sway_feedback"), "control.sway_feedback", False)
         if speeds_ok:

@@ -3,9 +3,10 @@
 Per fixed step dt, for every vehicle: closest point on its own lane (local search from the
 previous parameter), cross-track error, LOS/ILOS heading reference, consensus surge reference
 from the estimates of its neighbours, LQR yaw moment and surge force, thruster allocation with
-saturation, and one RK4 step of the 3-DOF dynamics with the thrusts held.  After the step the
-outputs (path parameter S, errors) and the estimator triggers are refreshed, so the state is
-always consistent at the current time t = k dt.
+saturation, and one RK4 step of the 3-DOF dynamics with the thrusters' commands held (the
+thrusters' lag integrated with it, their delay a ring buffer in the thruster state TH).
+After the step the outputs (path parameter S, errors) and the estimator triggers are
+refreshed, so the state is always consistent at the current time t = k dt.
 
 The discrete layer (protocol runtime, channels) is stepped by the simulator between calls; it
 mutates the :class:`~hybrid.estimators.EstimatorBank` arrays in place.  ``advance`` can run many
@@ -24,8 +25,6 @@ from hybrid.numerics import jit
 from hybrid.team.consensus import ConsensusParams, adjacency_matrix, consensus_speeds
 from hybrid.team.estimators import EST_EXACT, EstimatorBank, EstimatorConfig, compute_triggers
 from hybrid.vehicle.control import (
-    DEFAULT_PSI_MAX,
-    DEFAULT_R_MAX,
     DEFAULT_SURGE_GAIN,
     DEFAULT_V_MAX,
     YawLQR,
@@ -33,7 +32,13 @@ from hybrid.vehicle.control import (
     surge_force,
     yaw_moment,
 )
-from hybrid.vehicle.dynamics import ALLOC_CLIP, ALLOC_YAW_PRIORITY, allocate, rk4_vehicle
+from hybrid.vehicle.dynamics import (
+    ALLOC_CLIP,
+    ALLOC_YAW_PRIORITY,
+    allocate,
+    thruster_state,
+    thruster_step,
+)
 from hybrid.vehicle.guidance import GuidanceParams, cross_track_error, guidance
 from hybrid.vehicle.paths import (
     SRS,
@@ -85,8 +90,8 @@ def update_outputs(X: np.ndarray, Z: np.ndarray, G: np.ndarray, seg: np.ndarray,
 @jit
 def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray, G: np.ndarray,
                      seg: np.ndarray, meta: np.ndarray, A: np.ndarray, nbr: np.ndarray,
-                     own: np.ndarray, trig: np.ndarray, work: np.ndarray, k0: int,
-                     n_steps: int, stop_on_trigger: bool) -> int:
+                     own: np.ndarray, trig: np.ndarray, work: np.ndarray, TH: np.ndarray,
+                     k0: int, n_steps: int, stop_on_trigger: bool) -> int:
     """Advance up to ``n_steps`` steps from step index ``k0``; returns the steps taken.
 
     Entry assumption: Z outputs are current for X at t = k0 dt.  With ``stop_on_trigger`` the
@@ -127,8 +132,7 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
             p = P[i]
             tau_u = surge_force(C[i, C_KSURGE], p[0], -p[5], -p[4], X[i, 3], u_ref[i], 0.0)
             f_ps, f_sb = allocate(tau_u, tau_r, p[P_ARM], p[P_FMAX], alloc_mode)
-            arm = p[P_ARM]
-            rk4_vehicle(X, i, f_ps + f_sb, arm * (f_ps - f_sb), p, vcx, vcy, dt)
+            thruster_step(X, i, TH, f_ps, f_sb, p, vcx, vcy, dt, k0 + k)
             Z[i, Z_YINT] = y_int
             Z[i, Z_PSIREF] = psi_ref
             Z[i, Z_UREF] = u_ref[i]
@@ -155,7 +159,8 @@ class FormationConfig:
     dt: float = 0.01
     current: tuple[float, float] = (0.0, 0.0)
     surge_gain: float = DEFAULT_SURGE_GAIN
-    bryson: tuple[float, float, float] = (DEFAULT_V_MAX, DEFAULT_R_MAX, DEFAULT_PSI_MAX)
+    # r_max, psi_max None: each vehicle's default (instant or lagged thrusters, control.py)
+    bryson: tuple[float, float | None, float | None] = (DEFAULT_V_MAX, None, None)
     sway_feedback: bool = False
     allocation: str = "yaw_priority"
     lane_feedforward: bool = True
@@ -163,7 +168,9 @@ class FormationConfig:
 
 @dataclass
 class FormationState:
-    """Mutable state: vehicles X (n, 6), auxiliaries Z (n, NZ), estimators, step counter k."""
+    """Mutable state: vehicles X (n, 6), auxiliaries Z (n, NZ), estimators, step counter k,
+    thruster states TH (applied forces, then the delay buffer; dynamics.thruster_state).
+    Z's F_ps, F_sb columns are the commanded (allocated) forces, TH[:, 0:2] the applied ones."""
 
     X: np.ndarray
     Z: np.ndarray
@@ -171,6 +178,7 @@ class FormationState:
     work: np.ndarray
     k: int = 0
     dt: float = 0.01
+    TH: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
     @property
     def t(self) -> float:
@@ -247,10 +255,20 @@ class Formation:
             for i, p in enumerate(self.config.paths):
                 Z[i, Z_S] = p.project(X[i, 0], X[i, 1]) if s0 is None else float(s0[i])
         bank = EstimatorBank(self.config.estimators, self.A)
-        state = FormationState(X, Z, bank, np.zeros((n, n + 3)), 0, self.config.dt)
+        state = FormationState(X, Z, bank, np.zeros((n, n + 3)), 0, self.config.dt,
+                               self.cruise_thrusters(X))
         self.refresh(state)
         bank.initialize(state.S, 0.0)
         return state
+
+    def cruise_thrusters(self, X: np.ndarray) -> np.ndarray:
+        """Thruster states of vehicles cruising straight at their surge X[:, 3] before t = 0."""
+        thrust = np.zeros((self.n, 2))
+        for i in range(self.n):
+            p, u = self.P[i], float(X[i, 3])
+            tau_u = surge_force(self.C[i, C_KSURGE], p[0], -p[5], -p[4], u, u, 0.0)
+            thrust[i] = allocate(tau_u, 0.0, p[P_ARM], p[P_FMAX], int(self.G[G_ALLOC]))
+        return thruster_state(self.P, self.config.dt, thrust)
 
     def refresh(self, state: FormationState) -> None:
         """Recompute outputs after X was changed from outside."""
@@ -261,8 +279,8 @@ class Formation:
         """Advance ``state`` by up to ``n_steps``; returns steps taken (see the kernel)."""
         b = state.bank
         done = formation_kernel(state.X, state.Z, self.P, self.C, self.G, self.seg, self.meta,
-                                self.A, b.nbr, b.own, b.trig, state.work, state.k, n_steps,
-                                stop_on_trigger)
+                                self.A, b.nbr, b.own, b.trig, state.work, state.TH, state.k,
+                                n_steps, stop_on_trigger)
         state.k += done
         return done
 

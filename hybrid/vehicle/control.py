@@ -16,6 +16,7 @@ F = beta u|u| + d_lin u + m_u udot_d - m_u k e gives edot = -k e, e = u - u_d.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -29,6 +30,17 @@ DEFAULT_V_MAX = 1.0  # m/s
 DEFAULT_R_MAX = 0.4  # rad/s
 DEFAULT_PSI_MAX = 0.15  # rad
 DEFAULT_SURGE_GAIN = 1.0  # 1/s
+# Bryson maxima for vehicles with thruster dynamics (lag, delay, dead zone; docs/model.md §3.1):
+# a slower heading loop whose rate gain stays below what the 0.345 s delay tolerates.
+LAGGED_R_MAX = 1.0  # rad/s
+LAGGED_PSI_MAX = 1.1  # rad
+
+
+def default_maxima(params: VehicleParams) -> tuple[float, float]:
+    """(r_max, psi_max) by default: the instant-thrust maxima, or the lagged-thruster ones."""
+    if params.ideal_thrusters:
+        return DEFAULT_R_MAX, DEFAULT_PSI_MAX
+    return LAGGED_R_MAX, LAGGED_PSI_MAX
 
 
 class YawDesignError(ValueError):
@@ -105,13 +117,19 @@ def design_yaw_lqr(
     params: VehicleParams,
     u0: float = NOMINAL_SPEED,
     v_max: float = DEFAULT_V_MAX,
-    r_max: float = DEFAULT_R_MAX,
-    psi_max: float = DEFAULT_PSI_MAX,
+    r_max: float | None = None,
+    psi_max: float | None = None,
     tau_max: float | None = None,
     sway_feedback: bool = False,
 ) -> YawLQR:
     """LQR on the linearised sway-yaw model; raises :class:`YawDesignError` (a ValueError)
-    whenever there is no stable design, never scipy's or an arithmetic error."""
+    whenever there is no stable design, never scipy's or an arithmetic error.
+
+    ``r_max`` and ``psi_max`` default to :func:`default_maxima` of ``params``.
+    """
+    r_def, psi_def = default_maxima(params)
+    r_max = r_def if r_max is None else r_max
+    psi_max = psi_def if psi_max is None else psi_max
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")  # scipy warns (overflow, QZ) before it fails
         try:
@@ -141,6 +159,52 @@ def design_yaw_lqr(
         raise YawDesignError(f"its closed loop {'with' if sway_feedback else 'without'} sway "
                              f"feedback is unstable (poles {unstable})")
     return ctrl
+
+
+def thruster_augmented_model(params: VehicleParams, u0: float = NOMINAL_SPEED,
+                             pade: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """(A, B) of the sway-yaw model with the thrusters' lag and a Pade delay (docs/model.md §3.1).
+
+    State [v, r, psi - psi_ref, tau_a, z_1..z_pade], input the commanded moment tau_c: the
+    applied moment tau_a' = pole (tau_d - tau_a), tau_d the delayed command, its delay
+    e^{-sT} replaced by the (pade, pade) Pade approximant (pade = 0: no delay).  Both thrusters
+    have the same lag, so the differential force, the yaw moment, has it too.  The dead zone
+    is left out (it acts only on commands below 0.27 N, not near the cruise thrust).
+    """
+    a3, b3 = sway_yaw_linearization(params, u0)
+    pole, delay = params.thruster_pole, params.thruster_delay
+    if pole == 0.0:
+        raise ValueError(f"{params.name} has no thruster lag")
+    nz = pade if delay > 0.0 else 0
+    n = 4 + nz
+    a = np.zeros((n, n))
+    b = np.zeros((n, 1))
+    a[:3, :3] = a3
+    a[:3, 3] = b3[:, 0]
+    a[3, 3] = -pole
+    if nz == 0:
+        b[3, 0] = pole
+        return a, b
+    from scipy.interpolate import pade as pade_coeffs  # numerator, denominator in s
+    from scipy.signal import tf2ss
+
+    c = [delay**k / math.factorial(k) * (-1) ** k for k in range(2 * nz + 1)]
+    num, den = pade_coeffs(c, nz)
+    az, bz, cz, dz = tf2ss(num.coeffs, den.coeffs)
+    a[4:, 4:] = az
+    b[4:, 0] = bz[:, 0]
+    a[3, 4:] = pole * cz[0]
+    b[3, 0] = pole * dz[0, 0]
+    return a, b
+
+
+def augmented_poles(ctrl: YawLQR, params: VehicleParams, pade: int = 2,
+                    gain: np.ndarray | None = None) -> np.ndarray:
+    """Closed-loop poles of ``ctrl``'s static gain on :func:`thruster_augmented_model`."""
+    a, b = thruster_augmented_model(params, ctrl.u0, pade)
+    k = np.zeros(a.shape[0])
+    k[:3] = ctrl.K if gain is None else gain
+    return np.linalg.eigvals(a - b @ k.reshape(1, -1))
 
 
 @jit

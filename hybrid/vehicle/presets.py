@@ -4,6 +4,7 @@ Two presets, with SNAME signs (hydrodynamic derivatives negative):
 
 * ``farol`` (default): DSOR's simulator configuration, repository dsor-isr/farol, file
   ``farol_bringup/config/defaults/mred/sim.yaml`` (same hydrodynamics for all MEDUSA variants).
+  ``farol_dsor``: the same with DSOR's thruster lag, delay and dead zone (``actuators``).
 * ``ist2013``: the "Real MEDUSA Vehicle (2013)" block of hungrepo/cooperative-path-following,
   ``CPF-Medusa/Simulation/Mylibrary.mdl``, used in IST's cooperative path-following papers.
 
@@ -14,7 +15,7 @@ m_uv = m_u - m_v, d_u = -X_u - X_|u|u |u|, d_v = -Y_v - Y_|v|v |v|, d_r = -N_r -
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -22,7 +23,16 @@ import numpy as np
 P_MU, P_MV, P_MR, P_MUV = 0, 1, 2, 3
 P_XU, P_XUU, P_YV, P_YVV, P_NR, P_NRR = 4, 5, 6, 7, 8, 9
 P_ARM, P_FMAX = 10, 11
-N_PARAMS = 12
+P_TPOLE, P_TDELAY, P_TDZ = 12, 13, 14
+N_PARAMS = 15
+
+#: DSOR's thruster model (farol sim.yaml, ``actuators``): first-order pole [rad/s], transport
+#: delay [s], and the dead zone |input| < min_input = 8.6 of max_input = 100 on the normalised
+#: input, whose thrust curve F = a (gain x)^2 = f_max (x / 100)^2 makes it a dead zone of
+#: f_max 0.086^2 = 0.266 N on the commanded force (docs/model.md §2).
+DSOR_THRUSTER_POLE = 7.2115
+DSOR_THRUSTER_DELAY = 0.345
+DSOR_DEAD_ZONE_INPUT = 8.6 / 100.0
 
 
 @dataclass(frozen=True)
@@ -44,6 +54,21 @@ class VehicleParams:
     arm: float  # thruster lever arm l [m]
     f_max: float  # saturation of each thruster [N]
     source: str = ""
+    # Thruster dynamics (docs/model.md §2): lag pole [rad/s] (0: no lag), transport delay [s],
+    # dead zone on the commanded force [N].  All 0: ideal thrusters (force commanded = applied).
+    thruster_pole: float = 0.0
+    thruster_delay: float = 0.0
+    thruster_dead_zone: float = 0.0
+
+    @property
+    def ideal_thrusters(self) -> bool:
+        """True when the thrusters apply the commanded force at once (no lag, delay, dead zone)."""
+        return self.thruster_pole == 0.0 and self.thruster_delay == 0.0 and \
+            self.thruster_dead_zone == 0.0
+
+    def with_ideal_thrusters(self) -> VehicleParams:
+        """The same vehicle with ideal thrusters (the behaviour before thruster dynamics)."""
+        return replace(self, thruster_pole=0.0, thruster_delay=0.0, thruster_dead_zone=0.0)
 
     @property
     def m_u(self) -> float:
@@ -113,6 +138,8 @@ class VehicleParams:
         row[P_YV], row[P_YVV] = self.Y_v, self.Y_vv
         row[P_NR], row[P_NRR] = self.N_r, self.N_rr
         row[P_ARM], row[P_FMAX] = self.arm, self.f_max
+        row[P_TPOLE], row[P_TDELAY] = self.thruster_pole, self.thruster_delay
+        row[P_TDZ] = self.thruster_dead_zone
         return row
 
 
@@ -134,6 +161,17 @@ FAROL = VehicleParams(
     source="dsor-isr/farol, farol_bringup/config/defaults/mred/sim.yaml",
 )
 
+#: ``farol`` with DSOR's thruster lag, delay and dead zone (same sim.yaml, ``actuators``).
+#: Not yet the default: with it the example's formation error grows from 1.4 m to 13 m rms
+#: (docs/model.md §9), which is not explained yet.
+FAROL_DSOR = replace(
+    FAROL,
+    name="farol_dsor",
+    thruster_pole=DSOR_THRUSTER_POLE,
+    thruster_delay=DSOR_THRUSTER_DELAY,
+    thruster_dead_zone=FAROL.f_max * DSOR_DEAD_ZONE_INPUT**2,
+)
+
 IST2013 = VehicleParams(
     name="ist2013",
     m=17.0,
@@ -153,7 +191,8 @@ IST2013 = VehicleParams(
     "(Real MEDUSA Vehicle (2013))",
 )
 
-PRESETS: dict[str, VehicleParams] = {"farol": FAROL, "ist2013": IST2013}
+PRESETS: dict[str, VehicleParams] = {"farol": FAROL, "ist2013": IST2013,
+                                     "farol_dsor": FAROL_DSOR}
 DEFAULT_PRESET = "farol"
 
 #: Typical mission speed of the seed and of the IST sea trial [m/s].

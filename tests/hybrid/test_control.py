@@ -21,6 +21,9 @@ from hybrid.vehicle.dynamics import ALLOC_YAW_PRIORITY, allocate, rhs, rk4_step
 from hybrid.vehicle.presets import FAROL, IST2013, NOMINAL_SPEED
 from tests.hybrid.helpers import heading_step, settling_time
 
+# The instant-thrust design claims below are for ideal thrusters (test_thrusters has the rest).
+FAROL_I = FAROL.with_ideal_thrusters()
+
 
 def test_linearization_matches_jacobian_of_nonlinear_model() -> None:
     """A of docs/model.md §3.1 equals the numerical Jacobian of the full model at (u0, 0, 0)."""
@@ -63,7 +66,7 @@ def test_lqr_stable_with_and_without_sway_feedback(params) -> None:
 
 def test_poles_alike_with_and_without_sway_feedback() -> None:
     """Seed: the eigenvalues are quite similar; with the default maxima all are real."""
-    ctrl = design_yaw_lqr(FAROL)
+    ctrl = design_yaw_lqr(FAROL_I)
     full = np.sort(ctrl.poles(ctrl.K_full).real)
     kv0 = np.sort(ctrl.poles().real)
     assert np.all(np.abs(ctrl.poles().imag) < 1e-9), "k_v = 0 loop should not oscillate"
@@ -74,9 +77,9 @@ def test_poles_alike_with_and_without_sway_feedback() -> None:
 @pytest.mark.parametrize("step_deg", [30.0, 45.0])
 def test_yaw_step_settles_under_4s_without_oscillation(step_deg: float) -> None:
     """Nonlinear farol model at 0.5 m/s, thrusters saturated: < 4 s (2 % band), tiny overshoot."""
-    ctrl = design_yaw_lqr(FAROL)
+    ctrl = design_yaw_lqr(FAROL_I)
     step = math.radians(step_deg)
-    t, psi = heading_step(FAROL, ctrl, step)
+    t, psi = heading_step(FAROL_I, ctrl, step)
     ts = settling_time(t, psi, step)
     overshoot = (psi.max() - step) / step
     assert ts < 4.0, f"settling {ts:.2f} s"
@@ -88,18 +91,18 @@ def test_yaw_step_settles_under_4s_without_oscillation(step_deg: float) -> None:
 
 def test_yaw_step_alike_with_and_without_sway_feedback() -> None:
     step = math.radians(30.0)
-    ctrl = design_yaw_lqr(FAROL)
-    full = design_yaw_lqr(FAROL, sway_feedback=True)
-    t, psi0 = heading_step(FAROL, ctrl, step)
-    _, psi1 = heading_step(FAROL, full, step)
+    ctrl = design_yaw_lqr(FAROL_I)
+    full = design_yaw_lqr(FAROL_I, sway_feedback=True)
+    t, psi0 = heading_step(FAROL_I, ctrl, step)
+    _, psi1 = heading_step(FAROL_I, full, step)
     assert np.max(np.abs(psi0 - psi1)) < 0.1 * step
     assert abs(settling_time(t, psi0, step) - settling_time(t, psi1, step)) < 1.0
 
 
 def test_weak_design_is_slower_showing_the_test_can_fail() -> None:
     """Soft Bryson maxima (psi_max = 0.5 rad) miss the 4 s target: the criterion discriminates."""
-    ctrl = design_yaw_lqr(FAROL, v_max=0.5, r_max=0.5, psi_max=0.5)
-    t, psi = heading_step(FAROL, ctrl, math.radians(30.0))
+    ctrl = design_yaw_lqr(FAROL_I, v_max=0.5, r_max=0.5, psi_max=0.5)
+    t, psi = heading_step(FAROL_I, ctrl, math.radians(30.0))
     assert settling_time(t, psi, math.radians(30.0)) > 3.0
 
 
@@ -147,5 +150,5 @@ def test_a_failed_yaw_design_is_a_yaw_design_error(change: dict, u0: float, why:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with pytest.raises(YawDesignError) as exc:
-            design_yaw_lqr(dataclasses.replace(FAROL, **change), u0)
+            design_yaw_lqr(dataclasses.replace(FAROL_I, **change), u0)
     assert str(exc.value).startswith(why), exc.value
