@@ -162,7 +162,7 @@ FAROL = VehicleParams(
 )
 
 #: ``farol`` with DSOR's thruster lag, delay and dead zone (same sim.yaml, ``actuators``).
-#: Not yet the default: with it the example's formation error grows from 1.4 m to 13 m rms
+#: Not yet the default: with it the example's formation error grows from 1.4 m to 14.9 m rms
 #: (docs/model.md §9), which is not explained yet.
 FAROL_DSOR = replace(
     FAROL,
