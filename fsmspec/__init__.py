@@ -13,7 +13,7 @@ networkx; `from fsmspec import check` imports what `check` needs, then.
 
 from __future__ import annotations
 
-import importlib
+from textio.lazy import lazy_exports
 
 _MODULES = {
     "EXIT_HOLDS": "textio.errors", "EXIT_INCONCLUSIVE": "textio.errors",
@@ -36,14 +36,4 @@ _MODULES = {
 __all__ = sorted(_MODULES)
 
 
-def __getattr__(name: str) -> object:
-    module = _MODULES.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value  # once: later reads are plain attribute reads
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(globals(), _MODULES)

@@ -17,8 +17,7 @@ Names are imported when first used, so that `import hybrid` (and `hybrid --help`
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import Any
+from textio.lazy import lazy_exports
 
 _WHERE = {
     "DEFAULT_PRESET": "hybrid.vehicle.presets", "PRESETS": "hybrid.vehicle.presets",
@@ -35,13 +34,4 @@ _WHERE = {
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _WHERE:
-        raise AttributeError(f"module 'hybrid' has no attribute {name!r}")
-    value = getattr(import_module(_WHERE[name]), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(globals(), _WHERE)

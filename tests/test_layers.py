@@ -48,6 +48,15 @@ def _runtime_nodes(tree: ast.AST):
         stack.extend(ast.iter_child_nodes(node))
 
 
+def _from(node: ast.ImportFrom, package: str) -> str:
+    """The module a `from ... import` names, relative imports resolved against `package`."""
+    base = node.module or ""
+    if node.level:
+        up = package.split(".")[:len(package.split(".")) - node.level + 1]
+        base = ".".join(up + ([base] if base else []))
+    return base
+
+
 def imports(name: str) -> set[tuple[str, str]]:
     """(module imported, name taken from it or '') for each import of one of ours in `name`."""
     path = MODULES[name]
@@ -55,10 +64,7 @@ def imports(name: str) -> set[tuple[str, str]]:
     found = set()
     for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                up = package.split(".")[:len(package.split(".")) - node.level + 1]
-                base = ".".join(up + ([base] if base else []))
+            base = _from(node, package)
             for alias in node.names:
                 sub = f"{base}.{alias.name}"
                 found.add((sub, "") if sub in MODULES else (base, alias.name))
@@ -102,10 +108,7 @@ def module_aliases(name: str) -> dict[str, str]:
     aliases = {}
     for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                up = package.split(".")[:len(package.split(".")) - node.level + 1]
-                base = ".".join(up + ([base] if base else []))
+            base = _from(node, package)
             for alias in node.names:
                 if f"{base}.{alias.name}" in MODULES:
                     aliases[alias.asname or alias.name] = f"{base}.{alias.name}"
