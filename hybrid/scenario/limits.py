@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 from hybrid.scenario.fields import Fields
-from hybrid.vehicle.control import DEFAULT_V_MAX, design_yaw_lqr
+from hybrid.vehicle.control import DEFAULT_V_MAX, default_maxima, design_yaw_lqr
 from hybrid.vehicle.presets import VehicleParams
 from textio.yamlload import Node
 
@@ -259,7 +259,18 @@ def yaw_lqr_errors(case: YawCase, u_f: float, bryson: tuple[float, float, float]
     fixes = [k for i, k in enumerate(("v_max", "r_max", "psi_max")) if k in given_bryson
              and not yaw_failure(p, u_f, bryson[:i] + default_b[i:i + 1] + bryson[i + 1:],
                                  sway)]
-    return [(f"control.{k}", f"with {k} {bryson[('v_max', 'r_max', 'psi_max').index(k)]:g} "
+    names = ("v_max", "r_max", "psi_max")
+    own = (DEFAULT_V_MAX, *default_maxima(p))  # this vehicle's defaults (thrusters: §3.1)
+    off = tuple(k for i, k in enumerate(names) if k in given_bryson and bryson[i] != own[i])
+    if not fixes and off:  # no single maximum fixes it: the given non-defaults at once?
+        if not yaw_failure(p, u_f, tuple(default_b[i] if k in off else bryson[i]
+                                         for i, k in enumerate(names)), sway):
+            given = ", ".join(f"{k} {bryson[names.index(k)]:g}" for k in off)
+            dflt = ", ".join(f"{own[names.index(k)]:g}" for k in off)
+            return [(f"control.{off[0]}", f"with {given} {lead}", "expected Bryson maxima for "
+                     f"which the design is stable (this vehicle's default {', '.join(off)} "
+                     f"are {dflt})")]
+    return [(f"control.{k}", f"with {k} {bryson[names.index(k)]:g} "
              f"{lead}", f"expected Bryson maxima for which the design is stable (the default "
              f"{k} is)") for k in fixes] or [("", lead, "")]
 

@@ -153,12 +153,21 @@ def design_yaw_lqr(
             k[0] = 0.0
         ctrl = YawLQR(u0, a, b, q, r, p, k_full, k, sway_feedback)
         poles = ctrl.poles()
+    loop = f"its closed loop {'with' if sway_feedback else 'without'} sway feedback"
     if not np.all(poles.real < 0.0):
-        unstable = ", ".join(f"{z.real:.3g}" + (f"±{z.imag:.3g}j" if z.imag > 0.0 else "")
-                             for z in poles if not z.real < 0.0 and z.imag >= 0.0)
-        raise YawDesignError(f"its closed loop {'with' if sway_feedback else 'without'} sway "
-                             f"feedback is unstable (poles {unstable})")
+        raise YawDesignError(f"{loop} is unstable (poles {_unstable(poles)})")
+    if params.thruster_pole > 0.0:  # the same gain through the thrusters' lag and delay
+        aug = augmented_poles(ctrl, params)
+        if not np.all(aug.real < 0.0):
+            raise YawDesignError(f"{loop} is unstable through the thrusters' lag and delay "
+                                 f"(augmented-model poles {_unstable(aug)}; docs/model.md §3.1)")
     return ctrl
+
+
+def _unstable(poles: np.ndarray) -> str:
+    """The poles with non-negative real part, one of each conjugate pair, as text."""
+    return ", ".join(f"{z.real:.3g}" + (f"±{z.imag:.3g}j" if z.imag > 0.0 else "")
+                     for z in poles if not z.real < 0.0 and z.imag >= 0.0)
 
 
 def thruster_augmented_model(params: VehicleParams, u0: float = NOMINAL_SPEED,

@@ -139,3 +139,70 @@ def test_compiled_thrusters_identical_to_pure_python() -> None:
     pure = np.array([float.fromhex(v) for v in out.stdout.split()])
     fast = _formation_run()
     assert np.array_equal(pure, fast)
+
+
+# --- farol_dsor in a formation run (docs/model.md §3.1, §9) ----------------------------------
+
+
+def _example_with(params, bryson=(1.0, None, None), duration=120.0):
+    """The built-in example with every vehicle on ``params``, short, r_max/psi_max defaulted."""
+    import dataclasses
+
+    from hybrid.scenario.loader import load_scenario
+
+    sc = load_scenario("example")
+    vs = tuple(dataclasses.replace(v, params=params) for v in sc.vehicles)
+    return dataclasses.replace(sc, vehicles=vs, bryson=bryson, duration=duration)
+
+
+def test_farol_dsor_formation_error_close_to_the_ideal_one() -> None:
+    """Lagged thrusters with their own yaw design: along-path error < 2x the ideal thrusters'
+    (measured 1.21 m against 0.69 m rms after 40 s), the heading loop not limit-cycling."""
+    from hybrid.run.outputs import metrics
+    from hybrid.run.simulate import simulate
+
+    ideal = metrics(simulate(_example_with(FAROL)))["along_path_error_m"]["rms"]
+    res = simulate(_example_with(FAROL_DSOR))
+    lagged = metrics(res)["along_path_error_m"]["rms"]
+    assert lagged < 2.0 * ideal
+    assert metrics(res)["cross_track_error_m"]["max"] < 0.5
+
+
+def test_instant_thrust_maxima_are_refused_for_farol_dsor(tmp_path: FsPath) -> None:
+    """The example's explicit r_max 0.4, psi_max 0.15 (the instant-thrust gains) with farol_dsor:
+    the old code ran it, the heading limit-cycling (r 0.53 rad/s rms, thrusters saturated 87 %
+    of the time, u 0.45 against u_ref 1.0) and the along-path error reached 14 m rms; the design
+    is now refused, at control.r_max, naming the defaults that design."""
+    from hybrid.scenario.loader import load_scenario
+    from hybrid.team.formation import Formation, FormationConfig
+    from hybrid.vehicle import paths as P
+    from hybrid.vehicle.control import YawDesignError
+    from textio.errors import SpecError
+
+    with pytest.raises(YawDesignError, match="thrusters' lag and delay"):
+        design_yaw_lqr(FAROL_DSOR, 0.5, 1.0, 0.4, 0.15)
+    lanes = tuple(P.formation_paths(P.race_track(30.0, 12.0), [0.0, -5.0, 5.0]))
+    with pytest.raises(YawDesignError):
+        Formation.build(FormationConfig(paths=lanes, params=FAROL_DSOR,
+                                        bryson=(1.0, 0.4, 0.15)))
+    text = (ROOT / "hybrid/data/example.scenario.yaml").read_text()
+    assert "r_max: 0.4, psi_max: 0.15" in text
+    f = tmp_path / "dsor.scenario.yaml"
+    f.write_text(text.replace("preset: farol,", "preset: farol_dsor,"))
+    with pytest.raises(SpecError, match=r"control\.r_max.*r_max, psi_max are 1, 1\.1") as exc:
+        load_scenario(f)
+    assert "augmented-model poles 1.41±3.75j" in str(exc.value)
+
+
+def test_thrusters_start_at_the_cruise_thrust_of_the_starting_speed() -> None:
+    """A vehicle starting slower than u_f starts with its own cruise thrust, not u_f's."""
+    import dataclasses
+
+    from hybrid.run.simulate import Simulation
+
+    sc = _example_with(FAROL_DSOR)
+    vs = (dataclasses.replace(sc.vehicles[0], speed=0.2),) + sc.vehicles[1:]
+    sim = Simulation(dataclasses.replace(sc, vehicles=vs))
+    f0 = SurgeController.for_vehicle(FAROL_DSOR).force(0.2, 0.2)
+    assert np.allclose(sim.fs.TH[0], 0.5 * f0)
+    assert sim.fs.TH[1, 0] > 2.0 * sim.fs.TH[0, 0]
