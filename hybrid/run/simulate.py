@@ -95,6 +95,8 @@ class Simulation:
         self.form = Formation.build(cfg)
         self.fs = self.form.initial_state(s0=[v.s0 for v in sc.vehicles])
         self.fs.X[:, 3] = [v.speed for v in sc.vehicles]
+        # the thrusters hold the cruise thrust of each vehicle's own starting speed (not u_f's)
+        self.fs.TH = self.form.cruise_thrusters(self.fs.X)
         self.bank = self.fs.bank
         self.rate = sc.consensus.nominal_rate
         self.rng = np.random.default_rng(sc.seed)
