@@ -162,8 +162,8 @@ FAROL = VehicleParams(
 )
 
 #: ``farol`` with DSOR's thruster lag, delay and dead zone (same sim.yaml, ``actuators``).
-#: Not yet the default: with it the example's formation error grows from 1.4 m to 14.9 m rms
-#: (docs/model.md §9), which is not explained yet.
+#: Not the default.  Its yaw loop needs the lagged-thruster Bryson maxima (control.py): with them
+#: the example's along-path error is 0.57 m rms (ideal 0.23 m, docs/model.md §3.1, §9).
 FAROL_DSOR = replace(
     FAROL,
     name="farol_dsor",
