@@ -1,12 +1,12 @@
 """Checker throughput: states/s, bytes/state and time for a protocol on growing rings and
 complete graphs, each run in a fresh process so that memory is measured per run, for both
-engines: "compiled" (fsmspec.fastcheck) and "python" (verify.explore).
+engines: "compiled" (fsmspec.checks.safety) and "python" (verify.explore).
 
     python benchmarks/bench_checker.py [--protocol examples/protocols/acs_v2.yaml] [--limit 60]
         [--engines compiled,python] [--max-n 8] [--min-n 2] [--threads 1,2]
 
 --threads runs the compiled engine with each FSMSPEC_THREADS value in turn, interleaved per
-row (one thread, or fsmspec.fastcheck's two-thread breadth-first search), so that both are
+row (one thread, or fsmspec.checks.safety's two-thread breadth-first search), so that both are
 measured under the same load.
 
 bytes/state = (peak RSS of the run - RSS before exploring) / stored states, which counts the

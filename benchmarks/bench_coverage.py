@@ -1,4 +1,4 @@
-"""What does naming the states no run reaches (`fsmspec.coverage`) cost after a search that
+"""What does naming the states no run reaches (`fsmspec.checks.coverage`) cost after a search that
 holds? The pass reads every stored state once; this times it beside the search itself, and the
 pass of `--coverage` (the transitions no step takes: every stored state expanded again).
 

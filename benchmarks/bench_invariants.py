@@ -1,5 +1,5 @@
 """What compiling a network's invariants costs: the truth table of every invariant instance
-(`fsmspec.invariants.compile_invariants`), timed in `compile_network` after a warm-up.
+(`fsmspec.lang.invariants.compile_invariants`), timed in `compile_network` after a warm-up.
 
     python benchmarks/bench_invariants.py [--repeat 3]
 

@@ -6,7 +6,7 @@ check in a fresh process (compiled engine, kernels warmed up on a small network 
 
 A case is protocol:topology:N, with :discrete for discrete time. bytes/state = (peak RSS of the
 run - RSS before checking) / reachable states: for the livelock check it counts the packed
-store, the hash table, the parents and the arrays of the component search (fsmspec.fairscc:
+store, the hash table, the parents and the arrays of the component search (fsmspec.checks.fairscc:
 one int32 per state, the DFS path and Pearce's stack).
 """
 

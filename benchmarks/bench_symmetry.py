@@ -12,7 +12,7 @@ size, the states stored (one per orbit), the unreduced count they stand for (for
 search: every reachable state; for a deadlock, the orbits of the states stored until it was
 found), time (group construction included), peak RSS and the verdict. --unreduced also runs
 each N without reduction (same budgets), for comparison. --property livelock runs the livelock
-check instead of the safety check (`fsmspec.symlive.check_livelock_reduced`;
+check instead of the safety check (`fsmspec.checks.symmetry.livelock.check_livelock_reduced`;
 its rows add the full states of the components lifted to test their fairness); --time picks
 the semantics.
 """

@@ -155,7 +155,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run one command and return its exit code. A failed write to stdout is one line on
     stderr and exit 3 (unless the command failed otherwise: its code is kept); a closed pipe
     (`hybrid list | head -1`) ends quietly with 141, as Unix tools killed by SIGPIPE
-    (`fsmspec.stdout`). Ctrl-C at any moment, while the modules load too, is one line on
+    (`textio.stdout`). Ctrl-C at any moment, while the modules load too, is one line on
     stderr and exit 130."""
     command = ["hybrid"]  # named once the arguments are parsed
     try:

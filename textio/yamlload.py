@@ -323,7 +323,7 @@ MAX_FILE_BYTES = 64 << 20  # a YAML input larger than this is no protocol (nor a
 
 def read_yaml_file(path: str | Path, out: Collector,
                    what: str = "a YAML protocol or topology file") -> Node | None:
-    """Read (`fsmspec.inputs.read_input`, capped at ``MAX_FILE_BYTES``) and parse a YAML file;
+    """Read (`textio.inputs.read_input`, capped at ``MAX_FILE_BYTES``) and parse a YAML file;
     a file that cannot be read is a located error in ``out`` and None."""
     try:
         text = read_input(path, what, limit=MAX_FILE_BYTES)

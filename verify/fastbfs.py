@@ -1,5 +1,5 @@
 """Compiled search over fixed-width uint8 state rows: breadth-first, or in the order of the
-caller's chunk (`fsmspec.fastcheck` also has a depth-first one).
+caller's chunk (`fsmspec.checks.safety` also has a depth-first one).
 
 The same search as `verify.bfs.explore` (same discovery order, counts, depth, verdicts and
 shortest counterexamples), with the visited set as an open-addressing hash table (uint32 slots,
@@ -10,7 +10,7 @@ BFS queue.
 The system is not passed in as a compiled function (numba's first-class functions): a search
 taking one is specialised per function passed, we did not verify that numba's on-disk cache
 (`cache=True`) serves it, and cold-start latency matters for the command line. Instead the caller
-writes a compiled *chunk* function (see `fsmspec.fastcheck`) that expands up to `budget` states
+writes a compiled *chunk* function (see `fsmspec.checks.safety`) that expands up to `budget` states
 with `pack`, `insert` and `unpack` below and returns one of the codes below. This module drives
 it: it grows the store and the table between chunks, checks the time limit and reports progress
 every chunk, and builds the same `Result` and `Stats` as `verify.explore`.

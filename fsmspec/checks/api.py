@@ -33,22 +33,22 @@ def check_network(net: Network, limits: Limits | None = None,
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
-    out-of-range assignment are always reported). engine: "compiled" (`fsmspec.fastcheck`,
-    needs states that are bytes), "python" (`verify.explore` over `Network.successor_states`),
-    or "auto": compiled when it can be. Both explore the same states in the same order and
-    give the same report (but for the compiled check's depth-first probe, below). kind of a
-    violation: "deadlock", "invariant" or "violation".
-    symmetry: explore one state per orbit of the vehicle permutations that preserve `net` and
-    its invariants (`fsmspec.symcheck.check_reduced`). compositional: prove the properties
-    link by link (`fsmspec.compose`; holds or inconclusive, or violated when a link's own path
-    is a counterexample). search: "bfs" (shortest counterexamples) or "dfs" (depth-first, as
-    SPIN; compiled engine, no symmetry; the counterexample need not be shortest). Before a
-    compiled breadth-first search (reduced too) a depth-first probe stores up to PROBE_STATES
-    states (`probed`): when it finds a violation and the breadth-first search then stops at a
-    limit (or Ctrl-C), the verdict is that violation (`shortest` False; `at_least`, the length
-    every counterexample has at least), not inconclusive. A search that holds reports the control
-    states no reachable state visits (`unreached`) and, with `coverage`, the transitions no
-    reachable step takes (`untaken`; one more pass over the states, `fsmspec.coverage`).
+    out-of-range assignment are always reported). engine: "compiled" (`fsmspec.checks.safety`, needs
+    states that are bytes), "python" (`verify.explore` over `Network.successor_states`), or "auto":
+    compiled when it can be. Both explore the same states in the same order and give the same report
+    (but for the compiled check's depth-first probe, below). kind of a violation: "deadlock",
+    "invariant" or "violation". symmetry: explore one state per orbit of the vehicle permutations
+    that preserve `net` and its invariants (`fsmspec.checks.symmetry.safety.check_reduced`).
+    compositional: prove the properties link by link (`fsmspec.checks.compose.safety`; holds or
+    inconclusive, or violated when a link's own path is a counterexample). search: "bfs" (shortest
+    counterexamples) or "dfs" (depth-first, as SPIN; compiled engine, no symmetry; the
+    counterexample need not be shortest). Before a compiled breadth-first search (reduced too) a
+    depth-first probe stores up to PROBE_STATES states (`probed`): when it finds a violation and the
+    breadth-first search then stops at a limit (or Ctrl-C), the verdict is that violation
+    (`shortest` False; `at_least`, the length every counterexample has at least), not inconclusive.
+    A search that holds reports the control states no reachable state visits (`unreached`) and, with
+    `coverage`, the transitions no reachable step takes (`untaken`; one more pass over the states,
+    `fsmspec.checks.coverage`).
     """
     require_machines(net.protocol, net.graph)
     if engine not in ENGINES:

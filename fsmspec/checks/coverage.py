@@ -88,7 +88,7 @@ class Coverage:
         return {"unreached": self.unreached(), "untaken": self.untaken()}
 
     def rows(self, store: np.ndarray, n: int) -> None:
-        """The first n rows of a compiled store (packed as `fsmspec.fastcheck` packs them)."""
+        """The first n rows of a compiled store (packed as `fsmspec.checks.safety` packs them)."""
         flat = self.net.program
         bits = slot_bits(flat.radix)
         assert store.shape[1] == packed_width(bits)

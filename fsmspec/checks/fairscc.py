@@ -1,6 +1,6 @@
 """Weakly fair non-progress cycles of a compiled network, without storing its edges.
 
-`fsmspec.liveness` defines what a livelock is (its docstring) and, for explicit graphs,
+`fsmspec.checks.liveness` defines what a livelock is (its docstring) and, for explicit graphs,
 finds one through `verify.liveness`: every edge is kept, about 200 bytes a state. Here the
 states alone are stored (`verify.fastbfs`, as the safety check stores them), and the graph
 restricted to non-progress states and non-loss steps is searched for strongly connected
@@ -66,7 +66,7 @@ class SccArrays(NamedTuple):
 @njit(cache=True, inline="always")
 def is_progress(row, ptab, locbase, nm) -> bool:
     """Whether some machine of `row` is in a progress state (ptab, locbase: the flags of
-    `fsmspec.liveness.progress_table`, flattened)."""
+    `fsmspec.checks.liveness.progress_table`, flattened)."""
     for m in range(nm):
         if ptab[locbase[m] + row[m]]:
             return True

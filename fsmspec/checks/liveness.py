@@ -10,17 +10,16 @@ enabled in a state when it takes part in some step enabled there. A livelock is 
 cycle through no progress state and no loss step on which every agent enabled in all of its
 states moves somewhere (weak fairness).
 
-When states are bytes (the compiled engine), only the states are stored, as the safety check
-stores them (`fsmspec.fastcheck`), and `fsmspec.fairscc` searches them for a fair component,
-expanding states again instead of keeping edges (about 23 bytes a state in all); the states
-stored so far are searched the same way at 65,536, 524,288, ... states, so that a livelock
-near the initial state ends the check early (`EARLY_FIRST`). Otherwise, and
-for the link networks of `fsmspec.compose`, the whole reachable graph is built — through
-`Network.expand_state`, or by the same compiled search followed by a listing of every stored
-state's steps and who moves on them — and handed to `verify.liveness`, which knows nothing of
-fsmspec. Both report the fair component
-with the first-discovered state (BFS order), so the lasso's stem is a shortest path to it, and
-both give the same lasso (tests/fsmspec/test_liveness.py).
+When states are bytes (the compiled engine), only the states are stored, as the safety check stores
+them (`fsmspec.checks.safety`), and `fsmspec.checks.fairscc` searches them for a fair component,
+expanding states again instead of keeping edges (about 23 bytes a state in all); the states stored
+so far are searched the same way at 65,536, 524,288, ... states, so that a livelock near the initial
+state ends the check early (`EARLY_FIRST`). Otherwise, and for the link networks of
+`fsmspec.checks.compose.safety`, the whole reachable graph is built — through
+`Network.expand_state`, or by the same compiled search followed by a listing of every stored state's
+steps and who moves on them — and handed to `verify.liveness`, which knows nothing of fsmspec. Both
+report the fair component with the first-discovered state (BFS order), so the lasso's stem is a
+shortest path to it, and both give the same lasso (tests/fsmspec/test_liveness.py).
 """
 
 from __future__ import annotations
@@ -99,7 +98,7 @@ def progress_arrays(net: Network) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | None, object]:
-    """The graph through the safety check's search (`fsmspec.fastcheck`, nothing checked),
+    """The graph through the safety check's search (`fsmspec.checks.safety`, nothing checked),
     then every stored state's steps listed by `fairscc.component_edges` (in BFS order, each
     state's steps in expansion order, as `_graph_python` lists them)."""
     flat = net.program
@@ -311,7 +310,7 @@ class EarlySearches:
 
 def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckReport:
     """The livelock check without the graph: the states are stored as by the safety check,
-    then searched for a fair component by `fsmspec.fairscc` (see there).
+    then searched for a fair component by `fsmspec.checks.fairscc` (see there).
 
     When a states limit (--max-states, the memory guard, a full store) cut the exploration,
     the states stored are searched all the same, in the graph they span (steps to unstored
@@ -410,7 +409,7 @@ def check_livelock(net: Network, limits: Limits | None = None,
                    progress: Callable[[Stats], None] | None = None,
                    engine: str = "auto") -> CheckReport:
     """Search `net` for a weakly fair non-progress cycle (see the module docstring; over the
-    orbits of its symmetry group: `fsmspec.symlive.check_livelock_reduced`).
+    orbits of its symmetry group: `fsmspec.checks.symmetry.livelock.check_livelock_reduced`).
 
     The verdict is "violated" with a lasso as the trace (`cycle_start`: the index of the state
     where the cycle begins; the last state equals it), "holds", or "inconclusive" when a limit

@@ -34,12 +34,12 @@ class CheckReport:
     stats: Stats
     limit: str
     properties: tuple[str, ...] = SAFETY
-    symmetry: SymmetryReport | None = None  # with symmetry reduction (fsmspec.symcheck)
+    symmetry: SymmetryReport | None = None  # symmetry reduction (checks.symmetry.safety)
     cycle_start: int | None = None  # livelock: the trace state where the cycle begins
     components: int | None = None  # livelock: strongly connected components examined
-    composition: CompositionReport | None = None  # link by link (fsmspec.compose)
+    composition: CompositionReport | None = None  # link by link (fsmspec.checks.compose.safety)
     # after a search that stored every reachable state: per template, the control states no
-    # instance visits (fsmspec.coverage); None when not known (a search cut short; with
+    # instance visits (fsmspec.checks.coverage); None when not known (a search cut short; with
     # --compositional, those no link network visits)
     unreached: tuple[tuple[str, tuple[str, ...]], ...] | None = None
     # the same for transitions (indices in the template), when asked for (coverage=True)

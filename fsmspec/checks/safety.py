@@ -1,17 +1,17 @@
-"""The compiled checker: `verify.fastbfs` driving the network kernel (`fsmspec.kernel`).
+"""The compiled checker: `verify.fastbfs` driving the network kernel (`fsmspec.semantics.kernel`).
 
 It explores exactly what `verify.explore` explores with `Network.successor_states`,
 `Network.violation` and "not every machine at an end state" as the deadlock predicate (same
 order, counts, depth, verdict and counterexample); it needs states that are bytes.
 
-With a `Symmetry` (fsmspec.symmetry) every successor is replaced by its canonical representative
-before it is looked up, so one state per orbit is stored, and the orbit sizes of the stored
-states are summed: the unreduced count (`explore_network`'s `full` argument).
+With a `Symmetry` (fsmspec.checks.symmetry.group) every successor is replaced by its canonical
+representative before it is looked up, so one state per orbit is stored, and the orbit sizes of the
+stored states are summed: the unreduced count (`explore_network`'s `full` argument).
 
-The chunks are compiled with numba's `_nrt=False` (as are the kernels of `fsmspec.fairscc` and
-`fsmspec.symlive`): arrays come in without a reference count, so a row view made below them
-costs a null test, where its atomic count update took half the expansion time; such a kernel
-may not allocate, so its scratch arrays come from the caller.
+The chunks are compiled with numba's `_nrt=False` (as are the kernels of `fsmspec.checks.fairscc`
+and `fsmspec.checks.symmetry.livelock`): arrays come in without a reference count, so a row view
+made below them costs a null test, where its atomic count update took half the expansion time; such
+a kernel may not allocate, so its scratch arrays come from the caller.
 """
 
 from __future__ import annotations

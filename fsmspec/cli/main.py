@@ -106,7 +106,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one command and return its exit code. Stdout that cannot be written (a full disk)
     is one line on stderr and exit 2, as any output fsmspec cannot write; a reader that went
-    away (`fsmspec check ... | head`) ends quietly with 141 (`fsmspec.stdout`). Ctrl-C at any
+    away (`fsmspec check ... | head`) ends quietly with 141 (`textio.stdout`). Ctrl-C at any
     moment, while the modules load too, is one line on stderr and exit 3."""
     command = ["fsmspec"]  # named once the arguments are parsed
     try:

@@ -1,4 +1,4 @@
-"""Exact integers over numpy arrays, for the invariants' truth tables (`fsmspec.invariants`).
+"""Exact integers over numpy arrays, for the invariants' truth tables (`fsmspec.lang.invariants`).
 
 The tables are computed with numpy over whole arrays of states; int64 would wrap round where
 Python's integers (the guards' semantics) do not. `exact` turns the operands of an operation

@@ -161,7 +161,7 @@ class Checker:
         return BOOL, self.make_boolop(isinstance(node.op, ast.And), parts)
 
     # How the checked operators evaluate: scalars, lazily, here (guards and assignments);
-    # `fsmspec.invariants` evaluates the same checked trees over whole arrays of states.
+    # `fsmspec.lang.invariants` evaluates the same checked trees over whole arrays of states.
     @staticmethod
     def make_boolop(conj: bool, parts: list[Evaluator]) -> Evaluator:
         if conj:

@@ -1,6 +1,6 @@
 """Invariants: boolean expressions over the global state, declared in a protocol file.
 
-An invariant extends the guard language (`fsmspec.expr`) with readers of the global state and
+An invariant extends the guard language (`fsmspec.lang.expr`) with readers of the global state and
 bounded quantifiers over the vehicles of the topology:
 
     link(i, j)                 control state of the per-link machine `link` on vehicle i for peer j

@@ -18,7 +18,7 @@ ANY = "any"        # any neighbour (receive only)
 ALL = "all"        # every neighbour (send only; FIFO channels)
 SENDER = "sender"  # the vehicle whose message triggered this transition (send only)
 # The invariant language's functions and the domains its quantifiers range over
-# (fsmspec.invariants); protocol names may not take them (fsmspec.parse_reader.RESERVED).
+# (fsmspec.lang.invariants); protocol names may not take them (fsmspec.lang.reader.RESERVED).
 INVARIANT_FUNCS = ("all", "any", "sum", "implies", "owns", "queued")
 INVARIANT_DOMAINS = ("vehicles", "neighbours")
 
@@ -185,7 +185,7 @@ class Channel:
 
 @dataclass(frozen=True)
 class InvariantDecl:
-    """A named boolean expression over the global state (see `fsmspec.invariants`)."""
+    """A named boolean expression over the global state (see `fsmspec.lang.invariants`)."""
 
     name: str
     expr: str

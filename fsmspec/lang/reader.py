@@ -1,6 +1,6 @@
 """The protocol parser's reading helpers: located errors, keys, names, flags and references.
 
-`fsmspec.parse` builds on `Reader` (through `fsmspec.parse_transitions`); kept apart so that
+`fsmspec.lang.parse` builds on `Reader` (through `fsmspec.lang.transitions`); kept apart so that
 each parser module stays small. Every helper reports to the shared `Collector` and returns None
 (or an empty value) on an error, so parsing goes on and a user sees all of a file's problems.
 """

@@ -3,7 +3,7 @@
 `time: {tick: SECONDS}` declares the unit of the discrete clocks; `inputs:` entries may be plain
 names or `{name: NAME, delay: [MIN, MAX]}` (seconds). When a tick is declared, every timeout and
 delay must be a whole number of ticks, reported at its own position otherwise (docs/language.md,
-section "Time"). Reads with `fsmspec.parse_reader.Reader`, as the rest of the parser does.
+section "Time"). Reads with `fsmspec.lang.reader.Reader`, as the rest of the parser does.
 """
 
 from __future__ import annotations

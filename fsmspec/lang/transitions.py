@@ -1,6 +1,6 @@
 """The protocol parser's transitions: triggers, guards, actions and the rendezvous rules.
 
-Part of `fsmspec.parse` (its `_Parser` extends `TransitionReader`); the format is documented in
+Part of `fsmspec.lang.parse` (its `_Parser` extends `TransitionReader`); the format is documented in
 docs/language.md, sections "Transitions", "Triggers", "Guards and expressions" and "Actions".
 """
 

@@ -8,7 +8,8 @@ only how it looks. Nothing here knows a file format, and nothing in the model kn
 - `product_graph`: the reachable global states of a compiled network, explored with
   `Network.successors` (the single semantics); deadlock states and the checker's shortest
   counterexample are marked.
-- `sequence_chart`: a counterexample (`fsmspec.trace.Trace`) as one lifeline per vehicle, each
+- `sequence_chart`: a counterexample (`fsmspec.semantics.trace.Trace`) as one lifeline per vehicle,
+each
   sent message an arrow and each local move a note.
 
 Roles (a small closed vocabulary the renderers style):

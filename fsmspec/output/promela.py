@@ -1,4 +1,5 @@
-"""Export a compiled network as a Promela model for SPIN, with the semantics of `fsmspec.network`.
+"""Export a compiled network as a Promela model for SPIN, with the semantics of
+`fsmspec.semantics.network`.
 
 The mapping (also in docs/promela.md):
 
@@ -38,7 +39,7 @@ The mapping (also in docs/promela.md):
   once `c_<k> >= MAX`, a joint step when its sender's trigger is urgent) and some clock is
   below its control state's cap (`CAP_<k>`), every clock below its cap advances by one. So
   SPIN's states are fsmspec's (a clock is part of a machine's local state, `tick` has one
-  location), and under `-f` the `tick` process is the time agent of `fsmspec.liveness`.
+  location), and under `-f` the `tick` process is the time agent of `fsmspec.checks.liveness`.
 - Resources. One global owner `own_<vehicle>_<resource>` (0 free, else machine index + 1).
 - Violations. An assignment out of an int variable's range is a separate option, with the same
   condition except that the range fails, doing `assert(false)` and staying put; so a violation is
@@ -46,7 +47,7 @@ The mapping (also in docs/promela.md):
 - Livelocks (`export_promela(net, livelock=True)`, `fsmspec export --livelock`). A `progress`
   state's location carries a `progress_<state>` label, so SPIN's progress states (some process
   at a progress label) are exactly fsmspec's; the `lossy` daemon goes through a location
-  `progress_loss` after each loss, since a loss counts as progress (`fsmspec.liveness`). That
+  `progress_loss` after each loss, since a loss counts as progress (`fsmspec.checks.liveness`). That
   location adds states, so the safety export leaves it out. The `assert(false)` options of
   out-of-range assignments are left out too: with `-A` they would be self-loops, while an
   out-of-range assignment is no step (violations are the deadlock check's business).
@@ -58,11 +59,11 @@ The mapping (also in docs/promela.md):
   option is executable and some process is not at an `end` label — exactly a deadlock here. The
   `lossy` daemon sits at an `end` label.
 
-State count: with `-DNOREDUCE` the global states SPIN stores are in one-to-one correspondence
-with the reachable states of `fsmspec.network` (locations and `st_<k>` are functions of the
+State count: with `-DNOREDUCE` the global states SPIN stores are in one-to-one correspondence with
+the reachable states of `fsmspec.semantics.network` (locations and `st_<k>` are functions of the
 control states, variables and queues and owners are the same data), so SPIN's "states, stored"
-equals `check(...).stats.states` of a full exploration, with offset 0, when SPIN's search runs
-to completion (`-A -E`: assertion failures and invalid end states do not stop the search).
+equals `check(...).stats.states` of a full exploration, with offset 0, when SPIN's search runs to
+completion (`-A -E`: assertion failures and invalid end states do not stop the search).
 
 Not mapped: a division by zero (a violation in fsmspec) evaluates to 0 in the Promela model.
 """
@@ -109,7 +110,7 @@ class Exporter:
         self.plans: list[ClockPlan] = [clock_plan(self.p, m.template, net.time)
                                        for m in net.machines]
         # discrete time: per machine, (location, condition) of each option that is urgent
-        # when its condition holds (keeps the tick from happening; `fsmspec.clocks`)
+        # when its condition holds (keeps the tick from happening; `fsmspec.semantics.clocks`)
         self.urgent: list[list[tuple[int, str]]] = [[] for _ in net.machines]
         names = [ident(f"v{m.vehicle}_{m.template.name}" + (f"_{m.peer}" if m.peer is not None
                                                             else "")) for m in net.machines]
@@ -193,8 +194,9 @@ class Exporter:
             q = self.queue(trig.channel, sender, m.vehicle)
             cond.append(f"{q}?[{self.sig(trig.name)}]")
             effects.append(f"{q}?{self.sig(trig.name)}")
-        # the clock values from which the trigger is available and urgent (`fsmspec.clocks`;
-        # without a clock variable every threshold is 0: the clock is always 0)
+        # the clock values from which the trigger is available and urgent
+        # (`fsmspec.semantics.clocks`; without a clock variable every threshold is 0: the clock
+        # is always 0)
         clock = self.clock(k)
         control = [st.name for st in m.template.states].index(tr.src)
         available, at = self.plans[k].thresholds(trig.kind, trig.name, control)
@@ -326,7 +328,7 @@ class Exporter:
         if lossy:
             out += ["", "active proctype lossy() {  /* a lossy FIFO may drop its head */",
                     "end_lossy:", "  do"]
-            if self.livelock:  # a loss counts as progress (see fsmspec.liveness)
+            if self.livelock:  # a loss counts as progress (see fsmspec.checks.liveness)
                 out += [f"  :: {self.queue(c, i, j)}?_; goto progress_loss" for c, i, j in lossy]
                 out += ["  od;", "progress_loss:", "  goto end_lossy", "}"]
             else:
@@ -341,7 +343,7 @@ class Exporter:
     def tick_process(self) -> list[str]:
         """Discrete time: a process whose one step is the tick — every clock advances by one up
         to its control state's cap — when no urgent step is enabled and some clock changes
-        (`fsmspec.network`, the tick step). Written after the machines, whose options fill
+        (`fsmspec.semantics.network`, the tick step). Written after the machines, whose options fill
         `self.urgent`."""
         defines, advance, update = [], [], []
         for m in self.net.machines:

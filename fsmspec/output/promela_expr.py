@@ -1,4 +1,5 @@
-"""Expressions in Promela for `fsmspec.promela`: guards and assignments (`Expr`), invariants with
+"""Expressions in Promela for `fsmspec.output.promela`: guards and assignments (`Expr`), invariants
+with
 their quantifiers expanded over the topology (`InvariantExpr`), and the helpers both use.
 
 Arithmetic keeps Python's meaning: `//` and `%` go through the FDIV and FMOD macros of the
@@ -85,7 +86,7 @@ def conj(parts: list[str]) -> str:
 
 
 class InvariantExpr:
-    """Translate one instance of an invariant (`fsmspec.invariants`) into Promela, with its
+    """Translate one instance of an invariant (`fsmspec.lang.invariants`) into Promela, with its
     quantifiers expanded over the topology and its state readers mapped to the globals."""
 
     def __init__(self, ex: Exporter) -> None:

@@ -2,9 +2,8 @@
 one numba kernel that expands a global state.
 
 `Network.expand_state` (hence `successors`, `successor_states`, `violation`, the simulator runtime
-and
-the diagrams) and the compiled checker (`fsmspec.fastcheck`) all call `expand` below, so there is
-one implementation of the semantics described in `fsmspec.network`'s docstring.
+and the diagrams) and the compiled checker (`fsmspec.checks.safety`) all call `expand` below, so
+there is one implementation of the semantics described in `fsmspec.semantics.network`'s docstring.
 
 `expand(state, prog, rows, partners, loss, out, desc)` writes the successors of `state` (a
 uint8 row, or an int32 row when the network's states are tuples) into `out[0:k]` and a

@@ -1,16 +1,16 @@
 """The compiled network: a protocol instantiated for N vehicles over a communication graph.
 
 This module is the single definition of the protocol semantics. The checker explores it, the
-simulator's protocol runtime steps it, and exports and diagrams read it. It compiles the
-protocol into integer tables; `fsmspec.kernel` flattens them into one array and executes the
+simulator's protocol runtime steps it, and exports and diagrams read it. It compiles the protocol
+into integer tables; `fsmspec.semantics.kernel` flattens them into one array and executes the
 successor relation below in one numba kernel, which `Network.expand_state` and the compiled checker
-(`fsmspec.fastcheck`) both call.
+(`fsmspec.checks.safety`) both call.
 
 Global state: a tuple of small integers,
     (local state of each machine ..., content of each FIFO queue ..., owner of each resource ...)
 A machine's local state numbers one (control state, variable valuation, clock) triple; the clock
-(`fsmspec.clocks`) has the single value 0 untimed, so that untimed it numbers (control state,
-variable valuation) pairs. A queue (one per FIFO channel and directed graph edge) is numbered
+(`fsmspec.semantics.clocks`) has the single value 0 untimed, so that untimed it numbers (control
+state, variable valuation) pairs. A queue (one per FIFO channel and directed graph edge) is numbered
 through a per-channel table of its possible contents. A resource (one per vehicle and declared
 resource) holds 0 when free, else the index of the owning machine plus one.
 
@@ -24,8 +24,8 @@ Steps (interleaving semantics, as in SPIN):
   applied first, then the receiver's;
 - a loss step: the head message of a non-empty lossy FIFO queue is dropped;
 - discrete time only, a tick step: every machine's clock advances by one (up to its cap), when no
-  urgent step is enabled and some clock changes. A timeout or delayed input is available only
-  once the clock allows it (`fsmspec.clocks`); a step that changes control state resets the
+  urgent step is enabled and some clock changes. A timeout or delayed input is available only once
+  the clock allows it (`fsmspec.semantics.clocks`); a step that changes control state resets the
   machine's clock, one that stays in its control state keeps it; other steps take no time.
 Assignments are applied in order; an assignment out of an int variable's range is not a step but
 a violation (reported by `violation`).
@@ -144,7 +144,7 @@ class Network:
     def __init__(self, protocol: Protocol, graph: nx.Graph, time: str = "untimed",
                  keep: Callable[[Machine], bool] | None = None) -> None:
         """`keep`: instantiate only the machines it accepts (the link networks of
-        `fsmspec.compose`); the state keeps every queue and resource of the graph."""
+        `fsmspec.checks.compose.safety`); the state keeps every queue and resource of the graph."""
         require_time(protocol, time)
         self.protocol = protocol
         self.time = time
@@ -392,12 +392,12 @@ class Network:
     def expand_state(self, state: State, rows=None, partners=None) -> list[tuple[tuple, State]]:
         """(step info, successor) pairs; the single implementation of the successor relation.
 
-        The work is done by the compiled kernel `fsmspec.kernel.expand` (which the compiled
-        checker calls too); this decodes its step descriptors into
-        ("local", m, entry) | ("rv", m, entry, m2, entry2) | ("loss", slot, content).
-        With `rows=self.overflow_rows` it lists the out-of-range assignments that would otherwise
-        be enabled (trigger available, not blocked), which `violation` reports; with
-        `partners=self.passive_overflow_rows`, the rendezvous whose receiver's assignment is.
+        The work is done by the compiled kernel `fsmspec.semantics.kernel.expand` (which the
+        compiled checker calls too); this decodes its step descriptors into ("local", m, entry) |
+        ("rv", m, entry, m2, entry2) | ("loss", slot, content). With `rows=self.overflow_rows` it
+        lists the out-of-range assignments that would otherwise be enabled (trigger available, not
+        blocked), which `violation` reports; with `partners=self.passive_overflow_rows`, the
+        rendezvous whose receiver's assignment is.
         """
         buf, out, desc = self._sbuf, self._out, self._desc
         buf[:] = np.frombuffer(state, np.uint8) if self.pack is bytes else state

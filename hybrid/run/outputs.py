@@ -18,7 +18,7 @@ from hybrid.run.writes import writing
 from hybrid.team.formation import Z_FPS, Z_FSB, Z_PSIREF, Z_S, Z_SN, Z_UREF, Z_YE, Z_YINT
 
 PLOT_FILES = ("trajectories.png", "path_parameters.png", "u_ref.png", "links.png",
-              "modem_angles.png")  # what hybrid.plots.plot_run draws into plots/
+              "modem_angles.png")  # what hybrid.run.plots.plot_run draws into plots/
 RUN_FILES = ("timeseries.csv", "events.jsonl", "metrics.json", "violation.json")
 BASE_COLUMNS = ("t", "vehicle", "x", "y", "psi", "u", "v", "r", "s", "S", "y_e", "y_int",
                 "psi_ref", "u_ref", "F_ps", "F_sb", "theta")

@@ -50,7 +50,7 @@ def plot_run(res: SimResult, out: Path) -> list[Path]:
     written = []
 
     def save(fig: plt.Figure, name: str) -> None:
-        assert name in PLOT_FILES  # so that hybrid.outputs.clear_run knows every plot
+        assert name in PLOT_FILES  # so that hybrid.run.outputs.clear_run knows every plot
         fig.tight_layout()
         p = out / name
         try:

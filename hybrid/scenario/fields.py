@@ -1,6 +1,6 @@
 """Typed, located field readers over fsmspec's positioned YAML nodes (scenario files).
 
-Every problem goes to a :class:`fsmspec.errors.Collector` with file:line:column, the YAML path
+Every problem goes to a :class:`textio.errors.Collector` with file:line:column, the YAML path
 and a hint, so a user sees all errors of a file at once; readers return a default on error.
 """
 

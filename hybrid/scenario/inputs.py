@@ -1,5 +1,5 @@
 """Input files of `hybrid` (scenario, sweep and protocol files, results tables, Markdown texts):
-fsmspec's reader (`fsmspec.inputs`, the same rules as for protocol files) with hybrid's cap."""
+fsmspec's reader (`textio.inputs`, the same rules as for protocol files) with hybrid's cap."""
 
 from __future__ import annotations
 

@@ -2,7 +2,7 @@
 
 Loading reuses fsmspec's positioned YAML (duplicate keys rejected) and its diagnostics, so a bad
 scenario reports every error as ``file:line:column: error: ... (at yaml.path)`` in one
-:class:`fsmspec.errors.SpecError`. Built-in scenarios and protocols live in ``hybrid/data``.
+:class:`textio.errors.SpecError`. Built-in scenarios and protocols live in ``hybrid/data``.
 """
 
 from __future__ import annotations

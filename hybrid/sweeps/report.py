@@ -4,7 +4,7 @@ Statistics use the runs with status ``ok``. For each protocol (as the sweep file
 :func:`labels`) and th: the median and the interquartile range over the other varied keys
 (seeds, typically) of the formation error, the messages and the search time, over the runs
 that define each (empty cells are undefined values; a table holds no inf or nan,
-:func:`hybrid.results.read_table`); a plot of each against th; the share of the variance of
+:func:`hybrid.sweeps.results.read_table`); a plot of each against th; the share of the variance of
 each metric explained by each varied key (eta squared of a one-way split); and, when the table
 has both ACS and SCS, the seed's claims checked one by one (``not checked: no data`` where no
 run defines the metric).

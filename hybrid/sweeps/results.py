@@ -3,7 +3,7 @@
 Columns: ``run`` (index in the sweep), ``key`` (hash of the run's settings), ``vary.KEY`` for
 each varied key, ``status`` (ok, failed, violation), ``error``, ``wall_time_s``, the run's
 resolved ``scenario``, ``protocol``, ``strategy``, ``n``, ``th``, ``th_m`` (th K_sn, metres),
-``seed``, ``duration_s`` (simulated), and the metrics of :func:`hybrid.outputs.metrics`
+``seed``, ``duration_s`` (simulated), and the metrics of :func:`hybrid.run.outputs.metrics`
 flattened with dots (``METRICS``). Every row is one line (errors are kept on one line), so a
 row cut short by a kill is recognised: `hybrid report` leaves it out, a resumed sweep drops
 it with a located warning and runs it again (:func:`parse_table` reads rows for both).

@@ -9,8 +9,8 @@ After the step the outputs (path parameter S, errors) and the estimator triggers
 refreshed, so the state is always consistent at the current time t = k dt.
 
 The discrete layer (protocol runtime, channels) is stepped by the simulator between calls; it
-mutates the :class:`~hybrid.estimators.EstimatorBank` arrays in place.  ``advance`` can run many
-steps in one compiled call and stop at the first step where an estimator trigger fires.
+mutates the :class:`~hybrid.team.estimators.EstimatorBank` arrays in place.  ``advance`` can run
+many steps in one compiled call and stop at the first step where an estimator trigger fires.
 """
 
 from __future__ import annotations

@@ -134,8 +134,8 @@ def rk4_step(
 ) -> None:
     """Advance all vehicles in place by one RK4 step; ``thrust[i] = (F_ps, F_sb)`` held.
 
-    ``P`` is (n, N_PARAMS) from :func:`hybrid.presets.pack_params`, ``current`` = (V_cx, V_cy).
-    psi is left unwrapped (continuous heading); wrap differences where they are used.
+    ``P`` is (n, N_PARAMS) from :func:`hybrid.vehicle.presets.pack_params`, ``current`` = (V_cx,
+    V_cy). psi is left unwrapped (continuous heading); wrap differences where they are used.
     """
     vcx = current[0]
     vcy = current[1]

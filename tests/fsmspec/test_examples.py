@@ -171,7 +171,7 @@ templates:
 ])
 def test_states_no_run_reaches_are_the_same_for_every_engine(path, topology, n, time,
                                                              expected) -> None:
-    """fsmspec.coverage: the compiled breadth- and depth-first searches and the explicit
+    """fsmspec.checks.coverage: the compiled breadth- and depth-first searches and the explicit
     engine name the same control states; a search cut by a limit names none."""
     from fsmspec.checks.api import check_network
 

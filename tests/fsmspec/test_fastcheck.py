@@ -1,6 +1,6 @@
 """The compiled checker against the pure one: same counts, depth, verdict and counterexample.
 
-`check_network(engine="compiled")` (fsmspec.fastcheck over verify.fastbfs) and
+`check_network(engine="compiled")` (fsmspec.checks.safety over verify.fastbfs) and
 `check_network(engine="python")` (verify.explore over Network.successor_states) must explore the
 same states in the same order, so everything in their reports agrees but the timings.
 """
@@ -46,7 +46,7 @@ def same(a: CheckReport, b: CheckReport) -> None:
 
 
 def both(net, limits: Limits | None = None) -> CheckReport:
-    """The compiled engine on one thread and on two (fsmspec.fastcheck._chunk_par), and the
+    """The compiled engine on one thread and on two (fsmspec.checks.safety._chunk_par), and the
     pure engine: one report."""
     pure = check_network(net, limits, engine="python")
     for threads in ("1", "2"):

@@ -3,7 +3,7 @@ language's errors and CLI.
 
 The oracle draws an invariant as text together with a Python predicate written here over the
 network's public readers (`Network.local`, `queue`, `owner`), independent of the truth tables
-that `fsmspec.invariants` compiles. Every reachable state must get the same answer, and the
+that `fsmspec.lang.invariants` compiles. Every reachable state must get the same answer, and the
 checker's counterexample must be a shortest path to a violating state.
 """
 

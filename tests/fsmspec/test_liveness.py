@@ -1,4 +1,5 @@
-"""Livelock checking (`fsmspec.liveness.check_livelock`, `fsmspec check --property livelock`).
+"""Livelock checking (`fsmspec.checks.liveness.check_livelock`, `fsmspec check --property
+livelock`).
 
 The differential test compares the checker with a brute-force oracle written here from the
 definition: every reachable state through `Network.successors`, the simple cycles of the graph
@@ -446,7 +447,7 @@ SEMANTICS = [(p.stem, time) for p in EXAMPLES for time in ("untimed", "discrete"
 
 @pytest.mark.parametrize("name,time", SEMANTICS)
 def test_compiled_search_matches_the_explicit_graph_on_every_example(name, time) -> None:
-    """The component search without edges (fsmspec.fairscc) against the explicit graph of
+    """The component search without edges (fsmspec.checks.fairscc) against the explicit graph of
     verify.liveness: same verdict, counts, components and lasso, on every example (under
     discrete time where it declares `time:`)."""
     protocol = load_protocol(ROOT / f"examples/protocols/{name}.yaml")

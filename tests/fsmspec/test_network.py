@@ -1,7 +1,7 @@
 """Focused semantic tests of the compiled network, through the public API.
 
-Each test builds a tiny protocol whose behaviour the semantics in `fsmspec.network` fixes, and
-checks the successor relation (steps, queues, owners) or the verdict of `check` / the CLI.
+Each test builds a tiny protocol whose behaviour the semantics in `fsmspec.semantics.network` fixes,
+and checks the successor relation (steps, queues, owners) or the verdict of `check` / the CLI.
 """
 
 from __future__ import annotations

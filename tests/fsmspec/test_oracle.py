@@ -5,7 +5,7 @@ channels, lossy or not, sends to peer/all/sender, guards and assignments on one 
 acquire/release of a resource, end/progress/timeout flags) and picks a small topology. The
 reference explorer below interprets the *parsed model* directly — guards through
 `expr.evaluate(env)` — on a readable global state, following the semantics written in the
-docstring of `fsmspec.network`; it shares no code with `fsmspec.network`.
+docstring of `fsmspec.semantics.network`; it shares no code with `fsmspec.semantics.network`.
 
 The same explorer also implements the discrete-time semantics of docs/language.md ("Time"):
 a clock per machine, read against timeouts and input delays, reset when the control state
@@ -416,7 +416,7 @@ def compare(text: str, spec: str, n: int, edges: frozenset[tuple[int, int]],
         assert report.verdict == "holds"
         assert report.trace is None
         assert report.stats.states == len(dist)
-        # the control states no reachable state visits, per template (fsmspec.coverage)
+        # the control states no reachable state visits, per template (fsmspec.checks.coverage)
         visited: dict[str, set[str]] = {}
         for r in dist:
             for (_, t, _), (c, _, _) in zip(oracle.keys, r[0], strict=True):

@@ -1,4 +1,4 @@
-"""What the command lines write, and what they refuse to write (fsmspec.outfiles, stdout).
+"""What the command lines write, and what they refuse to write (textio.outfiles, stdout).
 
 Regressions of an adversarial review: an output option that named the input protocol replaced
 it; the export accepted models SPIN cannot represent; a name with a trailing newline passed as

@@ -1,5 +1,5 @@
 """Livelock checking with symmetry reduction (`check_livelock_reduced(...)`,
-`fsmspec check --symmetry -p livelock`; `fsmspec.symlive`).
+`fsmspec check --symmetry -p livelock`; `fsmspec.checks.symmetry.livelock`).
 
 Random protocols on symmetric topologies, untimed and under discrete time: the reduced check
 gives the unreduced verdict, its stem is as long, its lasso is a fair non-progress cycle of the

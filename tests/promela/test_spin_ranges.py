@@ -3,7 +3,7 @@
 Clocks, control states, enum values, resource owners and rendezvous receive ids were all
 exported as `byte`: a timeout of 256 ticks, a template of 300 states or an enum of 300 values
 wrapped round and SPIN's verdict silently differed from fsmspec's (a deadlock missed, an
-assertion violated that fsmspec does not see). `fsmspec.promela.ctype` picks the type.
+assertion violated that fsmspec does not see). `fsmspec.output.promela.ctype` picks the type.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The compositional livelock check: link networks, then windows (`fsmspec.compose`).
+"""The compositional livelock check: link networks, then windows (`fsmspec.checks.compose.safety`).
 
 No link network may have a weakly fair cycle without progress that takes a step of the link's
 own machines; where one has, the link's window (the link with every link sharing its vehicles,

@@ -32,7 +32,7 @@ that path, with every other machine resting in its initial state, is a path of t
 too (no stand-in moves in it, and its ticks are ticks there), the verdict is "violated" with it
 as the counterexample.
 
-Livelock (`fsmspec.compose_livelock`): no link network may have a weakly fair cycle without
+Livelock (`fsmspec.checks.compose.livelock`): no link network may have a weakly fair cycle without
 progress that takes a step of the link's own machines. It is sound for the same reason, and
 weaker: a stand-in may hold a resource forever, which real links need not do. So a link whose
 network has such a cycle is checked again in its *window* (`window_network`: the link with the

@@ -1,10 +1,10 @@
 """Livelock checking with symmetry reduction: fair components from the orbits' graph.
 
 The reduced search stores one representative per orbit of the valid group G
-(`fsmspec.symmetry`), as the safety check does (`fsmspec.symcheck`). Fairness cannot be read
-off the graph of representatives: a step of machine m from a representative may reach another
-representative only through a permutation that renames m. So the components are found there
-and tested in the full network, one lift each:
+(`fsmspec.checks.symmetry.group`), as the safety check does (`fsmspec.checks.symmetry.safety`).
+Fairness cannot be read off the graph of representatives: a step of machine m from a representative
+may reach another representative only through a permutation that renames m. So the components are
+found there and tested in the full network, one lift each:
 
 - Q, the quotient graph: an edge r -> canon(t) for every non-loss step r -> t between
   non-progress states (G maps loss steps to loss steps, progress states to progress states).
@@ -30,7 +30,7 @@ state is fixed by G): the lasso's stem is a shortest path, as in the unreduced c
 cycle is the one `verify.liveness.fair_lasso` finds in D. The compiled engine lists Q's edges
 (8 bytes each) and lifts with a kernel; the pure engine does the same over `Network.expand_state`
 (states that are tuples, and a cross-check).
-As in `fsmspec.liveness`, a states limit leaves the representatives stored to be searched
+As in `fsmspec.checks.liveness`, a states limit leaves the representatives stored to be searched
 (a fair lift among them is a livelock), and the stored ones are searched while the
 exploration goes on, at EARLY_FIRST, EARLY_FIRST * EARLY_FACTOR, ... representatives.
 """
@@ -231,7 +231,8 @@ class _Quotient(Protocol):
 
 
 class _CompiledQuotient:
-    """The compiled reduced search's store (`fsmspec.fastcheck`), listed and lifted by kernels."""
+    """The compiled reduced search's store (`fsmspec.checks.safety`), listed and lifted by
+    kernels."""
 
     def __init__(self, net: Network, group: Symmetry, store, parent, table) -> None:
         self.net, self.group = net, group
@@ -480,7 +481,7 @@ def _violated(net: Network, d: _Lifted, stem: tuple[State, ...], always: np.ndar
 def check_livelock_reduced(net: Network, limits: Limits | None = None,
                            progress: Callable[[Stats], None] | None = None,
                            engine: str = "auto", probe: bool = True) -> CheckReport:
-    """`fsmspec.liveness.check_livelock` over the orbits of the valid symmetry group of
+    """`fsmspec.checks.liveness.check_livelock` over the orbits of the valid symmetry group of
     `net` (see the module docstring); unreduced when the group is trivial. The statistics
     count representatives; report.symmetry gives the states they stand for and the states of
     the components lifted.

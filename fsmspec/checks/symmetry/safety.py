@@ -1,8 +1,8 @@
 """The check with symmetry reduction: search one representative per orbit, count the orbits'
 states, and turn the counterexample back into a trace of the unreduced network.
 
-Both engines take the canonicalisation of `fsmspec.symmetry`: the compiled one
-(`fsmspec.fastcheck`) inside its kernel, the pure one (`verify.explore`) as its `canon`
+Both engines take the canonicalisation of `fsmspec.checks.symmetry.group`: the compiled one
+(`fsmspec.checks.safety`) inside its kernel, the pure one (`verify.explore`) as its `canon`
 function. The reduced search reaches a deadlock or a violation exactly when the unreduced one
 does (the group maps the successor relation, the end states and the violations onto
 themselves), at the same depth, so the verdicts agree and the concrete trace is a shortest one.
