@@ -24,8 +24,12 @@ BASE_COLUMNS = ("t", "vehicle", "x", "y", "psi", "u", "v", "r", "s", "S", "y_e",
                 "psi_ref", "u_ref", "F_ps", "F_sb", "theta")
 
 
-def timeseries_columns(n: int) -> list[str]:
-    return list(BASE_COLUMNS) + [f"est_{j}" for j in range(n)] + [f"own_{j}" for j in range(n)]
+CURRENT_COLUMNS = ("current_north", "current_east")  # only when the current varies
+
+
+def timeseries_columns(n: int, varying_current: bool = False) -> list[str]:
+    return (list(BASE_COLUMNS) + [f"est_{j}" for j in range(n)] + [f"own_{j}" for j in range(n)]
+            + list(CURRENT_COLUMNS if varying_current else ()))
 
 
 def timeseries_array(res: SimResult) -> np.ndarray:
@@ -39,12 +43,14 @@ def timeseries_array(res: SimResult) -> np.ndarray:
     cols.append(res.theta.ravel())
     cols += [res.est[:, :, j].ravel() for j in range(n)]
     cols += [res.own[:, :, j].ravel() for j in range(n)]
+    if res.current is not None:
+        cols += [np.repeat(res.current[:, c], n) for c in range(2)]
     return np.column_stack(cols)
 
 
 def write_timeseries(res: SimResult, path: Path) -> None:
     data = timeseries_array(res)
-    header = ",".join(timeseries_columns(res.X.shape[1]))
+    header = ",".join(timeseries_columns(res.X.shape[1], res.current is not None))
     fmt = ["%.2f", "%d"] + ["%.9g"] * (data.shape[1] - 2)
     np.savetxt(path, data, delimiter=",", header=header, comments="", fmt=fmt)
 
@@ -137,8 +143,17 @@ def metrics(res: SimResult) -> dict:
         "blocked_machines_at_end": {res.net.machines[m].full_name: since  # type: ignore
                                     for m, since in sorted(res.blocked.items())},
         "vehicles": per_vehicle,
+        **({} if res.current is None else {"current_m_s": current_stats(res.current)}),
         "wall_time_s": res.wall_s,
     }
+
+
+def current_stats(vc: np.ndarray) -> dict:
+    """Sample mean and standard deviation (North, East) of a varying current [m/s]."""
+    if vc.shape[0] == 0:
+        return {"mean": None, "std": None}
+    return {"mean": [float(x) for x in vc.mean(axis=0)],
+            "std": [float(x) for x in vc.std(axis=0)]}
 
 
 def clear_run(out: Path) -> None:

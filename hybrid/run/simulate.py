@@ -43,7 +43,15 @@ from hybrid.comms.monitor import MonitorViolation, Violation
 from hybrid.comms.runtime import Applied, Packet, ProtocolRuntime
 from hybrid.scenario.loader import Scenario
 from hybrid.team.estimators import EstimatorConfig
-from hybrid.team.formation import NZ, Z_SN, Formation, FormationConfig, formation_kernel
+from hybrid.team.formation import (
+    NO_CURRENT,
+    NZ,
+    Z_SN,
+    Formation,
+    FormationConfig,
+    formation_kernel,
+)
+from hybrid.vehicle.current import CurrentStream, current_rng
 
 MODEM = "modem"
 
@@ -74,6 +82,8 @@ class SimResult:
     interrupted: bool = False  # stopped early by Ctrl-C (run(interruptible=True) only)
     #: acoustic packets not decoded by their addressee, by cause (channels.loss_cause)
     acoustic_loss_causes: dict[str, int] = field(default_factory=dict)
+    #: (m, 2) the ocean current (North, East) held from each sample time; None: constant
+    current: np.ndarray | None = None
 
 
 class Simulation:
@@ -100,6 +110,8 @@ class Simulation:
         self.bank = self.fs.bank
         self.rate = sc.consensus.nominal_rate
         self.rng = np.random.default_rng(sc.seed)
+        self.current = None if sc.current_variation is None else CurrentStream(
+            sc.current_variation, sc.step, current_rng(sc.seed))
         self.ac = AcousticState(n)
         self.modems = OpticalModems(n)
         self.theta = self.modems.theta
@@ -289,6 +301,8 @@ class Simulation:
         rec_theta = np.zeros((m, n))
         rec_est = np.full((m, n, n), np.nan)
         rec_own = np.full((m, n, n), np.nan)
+        cur = self.current
+        rec_vc = None if cur is None else np.zeros((m, 2))
         link = form.A != 0.0
         r = 0
         violation = None
@@ -304,6 +318,8 @@ class Simulation:
                     rec_est[r][link] = (bank.nbr + self.rate * t)[link]
                     own = bank.own if sc.strategy == "acs" else np.repeat(bank.own, n, axis=1)
                     rec_own[r][link] = (own + self.rate * t)[link]
+                    if rec_vc is not None:
+                        rec_vc[r] = cur.window(k, 1)[0]  # type: ignore[union-attr]
                     r += 1
                 if k >= total:
                     break
@@ -318,13 +334,14 @@ class Simulation:
                 searching = any(p >= 0 for p in self.target)
                 if searching:
                     stop = k + 1
+                VC = NO_CURRENT if cur is None else cur.window(k, stop - k)
                 done = formation_kernel(fs.X, fs.Z, form.P, form.C, form.G, form.seg,
                                         form.meta, form.A, bank.nbr, own, bank.trig, fs.work,
-                                        fs.TH, k, stop - k, True)
+                                        fs.TH, k, stop - k, True, VC, k)
                 if done == 0:
                     done = formation_kernel(fs.X, fs.Z, form.P, form.C, form.G, form.seg,
                                             form.meta, form.A, bank.nbr, own, bank.trig,
-                                            fs.work, fs.TH, k, 1, False)
+                                            fs.work, fs.TH, k, 1, False, VC, k)
                 fs.k += done
                 if searching:
                     self._modems(fs.k * dt)
@@ -345,7 +362,8 @@ class Simulation:
                          rec_est[:r], rec_own[:r], tuple(self.runtime.applied), violation,
                          self.search_time, self.comm_time, self.ac_sent, self.ac_lost,
                          self.opt_sent, self.opt_recv, dict(self.blocked_since), fs.k, wall,
-                         interrupted, dict(sorted(self.loss_causes.items())))
+                         interrupted, dict(sorted(self.loss_causes.items())),
+                         None if rec_vc is None else rec_vc[:r])
 
 
 def simulate(scenario: Scenario, protocol: Protocol | None = None,

@@ -40,6 +40,7 @@ from hybrid.scenario.limits import (
 from hybrid.team.consensus import ConsensusParams
 from hybrid.vehicle import paths as P
 from hybrid.vehicle.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_SURGE_GAIN, DEFAULT_V_MAX
+from hybrid.vehicle.current import GaussMarkovCurrent
 from hybrid.vehicle.guidance import GuidanceParams
 from hybrid.vehicle.presets import DEFAULT_PRESET, PRESETS, VehicleParams
 from textio.errors import Collector, did_you_mean
@@ -56,6 +57,7 @@ PATH_KEYS = {"race_track": ("straight", "radius"), "line": ("length",), "circle"
 PATH_TYPES = tuple(PATH_KEYS)
 PATH_COMMON = ("type", "start", "heading_deg", "turn")
 GRAPHS = ("complete", "ring", "line", "star")
+CURRENT_KEYS = ("mean", "sigma", "tau")  # the Gauss–Markov form of `current`
 MAX_START_S = 1e9  # |start.s| [m]: float arc lengths stay fine (1e-7 m)
 MAX_VEHICLES = 1000  # a larger team is a located error (its graph alone would not fit)
 PIECES = ("line", "arc")
@@ -101,12 +103,13 @@ class Scenario:
     inbox_expiry: float | None
     optical: OpticalConfig
     dwell: float
-    current: tuple[float, float]
+    current: tuple[float, float]  # the mean current when current_variation is set
     duration: float
     step: float
     seed: int
     sample_every: float
     converged_after_given: float | None  # output.converged_after; None: the default below
+    current_variation: GaussMarkovCurrent | None = None  # None: current is constant
 
     @property
     def converged_after(self) -> float:
@@ -267,6 +270,7 @@ class _Loader:
         acoustic, bits, backoff, backoff_max, csma, expiry = self.acoustic(r.get("acoustic"))
         optical, dwell = self.optical(r.get("optical"))
         outn = f.mapping(r.get("output"), "output", ("sample_every", "converged_after"))
+        current = self.varying_current(r.get("current"))
         step = f.number(r.get("step"), "step", 0.01, positive=True, hi=1.0)
         duration = f.number(r.get("duration"), "duration", 600.0, positive=True)
         sample = f.number(get(outn, "sample_every"), "output.sample_every", 0.1, positive=True)
@@ -294,7 +298,8 @@ class _Loader:
             carrier_sense=csma,
             inbox_expiry=expiry,
             optical=optical, dwell=dwell,
-            current=self.current(r.get("current")),
+            current=current.mean if current is not None else self.current(r.get("current")),
+            current_variation=current,
             duration=duration, step=step, seed=f.integer(r.get("seed"), "seed", 1, lo=0),
             sample_every=sample,
             converged_after_given=None if get(outn, "converged_after") is None else f.number(
@@ -383,15 +388,30 @@ class _Loader:
                            f"the top speed {top:.4g} m/s of vehicles[{k}] "
                            f"({vehicles[k].params.name})", TOP_SPEED)
 
-    def current(self, node: Node | None) -> tuple[float, float]:
+    def current(self, node: Node | None, path: str = "current") -> tuple[float, float]:
         """The ocean current (North, East) [m/s], at most MAX_CURRENT fast."""
-        c = self.f.pair(node, "current", (0.0, 0.0))
+        if node is not None and path == "current" and not node.is_seq:
+            self.f.err(node, path, f"expected a pair [North, East] of numbers or a mapping "
+                       f"{{mean: [North, East], sigma: S, tau: T}}, got {node.kind()}")
+            return (0.0, 0.0)
+        c = self.f.pair(node, path, (0.0, 0.0))
         if math.hypot(*c) > MAX_CURRENT:
-            self.f.err(node, "current", f"a current of {math.hypot(*c):g} m/s is out of range "
+            self.f.err(node, path, f"a current of {math.hypot(*c):g} m/s is out of range "
                        f"[0, {MAX_CURRENT:g}] m/s", "the fastest tidal currents are about "
                        "10 m/s, the vehicles' top speed about 1.6 m/s")
             return (0.0, 0.0)
         return c
+
+    def varying_current(self, node: Node | None) -> GaussMarkovCurrent | None:
+        """``current: {mean: [N, E], sigma: S, tau: T}``: a first-order Gauss–Markov current
+        (hybrid.vehicle.current); None for the constant list form (or no current)."""
+        if node is None or not node.is_map:
+            return None
+        m = self.f.mapping(node, "current", CURRENT_KEYS, required=("sigma", "tau"))
+        mean = self.current(get(m, "mean"), "current.mean")
+        sigma = self.f.number(get(m, "sigma"), "current.sigma", 0.0, lo=0.0, hi=MAX_CURRENT)
+        tau = self.f.number(get(m, "tau"), "current.tau", 1.0, positive=True)
+        return GaussMarkovCurrent(mean, sigma, tau)
 
     def start_s(self, node: Node | None, path: str) -> float:
         """A start arc length within +-MAX_START_S: farther out a float arc length is too

@@ -61,6 +61,7 @@ C_KV, C_KR, C_KPSI, C_KSURGE = range(4)
  G_WAHEAD, G_ALLOC, G_VCX, G_VCY, G_EST, G_RATE, G_TH, G_LANEFF) = range(19)
 NG = 19
 _ALLOC = {"yaw_priority": ALLOC_YAW_PRIORITY, "clip": ALLOC_CLIP}
+NO_CURRENT = np.zeros((0, 2))  # formation_kernel's VC for a constant current
 
 
 @jit
@@ -91,11 +92,14 @@ def update_outputs(X: np.ndarray, Z: np.ndarray, G: np.ndarray, seg: np.ndarray,
 def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray, G: np.ndarray,
                      seg: np.ndarray, meta: np.ndarray, A: np.ndarray, nbr: np.ndarray,
                      own: np.ndarray, trig: np.ndarray, work: np.ndarray, TH: np.ndarray,
-                     k0: int, n_steps: int, stop_on_trigger: bool) -> int:
+                     k0: int, n_steps: int, stop_on_trigger: bool,
+                     VC: np.ndarray, vc0: int) -> int:
     """Advance up to ``n_steps`` steps from step index ``k0``; returns the steps taken.
 
     Entry assumption: Z outputs are current for X at t = k0 dt.  With ``stop_on_trigger`` the
     call returns as soon as an estimator trigger is set at the current time (possibly 0 steps).
+    ``VC`` (m, 2): a time-varying ocean current, row ``k - vc0`` held over step k (it must cover
+    steps k0 .. k0 + n_steps - 1); empty (``NO_CURRENT``): the constant G[G_VCX], G[G_VCY].
     """
     n = X.shape[0]
     dt = G[G_DT]
@@ -114,8 +118,12 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
     if est != EST_EXACT:
         if compute_triggers(est, own, A, Z[:, Z_SN], rate, t, th, trig) and stop_on_trigger:
             return 0
+    varying = VC.shape[0] > 0
     for k in range(n_steps):
         t = (k0 + k) * dt
+        if varying:
+            vcx = VC[k0 + k - vc0, 0]
+            vcy = VC[k0 + k - vc0, 1]
         for i in range(n):
             S[i] = Z[i, Z_SN]
             u_ff[i] = Z[i, Z_UFF]
@@ -280,7 +288,7 @@ class Formation:
         b = state.bank
         done = formation_kernel(state.X, state.Z, self.P, self.C, self.G, self.seg, self.meta,
                                 self.A, b.nbr, b.own, b.trig, state.work, state.TH, state.k,
-                                n_steps, stop_on_trigger)
+                                n_steps, stop_on_trigger, NO_CURRENT, 0)
         state.k += done
         return done
 
