@@ -3,6 +3,7 @@
 State of vehicle i is the row ``X[i] = (x, y, psi, u, v, r)``; ``X`` has shape (n, 6).
 ``u, v`` are velocities relative to the water: with a constant, irrotational ocean current the
 hydrodynamics are those of the relative velocity and the current only adds to the kinematics.
+A slowly varying current (hybrid.vehicle.current) is held over each step and treated the same way.
 
 The compiled kernels (``rk4_step``, ``allocate``) are scalar ``math`` code looping over vehicles,
 so one call advances the whole formation without temporaries; ``rhs_numpy`` is an independent,

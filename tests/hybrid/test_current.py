@@ -1,4 +1,4 @@
-"""The Gauss–Markov ocean current (hybrid.vehicle.current, docs/model.md §1.1): its statistics,
+"""The Gauss–Markov ocean current (hybrid.vehicle.current, docs/model.md §2): its statistics,
 its use in a run (reproducible per seed, the constant form unchanged) and its located errors."""
 
 from __future__ import annotations
