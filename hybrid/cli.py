@@ -244,6 +244,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 def summary(m: dict, out: Path) -> str:
     """A short human summary of metrics.json."""
+    from hybrid.comms.envelope import envelope_line
+
     def f(d: dict) -> str:
         return "n/a" if d["rms"] is None else f"rms {d['rms']:.3f} m, max {d['max']:.3f} m"
     lines = [
@@ -260,6 +262,7 @@ def summary(m: dict, out: Path) -> str:
             f"{cause} {k}" for cause, k in m["protocol_steps_by_cause"].items()) + ")"
             if m["protocol_steps_by_cause"] else ""),
     ]
+    lines.append(envelope_line(m["envelope"]))
     if m["blocked_machines_at_end"]:
         blocked = ", ".join(f"{name} since {since:.2f} s"
                             for name, since in m["blocked_machines_at_end"].items())

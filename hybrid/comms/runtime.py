@@ -21,6 +21,7 @@ uninterrupted until then.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -29,6 +30,7 @@ from typing import Protocol as TypingProtocol
 import numpy as np
 
 from fsmspec.semantics.network import Message, Network, State, Step
+from hybrid.comms.envelope import Envelope
 from hybrid.comms.monitor import Monitor, MonitorViolation, Violation, describe_step
 
 EPS = 1e-9
@@ -45,6 +47,7 @@ class Packet:
     arrive: float
     token: object = None
     reliable: bool = False
+    sent: float = math.nan  # set by the runtime: when the protocol step sent it
 
 
 @dataclass(frozen=True)
@@ -82,8 +85,9 @@ class ProtocolRuntime:
 
     def __init__(self, net: Network, world: World, rng: np.random.Generator,
                  monitor: Monitor | None = None, max_steps_per_instant: int | None = None,
-                 expiry: float | None = None):
+                 expiry: float | None = None, envelope: Envelope | None = None):
         self.net = net
+        self.envelope = envelope  # checks the declared timing (hybrid/comms/envelope.py)
         self.expiry = math.inf if expiry is None else expiry
         self.world = world
         self.rng = rng
@@ -98,6 +102,7 @@ class ProtocolRuntime:
         self.applied: list[Applied] = []
         self.max_steps = max_steps_per_instant or 20 * len(net.machines) + 100
         self.version = 0
+        self._t = 0.0
         self._refresh()
 
     # ---- presence of causes ---------------------------------------------------------------
@@ -134,6 +139,8 @@ class ProtocolRuntime:
         self._cands = cands
         self._dues = sorted(d for d in dues if d < math.inf)
         self._awaiting = {k: frozenset(v) for k, v in awaiting.items()}
+        if self.envelope is not None:
+            self.envelope.enabled(self._t, self._succ)
 
     def _present(self, step: Step, due: float, t: float) -> bool:
         if due > t + EPS:
@@ -177,7 +184,13 @@ class ProtocolRuntime:
         before = self.state
         after = self.net.apply(before, step)
         self.monitor.check_step(t, before, step, after)
+        if self.envelope is not None:
+            heads = [(msg, pkt.sent, pkt.arrive) for msg in step.received
+                     if msg.channel in self.fifo
+                     for pkt in (self.in_flight[(msg.channel, msg.src, msg.dst)][0],)]
+            self.envelope.observe(t, len(self.applied), step, self.entered, self._succ, heads)
         self.state = after
+        self._t = t
         for mv in step.moves:
             if mv.src != mv.dst:
                 self.entered[mv.machine] = t
@@ -189,8 +202,8 @@ class ProtocolRuntime:
         for msg in step.sent:
             if msg.channel in self.fifo:
                 pkt = self.world.transmit(msg, t)
-                if msg.channel not in self.lossy:  # a reliable channel: the medium retries
-                    pkt = Packet(pkt.arrive, pkt.token, True)
+                reliable = pkt.reliable or msg.channel not in self.lossy  # the medium retries
+                pkt = dataclasses.replace(pkt, reliable=reliable, sent=t)
                 self.in_flight[(msg.channel, msg.src, msg.dst)].append(pkt)
         self.monitor.check_queues(t, after, self.in_flight)
         self.world.on_step(step, t)

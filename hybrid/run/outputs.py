@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from fsmspec.semantics.network import Step
+from hybrid.comms.envelope import Envelope
+from hybrid.comms.runtime import Applied
 from hybrid.run.simulate import SimResult
 from hybrid.run.writes import writing
 from hybrid.team.formation import Z_FPS, Z_FSB, Z_PSIREF, Z_S, Z_SN, Z_UREF, Z_YE, Z_YINT
@@ -56,32 +58,43 @@ def write_timeseries(res: SimResult, path: Path) -> None:
 
 
 def event_records(res: SimResult) -> list[dict]:
-    """One record per machine move (or per lost message) of every applied step."""
+    """One record per machine move (or per lost message) of every applied step, and after a
+    step one per envelope violation it caused (``trigger`` "envelope")."""
     net = res.net
-    out = []
+    out: list[dict] = []
+    outside: dict[int, list[dict]] = {}
+    for v in [] if res.envelope is None else res.envelope.violations:
+        outside.setdefault(v.step, []).append(v.as_record())
     for a in res.applied:
-        st: Step = a.step
-        if st.kind == "loss" and st.lost is not None:
-            msg = st.lost
-            out.append({"t": round(a.time, 6), "step": a.index, "vehicle": msg.dst,
-                        "machine": None, "from": None, "to": None, "trigger": "loss",
-                        "message": f"lost {msg.signal} {msg.src}->{msg.dst} via {msg.channel}"})
-            continue
-        for k, mv in enumerate(st.moves):
-            mach = net.machines[mv.machine]  # type: ignore[attr-defined]
-            if k == 0:
-                trigger = st.input if st.cause == "input" else st.cause
-                if st.cause == "receive":
-                    trigger = f"?{st.received[0].signal}"
-            else:
-                trigger = f"?{st.received[-1].signal}"
-            msgs = [f"sent {m.signal} {m.src}->{m.dst} via {m.channel}" for m in st.sent
-                    if m.src == mach.vehicle]
-            msgs += [f"received {m.signal} {m.src}->{m.dst} via {m.channel}"
-                     for m in st.received if m.dst == mach.vehicle]
-            out.append({"t": round(a.time, 6), "step": a.index, "vehicle": mach.vehicle,
-                        "machine": mach.full_name, "from": mv.src, "to": mv.dst,
-                        "trigger": trigger, "message": "; ".join(msgs) or None})
+        out += _step_records(net, a)
+        out += outside.get(a.index, [])
+    return out
+
+
+def _step_records(net: object, a: Applied) -> list[dict]:
+    """The records of one applied step: its machine moves, or its lost message."""
+    st: Step = a.step
+    if st.kind == "loss" and st.lost is not None:
+        msg = st.lost
+        return [{"t": round(a.time, 6), "step": a.index, "vehicle": msg.dst,
+                 "machine": None, "from": None, "to": None, "trigger": "loss",
+                 "message": f"lost {msg.signal} {msg.src}->{msg.dst} via {msg.channel}"}]
+    out = []
+    for k, mv in enumerate(st.moves):
+        mach = net.machines[mv.machine]  # type: ignore[attr-defined]
+        if k == 0:
+            trigger = st.input if st.cause == "input" else st.cause
+            if st.cause == "receive":
+                trigger = f"?{st.received[0].signal}"
+        else:
+            trigger = f"?{st.received[-1].signal}"
+        msgs = [f"sent {m.signal} {m.src}->{m.dst} via {m.channel}" for m in st.sent
+                if m.src == mach.vehicle]
+        msgs += [f"received {m.signal} {m.src}->{m.dst} via {m.channel}"
+                 for m in st.received if m.dst == mach.vehicle]
+        out.append({"t": round(a.time, 6), "step": a.index, "vehicle": mach.vehicle,
+                    "machine": mach.full_name, "from": mv.src, "to": mv.dst,
+                    "trigger": trigger, "message": "; ".join(msgs) or None})
     return out
 
 
@@ -143,9 +156,18 @@ def metrics(res: SimResult) -> dict:
         "blocked_machines_at_end": {res.net.machines[m].full_name: since  # type: ignore
                                     for m, since in sorted(res.blocked.items())},
         "vehicles": per_vehicle,
+        "envelope": envelope_metrics(res.envelope),
         **({} if res.current is None else {"current_m_s": current_stats(res.current)}),
         "wall_time_s": res.wall_s,
     }
+
+
+def envelope_metrics(env: Envelope | None) -> dict:
+    """metrics.json's ``envelope``: whether the run stayed inside the protocol's declared
+    timing (docs/model.md §8.1); a result built without a check says why."""
+    if env is None:
+        return {"held": None, "reason": "the run was not checked", "violations": {}}
+    return env.as_json()
 
 
 def current_stats(vc: np.ndarray) -> dict:

@@ -39,6 +39,7 @@ from hybrid.comms.channels import (
     pointing_angle,
     transmit,
 )
+from hybrid.comms.envelope import Envelope
 from hybrid.comms.monitor import MonitorViolation, Violation
 from hybrid.comms.runtime import Applied, Packet, ProtocolRuntime
 from hybrid.scenario.loader import Scenario
@@ -84,6 +85,8 @@ class SimResult:
     acoustic_loss_causes: dict[str, int] = field(default_factory=dict)
     #: (m, 2) the ocean current (North, East) held from each sample time; None: constant
     current: np.ndarray | None = None
+    #: the run checked against the protocol's declared timing (hybrid/comms/envelope.py)
+    envelope: Envelope | None = None
 
 
 class Simulation:
@@ -139,7 +142,9 @@ class Simulation:
         self.opt_recv = np.zeros(n, dtype=np.int64)
         self._decided: dict[int, bool] = {}
         self.loss_causes: dict[str, int] = {}
-        self.runtime = ProtocolRuntime(self.net, self, self.rng, expiry=sc.inbox_expiry)
+        self.envelope = Envelope(self.protocol, self.net, sc.step)
+        self.runtime = ProtocolRuntime(self.net, self, self.rng, expiry=sc.inbox_expiry,
+                                       envelope=self.envelope)
         self.blocked_since: dict[int, float] = {}
         self._tracked = -1
         self._mask_key: tuple | None = None
@@ -363,7 +368,7 @@ class Simulation:
                          self.search_time, self.comm_time, self.ac_sent, self.ac_lost,
                          self.opt_sent, self.opt_recv, dict(self.blocked_since), fs.k, wall,
                          interrupted, dict(sorted(self.loss_causes.items())),
-                         None if rec_vc is None else rec_vc[:r])
+                         None if rec_vc is None else rec_vc[:r], self.envelope)
 
 
 def simulate(scenario: Scenario, protocol: Protocol | None = None,

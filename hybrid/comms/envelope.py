@@ -1,0 +1,216 @@
+"""Envelope monitor: does a run stay inside the timing that ``fsmspec check --time discrete``
+assumed? (docs/model.md §8.1)
+
+The discrete-time verdicts (fsmspec/semantics/clocks.py, docs/language.md "Time") hold for a
+physical run only if its timing is one the discrete semantics can produce. This monitor reads
+the protocol's own declarations (``Protocol.time`` — a :class:`TimeDecl` —, ``Protocol.delays``
+— :class:`InputDelay` —, each state's ``timeout``) and checks every applied step against them:
+
+* ``input_early`` / ``input_late``: an input with a declared delay [lo, hi] is enabled from lo
+  and urgent from hi after the machine entered the state that waits for it. Applied less than
+  lo or more than hi seconds after that entry is a violation; so is a machine that leaves
+  such a state another way (a timeout, a cancel) more than hi seconds after entering it while
+  the input's transition was enabled: the discrete model would have forced the input by hi.
+* ``message_latency``: in discrete time steps take no time: a FIFO message is receivable the
+  moment it is sent (and a receive is urgent). The simulated medium takes time (back-off,
+  propagation, airtime); a message that arrives more than one tick after it was sent is a
+  violation (bound: the tick, the resolution of the discrete clocks). Checked at each
+  reception; lost packets are not deliveries.
+* ``timeout_early`` / ``timeout_late``: a timeout must fire once its duration has elapsed since
+  the entry into the state (due timeouts are urgent): before the duration, or more than one
+  simulation step after it, is a violation.
+* ``timeout_over_receive``: a timeout fired while a receive of the same machine had been
+  enabled in the network (a message it could take at the head of its queue) for more than one
+  tick: receives are urgent, so discrete time takes the receive before any tick passes.
+
+Only protocols with a ``time:`` section are checked; an untimed one reports ``held = None``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from fsmspec.lang.model import Protocol
+from fsmspec.semantics.network import Message, Network, Step
+
+EPS = 1e-6
+
+KINDS = ("input_late", "input_early", "message_latency", "timeout_early", "timeout_late",
+         "timeout_over_receive")
+
+
+@dataclass(frozen=True)
+class EnvelopeViolation:
+    """One step outside the verified timing (JSON-ready through :meth:`as_record`)."""
+
+    time: float
+    step: int
+    vehicle: int
+    machine: str
+    kind: str
+    observed_s: float
+    bound_s: float
+    what: str  # the input, the message or the timeout, in words
+    input: str | None = None  # the delayed input of input_late / input_early
+
+    def as_record(self) -> dict:
+        return {"t": round(self.time, 6), "step": self.step, "vehicle": self.vehicle,
+                "machine": self.machine, "trigger": "envelope", "kind": self.kind,
+                "observed_s": round(self.observed_s, 6), "bound_s": self.bound_s,
+                **({} if self.input is None else {"input": self.input}),
+                "message": self.what}
+
+
+@dataclass
+class Envelope:
+    """Checks the steps of one run against the protocol's declared timing (module doc)."""
+
+    protocol: Protocol
+    net: Network
+    dt: float
+    violations: list[EnvelopeViolation] = field(default_factory=list)
+    _since: dict[tuple[int, tuple], float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        decl = self.protocol.time
+        self.tick = None if decl is None else decl.tick
+        self.delays = {d.name: (d.lo, d.hi) for d in self.protocol.delays}
+
+    @property
+    def timed(self) -> bool:
+        return self.tick is not None
+
+    @property
+    def held(self) -> bool | None:
+        return None if not self.timed else not self.violations
+
+    # ---- called by the runtime -----------------------------------------------------------
+    def enabled(self, t: float, successors: list) -> None:
+        """After every change of state: since when each machine has had each receive (by
+        queue) enabled, for ``timeout_over_receive``."""
+        if not self.timed:
+            return
+        now: set[tuple[int, tuple]] = set()
+        for st, _ in successors:
+            if st.cause == "receive":
+                msg = st.received[0]
+                for mv in st.moves:
+                    now.add((mv.machine, (msg.channel, msg.src, msg.dst)))
+        self._since = {k: self._since.get(k, t) for k in now}
+
+    def observe(self, t: float, index: int, step: Step, entered: list[float],
+                successors: list, received: list[tuple[Message, float, float]]) -> None:
+        """Check ``step`` applied at ``t`` (index ``index``): ``entered`` are the machines'
+        entry times before it, ``successors`` the steps enabled before it, ``received`` each
+        FIFO message it consumes with its send and arrival times."""
+        if not self.timed or step.kind == "tick":
+            return
+        tick = self.tick
+        assert tick is not None
+        if step.moves:
+            m = step.moves[0].machine
+            elapsed = t - entered[m]
+            src = step.moves[0].src
+            if step.cause == "input" and step.input in self.delays:
+                lo, hi = self.delays[step.input]
+                if elapsed > hi + EPS:
+                    self._add(t, index, m, "input_late", elapsed, hi,
+                              f"{step.input} {elapsed:.2f} s after entering {src} "
+                              f"(declared {lo:g}-{hi:g} s)", step.input)
+                elif elapsed < lo - EPS:
+                    self._add(t, index, m, "input_early", elapsed, lo,
+                              f"{step.input} {elapsed:.2f} s after entering {src} "
+                              f"(declared {lo:g}-{hi:g} s)", step.input)
+            if step.cause == "timeout":
+                self._timeout(t, index, m, src, elapsed, tick)
+        for mv in step.moves:  # left a state whose delayed input was overdue, without it
+            if mv.src == mv.dst or (step.cause == "input" and mv is step.moves[0]):
+                continue
+            elapsed = t - entered[mv.machine]
+            for st, _ in successors:
+                if st.cause == "input" and st.input in self.delays and \
+                        st.moves[0].machine == mv.machine:
+                    lo, hi = self.delays[st.input]
+                    if elapsed > hi + EPS:
+                        self._add(t, index, mv.machine, "input_late", elapsed, hi,
+                                  f"no {st.input} within {hi:g} s of entering {mv.src}: "
+                                  f"left it after {elapsed:.2f} s "
+                                  f"(declared {lo:g}-{hi:g} s)", st.input)
+                    break
+        for msg, sent, arrived in received:
+            latency = arrived - sent
+            if latency > tick + EPS:
+                self._add(t, index, step.moves[0].machine, "message_latency", latency, tick,
+                          f"{msg.signal} {msg.src}->{msg.dst} via {msg.channel} arrived "
+                          f"{latency:.2f} s after it was sent (tick {tick:g} s)")
+
+    def _timeout(self, t: float, index: int, m: int, src: str, elapsed: float,
+                 tick: float) -> None:
+        duration = self.net.machines[m].template.state(src).timeout
+        assert duration is not None
+        if elapsed < duration - EPS:
+            self._add(t, index, m, "timeout_early", elapsed, duration,
+                      f"timeout of {src} after {elapsed:.2f} s (declared {duration:g} s)")
+        elif elapsed > duration + self.dt + EPS:
+            self._add(t, index, m, "timeout_late", elapsed, duration,
+                      f"timeout of {src} after {elapsed:.2f} s (declared {duration:g} s)")
+        waited = [(t - since, q) for (mm, q), since in self._since.items() if mm == m]
+        if waited:
+            longest, q = max(waited)
+            if longest > tick + EPS:
+                self._add(t, index, m, "timeout_over_receive", longest, tick,
+                          f"timeout of {src} while a message on {q[0]} {q[1]}->{q[2]} had been "
+                          f"receivable for {longest:.2f} s (tick {tick:g} s)")
+
+    def _add(self, t: float, index: int, m: int, kind: str, observed: float, bound: float,
+             what: str, name: str | None = None) -> None:
+        mach = self.net.machines[m]
+        self.violations.append(EnvelopeViolation(t, index, mach.vehicle, mach.full_name, kind,
+                                                 observed, bound, what, name))
+
+    # ---- reading -------------------------------------------------------------------------
+    def as_json(self) -> dict:
+        """metrics.json's ``envelope``: held, the bounds, counts by kind and by input."""
+        if not self.timed:
+            return {"held": None, "reason": "the protocol declares no 'time:' section: there "
+                    "is no verified timing to compare the run with", "violations": {}}
+        counts: dict[str, int] = {}
+        by_input = {name: {"late": 0, "early": 0} for name in self.delays}
+        for v in self.violations:
+            counts[v.kind] = counts.get(v.kind, 0) + 1
+            if v.input is not None:
+                by_input[v.input][v.kind.removeprefix("input_")] += 1
+        return {"held": not self.violations, "tick_s": self.tick,
+                "delays_s": {k: [lo, hi] for k, (lo, hi) in self.delays.items()},
+                "violations": {k: counts[k] for k in KINDS if k in counts},
+                "by_input": by_input}
+
+
+def envelope_line(env: dict) -> str:
+    """The summary line of ``hybrid simulate`` for metrics.json's ``envelope``."""
+    if env["held"] is None:
+        return "  envelope: not checked (untimed protocol: no 'time:' section)"
+    tick = env["tick_s"]
+    if env["held"]:
+        bounds = [f"tick {tick:g} s"] + [f"{k} {lo:g}–{hi:g} s"
+                                         for k, (lo, hi) in env["delays_s"].items()]
+        return f"  envelope: inside the verified timing ({', '.join(bounds)})"
+    parts = []
+    for name, c in env["by_input"].items():
+        lo, hi = env["delays_s"][name]
+        if c["late"]:
+            parts.append(f"{c['late']} {name} later than {hi:g} s")
+        if c["early"]:
+            parts.append(f"{c['early']} {name} earlier than {lo:g} s")
+    v = env["violations"]
+    words = {"message_latency": ("message", "messages", f"later than {tick:g} s"),
+             "timeout_early": ("timeout", "timeouts", "before its duration"),
+             "timeout_late": ("timeout", "timeouts", "after its duration"),
+             "timeout_over_receive": ("timeout", "timeouts",
+                                      f"over a message receivable for more than {tick:g} s")}
+    for kind, (one, many, text) in words.items():
+        if v.get(kind):
+            parts.append(f"{v[kind]} {one if v[kind] == 1 else many} {text}")
+    return (f"  envelope: LEFT — {', '.join(parts)}; the discrete-time proof does not cover "
+            "this run")
+
