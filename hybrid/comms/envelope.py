@@ -6,19 +6,21 @@ physical run only if its timing is one the discrete semantics can produce. This 
 the protocol's own declarations (``Protocol.time`` — a :class:`TimeDecl` —, ``Protocol.delays``
 — :class:`InputDelay` —, each state's ``timeout``) and checks every applied step against them:
 
-* ``input_early`` / ``input_late``: an input with a declared delay [lo, hi] is enabled from lo
-  and urgent from hi after the machine entered the state that waits for it. Applied less than
-  lo or more than hi seconds after that entry is a violation; so is a machine that leaves
-  such a state another way (a timeout, a cancel) more than hi seconds after entering it while
-  the input's transition was enabled: the discrete model would have forced the input by hi.
+* ``input_early`` / ``input_late``: an input with a declared delay [lo, hi] is available from
+  lo and urgent from hi seconds after its machine entered the state that waits for it (the
+  closed bounds of ``InputDelay``, in seconds). Applied less than lo after that entry is
+  ``input_early``; applied more than hi after it is ``input_late``, and so is time passing
+  beyond hi while the input's step stayed enabled and was not taken (the search goes on, the
+  peer's timer runs out, the run ends): the discrete model forces the input by hi. Checked at
+  every step against the steps enabled before it, once per visit of the state.
 * ``message_latency``: in discrete time steps take no time: a FIFO message is receivable the
   moment it is sent (and a receive is urgent). The simulated medium takes time (back-off,
   propagation, airtime); a message that arrives more than one tick after it was sent is a
   violation (bound: the tick, the resolution of the discrete clocks). Checked at each
   reception; lost packets are not deliveries.
-* ``timeout_early`` / ``timeout_late``: a timeout must fire once its duration has elapsed since
-  the entry into the state (due timeouts are urgent): before the duration, or more than one
-  simulation step after it, is a violation.
+* ``timeout_early``: a timeout fired before its duration had elapsed since the entry into the
+  state. (A timeout later than its duration is not a violation: its step is enabled only when
+  its actions can run, a full queue or a busy resource blocks it, under discrete time too.)
 * ``timeout_over_receive``: a timeout fired while a receive of the same machine had been
   enabled in the network (a message it could take at the head of its queue) for more than one
   tick: receives are urgent, so discrete time takes the receive before any tick passes.
@@ -35,7 +37,7 @@ from fsmspec.semantics.network import Message, Network, Step
 
 EPS = 1e-6
 
-KINDS = ("input_late", "input_early", "message_latency", "timeout_early", "timeout_late",
+KINDS = ("input_late", "input_early", "message_latency", "timeout_early",
          "timeout_over_receive")
 
 
@@ -54,8 +56,9 @@ class EnvelopeViolation:
     input: str | None = None  # the delayed input of input_late / input_early
 
     def as_record(self) -> dict:
-        return {"t": round(self.time, 6), "step": self.step, "vehicle": self.vehicle,
-                "machine": self.machine, "trigger": "envelope", "kind": self.kind,
+        return {"t": round(self.time, 6), "step": None if self.step < 0 else self.step,
+                "vehicle": self.vehicle, "machine": self.machine, "trigger": "envelope",
+                "kind": self.kind,
                 "observed_s": round(self.observed_s, 6), "bound_s": self.bound_s,
                 **({} if self.input is None else {"input": self.input}),
                 "message": self.what}
@@ -70,6 +73,8 @@ class Envelope:
     dt: float
     violations: list[EnvelopeViolation] = field(default_factory=list)
     _since: dict[tuple[int, tuple], float] = field(default_factory=dict)
+    _late: set[tuple[int, float]] = field(default_factory=set)  # (machine, entry) flagged
+    _last: list = field(default_factory=list)  # the successors of the current state
 
     def __post_init__(self) -> None:
         decl = self.protocol.time
@@ -97,6 +102,7 @@ class Envelope:
                 for mv in st.moves:
                     now.add((mv.machine, (msg.channel, msg.src, msg.dst)))
         self._since = {k: self._since.get(k, t) for k in now}
+        self._last = successors
 
     def observe(self, t: float, index: int, step: Step, entered: list[float],
                 successors: list, received: list[tuple[Message, float, float]]) -> None:
@@ -107,36 +113,12 @@ class Envelope:
             return
         tick = self.tick
         assert tick is not None
-        if step.moves:
+        for st, _ in successors:  # delayed inputs enabled since the last step
+            if st.cause == "input" and st.input in self.delays:
+                self._input(t, index, st, st == step, entered)
+        if step.cause == "timeout":
             m = step.moves[0].machine
-            elapsed = t - entered[m]
-            src = step.moves[0].src
-            if step.cause == "input" and step.input in self.delays:
-                lo, hi = self.delays[step.input]
-                if elapsed > hi + EPS:
-                    self._add(t, index, m, "input_late", elapsed, hi,
-                              f"{step.input} {elapsed:.2f} s after entering {src} "
-                              f"(declared {lo:g}-{hi:g} s)", step.input)
-                elif elapsed < lo - EPS:
-                    self._add(t, index, m, "input_early", elapsed, lo,
-                              f"{step.input} {elapsed:.2f} s after entering {src} "
-                              f"(declared {lo:g}-{hi:g} s)", step.input)
-            if step.cause == "timeout":
-                self._timeout(t, index, m, src, elapsed, tick)
-        for mv in step.moves:  # left a state whose delayed input was overdue, without it
-            if mv.src == mv.dst or (step.cause == "input" and mv is step.moves[0]):
-                continue
-            elapsed = t - entered[mv.machine]
-            for st, _ in successors:
-                if st.cause == "input" and st.input in self.delays and \
-                        st.moves[0].machine == mv.machine:
-                    lo, hi = self.delays[st.input]
-                    if elapsed > hi + EPS:
-                        self._add(t, index, mv.machine, "input_late", elapsed, hi,
-                                  f"no {st.input} within {hi:g} s of entering {mv.src}: "
-                                  f"left it after {elapsed:.2f} s "
-                                  f"(declared {lo:g}-{hi:g} s)", st.input)
-                    break
+            self._timeout(t, index, m, step.moves[0].src, t - entered[m], tick)
         for msg, sent, arrived in received:
             latency = arrived - sent
             if latency > tick + EPS:
@@ -144,15 +126,35 @@ class Envelope:
                           f"{msg.signal} {msg.src}->{msg.dst} via {msg.channel} arrived "
                           f"{latency:.2f} s after it was sent (tick {tick:g} s)")
 
+    def _input(self, t: float, index: int, st: Step, applied: bool,
+               entered: list[float]) -> None:
+        m, src = st.moves[0].machine, st.moves[0].src
+        lo, hi = self.delays[st.input]
+        elapsed = t - entered[m]
+        declared = f"(declared {lo:g}-{hi:g} s)"
+        if elapsed > hi + EPS and (m, entered[m]) not in self._late:
+            self._late.add((m, entered[m]))
+            self._add(t, index, m, "input_late", elapsed, hi,
+                      f"{st.input} {elapsed:.2f} s after entering {src} {declared}"
+                      if applied else f"no {st.input} within {hi:g} s of entering {src}: "
+                      f"still enabled, not taken, after {elapsed:.2f} s {declared}", st.input)
+        elif applied and elapsed < lo - EPS:
+            self._add(t, index, m, "input_early", elapsed, lo,
+                      f"{st.input} {elapsed:.2f} s after entering {src} {declared}", st.input)
+
+    def finish(self, t: float, entered: list[float]) -> None:
+        """At the end of the run: delayed inputs still enabled past their bound."""
+        if self.timed:
+            for st, _ in self._last:
+                if st.cause == "input" and st.input in self.delays:
+                    self._input(t, -1, st, False, entered)
+
     def _timeout(self, t: float, index: int, m: int, src: str, elapsed: float,
                  tick: float) -> None:
         duration = self.net.machines[m].template.state(src).timeout
         assert duration is not None
         if elapsed < duration - EPS:
             self._add(t, index, m, "timeout_early", elapsed, duration,
-                      f"timeout of {src} after {elapsed:.2f} s (declared {duration:g} s)")
-        elif elapsed > duration + self.dt + EPS:
-            self._add(t, index, m, "timeout_late", elapsed, duration,
                       f"timeout of {src} after {elapsed:.2f} s (declared {duration:g} s)")
         waited = [(t - since, q) for (mm, q), since in self._since.items() if mm == m]
         if waited:
@@ -205,7 +207,6 @@ def envelope_line(env: dict) -> str:
     v = env["violations"]
     words = {"message_latency": ("message", "messages", f"later than {tick:g} s"),
              "timeout_early": ("timeout", "timeouts", "before its duration"),
-             "timeout_late": ("timeout", "timeouts", "after its duration"),
              "timeout_over_receive": ("timeout", "timeouts",
                                       f"over a message receivable for more than {tick:g} s")}
     for kind, (one, many, text) in words.items():

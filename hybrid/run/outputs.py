@@ -59,7 +59,8 @@ def write_timeseries(res: SimResult, path: Path) -> None:
 
 def event_records(res: SimResult) -> list[dict]:
     """One record per machine move (or per lost message) of every applied step, and after a
-    step one per envelope violation it caused (``trigger`` "envelope")."""
+    step one per envelope violation found at it (``trigger`` "envelope"; those found at the end
+    of the run come last, with ``step`` null)."""
     net = res.net
     out: list[dict] = []
     outside: dict[int, list[dict]] = {}
@@ -68,7 +69,7 @@ def event_records(res: SimResult) -> list[dict]:
     for a in res.applied:
         out += _step_records(net, a)
         out += outside.get(a.index, [])
-    return out
+    return out + outside.get(-1, [])  # found at the end of the run
 
 
 def _step_records(net: object, a: Applied) -> list[dict]:

@@ -358,6 +358,7 @@ class Simulation:
             interrupted = True
         wall = time.perf_counter() - wall
         t_end = fs.k * dt
+        self.envelope.finish(t_end, self.runtime.entered)
         for v in range(n):  # close open intervals
             if not math.isnan(self.search_since[v]):
                 self.search_time[v] += t_end - self.search_since[v]
