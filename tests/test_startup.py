@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import importlib
 import json
-import re
-import signal
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+
+from tests.interrupts import ctrl_c_while_importing
 
 ROOT = Path(__file__).resolve().parent.parent
 HEAVY = ("numba", "scipy", "networkx", "numpy")
@@ -77,21 +77,7 @@ def test_hybrid_cli_exit_codes_are_the_shared_ones() -> None:
 def test_hybrid_ctrl_c_while_the_modules_load_is_one_line_and_exit_130(tmp_path: Path) -> None:
     """`python -X importtime` reports each import on stderr as it ends: Ctrl-C is sent when a
     numpy module is reported (the simulator's modules loading)."""
-    p = subprocess.Popen([sys.executable, "-X", "importtime", "-m", "hybrid.cli", "simulate",
-                          "example", "--out", str(tmp_path / "run"), "--no-plots"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    try:
-        for line in p.stderr:
-            if re.search(r"\|\s+numpy\.", line):
-                p.send_signal(signal.SIGINT)
-                break
-        else:
-            pytest.fail("numpy was never imported")
-        out, err = p.communicate(timeout=120)
-    finally:
-        p.kill()
-        p.wait()
-    said = [x for x in err.splitlines() if not x.startswith("import time:")]
-    assert p.returncode == 130, (p.returncode, err[-2000:])
+    code, _, said = ctrl_c_while_importing(["-m", "hybrid.cli", "simulate", "example", "--out",
+                                             str(tmp_path / "run"), "--no-plots"], "numpy", ROOT)
+    assert code == 130, (code, said)
     assert said == ["hybrid simulate: interrupted"], said

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.interrupts import ctrl_c_while_importing
+
 ROOT = Path(__file__).resolve().parents[2]
 ACS = str(ROOT / "examples" / "protocols" / "acs_v2.yaml")
 MAIN = "import sys; from fsmspec.cli.main import main; sys.exit(main(sys.argv[1:]))"
@@ -102,23 +104,10 @@ def test_ctrl_c_while_the_modules_load_is_one_line_and_exit_3() -> None:
     """Regression: Ctrl-C while `fsmspec check` imported its modules (numba, scipy) printed
     Python's traceback and exit -2. `python -X importtime` reports each import on stderr as it
     ends: Ctrl-C is sent when a numba module is reported, numba's import still under way."""
-    p = subprocess.Popen([sys.executable, "-X", "importtime", "-c", MAIN, "check", ACS, "-n", "2"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
-                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    try:
-        for line in p.stderr:
-            if re.search(r"\|\s+numba\.", line):
-                p.send_signal(signal.SIGINT)
-                break
-        else:
-            pytest.fail("numba was never imported")
-        out, err = p.communicate(timeout=120)
-    finally:
-        p.kill()
-        p.wait()
-    said = [x for x in err.splitlines() if not x.startswith("import time:")]
-    assert p.returncode == 3, (p.returncode, err[-2000:])
+    code, out, said = ctrl_c_while_importing(["-c", MAIN, "check", ACS, "-n", "2"], "numba", ROOT)
+    assert code == 3, (code, said)
     assert said == ["fsmspec check: stopped by Ctrl-C before a verdict"], said
+    assert out == ""
     assert out == ""
 
 

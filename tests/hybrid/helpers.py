@@ -1,14 +1,32 @@
-"""Shared helpers for the hybrid tests: a single-vehicle closed loop built from package kernels."""
+"""Shared helpers for the hybrid tests: a single-vehicle closed loop built from package kernels,
+and the same computation run as plain Python (HYBRID_NO_JIT=1) for the bit-for-bit comparisons."""
 
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 
 from hybrid.vehicle.control import SurgeController, YawLQR, yaw_moment
 from hybrid.vehicle.dynamics import ALLOC_YAW_PRIORITY, allocate, rk4_step
 from hybrid.vehicle.presets import VehicleParams
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run_pure_python(module: str, function: str) -> np.ndarray:
+    """`module.function()` (an array of floats) computed in a fresh interpreter with the JIT
+    off (HYBRID_NO_JIT=1), every float carried exactly (hex)."""
+    env = dict(os.environ, HYBRID_NO_JIT="1", PYTHONPATH=str(ROOT))
+    code = (f"from {module} import {function} as r; "
+            "print(' '.join(float(v).hex() for v in r()))")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
+                         text=True, check=True, timeout=300)
+    return np.array([float.fromhex(v) for v in out.stdout.split()])
 
 
 def heading_step(params: VehicleParams, ctrl: YawLQR, step: float, u0: float = 0.5,

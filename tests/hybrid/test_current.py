@@ -6,9 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +17,7 @@ from hybrid.run.outputs import CURRENT_COLUMNS, metrics, timeseries_columns
 from hybrid.run.simulate import simulate
 from hybrid.scenario.loader import DATA, load_scenario
 from hybrid.vehicle.current import CurrentStream, GaussMarkovCurrent, current_rng
+from tests.hybrid.helpers import run_pure_python
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = (DATA / "example.scenario.yaml").read_text(encoding="utf-8").replace(
@@ -116,12 +114,7 @@ def _kernel_run() -> np.ndarray:
 
 @pytest.mark.skipif(not JIT_ENABLED, reason="compiled kernels not active")
 def test_compiled_varying_current_identical_to_pure_python() -> None:
-    env = dict(os.environ, HYBRID_NO_JIT="1", PYTHONPATH=str(ROOT))
-    code = ("from tests.hybrid.test_current import _kernel_run as r; "
-            "print(' '.join(float(v).hex() for v in r()))")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
-                         text=True, check=True, timeout=300)
-    pure = np.array([float.fromhex(v) for v in out.stdout.split()])
+    pure = run_pure_python("tests.hybrid.test_current", "_kernel_run")
     assert np.array_equal(pure, _kernel_run())
 
 

@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -22,7 +19,7 @@ from hybrid.vehicle.dynamics import (
     thruster_state,
 )
 from hybrid.vehicle.presets import FAROL, FAROL_DSOR
-from tests.hybrid.helpers import settling_time
+from tests.hybrid.helpers import run_pure_python, settling_time
 
 ROOT = FsPath(__file__).resolve().parents[2]
 STEP = math.radians(30.0)
@@ -131,12 +128,7 @@ def _formation_run() -> np.ndarray:
 
 @pytest.mark.skipif(not JIT_ENABLED, reason="compiled kernels not active")
 def test_compiled_thrusters_identical_to_pure_python() -> None:
-    env = dict(os.environ, HYBRID_NO_JIT="1", PYTHONPATH=str(ROOT))
-    code = ("from tests.hybrid.test_thrusters import _formation_run as r; "
-            "print(' '.join(float(v).hex() for v in r()))")
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True,
-                         text=True, check=True, timeout=300)
-    pure = np.array([float.fromhex(v) for v in out.stdout.split()])
+    pure = run_pure_python("tests.hybrid.test_thrusters", "_formation_run")
     fast = _formation_run()
     assert np.array_equal(pure, fast)
 
