@@ -235,8 +235,7 @@ def channel_access(st: AcousticState, rng: np.random.Generator, src: int, t: flo
     (default 8 backoff). :func:`access_result` adapts cw to the outcome. All draws come from
     ``rng``.
     """
-    cap = 8.0 * backoff if backoff_max is None else backoff_max
-    cw = st.cw[src] if st.cw[src] > 0.0 else backoff
+    cw, cap = _window(st, src, backoff, backoff_max)
     start = max(t, st.busy_until(src)) + cw * rng.random()
     if not carrier_sense:
         return start
@@ -255,9 +254,16 @@ def access_result(st: AcousticState, src: int, ok: bool, backoff: float,
     """Binary exponential back-off: src's window doubles after a packet its addressee did not
     decode (up to ``backoff_max``, default 8 backoff) and returns to ``backoff`` after one it
     did (the MAC is told the outcome, as a link-layer acknowledgement would)."""
-    cap = 8.0 * backoff if backoff_max is None else backoff_max
-    cw = st.cw[src] if st.cw[src] > 0.0 else backoff
+    cw, cap = _window(st, src, backoff, backoff_max)
     st.cw[src] = backoff if ok else min(2.0 * cw, cap)
+
+
+def _window(st: AcousticState, src: int, backoff: float,
+            backoff_max: float | None) -> tuple[float, float]:
+    """src's back-off window now (``backoff`` before its first outcome) and its cap (default
+    8 backoff)."""
+    cap = 8.0 * backoff if backoff_max is None else backoff_max
+    return (st.cw[src] if st.cw[src] > 0.0 else backoff), cap
 
 
 # ----------------------------------------------------------------------------- optical
