@@ -20,6 +20,8 @@ if TYPE_CHECKING:
 
 PROPERTIES = ("deadlock", "invariants", "livelock")
 SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first search
+EXIT_CODE = {"holds": 0, "violated": 1, "inconclusive": 3}  # as the command line's
+VERDICT = {code: verdict for verdict, code in EXIT_CODE.items()}
 
 
 @dataclass(frozen=True)
@@ -52,7 +54,7 @@ class CheckReport:
 
     @property
     def exit_code(self) -> int:
-        return {"holds": 0, "violated": 1, "inconclusive": 3}[self.verdict]
+        return EXIT_CODE[self.verdict]
 
     @property
     def counterexample(self) -> Counterexample | None:
@@ -81,7 +83,7 @@ class CheckResult:
 
     @property
     def verdict(self) -> str:
-        return {0: "holds", 1: "violated", 3: "inconclusive"}[self.exit_code]
+        return VERDICT[self.exit_code]
 
     @property
     def violation(self) -> CheckReport | None:

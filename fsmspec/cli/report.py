@@ -7,7 +7,7 @@ import json
 import sys
 
 from fsmspec.checks.compose.safety import applicability
-from fsmspec.checks.report import worst_exit_code
+from fsmspec.checks.report import CheckResult, worst_exit_code
 from fsmspec.checks.symmetry.safety import symmetry_stats_line
 from fsmspec.cli.traceout import write_trace_out
 from fsmspec.output.tracetext import format_table, trace_json
@@ -227,8 +227,7 @@ def print_json(args, name: str, reports) -> None:
     verdict of all runs together, and `runs`, one object per search (a team size, a topology
     and the properties of that search), each with its counterexample when it has one
     (fsmspec/cli/check_output.schema.json)."""
-    verdict = {0: "holds", 1: "violated", 3: "inconclusive"}[
-        worst_exit_code(r.exit_code for _, _, r in reports)]
+    verdict = CheckResult(tuple(r for _, _, r in reports)).verdict
     runs = [{"vehicles": n, "topology": t, **result_dict(r, args),
              **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
              **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
