@@ -61,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, help="random seed (acoustic losses, choices)")
     s.add_argument("--duration", type=float, help="simulated seconds")
     s.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    s.add_argument("--ideal", metavar="PARTS",
+                   help="idealise the world, replacing the scenario's `ideal`: all, none, or a "
+                   "comma list of thrusters, navigation, acoustic")
     s.set_defaults(func=cmd_simulate)
     ls = sub.add_parser("list", help="list the built-in scenarios")
     ls.set_defaults(func=cmd_list)
@@ -212,7 +215,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from hybrid.run.writes import WriteError, check_not_input, make_folder
     from hybrid.scenario.loader import load_scenario
 
-    sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed)
+    ideal = None if args.ideal is None else {"all": True, "none": False}.get(
+        args.ideal, args.ideal.split(","))
+    sc = load_scenario(args.scenario, ideal).with_overrides(args.protocol, args.duration,
+                                                            args.seed)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"
     check_not_input([(out / f, "--out") for f in RUN_FILES]
                     + [(out / "plots" / f, "--out") for f in PLOT_FILES],

@@ -41,7 +41,7 @@ except ImportError:  # pragma: no cover - exercised only without numba
 # cached kernel is dropped when any of them changes (verify.jitcache explains why).
 KERNEL_MODULES = ("numerics", "vehicle/presets", "vehicle/dynamics", "vehicle/control",
                   "vehicle/guidance", "vehicle/paths", "team/estimators", "team/consensus",
-                  "comms/channels", "team/formation")
+                  "comms/channels", "team/formation", "vehicle/navigation", "vehicle/current")
 _refreshed: set[str] = set()
 
 

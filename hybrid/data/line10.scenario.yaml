@@ -24,7 +24,7 @@ vehicles:
 graph: ring
 estimators: {strategy: acs, th: 0.02, delay_compensation: true}
 coordination: {u_f: 0.5, K_u: 0.1, K_sn: 110, u_min: 0.0, u_max: 1.0, form: laplacian}
-control: {surge_gain: 1.0, v_max: 1.0, r_max: 0.4, psi_max: 0.15, sway_feedback: false}
+control: {surge_gain: 1.0, v_max: 1.0, sway_feedback: false}
 guidance: {mode: ilos, delta: 5, sigma: 0.5}
 acoustic: {sound_speed: 1500, bitrate: 640, packet_bits: 512, range: 2000, p_loss: 0.05,
            loss_model: snr, half_duplex: true, collisions: true,

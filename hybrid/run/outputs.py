@@ -27,11 +27,14 @@ BASE_COLUMNS = ("t", "vehicle", "x", "y", "psi", "u", "v", "r", "s", "S", "y_e",
 
 
 CURRENT_COLUMNS = ("current_north", "current_east")  # only when the current varies
+NAV_COLUMNS = ("x_hat", "y_hat", "psi_hat", "u_hat", "v_hat", "r_hat")  # with navigation on
 
 
-def timeseries_columns(n: int, varying_current: bool = False) -> list[str]:
+def timeseries_columns(n: int, varying_current: bool = False,
+                       navigation: bool = False) -> list[str]:
     return (list(BASE_COLUMNS) + [f"est_{j}" for j in range(n)] + [f"own_{j}" for j in range(n)]
-            + list(CURRENT_COLUMNS if varying_current else ()))
+            + list(CURRENT_COLUMNS if varying_current else ())
+            + list(NAV_COLUMNS if navigation else ()))
 
 
 def timeseries_array(res: SimResult) -> np.ndarray:
@@ -47,12 +50,15 @@ def timeseries_array(res: SimResult) -> np.ndarray:
     cols += [res.own[:, :, j].ravel() for j in range(n)]
     if res.current is not None:
         cols += [np.repeat(res.current[:, c], n) for c in range(2)]
+    if res.nav is not None:
+        cols += [res.nav[:, :, k].ravel() for k in range(6)]
     return np.column_stack(cols)
 
 
 def write_timeseries(res: SimResult, path: Path) -> None:
     data = timeseries_array(res)
-    header = ",".join(timeseries_columns(res.X.shape[1], res.current is not None))
+    header = ",".join(timeseries_columns(res.X.shape[1], res.current is not None,
+                                         res.nav is not None))
     fmt = ["%.2f", "%d"] + ["%.9g"] * (data.shape[1] - 2)
     np.savetxt(path, data, delimiter=",", header=header, comments="", fmt=fmt)
 
@@ -158,6 +164,8 @@ def metrics(res: SimResult) -> dict:
                                     for m, since in sorted(res.blocked.items())},
         "vehicles": per_vehicle,
         "envelope": envelope_metrics(res.envelope),
+        "ideal": sorted(sc.ideal),
+        "navigation_error": navigation_metrics(res, after),
         **({} if res.current is None else {"current_m_s": current_stats(res.current)}),
         "wall_time_s": res.wall_s,
     }
@@ -169,6 +177,18 @@ def envelope_metrics(env: Envelope | None) -> dict:
     if env is None:
         return {"held": None, "reason": "the run was not checked", "violations": {}}
     return env.as_json()
+
+
+def navigation_metrics(res: SimResult, after: np.ndarray) -> dict | None:
+    """How far the vehicles' navigation estimate was from the truth (after convergence):
+    position [m], heading [deg], speed over ground [m/s]; None with ideal navigation."""
+    if res.nav is None:
+        return None
+    X, N = res.X[after], res.nav[after]
+    dpsi = np.degrees(np.angle(np.exp(1j * (N[..., 2] - X[..., 2]))))
+    return {"position_m": _stats(np.hypot(N[..., 0] - X[..., 0], N[..., 1] - X[..., 1])),
+            "heading_deg": _stats(dpsi),
+            "yaw_rate_rad_s": _stats(N[..., 5] - X[..., 5])}
 
 
 def current_stats(vc: np.ndarray) -> dict:

@@ -44,14 +44,7 @@ from hybrid.comms.monitor import MonitorViolation, Violation
 from hybrid.comms.runtime import Applied, Packet, ProtocolRuntime
 from hybrid.scenario.loader import Scenario
 from hybrid.team.estimators import EstimatorConfig
-from hybrid.team.formation import (
-    NO_CURRENT,
-    NZ,
-    Z_SN,
-    Formation,
-    FormationConfig,
-    formation_kernel,
-)
+from hybrid.team.formation import NO_CURRENT, NZ, Z_SN, Formation, FormationConfig
 from hybrid.vehicle.current import CurrentStream, current_rng
 
 MODEM = "modem"
@@ -87,6 +80,9 @@ class SimResult:
     current: np.ndarray | None = None
     #: the run checked against the protocol's declared timing (hybrid/comms/envelope.py)
     envelope: Envelope | None = None
+    #: (m, n, 6) the navigation estimate [x, y, psi, u, v, r] (u, v over ground); None: ideal
+    #: navigation (the vehicles read their true state). X and Z are the true state's.
+    nav: np.ndarray | None = None
 
 
 class Simulation:
@@ -104,10 +100,12 @@ class Simulation:
             estimators=EstimatorConfig(sc.strategy, rate=sc.consensus.nominal_rate, th=sc.th,
                                        delay_compensation=sc.delay_compensation),
             dt=sc.step, current=sc.current, surge_gain=sc.surge_gain, bryson=sc.bryson,
-            sway_feedback=sc.sway_feedback, allocation=sc.allocation)
+            sway_feedback=sc.sway_feedback, allocation=sc.allocation,
+            navigation=sc.navigation, seed=sc.seed)
         self.form = Formation.build(cfg)
         self.fs = self.form.initial_state(s0=[v.s0 for v in sc.vehicles])
         self.fs.X[:, 3] = [v.speed for v in sc.vehicles]
+        self.form.start_navigation(self.fs)
         # the thrusters hold the cruise thrust of each vehicle's own starting speed (not u_f's)
         self.fs.TH = self.form.cruise_thrusters(self.fs.X)
         self.bank = self.fs.bank
@@ -276,7 +274,7 @@ class Simulation:
         forth at the rotation rate: its estimate of the initiator is the one that crossed th.
         The initiator steps through the beam positions (centre first), one per ``dwell``.
         """
-        o, X, dt = self.sc.optical, self.fs.X, self.sc.step
+        o, X, dt = self.sc.optical, self.fs.XN, self.sc.step  # pointing from the estimate
         K_sn = self.sc.consensus.K_sn
         for v in range(self.n):
             p = self.target[v]
@@ -308,6 +306,8 @@ class Simulation:
         rec_own = np.full((m, n, n), np.nan)
         cur = self.current
         rec_vc = None if cur is None else np.zeros((m, 2))
+        filtered = fs.XN is not fs.X
+        rec_nav = np.zeros((m, n, 6)) if filtered else None
         link = form.A != 0.0
         r = 0
         violation = None
@@ -319,7 +319,10 @@ class Simulation:
                 t = k * dt
                 self._boundary(t)
                 if k % every == 0:
-                    rec_t[r], rec_X[r], rec_Z[r], rec_theta[r] = t, fs.X, fs.Z, self.theta
+                    rec_t[r], rec_X[r], rec_theta[r] = t, fs.X, self.theta
+                    rec_Z[r] = form.true_outputs(fs) if filtered else fs.Z
+                    if rec_nav is not None:
+                        rec_nav[r] = fs.XN
                     rec_est[r][link] = (bank.nbr + self.rate * t)[link]
                     own = bank.own if sc.strategy == "acs" else np.repeat(bank.own, n, axis=1)
                     rec_own[r][link] = (own + self.rate * t)[link]
@@ -340,14 +343,8 @@ class Simulation:
                 if searching:
                     stop = k + 1
                 VC = NO_CURRENT if cur is None else cur.window(k, stop - k)
-                done = formation_kernel(fs.X, fs.Z, form.P, form.C, form.G, form.seg,
-                                        form.meta, form.A, bank.nbr, own, bank.trig, fs.work,
-                                        fs.TH, k, stop - k, True, VC, k)
-                if done == 0:
-                    done = formation_kernel(fs.X, fs.Z, form.P, form.C, form.G, form.seg,
-                                            form.meta, form.A, bank.nbr, own, bank.trig,
-                                            fs.work, fs.TH, k, 1, False, VC, k)
-                fs.k += done
+                if form.advance(fs, stop - k, True, own, VC) == 0:
+                    form.advance(fs, 1, False, own, VC)
                 if searching:
                     self._modems(fs.k * dt)
         except MonitorViolation as exc:
@@ -369,7 +366,8 @@ class Simulation:
                          self.search_time, self.comm_time, self.ac_sent, self.ac_lost,
                          self.opt_sent, self.opt_recv, dict(self.blocked_since), fs.k, wall,
                          interrupted, dict(sorted(self.loss_causes.items())),
-                         None if rec_vc is None else rec_vc[:r], self.envelope)
+                         None if rec_vc is None else rec_vc[:r], self.envelope,
+                         None if rec_nav is None else rec_nav[:r])
 
 
 def simulate(scenario: Scenario, protocol: Protocol | None = None,

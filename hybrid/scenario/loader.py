@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 
@@ -37,19 +38,21 @@ from hybrid.scenario.limits import (
     too_short,
     top_speed,
 )
+from hybrid.scenario.realism import ideal_acoustic, read_ideal, read_navigation
 from hybrid.team.consensus import ConsensusParams
 from hybrid.vehicle import paths as P
 from hybrid.vehicle.control import DEFAULT_PSI_MAX, DEFAULT_R_MAX, DEFAULT_SURGE_GAIN, DEFAULT_V_MAX
 from hybrid.vehicle.current import GaussMarkovCurrent
 from hybrid.vehicle.guidance import GuidanceParams
+from hybrid.vehicle.navigation import Navigation
 from hybrid.vehicle.presets import DEFAULT_PRESET, PRESETS, VehicleParams
-from textio.errors import Collector, did_you_mean
+from textio.errors import Collector, Location, did_you_mean
 from textio.yamlload import Node
 
 DATA = FsPath(__file__).resolve().parents[1] / "data"
 TOP_KEYS = ("scenario", "description", "protocol", "vehicles", "path", "graph", "estimators",
             "coordination", "control", "guidance", "acoustic", "optical", "current", "duration",
-            "step", "seed", "output")
+            "step", "seed", "output", "navigation", "ideal")
 PARAM_KEYS = tuple(f.name for f in dataclasses.fields(VehicleParams) if f.name not in
                    ("name", "source"))
 PATH_KEYS = {"race_track": ("straight", "radius"), "line": ("length",), "circle": ("radius",),
@@ -110,6 +113,8 @@ class Scenario:
     sample_every: float
     converged_after_given: float | None  # output.converged_after; None: the default below
     current_variation: GaussMarkovCurrent | None = None  # None: current is constant
+    navigation: Navigation | None = None  # None: the vehicles read their true state
+    ideal: frozenset[str] = frozenset()  # the parts of the world idealised (realism.IDEAL_PARTS)
 
     @property
     def converged_after(self) -> float:
@@ -180,11 +185,21 @@ def scenario_path(name_or_path: str | FsPath) -> FsPath:
     return builtin_scenarios().get(str(name_or_path), FsPath(name_or_path))
 
 
-def load_scenario(name_or_path: str | FsPath) -> Scenario:
-    """Load a built-in scenario by name, or a scenario file; raises SpecError when invalid."""
+def load_scenario(name_or_path: str | FsPath,
+                  ideal: bool | Sequence[str] | None = None) -> Scenario:
+    """Load a built-in scenario by name, or a scenario file; raises SpecError when invalid.
+
+    ``ideal`` replaces the file's ``ideal`` key (docs/scenarios.md): True, False or a list of
+    the parts to idealise (``hybrid simulate --ideal``)."""
     path = scenario_path(name_or_path)
     out = Collector(str(path))
     root, _ = read_yaml(path, out, "a scenario file")
+    if ideal is not None and root is not None and root.is_map:
+        where = Location("<command line>", 1, 1)
+        value = Node(ideal, where) if isinstance(ideal, bool) else \
+            Node([Node(str(x), where) for x in ideal], where)
+        root = Node({**root.value, "ideal": value}, root.loc,
+                    {**(root.key_locs or {}), "ideal": where})
     scenario = None if root is None else scenario_from_node(root, path, out)
     out.raise_if_errors()
     assert scenario is not None
@@ -236,10 +251,11 @@ class _Loader:
         proto = f.string(proto_node, "protocol", "acs")
         protocol_file = resolve_protocol(proto, self.path.parent, proto_node, self.out,
                                          "protocol")
+        ideal = read_ideal(f, r.get("ideal"))
         before = len(self.out.items)
         consensus, speeds = self.coordination(r.get("coordination"))
         speeds_ok = len(self.out.items) == before
-        vehicles = self.vehicles(r.get("vehicles"), consensus.u_f)
+        vehicles = self.vehicles(r.get("vehicles"), consensus.u_f, "thrusters" in ideal)
         before = len(self.out.items)
         self.formation_speeds(r.get("coordination"), speeds, vehicles, r.get("vehicles"))
         speeds_ok = speeds_ok and len(self.out.items) == before
@@ -268,6 +284,8 @@ class _Loader:
             L.yaw_designs(f, self.yaw_cases, r.get("coordination"), ctl, consensus.u_f,
                           bryson, sway)
         acoustic, bits, backoff, backoff_max, csma, expiry = self.acoustic(r.get("acoustic"))
+        if "acoustic" in ideal:
+            acoustic = ideal_acoustic(acoustic)
         optical, dwell = self.optical(r.get("optical"))
         outn = f.mapping(r.get("output"), "output", ("sample_every", "converged_after"))
         current = self.varying_current(r.get("current"))
@@ -303,9 +321,11 @@ class _Loader:
             duration=duration, step=step, seed=f.integer(r.get("seed"), "seed", 1, lo=0),
             sample_every=sample,
             converged_after_given=None if get(outn, "converged_after") is None else f.number(
-                get(outn, "converged_after"), "output.converged_after", 0.0, lo=0.0))
+                get(outn, "converged_after"), "output.converged_after", 0.0, lo=0.0),
+            navigation=read_navigation(f, r.get("navigation"), ideal), ideal=ideal)
 
-    def vehicles(self, node: Node | None, u_f: float) -> tuple[VehicleSpec, ...]:
+    def vehicles(self, node: Node | None, u_f: float,
+                 ideal_thrusters: bool = False) -> tuple[VehicleSpec, ...]:
         f = self.f
         items = f.seq(node, "vehicles")
         if node is not None and node.is_seq and not items:
@@ -321,14 +341,17 @@ class _Loader:
             v = f.mapping(item, p, ("name", "preset", "params", "offset", "start"))
             preset_name = f.choice(get(v, "preset"), f"{p}.preset", tuple(PRESETS),
                                    DEFAULT_PRESET)
-            params = PRESETS[preset_name]
+            preset = PRESETS[preset_name]
+            params = preset
             pn = f.mapping(get(v, "params"), f"{p}.params", PARAM_KEYS)
             if pn is not None:
                 over = {key: f.number(pn.get(key), f"{p}.params.{key}", getattr(params, key))
                         for key in pn.value if key in PARAM_KEYS}  # others: reported above
                 params = dataclasses.replace(params, name=f"{params.name}*", **over)
+            if ideal_thrusters:  # `ideal: [thrusters]`: whatever the preset and params say
+                preset, params = preset.with_ideal_thrusters(), params.with_ideal_thrusters()
             if pn is None or L.vehicle_params(f, pn, p, params):
-                self.yaw_cases.append(YawCase(params, PRESETS[preset_name], p, item, pn))
+                self.yaw_cases.append(YawCase(params, preset, p, item, pn))
             st = f.mapping(get(v, "start"), f"{p}.start", ("s", "speed"))
             name = f.string(get(v, "name"), f"{p}.name", f"v{k}")
             if name in seen:

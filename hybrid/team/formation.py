@@ -40,6 +40,14 @@ from hybrid.vehicle.dynamics import (
     thruster_step,
 )
 from hybrid.vehicle.guidance import GuidanceParams, cross_track_error, guidance
+from hybrid.vehicle.navigation import (
+    Navigation,
+    NoiseStream,
+    initial_filter,
+    navigation_rng,
+    navigation_step,
+    start_estimate,
+)
 from hybrid.vehicle.paths import (
     SRS,
     Path,
@@ -58,10 +66,11 @@ NZ = 10
 C_KV, C_KR, C_KPSI, C_KSURGE = range(4)
 # Entries of the global parameter vector G.
 (G_DT, G_UF, G_KU, G_KSN, G_UMIN, G_UMAX, G_FORM, G_DELTA, G_SIGMA, G_GMODE, G_WBACK,
- G_WAHEAD, G_ALLOC, G_VCX, G_VCY, G_EST, G_RATE, G_TH, G_LANEFF) = range(19)
-NG = 19
+ G_WAHEAD, G_ALLOC, G_VCX, G_VCY, G_EST, G_RATE, G_TH, G_LANEFF, G_NAV) = range(20)
+NG = 20
 _ALLOC = {"yaw_priority": ALLOC_YAW_PRIORITY, "clip": ALLOC_CLIP}
 NO_CURRENT = np.zeros((0, 2))  # formation_kernel's VC for a constant current
+NO_NOISE = np.zeros((0, 0, 0))  # formation_kernel's W with ideal navigation
 
 
 @jit
@@ -93,13 +102,17 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
                      seg: np.ndarray, meta: np.ndarray, A: np.ndarray, nbr: np.ndarray,
                      own: np.ndarray, trig: np.ndarray, work: np.ndarray, TH: np.ndarray,
                      k0: int, n_steps: int, stop_on_trigger: bool,
-                     VC: np.ndarray, vc0: int) -> int:
+                     VC: np.ndarray, XN: np.ndarray, NS: np.ndarray, NQ: np.ndarray,
+                     W: np.ndarray) -> int:
     """Advance up to ``n_steps`` steps from step index ``k0``; returns the steps taken.
 
-    Entry assumption: Z outputs are current for X at t = k0 dt.  With ``stop_on_trigger`` the
-    call returns as soon as an estimator trigger is set at the current time (possibly 0 steps).
-    ``VC`` (m, 2): a time-varying ocean current, row ``k - vc0`` held over step k (it must cover
-    steps k0 .. k0 + n_steps - 1); empty (``NO_CURRENT``): the constant G[G_VCX], G[G_VCY].
+    Entry assumption: Z outputs are current for the estimate XN at t = k0 dt.  With
+    ``stop_on_trigger`` the call returns as soon as an estimator trigger is set at the current
+    time (possibly 0 steps). ``VC`` (m, 2): a time-varying ocean current, row ``k - k0`` held
+    over step k (it must cover steps k0 .. k0 + n_steps - 1); empty (``NO_CURRENT``): the
+    constant G[G_VCX], G[G_VCY]. Controllers and outputs read ``XN``, the navigation estimate
+    (hybrid.vehicle.navigation), the dynamics ``X``: with ideal navigation (G[G_NAV] 0) XN is
+    X itself; otherwise every step runs the filters with sensor normals ``W[k - k0]``.
     """
     n = X.shape[0]
     dt = G[G_DT]
@@ -119,11 +132,12 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
         if compute_triggers(est, own, A, Z[:, Z_SN], rate, t, th, trig) and stop_on_trigger:
             return 0
     varying = VC.shape[0] > 0
+    filtered = G[G_NAV] != 0.0
     for k in range(n_steps):
         t = (k0 + k) * dt
         if varying:
-            vcx = VC[k0 + k - vc0, 0]
-            vcy = VC[k0 + k - vc0, 1]
+            vcx = VC[k, 0]
+            vcy = VC[k, 1]
         for i in range(n):
             S[i] = Z[i, Z_SN]
             u_ff[i] = Z[i, Z_UFF]
@@ -135,10 +149,10 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
         for i in range(n):
             psi_ref, y_int = guidance(gmode, Z[i, Z_ALPHA], Z[i, Z_YE], Z[i, Z_YINT],
                                       G[G_DELTA], G[G_SIGMA], dt)
-            tau_r = yaw_moment(C[i, C_KV], C[i, C_KR], C[i, C_KPSI], X[i, 4], X[i, 5],
-                               X[i, 2], psi_ref)
+            tau_r = yaw_moment(C[i, C_KV], C[i, C_KR], C[i, C_KPSI], XN[i, 4], XN[i, 5],
+                               XN[i, 2], psi_ref)
             p = P[i]
-            tau_u = surge_force(C[i, C_KSURGE], p[0], -p[5], -p[4], X[i, 3], u_ref[i], 0.0)
+            tau_u = surge_force(C[i, C_KSURGE], p[0], -p[5], -p[4], XN[i, 3], u_ref[i], 0.0)
             f_ps, f_sb = allocate(tau_u, tau_r, p[P_ARM], p[P_FMAX], alloc_mode)
             thruster_step(X, i, TH, f_ps, f_sb, p, vcx, vcy, dt, k0 + k)
             Z[i, Z_YINT] = y_int
@@ -146,7 +160,9 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
             Z[i, Z_UREF] = u_ref[i]
             Z[i, Z_FPS] = f_ps
             Z[i, Z_FSB] = f_sb
-        update_outputs(X, Z, G, seg, meta)
+        if filtered:
+            navigation_step(X, XN, NS, NQ, W, k, k0 + k, vcx, vcy, dt)
+        update_outputs(XN, Z, G, seg, meta)
         if est != EST_EXACT:
             fired = compute_triggers(est, own, A, Z[:, Z_SN], rate, t + dt, th, trig)
             if fired and stop_on_trigger:
@@ -172,13 +188,18 @@ class FormationConfig:
     sway_feedback: bool = False
     allocation: str = "yaw_priority"
     lane_feedforward: bool = True
+    navigation: Navigation | None = None  # None: the controllers read the true state
+    seed: int = 1  # the sensors' noise (navigation_rng)
 
 
 @dataclass
 class FormationState:
     """Mutable state: vehicles X (n, 6), auxiliaries Z (n, NZ), estimators, step counter k,
-    thruster states TH (applied forces, then the delay buffer; dynamics.thruster_state).
-    Z's F_ps, F_sb columns are the commanded (allocated) forces, TH[:, 0:2] the applied ones."""
+    thruster states TH (applied forces, then the delay buffer; dynamics.thruster_state), and
+    the navigation estimate XN (n, 6) with its filter states NS and sensor noise (XN is X
+    itself with ideal navigation). Z's outputs are those of XN, what the vehicles believe;
+    :meth:`Formation.true_outputs` gives the true ones. Z's F_ps, F_sb columns are the
+    commanded (allocated) forces, TH[:, 0:2] the applied ones."""
 
     X: np.ndarray
     Z: np.ndarray
@@ -187,6 +208,9 @@ class FormationState:
     k: int = 0
     dt: float = 0.01
     TH: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    XN: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+    NS: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    noise: NoiseStream | None = None
 
     @property
     def t(self) -> float:
@@ -214,6 +238,7 @@ class Formation:
     meta: np.ndarray
     A: np.ndarray
     yaw: tuple[YawLQR, ...]
+    NQ: np.ndarray  # navigation.Navigation.packed (empty: ideal navigation)
 
     @classmethod
     def build(cls, config: FormationConfig) -> Formation:
@@ -237,9 +262,12 @@ class Formation:
         G[G_VCX], G[G_VCY] = config.current
         G[G_EST], G[G_RATE], G[G_TH] = ec.code, ec.rate, ec.th
         G[G_LANEFF] = float(config.lane_feedforward)
+        nav = config.navigation
+        G[G_NAV] = float(nav is not None)
+        NQ = np.zeros(0) if nav is None else nav.packed(config.dt)
         seg, meta = pack_paths(config.paths)
         return cls(config, pack_params(list(plist), n), C, G, seg, meta,
-                   adjacency_matrix(graph, n), yaw)
+                   adjacency_matrix(graph, n), yaw, NQ)
 
     @property
     def n(self) -> int:
@@ -265,9 +293,21 @@ class Formation:
         bank = EstimatorBank(self.config.estimators, self.A)
         state = FormationState(X, Z, bank, np.zeros((n, n + 3)), 0, self.config.dt,
                                self.cruise_thrusters(X))
-        self.refresh(state)
+        self.start_navigation(state)
         bank.initialize(state.S, 0.0)
         return state
+
+    def start_navigation(self, state: FormationState) -> None:
+        """Start the navigation estimate from the true state (after X was set from outside
+        at t = 0) and refresh the outputs."""
+        nav = self.config.navigation
+        if nav is None:
+            state.XN = state.X
+        else:
+            state.NS = initial_filter(self.n, nav)
+            state.XN = start_estimate(state.X, state.NS, self.config.current)
+            state.noise = NoiseStream(self.n, navigation_rng(self.config.seed))
+        self.refresh(state)
 
     def cruise_thrusters(self, X: np.ndarray) -> np.ndarray:
         """Thruster states of vehicles cruising straight at their surge X[:, 3] before t = 0."""
@@ -279,16 +319,28 @@ class Formation:
         return thruster_state(self.P, self.config.dt, thrust)
 
     def refresh(self, state: FormationState) -> None:
-        """Recompute outputs after X was changed from outside."""
-        update_outputs(state.X, state.Z, self.G, self.seg, self.meta)
+        """Recompute outputs (of the estimate XN) after the state was changed from outside."""
+        update_outputs(state.XN, state.Z, self.G, self.seg, self.meta)
+
+    def true_outputs(self, state: FormationState) -> np.ndarray:
+        """A copy of Z with the outputs (s, S, y_e, ...) of the true state instead of the
+        estimate's; the lane search starts from the estimate's parameter."""
+        Z = state.Z.copy()
+        if state.XN is not state.X:
+            update_outputs(state.X, Z, self.G, self.seg, self.meta)
+        return Z
 
     def advance(self, state: FormationState, n_steps: int = 1,
-                stop_on_trigger: bool = False) -> int:
-        """Advance ``state`` by up to ``n_steps``; returns steps taken (see the kernel)."""
+                stop_on_trigger: bool = False, own: np.ndarray | None = None,
+                VC: np.ndarray = NO_CURRENT) -> int:
+        """Advance ``state`` by up to ``n_steps``; returns steps taken (see the kernel).
+        ``own``: the self-estimators to trigger on (default the bank's), ``VC`` the current."""
         b = state.bank
+        W = NO_NOISE if state.noise is None else state.noise.window(state.k, n_steps)
         done = formation_kernel(state.X, state.Z, self.P, self.C, self.G, self.seg, self.meta,
-                                self.A, b.nbr, b.own, b.trig, state.work, state.TH, state.k,
-                                n_steps, stop_on_trigger, NO_CURRENT, 0)
+                                self.A, b.nbr, b.own if own is None else own, b.trig,
+                                state.work, state.TH, state.k, n_steps, stop_on_trigger, VC,
+                                state.XN, state.NS, self.NQ, W)
         state.k += done
         return done
 

@@ -3,8 +3,9 @@
 Two presets, with SNAME signs (hydrodynamic derivatives negative):
 
 * ``farol`` (default): DSOR's simulator configuration, repository dsor-isr/farol, file
-  ``farol_bringup/config/defaults/mred/sim.yaml`` (same hydrodynamics for all MEDUSA variants).
-  ``farol_dsor``: the same with DSOR's thruster lag, delay and dead zone (``actuators``).
+  ``farol_bringup/config/defaults/mred/sim.yaml`` (same hydrodynamics for all MEDUSA variants),
+  with its thruster lag, delay and dead zone (``actuators``); ``with_ideal_thrusters()`` (a
+  scenario's ``ideal: [thrusters]``) gives the same vehicle with instant thrust.
 * ``ist2013``: the "Real MEDUSA Vehicle (2013)" block of hungrepo/cooperative-path-following,
   ``CPF-Medusa/Simulation/Mylibrary.mdl``, used in IST's cooperative path-following papers.
 
@@ -159,17 +160,11 @@ FAROL = VehicleParams(
     arm=0.15,
     f_max=36.0,
     source="dsor-isr/farol, farol_bringup/config/defaults/mred/sim.yaml",
-)
-
-#: ``farol`` with DSOR's thruster lag, delay and dead zone (same sim.yaml, ``actuators``).
-#: Not the default.  Its yaw loop needs the lagged-thruster Bryson maxima (control.py): with them
-#: the example's along-path error is 0.57 m rms (ideal 0.23 m, docs/model.md §3.1, §9).
-FAROL_DSOR = replace(
-    FAROL,
-    name="farol_dsor",
+    # DSOR's thrusters (same sim.yaml, ``actuators``); the yaw loop is designed for them with
+    # the lagged-thruster Bryson maxima (control.default_maxima, docs/model.md §3.1)
     thruster_pole=DSOR_THRUSTER_POLE,
     thruster_delay=DSOR_THRUSTER_DELAY,
-    thruster_dead_zone=FAROL.f_max * DSOR_DEAD_ZONE_INPUT**2,
+    thruster_dead_zone=36.0 * DSOR_DEAD_ZONE_INPUT**2,
 )
 
 IST2013 = VehicleParams(
@@ -191,8 +186,7 @@ IST2013 = VehicleParams(
     "(Real MEDUSA Vehicle (2013))",
 )
 
-PRESETS: dict[str, VehicleParams] = {"farol": FAROL, "ist2013": IST2013,
-                                     "farol_dsor": FAROL_DSOR}
+PRESETS: dict[str, VehicleParams] = {"farol": FAROL, "ist2013": IST2013}
 DEFAULT_PRESET = "farol"
 
 #: Typical mission speed of the seed and of the IST sea trial [m/s].

@@ -16,6 +16,7 @@ from hybrid.team.consensus import (
 from hybrid.team.estimators import EstimatorBank, EstimatorConfig, estimator_count
 from hybrid.team.formation import Formation, FormationConfig
 from hybrid.vehicle import paths as P
+from hybrid.vehicle.presets import FAROL
 
 
 def kinematic_consensus(graph: nx.Graph, S0: np.ndarray, cp: ConsensusParams, T: float,
@@ -68,7 +69,8 @@ def ist_trial(estimators: EstimatorConfig, lane_ff: bool = True) -> Formation:
     """IST sea trial layout: offsets 0, -5, +5 m, straights 30 m, arcs 12 m, 0.5 m/s."""
     lanes = tuple(P.formation_paths(P.race_track(30.0, 12.0), [0.0, -5.0, 5.0]))
     cfg = FormationConfig(paths=lanes, consensus=ConsensusParams(K_u=0.2),
-                          estimators=estimators, lane_feedforward=lane_ff)
+                          estimators=estimators, lane_feedforward=lane_ff,
+                          params=FAROL.with_ideal_thrusters())  # the consensus, not the thrust
     return Formation.build(cfg)
 
 

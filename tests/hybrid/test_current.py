@@ -100,8 +100,8 @@ def test_run_folder_current_columns_only_when_it_varies(tmp_path: Path) -> None:
         f = scenario_file(tmp_path, EXAMPLE.replace(CONSTANT, form))
         assert main(["simulate", str(f), "--no-plots", "--out", str(out)]) == 0
         header = (out / "timeseries.csv").read_text(encoding="utf-8").split("\n", 1)[0]
-        assert header.split(",") == timeseries_columns(3, varying)
-        assert header.endswith(",".join(CURRENT_COLUMNS)) == varying
+        assert header.split(",") == timeseries_columns(3, varying, navigation=True)
+        assert (",".join(CURRENT_COLUMNS) in header) == varying
         m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
         assert ("current_m_s" in m) == varying
 

@@ -35,7 +35,7 @@ def test_line10_short_run_keeps_lanes_and_takes_protocol_steps() -> None:
     assert len(res.applied) > 0  # the protocol ran on the ring's links
     table = timeseries_array(res)
     y_e = table[:, timeseries_columns(sc.n).index("y_e")]
-    assert np.all(np.isfinite(y_e)) and np.max(np.abs(y_e)) < 0.5  # on their lanes (4 m apart)
+    assert np.all(np.isfinite(y_e)) and np.max(np.abs(y_e)) < 1.0  # on their lanes (4 m apart)
     assert np.all(np.isfinite(res.Z[-1, :, Z_SN]))
 
 

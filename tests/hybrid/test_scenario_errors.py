@@ -10,8 +10,11 @@ import pytest
 from hybrid.cli import main
 from hybrid.scenario.loader import DATA, load_scenario
 
+# The example with instant thrust and the instant-thrust yaw maxima given, as these cases were
+# measured (with DSOR's thrusters, control.r_max 0.4 would itself be refused, test_thrusters.py)
 EXAMPLE = (DATA / "example.scenario.yaml").read_text(encoding="utf-8").replace(
-    "duration: 600", "duration: 3")
+    "duration: 600", "duration: 3").replace(
+    "v_max: 1.0,", "v_max: 1.0, r_max: 0.4, psi_max: 0.15,") + "ideal: [thrusters]\n"
 PATH_LINE = re.compile(r"^path: .*$", re.M)
 
 

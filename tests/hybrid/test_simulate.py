@@ -118,7 +118,9 @@ def test_timeouts_expire_in_simulated_time_and_packets_take_their_airtime() -> N
 
 
 def test_optical_exchange_resets_the_link_estimators_acs() -> None:
-    res = full_run("acs")
+    """With ideal navigation the exchanged parameters are the true ones (with a navigation
+    filter they are the estimate's, test_navigation.py)."""
+    res = simulate(variant(navigation=None))
     t = res.t
     checked = 0
     for a in res.applied:
@@ -162,7 +164,7 @@ def test_same_seed_identical_outputs_other_seed_differs(tmp_path: Path) -> None:
         assert (dirs[0] / name).read_bytes() == (dirs[1] / name).read_bytes()
     assert (dirs[0] / "events.jsonl").read_bytes() != (dirs[2] / "events.jsonl").read_bytes()
     header = (dirs[0] / "timeseries.csv").read_text().splitlines()[0]
-    assert header.split(",") == timeseries_columns(3)
+    assert header.split(",") == timeseries_columns(3, navigation=True)
     first = json.loads((dirs[0] / "events.jsonl").read_text().splitlines()[0])
     assert {"t", "vehicle", "machine", "from", "to", "trigger", "message"} <= set(first)
 

@@ -12,6 +12,7 @@ import pytest
 import hybrid.run.outputs
 import hybrid.run.simulate
 import hybrid.scenario.loader
+import hybrid.team.formation
 from hybrid.cli import main
 from hybrid.comms.monitor import Violation
 
@@ -73,14 +74,14 @@ def test_a_failed_write_is_a_clean_error_with_the_summary(tmp_path: Path, capsys
 
 def test_ctrl_c_writes_the_partial_run_and_exits_130(tmp_path: Path, capsys,
                                                      monkeypatch) -> None:
-    real, calls = hybrid.run.simulate.formation_kernel, [0]
+    real, calls = hybrid.team.formation.formation_kernel, [0]
 
     def kernel(*args: object) -> int:
         calls[0] += 1
         if calls[0] == 300:
             raise KeyboardInterrupt
         return real(*args)
-    monkeypatch.setattr(hybrid.run.simulate, "formation_kernel", kernel)
+    monkeypatch.setattr(hybrid.team.formation, "formation_kernel", kernel)
     out = tmp_path / "run"
     assert main(["simulate", "example", "--duration", "100000", "--no-plots",
                  "--out", str(out)]) == 130
@@ -106,7 +107,7 @@ def test_summary_prints_blocked_machines_and_step_causes_readably(tmp_path: Path
                                                                   capsys) -> None:
     assert main([*QUICK, "--out", str(tmp_path / "run")]) == 0
     text = capsys.readouterr().out
-    assert "warning: machines blocked at the end: v2.link->0 since 2.51 s" in text
+    assert "warning: machines blocked at the end: v2.link->0 since 2.59 s" in text
     assert "protocol steps: 1 (threshold 1)" in text
 
 

@@ -18,12 +18,13 @@ from hybrid.vehicle.dynamics import (
     rk4_step_thrusters,
     thruster_state,
 )
-from hybrid.vehicle.presets import FAROL, FAROL_DSOR
+from hybrid.vehicle.presets import FAROL
 from tests.hybrid.helpers import run_pure_python, settling_time
 
 ROOT = FsPath(__file__).resolve().parents[2]
 STEP = math.radians(30.0)
-OLD = design_yaw_lqr(FAROL)  # the instant-thrust design, K = [0, 33.7, 72]
+FAROL_I = FAROL.with_ideal_thrusters()  # `ideal: [thrusters]`
+OLD = design_yaw_lqr(FAROL_I)  # the instant-thrust design, K = [0, 33.7, 72]
 
 
 def heading_step_thr(params, gain, step=STEP, u0=0.5, duration=20.0, dt=0.01):
@@ -49,7 +50,7 @@ def heading_step_thr(params, gain, step=STEP, u0=0.5, duration=20.0, dt=0.01):
 
 
 def test_step_in_command_reaches_63_percent_after_delay_plus_time_constant() -> None:
-    p, dt = FAROL_DSOR, 0.01
+    p, dt = FAROL, 0.01
     P = p.as_array()[None, :]
     X, TH = np.zeros((1, 6)), thruster_state(P, dt)
     cmd = np.array([[10.0, 10.0]])
@@ -68,7 +69,7 @@ def test_step_in_command_reaches_63_percent_after_delay_plus_time_constant() -> 
 
 
 def test_command_inside_the_dead_zone_gives_no_force() -> None:
-    p, dt = FAROL_DSOR, 0.01
+    p, dt = FAROL, 0.01
     assert p.thruster_dead_zone == pytest.approx(36.0 * 0.086**2)  # 8.6 % of the input range
     P = p.as_array()[None, :]
     X, TH = np.zeros((1, 6)), thruster_state(P, dt)
@@ -79,8 +80,8 @@ def test_command_inside_the_dead_zone_gives_no_force() -> None:
 
 
 def test_ideal_switch_reproduces_the_ideal_path_bit_for_bit() -> None:
-    p = FAROL_DSOR.with_ideal_thrusters()
-    assert p.ideal_thrusters and not FAROL_DSOR.ideal_thrusters
+    p = FAROL.with_ideal_thrusters()
+    assert p.ideal_thrusters and not FAROL.ideal_thrusters
     P = p.as_array()[None, :]
     X0 = np.array([[0.0, 0.0, 0.1, 0.4, 0.05, 0.02]])
     a, b = X0.copy(), X0.copy()
@@ -95,9 +96,9 @@ def test_ideal_switch_reproduces_the_ideal_path_bit_for_bit() -> None:
 @pytest.mark.parametrize("sway", [False, True])
 def test_new_design_meets_the_claim_with_thrusters_on(sway: bool) -> None:
     """30 deg step: within 5 % (1.5 deg) in < 4 s, overshoot < 2 %, no sustained oscillation."""
-    ctrl = design_yaw_lqr(FAROL_DSOR, sway_feedback=sway)
-    assert np.all(augmented_poles(ctrl, FAROL_DSOR).real < 0.0)
-    t, psi = heading_step_thr(FAROL_DSOR, ctrl.K)
+    ctrl = design_yaw_lqr(FAROL, sway_feedback=sway)
+    assert np.all(augmented_poles(ctrl, FAROL).real < 0.0)
+    t, psi = heading_step_thr(FAROL, ctrl.K)
     assert settling_time(t, psi, STEP, band=0.05) < 4.0
     if not sway:
         assert settling_time(t, psi, STEP, band=0.02) < 4.0  # 0.6 deg: measured 3.72 s
@@ -108,8 +109,8 @@ def test_new_design_meets_the_claim_with_thrusters_on(sway: bool) -> None:
 
 def test_old_gains_oscillate_with_thrusters_on() -> None:
     """The instant-thrust gains: unstable on the lag + Pade model, a sustained oscillation."""
-    assert np.any(augmented_poles(OLD, FAROL_DSOR, gain=OLD.K).real > 0.0)
-    t, psi = heading_step_thr(FAROL_DSOR, OLD.K)
+    assert np.any(augmented_poles(OLD, FAROL, gain=OLD.K).real > 0.0)
+    t, psi = heading_step_thr(FAROL, OLD.K)
     tail = psi[t > 15.0]
     assert tail.max() - tail.min() > math.radians(10.0)  # measured 28.9 deg peak to peak
     assert (psi.max() - STEP) / STEP > 0.3  # measured 48.5 %
@@ -120,7 +121,7 @@ def _formation_run() -> np.ndarray:
     from hybrid.vehicle import paths as P
 
     lanes = tuple(P.formation_paths(P.race_track(30.0, 12.0), [0.0, -5.0, 5.0]))
-    f = Formation.build(FormationConfig(paths=lanes, params=FAROL_DSOR))
+    f = Formation.build(FormationConfig(paths=lanes, params=FAROL))
     st = f.initial_state(s0=[0.0, 3.0, -2.0])
     f.advance(st, 400)
     return np.concatenate([st.X.ravel(), st.Z.ravel(), st.TH.ravel()])
@@ -133,7 +134,7 @@ def test_compiled_thrusters_identical_to_pure_python() -> None:
     assert np.array_equal(pure, fast)
 
 
-# --- farol_dsor in a formation run (docs/model.md §3.1, §9) ----------------------------------
+# --- farol's thrusters in a formation run (docs/model.md §3.1, §9) --------------------------
 
 
 def _example_with(params, bryson=(1.0, None, None), duration=120.0):
@@ -147,21 +148,21 @@ def _example_with(params, bryson=(1.0, None, None), duration=120.0):
     return dataclasses.replace(sc, vehicles=vs, bryson=bryson, duration=duration)
 
 
-def test_farol_dsor_formation_error_close_to_the_ideal_one() -> None:
+def test_lagged_formation_error_close_to_the_ideal_one() -> None:
     """Lagged thrusters with their own yaw design: along-path error < 2x the ideal thrusters'
     (measured 1.21 m against 0.69 m rms after 40 s), the heading loop not limit-cycling."""
     from hybrid.run.outputs import metrics
     from hybrid.run.simulate import simulate
 
-    ideal = metrics(simulate(_example_with(FAROL)))["along_path_error_m"]["rms"]
-    res = simulate(_example_with(FAROL_DSOR))
+    ideal = metrics(simulate(_example_with(FAROL_I)))["along_path_error_m"]["rms"]
+    res = simulate(_example_with(FAROL))
     lagged = metrics(res)["along_path_error_m"]["rms"]
     assert lagged < 2.0 * ideal
     assert metrics(res)["cross_track_error_m"]["max"] < 0.5
 
 
-def test_instant_thrust_maxima_are_refused_for_farol_dsor(tmp_path: FsPath) -> None:
-    """The example's explicit r_max 0.4, psi_max 0.15 (the instant-thrust gains) with farol_dsor:
+def test_instant_thrust_maxima_are_refused_for_farol(tmp_path: FsPath) -> None:
+    """Explicit r_max 0.4, psi_max 0.15 (the instant-thrust gains) with DSOR's thrusters:
     the old code ran it, the heading limit-cycling (r 0.53 rad/s rms, thrusters saturated 87 %
     of the time, u 0.45 against u_ref 1.0) and the along-path error reached 14 m rms; the design
     is now refused, at control.r_max, naming the defaults that design."""
@@ -172,18 +173,20 @@ def test_instant_thrust_maxima_are_refused_for_farol_dsor(tmp_path: FsPath) -> N
     from textio.errors import SpecError
 
     with pytest.raises(YawDesignError, match="thrusters' lag and delay"):
-        design_yaw_lqr(FAROL_DSOR, 0.5, 1.0, 0.4, 0.15)
+        design_yaw_lqr(FAROL, 0.5, 1.0, 0.4, 0.15)
     lanes = tuple(P.formation_paths(P.race_track(30.0, 12.0), [0.0, -5.0, 5.0]))
     with pytest.raises(YawDesignError):
-        Formation.build(FormationConfig(paths=lanes, params=FAROL_DSOR,
+        Formation.build(FormationConfig(paths=lanes, params=FAROL,
                                         bryson=(1.0, 0.4, 0.15)))
     text = (ROOT / "hybrid/data/example.scenario.yaml").read_text()
-    assert "r_max: 0.4, psi_max: 0.15" in text
+    assert "control: {surge_gain: 1.0, v_max: 1.0, sway_feedback: false}" in text
     f = tmp_path / "dsor.scenario.yaml"
-    f.write_text(text.replace("preset: farol,", "preset: farol_dsor,"))
+    f.write_text(text.replace("v_max: 1.0,", "v_max: 1.0, r_max: 0.4, psi_max: 0.15,"))
     with pytest.raises(SpecError, match=r"control\.r_max.*r_max, psi_max are 1, 1\.1") as exc:
         load_scenario(f)
     assert "augmented-model poles 1.41±3.75j" in str(exc.value)
+    f.write_text(f.read_text() + "ideal: [thrusters]\n")  # the instant-thrust vehicle takes them
+    assert load_scenario(f).vehicles[0].params.ideal_thrusters
 
 
 def test_thrusters_start_at_the_cruise_thrust_of_the_starting_speed() -> None:
@@ -192,9 +195,9 @@ def test_thrusters_start_at_the_cruise_thrust_of_the_starting_speed() -> None:
 
     from hybrid.run.simulate import Simulation
 
-    sc = _example_with(FAROL_DSOR)
+    sc = _example_with(FAROL)
     vs = (dataclasses.replace(sc.vehicles[0], speed=0.2),) + sc.vehicles[1:]
     sim = Simulation(dataclasses.replace(sc, vehicles=vs))
-    f0 = SurgeController.for_vehicle(FAROL_DSOR).force(0.2, 0.2)
+    f0 = SurgeController.for_vehicle(FAROL).force(0.2, 0.2)
     assert np.allclose(sim.fs.TH[0], 0.5 * f0)
     assert sim.fs.TH[1, 0] > 2.0 * sim.fs.TH[0, 0]
