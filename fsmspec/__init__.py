@@ -24,6 +24,8 @@ _MODULES = {
     "check_safety": "fsmspec.checks.api",
     "load_protocol": "fsmspec.lang.parse", "load_protocol_with_warnings": "fsmspec.lang.parse",
     "parse_protocol_text": "fsmspec.lang.parse",
+    "TimingEnvelope": "fsmspec.lang.envelope", "load_envelope": "fsmspec.lang.envelope",
+    "apply_envelope": "fsmspec.lang.envelope", "declared_envelope": "fsmspec.lang.envelope",
     "format_table": "fsmspec.output.tracetext", "trace_json": "fsmspec.output.tracetext",
     "Machine": "fsmspec.semantics.network", "Message": "fsmspec.semantics.network",
     "Move": "fsmspec.semantics.network", "Network": "fsmspec.semantics.network",

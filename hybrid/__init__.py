@@ -4,7 +4,8 @@ Subpackages: ``vehicle`` (presets, 3-DOF dynamics, LQR yaw and surge control, pa
 guidance), ``team`` (consensus, event-triggered estimators, the compiled formation kernel),
 ``comms`` (acoustic and optical channels, the protocol runtime and its monitor), ``scenario``
 (scenario files), ``run`` (simulate, run folders, plots), ``sweeps`` (sweep files, parallel
-runs, results tables, reports) and ``cli`` (`hybrid simulate`, `sweep`, `report`, `list`).
+runs, results tables, reports) and ``cli`` (`hybrid simulate`, `sweep`, `report`, `list`,
+`envelope`).
 
     >>> from hybrid import load_scenario, simulate, metrics
     >>> run = simulate(load_scenario("example").with_overrides(duration=20.0))
@@ -28,6 +29,8 @@ _WHERE = {
     "SimResult": "hybrid.run.simulate", "Simulation": "hybrid.run.simulate",
     "simulate": "hybrid.run.simulate",
     "metrics": "hybrid.run.outputs", "write_run": "hybrid.run.outputs",
+    "DerivedEnvelope": "hybrid.comms.bounds", "derive_envelope": "hybrid.comms.bounds",
+    "write_envelope": "hybrid.comms.bounds",
     "Sweep": "hybrid.sweeps.spec", "load_sweep": "hybrid.sweeps.spec",
     "SweepOutcome": "hybrid.sweeps.runner", "run_sweep": "hybrid.sweeps.runner",
 }

@@ -5,6 +5,7 @@
     hybrid simulate my.yaml --out runs/a --seed 3 --duration 120 --protocol scs
     hybrid sweep SWEEP.yaml [--out runs/NAME] [--jobs 2 | --scheduler tcp://HOST:8786]
     hybrid report runs/NAME/results.csv [--out report.md]
+    hybrid envelope example [--protocol acs] [-o envelope.yaml]
 
 Exit codes: 0 ok, 1 a monitor violation stopped the run (sweep: some runs failed), 2 invalid
 input or usage, 3 an output (a file, stdout) could not be written, 130 interrupted (Ctrl-C),
@@ -79,7 +80,40 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--title", help="title of the summary")
     r.add_argument("--intro", help="a Markdown file placed after the title")
     r.set_defaults(func=cmd_report)
+    e = sub.add_parser("envelope", help="the timing bounds a scenario's physics gives its "
+                       "protocol, beside the declared ones", epilog=ENVELOPE_EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
+    e.add_argument("scenario", help="a built-in scenario name or a YAML file")
+    e.add_argument("--protocol", help="protocol: a built-in name (acs, scs) or a YAML file")
+    e.add_argument("-o", "--out", help="write the envelope file (YAML) for "
+                   "`fsmspec check --time discrete --envelope FILE`")
+    e.set_defaults(func=cmd_envelope)
     return p
+
+
+ENVELOPE_EPILOG = """exit codes:
+  0    derived (and written): the verdict line says whether the declared timing covers it
+  2    invalid input or usage (an untimed protocol; errors name file:line:column)
+  3    the envelope file could not be written"""
+
+
+def cmd_envelope(args: argparse.Namespace) -> int:
+    from hybrid.comms.bounds import derive_envelope, write_envelope
+    from hybrid.run.writes import WriteError
+    from hybrid.scenario.loader import load_scenario
+    from textio.outfiles import check_output
+
+    sc = load_scenario(args.scenario).with_overrides(args.protocol)
+    check_output(args.out, "--out", [sc.file, sc.protocol_file])
+    derived = derive_envelope(sc)
+    print(derived.table())
+    if args.out:
+        try:
+            write_envelope(derived, args.out)
+        except OSError as exc:
+            raise WriteError(Path(args.out), exc.strerror or str(exc)) from None
+        print(f"envelope file: {args.out}")
+    return EXIT_OK
 
 
 SWEEP_EPILOG = """exit codes:

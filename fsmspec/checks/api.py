@@ -14,8 +14,15 @@ from fsmspec.checks.report import SAFETY, CheckReport, CheckResult, resolve_prop
 from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 from fsmspec.checks.symmetry.safety import check_reduced
 from fsmspec.checks.unreduced import check_unreduced
+from fsmspec.lang.envelope import (
+    TimingEnvelope,
+    apply_envelope,
+    latency_breach,
+    load_envelope,
+)
 from fsmspec.lang.model import Protocol
 from fsmspec.lang.parse import load_protocol
+from fsmspec.semantics.clocks import require_time
 from fsmspec.semantics.network import Network, compile_network, require_machines
 from fsmspec.semantics.topology import build_topology
 from textio.errors import Diagnostic, SpecError
@@ -122,11 +129,15 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
           time: str = "untimed", symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None,
-          engine: str = "auto") -> CheckResult:
+          engine: str = "auto",
+          envelope: TimingEnvelope | str | PathLike[str] | None = None) -> CheckResult:
     """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
     `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
     asked for, or everything the file declares (deadlock; its invariants; livelock when it
     has a progress state), under `time` ("untimed" or "discrete"), with the same options.
+    `envelope` (discrete time only; a TimingEnvelope or an envelope file's path, as
+    `--envelope`) replaces the declared input delays by its bounds (`apply_envelope`); a
+    latency longer than the tick makes a verdict that holds inconclusive (`envelope_breach`).
 
         >>> from fsmspec import check
         >>> check("examples/protocols/acs_naive.yaml", "ring", vehicles=3).kind
@@ -134,12 +145,29 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
     """
     if not isinstance(protocol, Protocol):
         protocol = load_protocol(protocol)
+    protocol, breach = with_envelope(protocol, envelope, time)
     graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
     asked = resolve_properties(properties, protocol, "properties")
     check_options(protocol, asked, symmetry, compositional, search, coverage)
     net = compile_network(protocol, graph, time)
     return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
-                                  search, coverage, engine))
+                                  search, coverage, engine), breach or "")
+
+
+def with_envelope(protocol: Protocol, envelope: TimingEnvelope | str | PathLike[str] | None,
+                  time: str) -> tuple[Protocol, str | None]:
+    """`protocol` under `envelope`'s bounds and the envelope's latency breach (None if none);
+    a usage error (SpecError at --envelope) unless `time` is "discrete"."""
+    if envelope is None:
+        return protocol, None
+    if time != "discrete":
+        raise SpecError([Diagnostic("error", None, "--envelope",
+                                    "--envelope bounds the discrete-time model",
+                                    "add --time discrete")])
+    require_time(protocol, time)
+    env = envelope if isinstance(envelope, TimingEnvelope) else load_envelope(envelope,
+                                                                             protocol)
+    return apply_envelope(protocol, env), latency_breach(protocol, env)
 
 
 def check_safety(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,

@@ -70,16 +70,25 @@ def worst_exit_code(codes: Iterable[int]) -> int:
     return 1 if 1 in codes else 3 if 3 in codes else 0
 
 
+def envelope_exit_code(code: int, breach: str) -> int:
+    """A check that holds under an envelope breach is inconclusive (3); others keep theirs."""
+    return 3 if breach and code == 0 else code
+
+
 @dataclass(frozen=True)
 class CheckResult:
     """Every search one check ran (the safety search, then the livelock search, as asked), and
     their verdict together: violated if one is, else inconclusive if one is, else holds."""
 
     reports: tuple[CheckReport, ...]
+    # checked under an envelope file whose latency discrete time cannot represent
+    # (fsmspec.lang.envelope.latency_breach): a verdict that holds is then inconclusive
+    envelope_breach: str = ""
 
     @property
     def exit_code(self) -> int:
-        return worst_exit_code(r.exit_code for r in self.reports)
+        return envelope_exit_code(worst_exit_code(r.exit_code for r in self.reports),
+                                  self.envelope_breach)
 
     @property
     def verdict(self) -> str:

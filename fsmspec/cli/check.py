@@ -7,8 +7,8 @@ import argparse
 import sys
 from dataclasses import replace
 
-from fsmspec.checks.api import check_options, run_checks
-from fsmspec.checks.report import SAFETY, resolve_properties
+from fsmspec.checks.api import check_options, run_checks, with_envelope
+from fsmspec.checks.report import SAFETY, envelope_exit_code, resolve_properties
 from fsmspec.cli.args import print_diagnostics, vehicle_counts
 from fsmspec.cli.report import (
     print_properties,
@@ -31,6 +31,10 @@ from verify import Limits
 def cmd_check(args: argparse.Namespace) -> int:
     protocol, warnings = load_protocol_with_warnings(args.file)
     print_diagnostics(warnings)
+    protocol, breach = with_envelope(protocol, args.envelope, args.time)
+    args.envelope_breach = breach
+    if args.envelope is not None:
+        print_envelope(args, protocol, breach)
     counts = vehicle_counts(args.vehicles, "e.g. --vehicles 3 or --vehicles 2..6")
     topologies = list(dict.fromkeys(split_topologies(args.topology)))  # each once
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
@@ -74,14 +78,27 @@ def cmd_check(args: argparse.Namespace) -> int:
                 print(f"stopped by Ctrl-C: not checked: {left}", file=sys.stderr)
             break
     if "livelock" in args.properties and set(args.properties) & set(SAFETY):
-        return print_properties(args, protocol.name, reports)
-    if len(graphs) == 1:
+        code = print_properties(args, protocol.name, reports)
+    elif len(graphs) == 1:
         n, t, report = reports[0]
         print_single(args, protocol.name, n, t, report)
         write_trace_out(args, protocol.name, n, t, report)
-        return report.exit_code
-    print_sweep(args, protocol.name, reports)
-    return worst_exit_code(r.exit_code for _, _, r in reports)
+        code = report.exit_code
+    else:
+        print_sweep(args, protocol.name, reports)
+        code = worst_exit_code(r.exit_code for _, _, r in reports)
+    if breach and code == 0 and not args.json:
+        print(f"verdict under the envelope: INCONCLUSIVE — {breach}")
+    return envelope_exit_code(code, breach or "")
+
+
+def print_envelope(args: argparse.Namespace, protocol, breach: str | None) -> None:
+    """On stderr: the delays the check uses from --envelope, and its latency breach."""
+    delays = ", ".join(f"{d.name} {d.lo:g}-{d.hi:g} s" for d in protocol.delays) or "none"
+    print(f"envelope {args.envelope}: checking with input delays {delays} (rounded outward "
+          "to whole ticks)", file=sys.stderr)
+    if breach:
+        print(f"envelope {args.envelope}: {breach}", file=sys.stderr)
 
 
 

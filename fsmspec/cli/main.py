@@ -65,6 +65,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time", choices=TIMES, default="untimed",
                    help="untimed (default): timeouts and inputs may happen whenever enabled; "
                         "discrete: clocks count ticks of the protocol's 'time: {tick: ...}'")
+    c.add_argument("--envelope", metavar="FILE", default=None,
+                   help="with --time discrete: check under the input delays of an envelope "
+                        "file (`hybrid envelope` writes one) instead of the declared ones")
     c.add_argument("--coverage", action="store_true",
                    help="after a search that holds, also name the transitions no reachable "
                         "step takes (one more pass over the states)")

@@ -227,13 +227,17 @@ def print_json(args, name: str, reports) -> None:
     verdict of all runs together, and `runs`, one object per search (a team size, a topology
     and the properties of that search), each with its counterexample when it has one
     (fsmspec/cli/check_output.schema.json)."""
-    verdict = CheckResult(tuple(r for _, _, r in reports)).verdict
+    breach = getattr(args, "envelope_breach", None) or ""
+    verdict = CheckResult(tuple(r for _, _, r in reports), breach).verdict
+    envelope = {} if getattr(args, "envelope", None) is None else {
+        "envelope": {"file": args.envelope, "breach": breach or None}}
     runs = [{"vehicles": n, "topology": t, **result_dict(r, args),
              **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
              **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
             for n, t, r in reports]
     print(json.dumps({"protocol": name, "file": args.file, "time": args.time,
-                      "verdict": verdict, "runs": runs, **not_checked(args)}, indent=2))
+                      "verdict": verdict, "runs": runs, **envelope, **not_checked(args)},
+                     indent=2))
 
 
 def result_dict(report, args=None) -> dict:

@@ -3,8 +3,9 @@ assumed? (docs/model.md §8.1)
 
 The discrete-time verdicts (fsmspec/semantics/clocks.py, docs/language.md "Time") hold for a
 physical run only if its timing is one the discrete semantics can produce. This monitor reads
-the protocol's own declarations (``Protocol.time`` — a :class:`TimeDecl` —, ``Protocol.delays``
-— :class:`InputDelay` —, each state's ``timeout``) and checks every applied step against them:
+the bounds the protocol's timed model assumes from ``fsmspec.lang.envelope.declared_envelope``
+(the declared delays, the tick as the message latency bound) and each state's ``timeout``,
+and checks every applied step against them:
 
 * ``input_early`` / ``input_late``: an input with a declared delay [lo, hi] is available from
   lo and urgent from hi seconds after its machine entered the state that waits for it (the
@@ -32,6 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from fsmspec.lang.envelope import declared_envelope
 from fsmspec.lang.model import Protocol
 from fsmspec.semantics.network import Message, Network, Step
 
@@ -77,9 +79,10 @@ class Envelope:
     _last: list = field(default_factory=list)  # the successors of the current state
 
     def __post_init__(self) -> None:
-        decl = self.protocol.time
-        self.tick = None if decl is None else decl.tick
-        self.delays = {d.name: (d.lo, d.hi) for d in self.protocol.delays}
+        bounds = declared_envelope(self.protocol)  # what the discrete-time model assumes
+        self.tick = None if bounds is None else bounds.tick
+        self.latency = None if bounds is None else bounds.latency  # the tick
+        self.delays = {} if bounds is None else {n: (lo, hi) for n, lo, hi in bounds.delays}
 
     @property
     def timed(self) -> bool:
@@ -119,10 +122,12 @@ class Envelope:
         if step.cause == "timeout":
             m = step.moves[0].machine
             self._timeout(t, index, m, step.moves[0].src, t - entered[m], tick)
+        bound = self.latency
+        assert bound is not None
         for msg, sent, arrived in received:
             latency = arrived - sent
-            if latency > tick + EPS:
-                self._add(t, index, step.moves[0].machine, "message_latency", latency, tick,
+            if latency > bound + EPS:
+                self._add(t, index, step.moves[0].machine, "message_latency", latency, bound,
                           f"{msg.signal} {msg.src}->{msg.dst} via {msg.channel} arrived "
                           f"{latency:.2f} s after it was sent (tick {tick:g} s)")
 
