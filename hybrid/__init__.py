@@ -29,8 +29,8 @@ _WHERE = {
     "SimResult": "hybrid.run.simulate", "Simulation": "hybrid.run.simulate",
     "simulate": "hybrid.run.simulate",
     "metrics": "hybrid.run.outputs", "write_run": "hybrid.run.outputs",
-    "DerivedEnvelope": "hybrid.comms.bounds", "derive_envelope": "hybrid.comms.bounds",
-    "write_envelope": "hybrid.comms.bounds",
+    "DerivedEnvelope": "hybrid.scenario.bounds", "derive_envelope": "hybrid.scenario.bounds",
+    "write_envelope": "hybrid.scenario.bounds",
     "Sweep": "hybrid.sweeps.spec", "load_sweep": "hybrid.sweeps.spec",
     "SweepOutcome": "hybrid.sweeps.runner", "run_sweep": "hybrid.sweeps.runner",
 }

@@ -98,8 +98,8 @@ ENVELOPE_EPILOG = """exit codes:
 
 
 def cmd_envelope(args: argparse.Namespace) -> int:
-    from hybrid.comms.bounds import derive_envelope, write_envelope
     from hybrid.run.writes import WriteError
+    from hybrid.scenario.bounds import derive_envelope, write_envelope
     from hybrid.scenario.loader import load_scenario
     from textio.outfiles import check_output
 

@@ -84,7 +84,7 @@ def test_a_pointing_error_beyond_the_sweep_is_unbounded(tmp_path, capsys):
     path.write_text(text, encoding="utf-8")
     out = tmp_path / "loose.env.yaml"
     assert main(["envelope", str(path), "-o", str(out)]) == 0
-    assert "0–∞ s" in capsys.readouterr().out
+    assert "0.0–∞ s" in capsys.readouterr().out
     sc = load_scenario(path)
     assert load_envelope(out, sc.protocol()).delay("aligned") == (0.0, None)
 

@@ -85,8 +85,7 @@ class DerivedEnvelope:
     def table(self) -> str:
         """The readable report: one line per bound, then the verdict."""
         w = max(len(r.what) for r in self.rows)
-        lines = [f"scenario {self.scenario}, protocol {self.protocol.name} "
-                 f"({self.protocol.file})",
+        lines = [f"scenario {self.scenario}, protocol {self.protocol.name}",
                  f"  {'bound':<{w}}  {'derived':>12}  {'declared':>12}       how"]
         for r in self.rows:
             lines.append(f"  {r.what:<{w}}  {r.derived:>12}  {r.declared:>12}  "
@@ -104,7 +103,7 @@ def _s(v: float | None) -> str:
 
 
 def _range(lo: float, hi: float | None) -> str:
-    return f"{lo:g}–{'∞' if hi is None else f'{hi:.1f}'} s"
+    return f"{lo:.1f}–{'∞' if hi is None else f'{hi:.1f}'} s"
 
 
 def pointing_error(sc: Scenario) -> tuple[float, float, float]:
@@ -198,7 +197,7 @@ def derive_envelope(scenario: Scenario, protocol: Protocol | None = None) -> Der
                     f"back-off cap {lat_parts['backoff_cap_s']:g} s + packet "
                     f"{lat_parts['packet_s']:g} s + {lat_parts['spread_m']:.1f} m / c"))
     rows += timeout_rows(p, delays, latency)
-    source = {"scenario": sc.name, "scenario_file": sc.file,
+    source = {"scenario": sc.name,
               "pointing_error_deg": round(math.degrees(err), 3),
               "estimate_chord_m": round(chord, 4), "closest_lane_m": near,
               **{k: round(v, 6) for k, v in lat_parts.items()},
