@@ -100,3 +100,18 @@ def test_an_untimed_protocol_has_no_envelope(tmp_path, capsys):
 def test_the_output_must_not_be_an_input(capsys):
     assert main(["envelope", "example", "-o", str(ACS)]) == 2
     assert "input file" in capsys.readouterr().err
+
+
+def test_an_unwritable_envelope_file_is_exit_3(tmp_path, capsys):
+    assert main(["envelope", "example", "-o", str(tmp_path / "no" / "such" / "e.yaml")]) == 3
+    assert "cannot write" in capsys.readouterr().err
+    assert main(["envelope", "example", "-o", str(tmp_path) + "/"]) == 2
+
+
+def test_the_shipped_envelope_files_are_what_hybrid_envelope_writes(tmp_path, capsys):
+    for name in ("tight", "slow_modem"):
+        out = tmp_path / f"{name}.envelope.yaml"
+        assert main(["envelope", str(ROOT / "examples" / "scenarios" /
+                                     f"{name}.scenario.yaml"), "-o", str(out)]) == 0
+        shipped = ROOT / "examples" / "scenarios" / f"{name}.envelope.yaml"
+        assert out.read_text(encoding="utf-8") == shipped.read_text(encoding="utf-8"), name
