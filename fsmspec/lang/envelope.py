@@ -32,7 +32,7 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from fsmspec.lang.model import InputDelay, Protocol
+from fsmspec.lang.model import MAX_TICKS, InputDelay, Protocol
 from textio.errors import Collector, Diagnostic, Location, SpecError, did_you_mean
 from textio.yamlload import Node, load_yaml, read_yaml_file, unknown_keys
 
@@ -93,7 +93,7 @@ def apply_envelope(protocol: Protocol, env: TimingEnvelope) -> Protocol:
             delays.append(old[name])
             continue
         lo, hi = bounds
-        if hi is None:
+        if hi is None or hi / tick > MAX_TICKS:  # beyond the clocks: as unbounded (sound)
             continue
         loc = old[name].loc if name in old else None
         delays.append(InputDelay(name, _round(lo, tick, math.floor),
@@ -219,6 +219,15 @@ def _inputs(node: Node | None, out: Collector, protocol: Protocol
         hi = None if v[1].value is None else float(v[1].value)
         if hi is not None and hi < lo:
             out.error(v[1].loc, path + "[1]", f"expected MAX >= MIN, got [{lo:g}, {hi:g}]")
+            ok = False
+            continue
+        tick = protocol.time.tick if protocol.time is not None else 1.0
+        far = next((k for k, x in enumerate((lo, hi)) if x is not None
+                    and x / tick > MAX_TICKS), None)
+        if far is not None:
+            out.error(v[far].loc, f"{path}[{far}]", f"{(lo, hi)[far]:g} s is more than "
+                      f"{MAX_TICKS:,} ticks (the tick is {tick:g} s)",
+                      "write MAX null for an input that may never come")
             ok = False
             continue
         delays.append((name, lo, hi))

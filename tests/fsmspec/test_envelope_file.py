@@ -64,6 +64,8 @@ def test_an_unbounded_input_loses_its_delay():
     p = load_protocol(ACS)
     q = apply_envelope(p, TimingEnvelope("acs", 5.0, (("aligned", 0.0, None),)))
     assert q.delays == ()
+    far = apply_envelope(p, TimingEnvelope("acs", 5.0, (("aligned", 0.0, 1e300),)))
+    assert far.delays == ()  # beyond the clocks: unbounded, never a delay of 0 ticks
 
 
 def test_the_written_document_reads_back():
@@ -130,6 +132,9 @@ BAD = [
     ("latency_s: 2.5\n", "latency_s: -2\n", "env.yaml:5:12: error: expected a number"),
     ("tick_s: 5\n", "tick_s: 5\nbounds: 3\n", "env.yaml:5:1: error: unknown key 'bounds'"),
     ("inputs:\n", "inputs: [\n", "env.yaml:8:1: error: YAML syntax error"),
+    # a bound beyond the clocks was taken as 0 ticks: aligned urgent at once, a false proof
+    ("aligned: [0, 24.3]", "aligned: [0, 1e300]",
+     "env.yaml:7:16: error: 1e+300 s is more than 2,147,483,648 ticks"),
 ]
 
 
