@@ -7,6 +7,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from fsmspec import check, load_envelope
 from fsmspec.cli.main import main as fsmspec_main
 from hybrid import derive_envelope, load_scenario
@@ -115,3 +118,31 @@ def test_the_shipped_envelope_files_are_what_hybrid_envelope_writes(tmp_path, ca
                                      f"{name}.scenario.yaml"), "-o", str(out)]) == 0
         shipped = ROOT / "examples" / "scenarios" / f"{name}.envelope.yaml"
         assert out.read_text(encoding="utf-8") == shipped.read_text(encoding="utf-8"), name
+
+
+def test_the_scenarios_page_shows_what_hybrid_envelope_prints(tmp_path, capsys, monkeypatch):
+    page = (ROOT / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    shown = page.split("$ hybrid envelope example -o example.envelope.yaml\n")[1].split("```")[0]
+    monkeypatch.chdir(tmp_path)
+    assert main(["envelope", "example", "-o", "example.envelope.yaml"]) == 0
+    assert capsys.readouterr().out == shown
+
+
+@settings(max_examples=15, deadline=None)
+@given(th=st.floats(0.001, 0.05), rate=st.floats(20, 360), factor=st.floats(1.0, 3.0))
+def test_a_slower_modem_or_a_looser_threshold_never_shortens_the_search(tmp_path_factory, th,
+                                                                        rate, factor):
+    """Worse physics never derives a shorter worst-case search (None: unbounded)."""
+    folder = tmp_path_factory.mktemp("mono")
+
+    def hi(th: float, rate: float) -> float:
+        path = folder / "s.scenario.yaml"
+        path.write_text(TIGHT.read_text(encoding="utf-8").replace("th: 0.005", f"th: {th}")
+                        .replace("rotation_rate_deg: 180", f"rotation_rate_deg: {rate}"),
+                        encoding="utf-8")
+        bound = derive_envelope(load_scenario(path)).delays["aligned"][1]
+        return math.inf if bound is None else bound
+
+    base = hi(th, rate)
+    assert hi(th * factor, rate) >= base - 1e-9
+    assert hi(th, rate / factor) >= base - 1e-9
