@@ -30,6 +30,10 @@ SCHEMA = json.loads(resources.files("fsmspec.cli").joinpath("check_output.schema
     ([EXAMPLES / "acs.yaml", "-n", "2", "-p", "deadlock", "--coverage"], 1, "holds"),
     ([EXAMPLES / "acs_v2.yaml", "-n", "4", "--max-states", "1000", "-p", "deadlock"], 1,
      "inconclusive"),
+    ([EXAMPLES / "acs.yaml", "-n", "2", "--time", "discrete", "--envelope",
+      ROOT / "examples" / "scenarios" / "tight.envelope.yaml"], 2, "holds"),
+    ([EXAMPLES / "acs.yaml", "-n", "2", "--time", "discrete", "-p", "livelock", "--envelope",
+      ROOT / "examples" / "scenarios" / "slow_modem.envelope.yaml"], 1, "violated"),
 ])
 def test_every_check_prints_one_document_of_runs(capsys, args, runs, verdict) -> None:
     code = main(["check", *map(str, args), "--json", "-q"])
@@ -51,6 +55,17 @@ def test_an_invalid_input_is_a_document_too(tmp_path: Path, capsys) -> None:
     jsonschema.validate(doc, SCHEMA)
     assert doc["verdict"] == "invalid" and doc["runs"] == [] and doc["errors"]
     assert doc["errors"][0]["file"] == str(bad)
+
+
+def test_a_bad_envelope_file_is_an_invalid_document(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "env.yaml"
+    bad.write_text("format: fsmspec-envelope\nversion: 1\nprotocol: acs\ninputs: {x: [0, 1]}\n",
+                   encoding="utf-8")
+    assert main(["check", str(EXAMPLES / "acs.yaml"), "-n", "2", "--time", "discrete",
+                 "--json", "--envelope", str(bad)]) == 2
+    doc = json.loads(capsys.readouterr().out)
+    jsonschema.validate(doc, SCHEMA)
+    assert doc["verdict"] == "invalid" and doc["errors"][0]["line"] == 4
 
 
 def test_the_example_in_the_cli_reference_has_the_shape_it_describes() -> None:
