@@ -12,6 +12,5 @@ vehicles:
   - {name: starboard, preset: farol, offset: 5, start: {s: -3}}
 graph: complete
 estimators: {strategy: acs, th: 0.005}
-control: {r_max: 0.4, psi_max: 0.15}
 acoustic: {p_loss: 0.05, backoff: 0.2, backoff_max: 1.6}
 optical: {range: 100, aperture_deg: 20, rotation_rate_deg: 30, search_arc_deg: 60}
