@@ -29,9 +29,12 @@ from hybrid.sweeps.runner import check_pool, run_sweep
 from hybrid.sweeps.spec import Sweep, load_sweep
 from textio.errors import EXIT_INVALID, SpecError
 from textio.stdout import run_guarded
+from tools.study_models import models_section
 
 ROOT = Path(__file__).resolve().parents[1]
-SWEEPS = ("examples/sweeps/scs-vs-acs.yaml", "examples/sweeps/scs-vs-acs-gentle.yaml")
+SWEEPS = ("examples/sweeps/scs-vs-acs.yaml", "examples/sweeps/scs-vs-acs-gentle.yaml",
+          "examples/sweeps/scs-vs-acs-models.yaml")
+MODELS = "scs-vs-acs-models"  # summarised by tools.study_models, not by th
 TEXT = "examples/sweeps/scs-vs-acs.md"
 TITLE = "Study: SCS against ACS over th and seeds"
 
@@ -45,6 +48,11 @@ def build(sweeps: Sequence[Sweep], runs: Path, out: Path, figures: Path, text: s
     for sweep in sweeps:
         res = run_sweep(sweep, runs / sweep.name, jobs, scheduler)
         rows = read_table(res.table)
+        if sweep.name == MODELS:
+            parts += [f"## Sweep `{sweep.name}`: {sweep.description}", "",
+                      f"Sweep file `{_shown(Path(sweep.file))}`, {len(sweep.runs)} runs; "
+                      f"results `{_shown(res.table)}`.", "", models_section(rows, 3)[0]]
+            continue
         figure = figures / f"{sweep.name}.png"
         try:
             plot(groups([r for r in rows if r["status"] == "ok"]), figure)

@@ -8,4 +8,4 @@ set: {vehicles.1.start.s: 0.5, vehicles.2.start.s: -0.5}
 vary:
   protocol: [acs, scs]
   th: [0.0025, 0.005, 0.01, 0.02]
-  seed: {from: 1, to: 10}
+  seed: {from: 1, to: 20}
