@@ -9,8 +9,8 @@ inputs:
   aligned: [0.0, 27.333333]
 source:
   scenario: slow_modem
-  pointing_error_deg: 8.965
-  estimate_chord_m: 0.7792
+  pointing_error_deg: 21.988
+  estimate_chord_m: 1.7918
   closest_lane_m: 5.0
   backoff_cap_s: 1.6
   packet_s: 0.8

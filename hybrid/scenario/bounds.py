@@ -15,7 +15,9 @@ channels, modems, estimators and formation, the bounds that timing stands for:
 * the pointing error: a link triggers when the self-estimator error reaches th, so a
   neighbour's estimate is at most th·K_sn metres of reference path from the truth, at most
   that times the largest lane-to-reference length ratio along the lane; seen from the closest
-  neighbour lane (|offset difference| metres away) that is asin(chord / distance).
+  neighbour lane (|offset difference| metres away) that is asin(chord / distance). With
+  navigation on (docs/model.md §2.1) the chord grows by three standard deviations of the
+  filter's radial position error at each end, and the angle by three of its heading error.
 * the acoustic one-way latency at the formation's largest spread: the back-off cap, the
   packet's duration and the propagation d / c.
 * other inputs: as declared.
@@ -33,6 +35,7 @@ from pathlib import Path
 from fsmspec.lang.envelope import TimingEnvelope, declared_envelope, envelope_text
 from fsmspec.lang.model import Protocol, Send
 from hybrid.scenario.loader import Scenario
+from hybrid.vehicle.navigation import Navigation
 from hybrid.vehicle.paths import SRS
 from textio.errors import Diagnostic, Location, SpecError
 
@@ -111,10 +114,26 @@ def pointing_error(sc: Scenario) -> tuple[float, float, float]:
     [m]) the estimators and threshold allow (module doc)."""
     scale = max(float((1.0 / lane.segments[:, SRS]).max()) for lane in sc.lanes())
     chord = sc.th * sc.consensus.K_sn * scale
+    heading = 0.0
+    if sc.navigation is not None:  # 3 sigma of each end's position, and of its own heading
+        pos, heading = navigation_3sigma(sc.navigation)
+        chord += 2.0 * pos
     near = min((abs(sc.vehicles[i].offset - sc.vehicles[j].offset) for i, j in sc.graph.edges),
                default=math.inf)
-    err = math.asin(chord / near) if chord < near else math.pi
+    err = min(math.pi, math.asin(chord / near) + heading) if chord < near else math.pi
     return err, chord, near
+
+
+def navigation_3sigma(nav: Navigation) -> tuple[float, float]:
+    """Three standard deviations of the filter's radial position error [m] and heading error
+    [rad] just before a fix, at steady state (docs/model.md §2.1: P = (P + qT) R / (P + qT + R)
+    after a fix, P + qT before the next)."""
+    def prior(q: float, rate: float, r: float) -> float:
+        qt = q / rate
+        return (-qt + math.sqrt(qt * qt + 4.0 * qt * r)) / 2.0 + qt
+    p = prior(nav.position_walk, nav.gnss_rate, nav.gnss_sigma ** 2)
+    h = prior(nav.heading_walk, nav.ahrs_rate, nav.heading_sigma ** 2)
+    return 3.0 * math.sqrt(2.0 * p), 3.0 * math.sqrt(h)
 
 
 def spread(sc: Scenario) -> float:
