@@ -5,6 +5,7 @@
     hybrid simulate my.yaml --out runs/a --seed 3 --duration 120 --protocol scs
     hybrid sweep SWEEP.yaml [--out runs/NAME] [--jobs 2 | --scheduler tcp://HOST:8786]
     hybrid report runs/NAME/results.csv [--out report.md]
+    hybrid replay TRACE.json [--scenario example] [--out runs/replay-TRACE]
 
 Exit codes: 0 ok, 1 a monitor violation stopped the run (sweep: some runs failed), 2 invalid
 input or usage, 3 an output (a file, stdout) could not be written, 130 interrupted (Ctrl-C),
@@ -61,7 +62,26 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, help="random seed (acoustic losses, choices)")
     s.add_argument("--duration", type=float, help="simulated seconds")
     s.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    s.add_argument("--no-animation", action="store_true", help="skip animation.html")
     s.set_defaults(func=cmd_simulate)
+    rp = sub.add_parser("replay", help="drive a simulation along a counterexample of "
+                        "`fsmspec check --trace-out TRACE.json`", epilog=EPILOG,
+                        formatter_class=argparse.RawDescriptionHelpFormatter)
+    rp.add_argument("trace", help="a counterexample written by fsmspec check --trace-out X.json")
+    rp.add_argument("--scenario", default="example",
+                    help="the scenario (built-in name or YAML file) whose team and physics run "
+                         "the trace's protocol (default: example)")
+    rp.add_argument("--out", help="run folder (default runs/replay-TRACENAME)")
+    rp.add_argument("--repeat", type=int, default=3,
+                    help="times a livelock's cycle is taken after the trace (default 3)")
+    rp.add_argument("--patience", type=float, default=60.0,
+                    help="seconds an input of the trace is waited for before it is forced "
+                         "(default 60)")
+    rp.add_argument("--seed", type=int, help="random seed (acoustic losses, choices)")
+    rp.add_argument("--duration", type=float, help="simulated seconds")
+    rp.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    rp.add_argument("--no-animation", action="store_true", help="skip animation.html")
+    rp.set_defaults(func=cmd_replay)
     ls = sub.add_parser("list", help="list the built-in scenarios")
     ls.set_defaults(func=cmd_list)
     w = sub.add_parser("sweep", help="run a parameter sweep into a results table",
@@ -207,31 +227,69 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from hybrid.run.outputs import PLOT_FILES, RUN_FILES, metrics, write_run
     from hybrid.run.simulate import simulate
-    from hybrid.run.writes import WriteError, check_not_input, make_folder
     from hybrid.scenario.loader import load_scenario
 
     sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed)
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"
+    prepare_run_folder(out, [Path(sc.file), Path(sc.protocol_file)])
+    return finish_run(args, simulate(sc, interruptible=True), out)
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from hybrid.run.replay import load_trace, replay, summary_lines, trace_protocol_file
+    from hybrid.scenario.inputs import scenario_error
+    from hybrid.scenario.loader import load_scenario
+
+    if args.repeat < 0:
+        raise scenario_error(f"expected a number of repetitions >= 0, got {args.repeat}",
+                             "--repeat")
+    if not (args.patience >= 0.0 and args.patience < float("inf")):
+        raise scenario_error(f"expected a finite number of seconds >= 0, got "
+                             f"{args.patience:g}", "--patience")
+    trace = load_trace(args.trace)
+    sc = load_scenario(args.scenario).with_overrides(None, args.duration, args.seed)
+    out = Path(args.out) if args.out else Path("runs") / f"replay-{Path(args.trace).stem}"
+    prepare_run_folder(out, [Path(sc.file), Path(trace_protocol_file(trace)), Path(args.trace)])
+    rep = replay(trace, sc, args.repeat, args.patience, interruptible=True)
+    return finish_run(args, rep.result, out, {"replay": rep.summary},
+                      summary_lines(rep.summary))
+
+
+def prepare_run_folder(out: Path, inputs: list[Path]) -> None:
+    """Before the run: the folder can be made and writing it destroys no input."""
+    from hybrid.run.outputs import PLOT_FILES, RUN_FILES
+    from hybrid.run.writes import check_not_input, make_folder
+
     check_not_input([(out / f, "--out") for f in RUN_FILES]
-                    + [(out / "plots" / f, "--out") for f in PLOT_FILES],
-                    [Path(sc.file), Path(sc.protocol_file)])
+                    + [(out / "plots" / f, "--out") for f in PLOT_FILES], inputs)
     make_folder(out, "--out")  # before the run: a bad folder must not cost the simulation
-    res = simulate(sc, interruptible=True)
-    m = metrics(res)
+
+
+def finish_run(args: argparse.Namespace, res, out: Path, extra: dict | None = None,
+               lines: Sequence[str] = ()) -> int:
+    """Write the run folder (metrics with ``extra``; plots and animation unless skipped or
+    interrupted), print the summary (with ``lines``) and return the exit code."""
+    from hybrid.run.outputs import metrics, write_run
+    from hybrid.run.writes import WriteError
+
+    m = {**metrics(res), **(extra or {})}
+    text = summary(m, out, lines)
     try:
         write_run(res, out, m)
         if not args.no_plots and not res.interrupted:
             from hybrid.run.plots import plot_run
             plot_run(res, out / "plots")
+        if not args.no_animation and not res.interrupted:
+            from hybrid.run.animation import write_animation
+            write_animation(res, out / "animation.html", extra)
     except WriteError as exc:
-        print(summary(m, out))
+        print(text)
         print(f"error: {exc}; the run's results are incomplete in {out}", file=sys.stderr)
         if res.violation is not None:
             print(res.violation.report(), file=sys.stderr)
         return EXIT_WRITE
-    print(summary(m, out))
+    print(text)
     if res.interrupted:
         print(f"interrupted at t = {m['duration_s']:g} s: the partial run is in {out}"
               f"{'' if args.no_plots else ' (no plots)'}", file=sys.stderr)
@@ -242,7 +300,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def summary(m: dict, out: Path) -> str:
+def summary(m: dict, out: Path, extra: Sequence[str] = ()) -> str:
     """A short human summary of metrics.json."""
     from hybrid.comms.envelope import envelope_line
 
@@ -271,6 +329,7 @@ def summary(m: dict, out: Path) -> str:
         lines.append(f"  STOPPED by the monitor at t = {m['violation']['time']:.2f} s")
     if m["interrupted"]:
         lines.append(f"  INTERRUPTED (Ctrl-C) at t = {m['duration_s']:.2f} s")
+    lines += extra
     lines.append(f"  run folder: {out}")
     return "\n".join(lines)
 

@@ -79,6 +79,7 @@ def trace_chart_text(report: CheckReport, protocol_name: str, n: int, topology: 
         return json.dumps({"protocol": protocol_name, "file": file, "vehicles": n,
                            "topology": topology, "verdict": report.verdict,
                            "property": report.kind, "reason": report.reason,
+                           "cycle_start": report.cycle_start,
                            "counterexample": trace_json(report.network, report.trace),
                            "sequence": chart_as_dict(chart)}, indent=2,
                           ensure_ascii=False) + "\n"

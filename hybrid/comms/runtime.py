@@ -80,6 +80,20 @@ class Outlook:
     next_time: float
 
 
+class Director(TypingProtocol):
+    """Chooses the steps instead of the runtime while it is ``active`` (a replayed trace,
+    hybrid/run/replay.py): the step to take now or None, the next time it wants a stop, and
+    which awaited inputs it listens to."""
+
+    active: bool
+
+    def next_step(self, runtime: ProtocolRuntime, t: float) -> Step | None: ...
+
+    def next_time(self, t: float) -> float: ...
+
+    def awaiting(self, awaiting: dict[str, frozenset[int]]) -> dict[str, frozenset[int]]: ...
+
+
 class ProtocolRuntime:
     """The protocol half of the hybrid simulation (see the module docstring)."""
 
@@ -103,6 +117,7 @@ class ProtocolRuntime:
         self.max_steps = max_steps_per_instant or 20 * len(net.machines) + 100
         self.version = 0
         self._t = 0.0
+        self.director: Director | None = None  # set by a replay before the run
         self._refresh()
 
     # ---- presence of causes ---------------------------------------------------------------
@@ -158,6 +173,15 @@ class ProtocolRuntime:
             return self._ok(head)
         return True  # internal, or a timeout that is due
 
+    def candidates(self) -> list[tuple[Step, float]]:
+        """The enabled steps that can happen, each with the earliest time its cause appears
+        (-inf: inputs and internal steps, present whenever the world says so)."""
+        return list(self._cands)
+
+    def present(self, step: Step, due: float, t: float) -> bool:
+        """Whether the cause of candidate ``step`` (due at ``due``) is present at time t."""
+        return self._present(step, due, t)
+
     def _ok(self, packet: Packet) -> bool:
         return packet.reliable or self.world.delivered(packet)
 
@@ -172,6 +196,12 @@ class ProtocolRuntime:
         """Fire every present step at time t (deterministic given the RNG); see module doc."""
         done: list[Applied] = []
         for _ in range(self.max_steps):
+            if self.director is not None and self.director.active:
+                chosen = self.director.next_step(self, t)
+                if chosen is None:
+                    return done
+                done.append(self._take(chosen, t))
+                continue
             present = [st for st, due in self._cands if self._present(st, due, t)]
             if not present:
                 return done
@@ -225,6 +255,9 @@ class ProtocolRuntime:
         Arrivals count for every queue head (a conservative bound: a stop too many is harmless).
         """
         nxt = next((d for d in self._dues if d > t + EPS), math.inf)
+        if self.director is not None and self.director.active:
+            return Outlook(self.director.awaiting(self._awaiting),
+                           min(nxt, self.director.next_time(t)))
         return Outlook(self._awaiting, nxt)
 
     def blocked(self) -> list[int]:

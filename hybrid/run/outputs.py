@@ -21,7 +21,8 @@ from hybrid.team.formation import Z_FPS, Z_FSB, Z_PSIREF, Z_S, Z_SN, Z_UREF, Z_Y
 
 PLOT_FILES = ("trajectories.png", "path_parameters.png", "u_ref.png", "links.png",
               "modem_angles.png")  # what hybrid.run.plots.plot_run draws into plots/
-RUN_FILES = ("timeseries.csv", "events.jsonl", "metrics.json", "violation.json")
+RUN_FILES = ("timeseries.csv", "events.jsonl", "metrics.json", "violation.json",
+             "animation.html")  # the last: hybrid.run.animation
 BASE_COLUMNS = ("t", "vehicle", "x", "y", "psi", "u", "v", "r", "s", "S", "y_e", "y_int",
                 "psi_ref", "u_ref", "F_ps", "F_sb", "theta")
 
@@ -181,8 +182,9 @@ def current_stats(vc: np.ndarray) -> dict:
 
 def clear_run(out: Path) -> None:
     """Remove what an earlier run left in ``out`` that this one may not write (its plots,
-    violation.json), so that the folder holds one run's results only."""
-    for p in [out / "violation.json"] + [out / "plots" / name for name in PLOT_FILES]:
+    violation.json, animation.html), so that the folder holds one run's results only."""
+    for p in [out / "violation.json", out / "animation.html"] + [
+            out / "plots" / name for name in PLOT_FILES]:
         with writing(p):
             p.unlink(missing_ok=True)
     with contextlib.suppress(OSError):
