@@ -3,8 +3,9 @@
 Subpackages: ``vehicle`` (presets, 3-DOF dynamics, LQR yaw and surge control, paths, LOS/ILOS
 guidance), ``team`` (consensus, event-triggered estimators, the compiled formation kernel),
 ``comms`` (acoustic and optical channels, the protocol runtime and its monitor), ``scenario``
-(scenario files), ``run`` (simulate, run folders, plots), ``sweeps`` (sweep files, parallel
-runs, results tables, reports) and ``cli`` (`hybrid simulate`, `sweep`, `report`, `list`).
+(scenario files), ``run`` (simulate, run folders, plots, the animation, replays of
+counterexamples), ``sweeps`` (sweep files, parallel
+runs, results tables, reports) and ``cli`` (`hybrid simulate`, `replay`, `sweep`, `report`, `list`).
 
     >>> from hybrid import load_scenario, simulate, metrics
     >>> run = simulate(load_scenario("example").with_overrides(duration=20.0))
@@ -28,6 +29,9 @@ _WHERE = {
     "SimResult": "hybrid.run.simulate", "Simulation": "hybrid.run.simulate",
     "simulate": "hybrid.run.simulate",
     "metrics": "hybrid.run.outputs", "write_run": "hybrid.run.outputs",
+    "write_animation": "hybrid.run.animation", "animation_data": "hybrid.run.animation",
+    "load_trace": "hybrid.run.replay", "replay": "hybrid.run.replay",
+    "Replay": "hybrid.run.replay", "ReplayTrace": "hybrid.run.replay",
     "Sweep": "hybrid.sweeps.spec", "load_sweep": "hybrid.sweeps.spec",
     "SweepOutcome": "hybrid.sweeps.runner", "run_sweep": "hybrid.sweeps.runner",
 }

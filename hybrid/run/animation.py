@@ -2,8 +2,9 @@
 
 The page (template hybrid/data/animation.template.html, plain JavaScript on a canvas) draws
 the lanes, each vehicle with its heading and trail, the optical modem's beam cone (turning while
-the modem is held for a search), acoustic packets as rings from the sender (lost ones marked),
-a line for each optical link while both modems are aligned, per vehicle the state of each
+the modem is held for a search), acoustic packets as rings from the sender (lost ones marked
+red, and crossed at the addressee when they are lost), a line for each optical link while both
+modems are aligned and for a moment after each optical exchange, per vehicle the state of each
 protocol machine and its estimate errors against th, and a timeline (play/pause, speed, scrubber,
 the protocol steps as ticks that jump there). ``#t=SECONDS`` in the address opens it paused at
 that time; ``#t=...&play=1`` plays from there. It reports what it shows in the element
@@ -32,6 +33,7 @@ TEMPLATE = Path(__file__).resolve().parents[1] / "data" / "animation.template.ht
 ANIMATION_FILE = "animation.html"
 MAX_NUMBERS = 400_000  # sample values embedded (the decimation's budget)
 PACKET_SHOW_S = 1.5  # seconds of run time a packet's ring is drawn (sound itself is faster)
+LINK_SHOW_S = 2.0  # seconds an optical exchange stays drawn (the alignment itself is brief)
 
 
 def _frames(res: SimResult) -> np.ndarray:
@@ -113,6 +115,12 @@ def _links(res: SimResult, idx: np.ndarray, holders: list[list]) -> list[list]:
     return sorted(out)
 
 
+def _exchanges(res: SimResult, rendezvous: set[str]) -> list[list]:
+    """[t, i, j]: an optical message from i to j (the modems were aligned then)."""
+    return [[round(a.time, 3), m.src, m.dst] for a in res.applied for m in a.step.sent
+            if m.channel in rendezvous]
+
+
 def animation_data(res: SimResult, extra: dict | None = None) -> dict:
     """What the page plays, as JSON-ready data (decimated samples, all events)."""
     sc, net = res.scenario, res.net
@@ -132,6 +140,8 @@ def animation_data(res: SimResult, extra: dict | None = None) -> dict:
         events.append({"t": round(a.time, 3), "i": a.index, "text": describe_step(net, a.step),
                        "kind": a.step.input or a.step.cause})
     fifo = {c.name for c in net.channels if c.kind == "fifo"}  # type: ignore[attr-defined]
+    rendezvous = {c.name for c in net.channels  # type: ignore[attr-defined]
+                  if c.kind == "rendezvous"}
     holders = _holders(res)
     forced = [] if not extra or "replay" not in extra else [
         s["index"] for s in extra["replay"]["steps"] if s["how"] == "forced"]
@@ -149,6 +159,7 @@ def animation_data(res: SimResult, extra: dict | None = None) -> dict:
         "packet_show_s": PACKET_SHOW_S,
         "machines": machines, "moves": moves, "events": events, "forced": forced,
         "packets": _packets(res, fifo), "holders": holders, "links": _links(res, idx, holders),
+        "exchanges": _exchanges(res, rendezvous), "link_show_s": LINK_SHOW_S,
         "edges": [list(e) for e in sc.graph.edges],
         "stuck": {str(m): round(since, 3) for m, since in res.blocked.items()},
         "violation": None if res.violation is None else res.violation.time,
