@@ -5,7 +5,8 @@ Measures, in the same run and on the same machine:
      at dt = 0.01 s, 3 vehicles; ``line10``: 10 vehicles), ACS protocol runtime,
      acoustic and optical channels, monitor, samples every 0.1 s (best of ``--repeat`` runs,
      after one warm-up run that loads the compiled kernels);
-  2. writing the run folder (CSV, events, metrics; plots excluded);
+  2. writing the run folder (CSV, events, metrics; plots excluded), then animation.html (its
+     time and size);
   3. a straightforward scipy ``solve_ivp`` (RK45) baseline of the same closed-loop dynamics
      (bench_dynamics.bench_solve_ivp: 3-DOF model, LQR yaw, surge control, LOS, numpy RHS).
 
@@ -29,6 +30,7 @@ sys.path.insert(0, str(HERE))
 from bench_dynamics import bench_solve_ivp  # noqa: E402
 
 from hybrid.numerics import machine_description  # noqa: E402
+from hybrid.run.animation import write_animation  # noqa: E402
 from hybrid.run.outputs import write_run  # noqa: E402
 from hybrid.run.simulate import simulate  # noqa: E402
 from hybrid.scenario.loader import load_scenario  # noqa: E402
@@ -64,6 +66,10 @@ def main(argv: list[str] | None = None) -> None:
         t0 = time.perf_counter()
         write_run(res, Path(d))
         print(f"write run folder (no plots): {time.perf_counter() - t0:.3f} s")
+        t0 = time.perf_counter()
+        write_animation(res, Path(d) / "animation.html")
+        size = (Path(d) / "animation.html").stat().st_size
+        print(f"write animation.html: {time.perf_counter() - t0:.3f} s, {size / 1e6:.2f} MB")
     if a.ivp_duration <= 0:
         return
     us, nfev = bench_solve_ivp(sc.n, a.ivp_duration, sc.step)

@@ -47,10 +47,15 @@ def _frames(res: SimResult) -> np.ndarray:
 
 
 def _rounded(a: np.ndarray, scale: float) -> list:
-    """Nested lists of ``a`` rounded to 1/scale, nan as null (JSON)."""
+    """Rows of ``a`` (flattened after the first axis) rounded to 1/scale, nan as null."""
     r = np.round(np.asarray(a, dtype=float) * scale) / scale
-    return [[None if not math.isfinite(v) else (int(v) if v == int(v) else float(v))
-             for v in row] for row in r.reshape(r.shape[0], -1)]
+    r = r.reshape(r.shape[0], -1)
+    finite = np.isfinite(r)
+    if finite.all():
+        return r.tolist()
+    o = r.astype(object)
+    o[~finite] = None
+    return o.tolist()
 
 
 def _packets(res: SimResult, fifo: set[str]) -> list[dict]:
