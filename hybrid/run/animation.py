@@ -49,7 +49,7 @@ def _frames(res: SimResult) -> np.ndarray:
 def _rounded(a: np.ndarray, scale: float) -> list:
     """Rows of ``a`` (flattened after the first axis) rounded to 1/scale, nan as null."""
     r = np.round(np.asarray(a, dtype=float) * scale) / scale
-    r = r.reshape(r.shape[0], -1)
+    r = r.reshape(r.shape[0], int(np.prod(r.shape[1:])))  # no samples: (0, k)
     finite = np.isfinite(r)
     if finite.all():
         return r.tolist()

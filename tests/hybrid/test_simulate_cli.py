@@ -98,8 +98,8 @@ def test_a_reused_run_folder_keeps_only_this_runs_outputs(tmp_path: Path, capsys
     for name in ("plots/links.png", "plots/trajectories.png", "violation.json"):
         (out / name).write_text("from an earlier run\n", encoding="utf-8")
     assert main([*QUICK, "--seed", "7", "--out", str(out)]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["events.jsonl", "metrics.json",
-                                                      "timeseries.csv"]
+    assert sorted(p.name for p in out.iterdir()) == ["animation.html", "events.jsonl",
+                                                      "metrics.json", "timeseries.csv"]
 
 
 def test_summary_prints_blocked_machines_and_step_causes_readably(tmp_path: Path,
