@@ -126,3 +126,15 @@ def test_a_script_error_is_reported_by_the_page(run: Path, tmp_path: Path) -> No
         '"names":', '"no_names":', 1), encoding="utf-8")
     attrs, text = status(chromium(tmp_path, page.as_uri() + "#t=5", "--dump-dom"))
     assert attrs["errors"] == "1" and text.startswith("error:")
+
+
+@browser
+def test_a_run_stopped_at_its_start_still_opens(tmp_path: Path) -> None:
+    """Regression: a run the monitor stopped before its first sample wrote no page (numpy
+    could not shape zero samples) and a page without frames would fail in the browser."""
+    out = tmp_path / "run"
+    protocol = Path(__file__).resolve().parents[2] / "docs" / "examples" / "counter.yaml"
+    assert main(["simulate", "example", "--duration", "3", "--no-plots", "--protocol",
+                 str(protocol), "--out", str(out)]) == 1
+    attrs, text = status(chromium(tmp_path, (out / "animation.html").as_uri(), "--dump-dom"))
+    assert attrs["errors"] == "0" and attrs["state"] == "ready", text
