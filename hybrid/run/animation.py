@@ -10,9 +10,9 @@ the protocol steps as ticks that jump there). ``#t=SECONDS`` in the address open
 that time; ``#t=...&play=1`` plays from there. It reports what it shows in the element
 ``#status`` (``data-t``, ``data-frame``, ``data-errors``), which the browser test reads.
 
-Size budget: the samples are decimated to at most ``MAX_NUMBERS`` numbers (frames × vehicles ×
-(4 + vehicles)), rounded to cm and mrad, so a page stays under about 3 MB (the 600 s example:
-about 1 MB); events are all kept.
+Size budget: the samples are decimated to at most ``MAX_NUMBERS`` numbers (frames × (4 ×
+vehicles + 2 × links)), rounded to cm and mrad, so a page stays under about 2 MB (the 600 s
+example: 6,001 frames of 18 values, 0.75 MB); events are all kept.
 """
 
 from __future__ import annotations
@@ -31,15 +31,21 @@ from hybrid.team.formation import Z_SN
 
 TEMPLATE = Path(__file__).resolve().parents[1] / "data" / "animation.template.html"
 ANIMATION_FILE = "animation.html"
-MAX_NUMBERS = 400_000  # sample values embedded (the decimation's budget)
+MAX_NUMBERS = 250_000  # sample values embedded (the decimation's budget)
 PACKET_SHOW_S = 1.5  # seconds of run time a packet's ring is drawn (sound itself is faster)
 LINK_SHOW_S = 2.0  # seconds an optical exchange stays drawn (the alignment itself is brief)
+
+
+def frame_numbers(res: SimResult) -> int:
+    """Sample values the page embeds per frame: x, y, psi, theta per vehicle, an estimate
+    error per link and direction."""
+    return 4 * res.scenario.n + 2 * res.scenario.graph.number_of_edges()
 
 
 def _frames(res: SimResult) -> np.ndarray:
     """Indices of the samples the page shows: evenly decimated, the last one kept."""
     m, n = res.X.shape[:2]
-    stride = max(1, math.ceil(m * n * (4 + n) / MAX_NUMBERS))
+    stride = max(1, math.ceil(m * frame_numbers(res) / MAX_NUMBERS))
     idx = np.arange(0, m, stride)
     if m and idx[-1] != m - 1:
         idx = np.append(idx, m - 1)
@@ -129,11 +135,15 @@ def _exchanges(res: SimResult, rendezvous: set[str]) -> list[list]:
 def animation_data(res: SimResult, extra: dict | None = None) -> dict:
     """What the page plays, as JSON-ready data (decimated samples, all events)."""
     sc, net = res.scenario, res.net
-    n, K = sc.n, sc.consensus.K_sn
+    K = sc.consensus.K_sn
     idx = _frames(res)
     X = res.X[idx]
     S = res.Z[idx][:, :, Z_SN]
-    err = K * (res.est[idx] - S[:, None, :])  # err[r, i, j]: vehicle i's estimate of j [m]
+    pairs = [(int(i), int(j)) for a, b in sc.graph.edges for i, j in ((a, b), (b, a))]
+    rows = np.array([i for i, _ in pairs], dtype=int)
+    cols = np.array([j for _, j in pairs], dtype=int)
+    # err[r, k]: vehicle i's estimate of vehicle j's position minus the truth [m], (i, j) = pairs[k]
+    err = K * (res.est[idx][:, rows, cols] - S[:, cols]) if pairs else np.zeros((len(idx), 0))
     machines = [{"name": m.full_name, "vehicle": m.vehicle, "peer": m.peer,
                  "initial": m.template.initial.name}
                 for m in net.machines]  # type: ignore[attr-defined]
@@ -158,7 +168,7 @@ def animation_data(res: SimResult, extra: dict | None = None) -> dict:
         "t": [round(float(v), 3) for v in res.t[idx]],
         "x": _rounded(X[:, :, 0], 100), "y": _rounded(X[:, :, 1], 100),
         "psi": _rounded(X[:, :, 2], 1000), "theta": _rounded(res.theta[idx], 1000),
-        "err": _rounded(err.reshape(len(idx), n * n), 100),
+        "pairs": [list(p) for p in pairs], "err": _rounded(err, 100),
         "th_m": sc.th * K,
         "half_aperture": sc.optical.half_aperture, "beam_m": min(sc.optical.range_max, 25.0),
         "packet_show_s": PACKET_SHOW_S,

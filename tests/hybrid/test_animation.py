@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
+import hybrid.run.animation
 from hybrid.cli import main
-from hybrid.run.animation import MAX_NUMBERS, animation_data
+from hybrid.run.animation import MAX_NUMBERS, animation_data, frame_numbers
 from hybrid.run.simulate import simulate
 from hybrid.scenario.loader import load_scenario
 from tests.tools import needs
@@ -39,8 +40,8 @@ def test_the_page_is_self_contained_and_within_its_budget(run: Path) -> None:
     assert "/*RUN_DATA*/" not in text  # the data is in it
     res = simulate(load_scenario("example").with_overrides(duration=SECONDS))
     data = animation_data(res)
-    n = len(data["names"])
-    assert len(data["t"]) * n * (4 + n) <= MAX_NUMBERS
+    assert len(data["t"]) * frame_numbers(res) <= MAX_NUMBERS
+    assert len(data["err"][0]) == 2 * len(data["edges"]) == len(data["pairs"])
     assert data["t"][-1] == SECONDS and len(data["events"]) == len(res.applied)
     assert data["links"] and data["holders"] and data["packets"]  # an exchange happened
     assert all(t0 <= t1 for t0, t1, _, _ in data["links"])
@@ -54,12 +55,13 @@ def test_no_animation_skips_it_and_removes_an_old_one(run: Path, tmp_path: Path)
     assert not (out / "animation.html").exists() and (out / "metrics.json").is_file()
 
 
-def test_a_budget_decimates_a_long_run() -> None:
-    res = simulate(load_scenario("line10").with_overrides(duration=300))
+def test_a_budget_decimates_a_long_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    res = simulate(load_scenario("example").with_overrides(duration=SECONDS))
+    monkeypatch.setattr(hybrid.run.animation, "MAX_NUMBERS", 5_000)
     data = animation_data(res)
-    n = len(data["names"])
-    assert len(data["t"]) < len(res.t) and len(data["t"]) * n * (4 + n) <= MAX_NUMBERS
-    assert data["t"][-1] == pytest.approx(float(res.t[-1]))
+    assert len(data["t"]) < len(res.t) and len(data["t"]) * frame_numbers(res) <= 5_000
+    assert data["t"][-1] == pytest.approx(float(res.t[-1]))  # the last sample is kept
+    assert all(len(row) == len(data["names"]) for row in data["x"])
 
 
 # ---- in a browser ---------------------------------------------------------------------------
