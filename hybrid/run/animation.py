@@ -158,11 +158,12 @@ def animation_data(res: SimResult, extra: dict | None = None) -> dict:
     rendezvous = {c.name for c in net.channels  # type: ignore[attr-defined]
                   if c.kind == "rendezvous"}
     holders = _holders(res)
-    forced = [] if not extra or "replay" not in extra else [
-        s["index"] for s in extra["replay"]["steps"] if s["how"] == "forced"]
+    rep = (extra or {}).get("replay")
+    forced = [] if rep is None else [s["index"] for s in rep["steps"] if s["how"] == "forced"]
     return {
         "title": f"{sc.name}: {Path(sc.protocol_file).stem}, {sc.strategy.upper()}, "
-                 f"th = {sc.th:g}, seed {sc.seed}",
+                 f"th = {sc.th:g}, seed {sc.seed}" + ("" if rep is None else
+                 f"; replay of {Path(rep['trace']).name} ({rep['property']})"),
         "names": [v.name for v in sc.vehicles],
         "lanes": [_rounded(lane.sample(240), 100) for lane in sc.lanes()],
         "t": [round(float(v), 3) for v in res.t[idx]],

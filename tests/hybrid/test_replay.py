@@ -5,6 +5,7 @@ that do not fit the scenario."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -62,7 +63,12 @@ def test_the_naive_deadlock_replayed_leaves_the_links_stuck(naive: Path, tmp_pat
     assert rep["after"]["links_never_exchanging"] == ["0-1", "0-2", "1-2"]
     assert m["optical_messages"] == 0
     assert "realized physically" in text and "stuck: v0.link->1 in Wait" in text
-    assert (out / "animation.html").is_file()  # the run folder of simulate, animation included
+    # the run folder of simulate, animation included, with the forced steps marked
+    page = (out / "animation.html").read_text(encoding="utf-8")
+    data = json.loads(re.search(r"^const D = (.*);$", page, re.M).group(1))
+    assert data["title"].endswith("; replay of acs_naive.json (deadlock)")
+    assert data["forced"] == [s["index"] for s in rep["steps"] if s["how"] == "forced"]
+    assert sum(p["lost"] is not None for p in data["packets"]) == 3  # the three acks
 
 
 def test_a_replayed_lasso_repeats_its_cycle(tmp_path: Path, capsys) -> None:
