@@ -100,10 +100,13 @@ def states_at(run: Path, t: float) -> dict[str, str]:
 @browser
 @pytest.mark.parametrize("t", [5.0, 40.0])
 def test_the_page_runs_and_shows_the_time_asked(run: Path, tmp_path: Path, t: float) -> None:
-    attrs, text = status(chromium(tmp_path, f"{(run / 'animation.html').as_uri()}#t={t:g}",
-                                  "--dump-dom"))
+    dom = chromium(tmp_path, f"{(run / 'animation.html').as_uri()}#t={t:g}", "--dump-dom")
+    attrs, text = status(dom)
     assert attrs["errors"] == "0" and attrs["state"] == "ready", text
     assert float(attrs["t"]) == t
+    events = [json.loads(ln) for ln in (run / "events.jsonl").read_text("utf-8").splitlines()]
+    ticks = re.findall(r'<button class="tick', dom)  # one per protocol step
+    assert len(ticks) == len({e["step"] for e in events if e["step"] is not None}) > 0
     shown = dict(part.split("=", 1) for part in text.split()[3:])
     for machine, state in states_at(run, t).items():
         assert shown[machine] == state
