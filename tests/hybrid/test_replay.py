@@ -140,3 +140,23 @@ def test_bad_replay_options_exit_2(naive: Path, tmp_path: Path, capsys, args: li
                                    message: str) -> None:
     assert main(["replay", str(naive), "--out", str(tmp_path / "run"), *args]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_trace_on_another_graph_is_a_located_error(tmp_path: Path, capsys) -> None:
+    line = trace_of(tmp_path, "acs_naive", "-n", "3", "-t", "line", "-p", "deadlock")
+    assert main(["replay", str(line), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    at = next(k for k, ln in enumerate(line.read_text().splitlines(), 1) if '"topology"' in ln)
+    assert f"{line}:{at}:" in err and "the trace is on topology 'line' (0-1, 1-2) but scenario " \
+        "example's graph has the links 0-1, 0-2, 1-2" in err
+
+
+def test_an_input_not_raised_in_time_is_forced_and_marked(naive: Path, tmp_path: Path) -> None:
+    """With no patience, the first request (an estimator error past th, which no vehicle has
+    at t = 0) is forced at once; the steps that wait for packets are not forced early."""
+    out = tmp_path / "run"
+    assert main(["replay", str(naive), "--patience", "0", "--duration", "30", "--no-plots",
+                 "--no-animation", "--out", str(out)]) == 0
+    steps = json.loads((out / "metrics.json").read_text(encoding="utf-8"))["replay"]["steps"]
+    assert (steps[0]["number"], steps[0]["time"], steps[0]["how"]) == (1, 0.0, "forced")
+    assert steps[1]["number"] == 2 and steps[1]["time"] > 0.0  # ?req waits for the packet
