@@ -16,7 +16,9 @@ repeatedly takes ``net.successors(state)``, keeps the steps whose cause is prese
 chooses one (the only one, else uniformly with the seeded RNG), applies it with
 ``net.apply`` and has the monitor check it, until none is present. It then reports which
 inputs are awaited and the next time a cause appears, so the continuous layer can run
-uninterrupted until then.
+uninterrupted until then. While a :class:`Director` is active (``hybrid replay``: a
+counterexample's steps, walked through the same network beforehand) it chooses the steps
+instead, and says which inputs it waits for and when it wants the physics stopped.
 """
 
 from __future__ import annotations
