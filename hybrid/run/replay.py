@@ -314,6 +314,9 @@ def replay_summary(res: object, trace: ReplayTrace, director: TraceDirector,
         "forced": sum(s.how == FORCED for s in taken),
         "steps": [dataclasses.asdict(s) for s in taken],
         "trace_end_s": end,
+        # the step the monitor refused (an invariant violation reproduced), else None
+        "stopped_at_step": taken[-1].number if taken and res.violation is not None  # type: ignore
+        and taken[-1].index >= len(res.applied) else None,  # type: ignore[attr-defined]
         "after": {
             "protocol_steps": len(after),
             "links_exchanging": [f"{i}-{j}" for i, j in links if frozenset((i, j)) in exchanged],
@@ -338,6 +341,9 @@ def summary_lines(rep: dict) -> list[str]:
                  f"{s['number']}" + (f"/{s['repetition']}" if s["repetition"] else "")
                  + f" at {s['time']:.2f} s: {s['step']}" for s in forced[:6])
                  + (", ..." if len(forced) > 6 else "") + ")" if forced else "")]
+    if rep["stopped_at_step"] is not None:
+        lines.append(f"  the trace's step {rep['stopped_at_step']} is where the monitor stopped "
+                     "the run: the violation the checker found happened in the simulation")
     if not rep["completed"]:
         lines.append(f"  the run ended before the trace did: {len(rep['steps'])} of its steps "
                      "taken")

@@ -160,3 +160,19 @@ def test_an_input_not_raised_in_time_is_forced_and_marked(naive: Path, tmp_path:
     steps = json.loads((out / "metrics.json").read_text(encoding="utf-8"))["replay"]["steps"]
     assert (steps[0]["number"], steps[0]["time"], steps[0]["how"]) == (1, 0.0, "forced")
     assert steps[1]["number"] == 2 and steps[1]["time"] > 0.0  # ?req waits for the packet
+
+
+def test_an_invariant_violation_replayed_stops_the_run_at_its_step(tmp_path: Path,
+                                                                    capsys) -> None:
+    trace = tmp_path / "counter.json"
+    assert fsmspec_main(["check", str(ROOT / "docs" / "examples" / "counter.yaml"), "-n", "3",
+                         "-q", "--trace-out", str(trace)]) == 1
+    out = tmp_path / "run"
+    assert main(["replay", str(trace), "--duration", "5", "--no-plots", "--out", str(out)]) == 1
+    cap = capsys.readouterr()
+    m = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    last = json.loads(trace.read_text(encoding="utf-8"))["counterexample"][-1]["step"]
+    assert m["replay"]["stopped_at_step"] == last and m["violation"]["kind"] == "invariant"
+    assert f"the trace's step {last} is where the monitor stopped the run" in cap.out
+    assert "monitor violation" in cap.err and (out / "violation.json").is_file()
+    assert (out / "animation.html").is_file()
