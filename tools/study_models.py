@@ -57,7 +57,7 @@ def models_section(rows: list[dict[str, str]], level: int = 2) -> tuple[str, dic
     ok = [r for r in rows if r["status"] == "ok"]
     by: dict[tuple[str, str], list[dict[str, str]]] = defaultdict(list)
     for r in ok:
-        by[(r["vary.ideal"], r["strategy"])].append(r)
+        by[(r.get("vary.ideal", "false"), r["strategy"])].append(r)
     h = "#" * level
     head = "| world | runs (ACS, SCS) | " + " | ".join(
         f"{t}: ACS | SCS | ACS − SCS" for _, t in METRICS) + " |"

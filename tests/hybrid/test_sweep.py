@@ -146,7 +146,8 @@ def test_all_errors_of_a_file_at_once(tmp_path: Path) -> None:
     assert got == [(3, 8), (3, 18), (4, 3)]
 
 
-@pytest.mark.parametrize("name,size", [("scs-vs-acs", 100), ("scs-vs-acs-gentle", 80),
+@pytest.mark.parametrize("name,size", [("scs-vs-acs", 200), ("scs-vs-acs-gentle", 160),
+                                       ("scs-vs-acs-models", 200),
                                        ("design", 40)])
 def test_example_sweeps_load(name: str, size: int) -> None:
     sw = load_sweep(ROOT / "examples" / "sweeps" / f"{name}.yaml")
