@@ -340,6 +340,18 @@ def finish_run(args: argparse.Namespace, res, out: Path, extra: dict | None = No
     return EXIT_OK
 
 
+def nav_lines(m: dict) -> list[str]:
+    """The summary's line on the navigation estimate, or on the models idealised."""
+    nav, ideal = m.get("navigation_error"), m.get("ideal") or []
+    lines = []
+    if nav is not None and nav["position_m"]["rms"] is not None:
+        lines.append(f"  navigation error: position rms {nav['position_m']['rms']:.3f} m, "
+                     f"heading rms {nav['heading_deg']['rms']:.2f}°")
+    if ideal:
+        lines.append(f"  idealised: {', '.join(ideal)} (the scenario's `ideal`)")
+    return lines
+
+
 def summary(m: dict, out: Path, extra: Sequence[str] = ()) -> str:
     """A short human summary of metrics.json."""
     from hybrid.comms.envelope import envelope_line
@@ -353,6 +365,7 @@ def summary(m: dict, out: Path, extra: Sequence[str] = ()) -> str:
         f"{f(m['along_path_error_m'])}",
         f"  cross-track error: {f(m['cross_track_error_m'])}",
         f"  estimator error: {f(m['estimator_error_m'])}",
+        *nav_lines(m),
         f"  messages: {m['acoustic_messages']} acoustic, {m['optical_messages']} optical; "
         f"search {m['total_search_time_s']:.1f} s, communicating "
         f"{m['total_communicating_time_s']:.1f} s (all vehicles)",
