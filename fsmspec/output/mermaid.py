@@ -1,5 +1,12 @@
 """Mermaid text for the neutral diagrams: `stateDiagram-v2` graphs, `sequenceDiagram` charts.
 
+Mermaid does not wrap a note: a note over one lifeline is as wide as Mermaid guesses its text,
+one over several as wide as the lifelines it spans (at least 250 px for two, 200 px more for each
+further one), and a longer line runs past the box and the image. Notes are therefore broken into
+lines (`<br>`) of at most NOTE_CHARS characters, SPAN_CHARS over two lifelines and SPAN_MORE more
+for each further one (about 7.5 px a character); tests/diagrams/test_browser.py measures the
+rendered notes in a browser.
+
 Ids are generated (s0, p3, v1), so no name from a protocol file ever lands in an id position.
 Text is escaped with Mermaid entity codes (`#quot;`, `#59;`, …), which Mermaid decodes in every
 diagram type: a label can hold quotes, colons, semicolons, `#`, `<` or `%` without ending the
@@ -8,12 +15,22 @@ statement, and unicode passes through unchanged.
 
 from __future__ import annotations
 
+import textwrap
+
 from fsmspec.output.diagram import Arrow, Graph, Note, SequenceChart
 
 # Characters that end or change a Mermaid statement or label, and their entity codes.
 _ENTITIES = (("#", "#35;"), ('"', "#quot;"), (";", "#59;"), (":", "#58;"), ("<", "#lt;"),
              ("&", "#amp;"), ("%", "#37;"), ("{", "#123;"), ("}", "#125;"), ("|", "#124;"),
              ("`", "#96;"))
+
+#: Mermaid's default `maxTextSize`: a longer diagram is drawn as an error box, not the diagram.
+TEXT_LIMIT = 50_000
+
+#: Characters per line of a note over one lifeline, over two, and more per further lifeline.
+NOTE_CHARS = 28
+SPAN_CHARS = 30
+SPAN_MORE = 26
 
 _TABLE = {ord(ch): code for ch, code in _ENTITIES}
 _TABLE_NO_COLON = {k: v for k, v in _TABLE.items() if k != ord(":")}
@@ -38,6 +55,15 @@ def escape(text: str, colon: bool = True) -> str:
     """
     table = _TABLE if colon else _TABLE_NO_COLON
     return " ".join(str(text).split()).translate(table)  # one pass: codes are not re-escaped
+
+
+def note_text(text: str, span: int = 1) -> str:
+    """A note's text, escaped and broken into lines (`<br>`) that fit a note over `span`
+    lifelines; words are never cut, so the lines joined by spaces give the text back."""
+    width = NOTE_CHARS if span <= 1 else SPAN_CHARS + SPAN_MORE * (span - 2)
+    lines = textwrap.wrap(" ".join(str(text).split()), width, break_on_hyphens=False,
+                          break_long_words=False) or [""]
+    return "<br>".join(escape(line, colon=False) for line in lines)
 
 
 def _comment(text: str) -> str:
@@ -76,11 +102,13 @@ def sequence(chart: SequenceChart) -> str:
             assert isinstance(e, Note)
             over = ",".join(chart.lifelines[v] for v in (min(e.over), max(e.over))) \
                 if len(e.over) > 1 else chart.lifelines[e.over[0]]
-            lines.append(f"    Note over {over}: {escape(e.text, colon=False)}")
+            span = max(e.over) - min(e.over) + 1
+            lines.append(f"    Note over {over}: {note_text(e.text, span)}")
     if chart.notes:
         span = f"{chart.lifelines[0]},{chart.lifelines[-1]}" if len(chart.lifelines) > 1 \
             else chart.lifelines[0]
-        lines += [f"    Note over {span}: {escape(n, colon=False)}" for n in chart.notes]
+        lines += [f"    Note over {span}: {note_text(n, len(chart.lifelines))}"
+                  for n in chart.notes]
     return "\n".join(lines) + "\n"
 
 

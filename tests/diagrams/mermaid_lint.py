@@ -134,8 +134,10 @@ def lint_sequence(text: str) -> dict:
         elif m := re.fullmatch(rf"Note over ({ID})(?:,({ID}))?: ({_SEQ_TEXT})", body):
             a, b, txt = m.groups()
             used = [a] + ([b] if b else [])
-            _check_text(txt, where)
-            notes.append((tuple(used), decode(txt)))
+            lines = txt.split("<br>")  # the renderer's line breaks (mermaid.note_text)
+            for part in lines:
+                _check_text(part, where)
+            notes.append((tuple(used), " ".join(decode(part) for part in lines)))
         else:
             raise MermaidError(f"{where}: not a statement: {line!r}")
         for p in used:

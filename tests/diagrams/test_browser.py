@@ -1,0 +1,115 @@
+"""Every Mermaid diagram the docs and the examples produce, rendered by the real Mermaid.
+
+The npm `mermaid` package (pinned in browser/package.json) renders in headless Chromium
+(tests/diagrams/browser.py): the ```mermaid blocks of README.md and docs/, and what `fsmspec
+diagram` (templates, N = 2 products) and `fsmspec check --trace-out` (N = 2 counterexamples)
+write for every example. A diagram fails on a parse error, on text over Mermaid's limit, on
+drawing that sticks out of its image, and on a note whose text is wider than its box. A few
+screenshots are kept in pytest's temporary folder (their paths are printed).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from fsmspec.cli.main import main
+from fsmspec.output.mermaid import TEXT_LIMIT
+from tests.tools import REQUIRED, needs
+
+from .browser import INSTALL, MERMAID_JS, Browser
+from .helpers import ROOT
+
+SAMPLES = ROOT / "docs" / "examples"
+PROTOCOLS = sorted((ROOT / "examples" / "protocols").glob("*.yaml")) + sorted(
+    p for p in SAMPLES.glob("*.yaml") if p.stem not in ("broken", "tee"))  # those two are invalid
+FENCE = re.compile(r"^```mermaid\n(.*?)^```$", re.S | re.M)
+TOLERANCE = 1.0  # px: rounding of the browser's text boxes
+SCREENSHOTS = ("docs/protocols/acs.md#1", "trace acs_v1", "product acs_naive")
+
+if not MERMAID_JS.is_file() and REQUIRED:
+    raise RuntimeError(f"FSMSPEC_REQUIRE_TOOLS=1 but {MERMAID_JS} is missing: run {INSTALL}")
+pytestmark = [needs("chromium", reason="Debian's chromium renders the Mermaid diagrams"),
+              pytest.mark.skipif(not MERMAID_JS.is_file(),
+                                 reason=f"the npm mermaid package is not installed ({INSTALL})")]
+
+
+def blocks(text: str) -> list[str]:
+    return [m.group(1) for m in FENCE.finditer(text)]
+
+
+def doc_diagrams() -> list[tuple[str, str]]:
+    """The ```mermaid blocks of README.md and every page under docs/."""
+    out = []
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        rel = page.relative_to(ROOT).as_posix()
+        out += [(f"{rel}#{k}", b) for k, b in enumerate(blocks(page.read_text("utf-8")), 1)]
+    return out
+
+
+def cli_diagrams(folder: Path) -> list[tuple[str, str]]:
+    """What the command line draws for every example: templates, N = 2 products, traces."""
+    out = []
+    for path in PROTOCOLS:
+        page = folder / f"{path.stem}.md"
+        assert main(["diagram", str(path), "-o", str(page)]) == 0
+        out += [(f"template {path.stem}#{k}", b)
+                for k, b in enumerate(blocks(page.read_text("utf-8")), 1)]
+        product = folder / f"{path.stem}.product.mmd"
+        if main(["diagram", str(path), "--product", "-n", "2", "-o", str(product)]) == 0:
+            out.append((f"product {path.stem}", product.read_text("utf-8")))
+        trace = folder / f"{path.stem}.trace.mmd"
+        main(["check", str(path), "-n", "2", "--trace-out", str(trace)])
+        if trace.is_file():
+            out.append((f"trace {path.stem}", trace.read_text("utf-8")))
+    return out
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory) -> list[dict]:
+    folder = tmp_path_factory.mktemp("mermaid")
+    diagrams = doc_diagrams() + cli_diagrams(folder)
+    with Browser() as browser:
+        results = browser.render(diagrams)
+        shots = folder / "screenshots"
+        shots.mkdir()
+        for r in results:
+            if r["name"] in SCREENSHOTS and "clip" in r:
+                path = shots / (re.sub(r"\W+", "_", r["name"]) + ".png")
+                browser.screenshot(r["clip"], path)
+                print(f"screenshot: {path}")
+    return results
+
+
+def test_every_kind_of_diagram_is_rendered(rendered) -> None:
+    names = [r["name"] for r in rendered]
+    assert len(names) == len(set(names))
+    for kind in ("docs/protocols/", "template ", "product ", "trace "):
+        assert any(n.startswith(kind) for n in names), kind
+    assert len(rendered) > 60
+
+
+def test_every_diagram_parses_and_renders(rendered) -> None:
+    errors = [f"{r['name']}: {r['error']}" for r in rendered if r["error"]]
+    assert not errors, "\n".join(errors)
+
+
+def test_no_diagram_is_over_the_text_limit(rendered) -> None:
+    over = [f"{r['name']}: {r['chars']:,} characters" for r in rendered
+            if r["chars"] > TEXT_LIMIT]
+    assert not over, "\n".join(over)
+
+
+def test_nothing_is_cut_at_the_image_edge(rendered) -> None:
+    cut = [f"{r['name']}: {r['clipped']}" for r in rendered
+           if not r["error"] and max(r["clipped"].values()) > TOLERANCE]
+    assert not cut, "\n".join(cut)
+
+
+def test_every_note_fits_its_box(rendered) -> None:
+    wide = [f"{r['name']}: {n['text_width']:.0f} px of text in a {n['box']:.0f} px box: "
+            f"{n['text'][:60]!r}" for r in rendered if not r["error"] for n in r["notes"]
+            if n["overflow"] > TOLERANCE]
+    assert not wide, f"{len(wide)} notes wider than their boxes:\n" + "\n".join(wide)
