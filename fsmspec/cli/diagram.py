@@ -114,18 +114,24 @@ def cmd_diagram(args: argparse.Namespace) -> int:
         return dot.encode("utf-8") if fmt == "dot" else render_dot.run_dot(dot, fmt)
 
     out = Path(args.output) if args.output else None
-    if out is not None and out.suffix.lower() == ".md" and fmt == "mermaid":
+    # Several Mermaid diagrams on stdout are a Markdown page too: one block holds one diagram
+    # (two in one block, joined by a comment, failed to parse where a user pasted them).
+    if fmt == "mermaid" and (out.suffix.lower() == ".md" if out is not None
+                             else len(graphs) > 1):
         page = [f"# {protocol.name}: diagrams\n"]
         for g in graphs:
             page += [f"\n## {g.title}\n", "\n" + render_mermaid.fenced(render_mermaid.graph(g))]
-        _write(out, "".join(page).encode("utf-8"))
+        text = "".join(page)
+        if out is None:
+            sys.stdout.write(text)
+        else:
+            _write(out, text.encode("utf-8"))
         return EXIT_HOLDS
     if len(graphs) > 1 and out is None and fmt in ("svg", "png"):
         raise usage_error("--output", f"{len(graphs)} templates give {len(graphs)} {fmt} files",
                      "name -o OUT.svg (written as OUT.TEMPLATE.svg) or pick one with --template")
     if out is None:
-        sep = "%% ----\n" if fmt == "mermaid" else ""
-        sys.stdout.write(sep.join(render(g).decode("utf-8") for g in graphs))
+        sys.stdout.write("".join(render(g).decode("utf-8") for g in graphs))
         return EXIT_HOLDS
     for g in graphs:
         path = out if len(graphs) == 1 else out.with_name(f"{out.stem}.{g.name}{out.suffix}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import xml.etree.ElementTree as ET
 
 import pytest
@@ -170,3 +171,18 @@ def test_an_output_name_whose_format_is_unknown_is_refused(capsys, tmp_path) -> 
     assert run_cli(capsys, "diagram", ACS, "-f", "dot", "-o", tmp_path / ".gv")[0] == 0
     code, _, _ = run_cli(capsys, "diagram", ACS, "-o", tmp_path / ".gv")
     assert code == 0 and (tmp_path / ".gv").read_text().startswith("digraph")
+
+
+def test_several_templates_on_stdout_are_one_block_each(capsys, tmp_path) -> None:
+    """Regression: zeno's two templates were printed as one diagram text joined by a comment,
+    which Mermaid cannot parse when pasted as one block."""
+    zeno = ACS.parents[2] / "docs" / "examples" / "zeno.yaml"
+    code, out, _ = run_cli(capsys, "diagram", zeno)
+    assert code == 0
+    page = tmp_path / "z.md"
+    assert run_cli(capsys, "diagram", zeno, "-o", page)[0] == 0
+    assert out == page.read_text(encoding="utf-8")
+    blocks = re.findall(r"^```mermaid\n(.*?)^```$", out, re.S | re.M)
+    assert len(blocks) == 2 and "%% ----" not in out
+    names = [set(lint_state_diagram(b)["states"].values()) for b in blocks]
+    assert names == [{"Up", "Down"}, {"Wait", "Done"}]
