@@ -56,6 +56,27 @@ def _attrs(attrs: dict[str, str]) -> str:
     return ", ".join(f"{k}={quote(v)}" for k, v in attrs.items())
 
 
+def drawn_edges(g: Graph) -> list[tuple[str, str, tuple[str, ...], bool]]:
+    """The arrows DOT draws: (src, dst, label lines, on the trace), in the graph's order.
+
+    A state's self-loops off the trace are one loop labelled one line per transition: dot draws
+    several loops of a state as nested ellipses whose lines run through the inner labels.
+    """
+    out: list[tuple[str, str, tuple[str, ...], bool]] = []
+    loops: dict[str, int] = {}  # state id -> index of its merged self-loop in `out`
+    for e in g.edges:
+        label = f"{e.step}. {e.label}" if e.step else e.label
+        trace = "trace" in e.roles
+        if e.src == e.dst and not trace:
+            if e.src in loops:
+                k = loops[e.src]
+                out[k] = (*out[k][:2], (*out[k][2], label), False)
+                continue
+            loops[e.src] = len(out)
+        out.append((e.src, e.dst, (label,), trace))
+    return out
+
+
 def graph(g: Graph) -> str:
     """A state graph as a DOT digraph."""
     top = {"label": "\n".join((g.title, *g.notes)), "labelloc": "t", "fontname": "Helvetica"}
@@ -78,11 +99,11 @@ def graph(g: Graph) -> str:
             if role in n.roles:
                 attrs.update(style)
         lines.append(f"  {quote(n.id)} [{_attrs(attrs)}];")
-    for e in g.edges:
-        attrs = {edge_label: f"{e.step}. {e.label}" if e.step else e.label}
-        if "trace" in e.roles:
+    for src, dst, labels, trace in drawn_edges(g):
+        attrs = {edge_label: "\n".join(labels)}
+        if trace:
             attrs.update({"color": "#b00000", "fontcolor": "#b00000", "penwidth": "2.5"})
-        lines.append(f"  {quote(e.src)} -> {quote(e.dst)} [{_attrs(attrs)}];")
+        lines.append(f"  {quote(src)} -> {quote(dst)} [{_attrs(attrs)}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
 

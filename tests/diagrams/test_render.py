@@ -96,7 +96,26 @@ def test_product_dot_is_accepted_by_graphviz(path) -> None:
         pytest.skip("product larger than 40 states")
     root = dot_to_svg(render_dot.graph(g))
     assert sum(1 for el in root.iter() if el.get("class") == "node") == len(g.nodes) + 1
-    assert sum(1 for el in root.iter() if el.get("class") == "edge") == len(g.edges) + 1
+    assert sum(1 for el in root.iter() if el.get("class") == "edge") == \
+        len(render_dot.drawn_edges(g)) + 1
+
+
+@needs_dot
+def test_a_states_self_loops_are_one_loop_with_every_label() -> None:
+    """Regression: acs's Idle, Wait and Poll had stacked self-loops, drawn by Graphviz as
+    nested ellipses whose lines ran through the inner labels ("?cancel<-peer")."""
+    link = load_protocol(str(EXAMPLES[0])).template("link")
+    g = template_graph(link)
+    root = dot_to_svg(render_dot.graph(g))
+    edges = ["".join(el.find("{*}title").itertext()) for el in root.iter()
+             if el.get("class") == "edge"]
+    ids = {s.name: f"s{k}" for k, s in enumerate(link.states)}
+    for state in ("Idle", "Wait", "Poll"):
+        loops = [e for e in g.edges if e.src == e.dst == ids[state]]
+        assert len(loops) >= 2
+        assert edges.count(f"{ids[state]}->{ids[state]}") == 1
+    texts = svg_texts(root)
+    assert all(e.label in texts for e in g.edges)
 
 
 def test_mermaid_escapes_quotes_brackets_unicode() -> None:
