@@ -18,6 +18,7 @@ from fsmspec.lang.model import Protocol
 from fsmspec.lang.parse import load_protocol_with_warnings
 from fsmspec.output.diagram import (
     PRODUCT_LIMIT,
+    PRODUCT_READABLE,
     Graph,
     ProductTooLarge,
     product_graph,
@@ -61,6 +62,10 @@ def add_diagram_parser(sub, epilog: str) -> argparse.ArgumentParser:
                         "'fsmspec check --time discrete'; states show @ticks, steps 'tick')")
     d.add_argument("--max-states", type=int, default=PRODUCT_LIMIT,
                    help=f"refuse a product with more states (default {PRODUCT_LIMIT})")
+    d.add_argument("--full", action="store_true",
+                   help=f"with --product: draw every state; a product of more than "
+                        f"{PRODUCT_READABLE} states is otherwise drawn as a summary, one box per "
+                        "combination of control states")
     d.set_defaults(func=cmd_diagram)
     return d
 
@@ -93,7 +98,8 @@ def cmd_diagram(args: argparse.Namespace) -> int:
         raise usage_error("--topology", "--topology draws the reachable product",
                      "add --product (without it, one diagram per template is drawn)")
     for option, given in (("--time", args.time != "untimed"),
-                          ("--max-states", args.max_states != PRODUCT_LIMIT)):
+                          ("--max-states", args.max_states != PRODUCT_LIMIT),
+                          ("--full", args.full)):
         if given and not args.product:  # they shape the product only: not silently ignored
             raise usage_error(option, f"{option} applies to the reachable product",
                          "add --product (without it, one diagram per template is drawn)")
@@ -107,9 +113,18 @@ def cmd_diagram(args: argparse.Namespace) -> int:
         print(w, file=sys.stderr)
     graphs = [_product(args, protocol)] if args.product else _templates(args, protocol)
 
+    def mermaid(g: Graph) -> str:
+        try:
+            return render_mermaid.graph(g)
+        except render_mermaid.TooLong as exc:
+            raise usage_error("--format", f"{exc}: it would draw an error box",
+                              "use --format svg or dot" + (", or leave out --full"
+                                                           if args.product and args.full
+                                                           else "")) from None
+
     def render(g: Graph) -> bytes:
         if fmt == "mermaid":
-            return render_mermaid.graph(g).encode("utf-8")
+            return mermaid(g).encode("utf-8")
         dot = render_dot.graph(g)
         return dot.encode("utf-8") if fmt == "dot" else render_dot.run_dot(dot, fmt)
 
@@ -120,7 +135,8 @@ def cmd_diagram(args: argparse.Namespace) -> int:
                              else len(graphs) > 1):
         page = [f"# {protocol.name}: diagrams\n"]
         for g in graphs:
-            page += [f"\n## {g.title}\n", "\n" + render_mermaid.fenced(render_mermaid.graph(g))]
+            page += [f"\n## {g.title}\n", "\n" + render_mermaid.fenced(mermaid(g))]
+            page += [f"\n{note}\n" for note in g.notes]
         text = "".join(page)
         if out is None:
             sys.stdout.write(text)
@@ -189,7 +205,8 @@ def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
     report = check_network(net)
     g = product_graph(net, report.trace, args.max_states,
                       title=f"{protocol.name} on {args.topology}, N={net.n}{semantics}: "
-                            "reachable product")
+                            "reachable product", summary_above=None if args.full
+                      else PRODUCT_READABLE)
     return dataclasses.replace(g, notes=g.notes + (_verdict_line(report),))
 
 

@@ -96,8 +96,15 @@ def write_trace_out(args: argparse.Namespace, protocol_name: str, n: int, topolo
     if report.trace is None:
         print(f"no counterexample ({report.verdict}): {path} not written", file=sys.stderr)
         return
-    text = trace_chart_text(report, protocol_name, n, topology, Path(path).suffix.lower(),
-                            args.file)
+    from fsmspec.output.mermaid import TooLong  # noqa: PLC0415 (renderers load on demand)
+
+    try:
+        text = trace_chart_text(report, protocol_name, n, topology, Path(path).suffix.lower(),
+                                args.file)
+    except TooLong as exc:  # the check's verdict and exit code stand; the chart is refused
+        print(f"--trace-out:1:1: error: {path} not written: {exc}; write a .svg or .json; "
+              "the counterexample is above", file=sys.stderr)
+        return
     try:
         write_file(path, text.encode("utf-8"))
     except (OSError, ValueError) as exc:

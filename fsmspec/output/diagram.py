@@ -32,8 +32,12 @@ if TYPE_CHECKING:  # annotations only: `fsmspec diagram --help` does not load th
 
 NODE_ROLES = ("initial", "end", "progress", "timeout", "deadlock", "violation", "trace")
 
-#: Reachable products larger than this are refused by default (diagrams stay readable).
-PRODUCT_LIMIT = 150
+#: Reachable products larger than this are refused by default (the exploration stays quick;
+#: above PRODUCT_READABLE states the diagram is a summary).
+PRODUCT_LIMIT = 1000
+#: Above this many states a product is drawn as a summary (one box per combination of control
+#: states) unless every state is asked for: twenty boxes with their notes fill a page column.
+PRODUCT_READABLE = 20
 #: How far a refused product is still counted, to say how many states it has.
 PRODUCT_COUNT_CAP = 250_000
 
@@ -211,9 +215,15 @@ def _too_large(net: Network, index: dict, order: list, limit: int, cap: int) -> 
 
 
 def product_graph(net: Network, trace: Trace | None = None, limit: int = PRODUCT_LIMIT,
-                  title: str = "", count_cap: int = PRODUCT_COUNT_CAP) -> Graph:
-    """The reachable product of `net`, deadlocks marked and `trace` (a counterexample) drawn."""
+                  title: str = "", count_cap: int = PRODUCT_COUNT_CAP,
+                  summary_above: int | None = None) -> Graph:
+    """The reachable product of `net`, deadlocks marked and `trace` (a counterexample) drawn.
+
+    With `summary_above`, a product of more states is drawn as `product_summary` instead.
+    """
     prod = explore_product(net, limit, count_cap)
+    if summary_above is not None and len(prod.states) > summary_above:
+        return product_summary(net, prod, trace, title)
     on_trace_states: set[State] = set(trace.states) if trace else set()
     trace_steps: dict[tuple[State, Step, State], int] = {}
     if trace:
@@ -246,6 +256,83 @@ def product_graph(net: Network, trace: Trace | None = None, limit: int = PRODUCT
     notes = (f"{len(nodes)} reachable states, {len(edges)} steps",)
     return Graph("product", title or f"{net.protocol.name}: reachable product, N={net.n}",
                  tuple(nodes), tuple(edges), ("p0",), notes)
+
+
+def control_key(net: Network, state: State) -> tuple[str, ...]:
+    """The control state of every machine: what a summary box of the product stands for."""
+    return tuple(net.local(state, m)[0] for m in range(len(net.machines)))
+
+
+def product_summary(net: Network, prod: Product, trace: Trace | None = None,
+                    title: str = "") -> Graph:
+    """The product with the states that agree on every machine's control state merged into one
+    box (values, queues, clocks and resources differ inside it), the steps between two boxes
+    merged into one arrow labelled by the vehicles that move. A box holding a deadlock state
+    is a deadlock box; the counterexample's boxes are outlined, its arrows numbered by their
+    first step."""
+    group: dict[tuple[str, ...], int] = {}
+    member = []
+    for s in prod.states:
+        member.append(group.setdefault(control_key(net, s), len(group)))
+    count = [0] * len(group)
+    for g in member:
+        count[g] += 1
+    has_out = {src for src, _, _ in prod.steps}
+    roles: list[set[str]] = [set() for _ in group]
+    roles[member[0]].add("initial")
+    for k, s in enumerate(prod.states):
+        r = roles[member[k]]
+        if net.is_valid_end(s):
+            r.add("end")
+        elif k not in has_out:
+            r.add("deadlock")
+        if net.violation(s) is not None:
+            r.add("violation")
+    index = {s: k for k, s in enumerate(prod.states)}
+    trace_steps: dict[tuple[int, int], int] = {}
+    if trace:
+        for s in trace.states:
+            roles[member[index[s]]].add("trace")
+        for k, (a, b) in enumerate(zip(trace.states, trace.states[1:], strict=False), 1):
+            trace_steps.setdefault((member[index[a]], member[index[b]]), k)
+    nodes = []
+    for key, g in group.items():
+        lines = []
+        for v in range(net.n):
+            parts = [f"{net.machines[m].name}={key[m]}" for m in net.machines_of(v)]
+            lines.append(f"v{v} " + " ".join(parts))
+        lines.append(f"{count[g]} state" + ("" if count[g] == 1 else "s"))
+        if "deadlock" in roles[g]:
+            lines.insert(0, "DEADLOCK")
+        nodes.append(Node(f"g{g}", f"C{g}", tuple(lines), frozenset(roles[g])))
+    arrows: dict[tuple[int, int], list[str]] = {}
+    for src, st, dst in prod.steps:
+        labels = arrows.setdefault((member[src], member[dst]), [])
+        label = _summary_label(net, st)
+        if label not in labels:
+            labels.append(label)
+    edges = []
+    for (a, b), labels in arrows.items():
+        k = trace_steps.get((a, b), 0)
+        edges.append(Edge(f"g{a}", f"g{b}", ", ".join(labels),
+                          frozenset({"trace"}) if k else frozenset(), k))
+    notes = (f"{len(prod.states)} reachable states and {len(prod.steps)} steps, drawn as "
+             f"{len(nodes)} boxes of the states with the same control states; "
+             "'fsmspec diagram --product --full' draws every state",)
+    return Graph("product", title or f"{net.protocol.name}: reachable product, N={net.n}",
+                 tuple(nodes), tuple(edges), (f"g{member[0]}",), notes)
+
+
+def _summary_label(net: Network, step: Step) -> str:
+    """A step in a summary: only which vehicles moved (the boxes say from where to where), or
+    tick, or loss; long labels made the summaries as wide as the products they summarise."""
+    if step.kind == "tick":
+        return "tick"
+    movers = sorted({net.machines[mv.machine].vehicle for mv in step.moves})
+    parts = ["+".join(f"v{v}" for v in movers)] if movers else []
+    if getattr(step, "dropped", ()) or step.lost is not None:
+        parts.append("loss")
+    return " ".join(parts)
 
 
 # ---- sequence charts ------------------------------------------------------------------------

@@ -57,6 +57,21 @@ def escape(text: str, colon: bool = True) -> str:
     return " ".join(str(text).split()).translate(table)  # one pass: codes are not re-escaped
 
 
+class TooLong(ValueError):
+    """Mermaid text over TEXT_LIMIT characters: Mermaid would draw an error box instead."""
+
+    def __init__(self, chars: int) -> None:
+        self.chars = chars
+        super().__init__(f"the Mermaid text has {chars:,} characters, more than Mermaid's "
+                         f"limit of {TEXT_LIMIT:,}")
+
+
+def _checked(text: str) -> str:
+    if len(text) > TEXT_LIMIT:
+        raise TooLong(len(text))
+    return text
+
+
 def note_text(text: str, span: int = 1) -> str:
     """A note's text, escaped and broken into lines (`<br>`) that fit a note over `span`
     lifelines; words are never cut, so the lines joined by spaces give the text back."""
@@ -71,7 +86,7 @@ def _comment(text: str) -> str:
 
 
 def graph(g: Graph) -> str:
-    """A state graph as `stateDiagram-v2`."""
+    """A state graph as `stateDiagram-v2` (raises TooLong over Mermaid's text limit)."""
     lines = ["stateDiagram-v2", _comment(g.title)]
     lines += [_comment(n) for n in g.notes]
     for n in g.nodes:
@@ -86,11 +101,12 @@ def graph(g: Graph) -> str:
         if ids:
             lines.append(f"    classDef {cls} {style}")
             lines.append(f"    class {','.join(ids)} {cls}")
-    return "\n".join(lines) + "\n"
+    return _checked("\n".join(lines) + "\n")
 
 
 def sequence(chart: SequenceChart) -> str:
-    """A sequence chart as `sequenceDiagram`: FIFO `-)`, rendezvous `->>`, lost when sent `-x`."""
+    """A sequence chart as `sequenceDiagram`: FIFO `-)`, rendezvous `->>`, lost when sent `-x`
+    (raises TooLong over Mermaid's text limit)."""
     lines = ["sequenceDiagram", _comment(chart.title)]
     lines += [f"    participant {name} as vehicle {name[1:]}" for name in chart.lifelines]
     for e in chart.events:
@@ -109,7 +125,7 @@ def sequence(chart: SequenceChart) -> str:
             else chart.lifelines[0]
         lines += [f"    Note over {span}: {note_text(n, len(chart.lifelines))}"
                   for n in chart.notes]
-    return "\n".join(lines) + "\n"
+    return _checked("\n".join(lines) + "\n")
 
 
 def fenced(text: str) -> str:

@@ -8,6 +8,9 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from fsmspec.output import mermaid as render_mermaid
+from fsmspec.output.diagram import PRODUCT_READABLE
+
 from .helpers import ACS, NAIVE, needs_dot, run_cli
 from .mermaid_lint import lint_sequence, lint_state_diagram
 
@@ -58,13 +61,44 @@ def test_svg_without_graphviz_says_how_to_install(capsys, tmp_path, monkeypatch)
 
 
 def test_product_diagram(capsys) -> None:
-    code, out, _ = run_cli(capsys, "diagram", NAIVE, "--product", "--vehicles", "2")
+    code, out, _ = run_cli(capsys, "diagram", NAIVE, "--product", "--vehicles", "2", "--full")
     assert code == 0
     parsed = lint_state_diagram(out)
     assert len(parsed["states"]) == 22
     assert len(parsed["classes"]["fsm_deadlock"]) == 3
     assert sum(label.startswith("step ") for _, _, label in parsed["edges"]) == 3
     assert "verdict: deadlock, shortest counterexample of 3 steps highlighted" in out
+
+
+def test_a_product_above_the_readable_size_is_summarised(capsys, tmp_path) -> None:
+    """Regression: acs_naive's 22-state product drew 2008 x 2262 px, acs_v1's 111 states about
+    26,000 px wide; above PRODUCT_READABLE states one box stands for each combination of
+    control states, and the diagram says how to get every state."""
+    code, out, _ = run_cli(capsys, "diagram", NAIVE, "--product", "--vehicles", "2")
+    assert code == 0
+    parsed = lint_state_diagram(out)
+    assert len(parsed["states"]) == 13 < PRODUCT_READABLE < 22
+    described = {sid: " / ".join(lines) for sid, lines in parsed["descriptions"].items()}
+    counts = [int(re.search(r"(\d+) states?\b", d).group(1)) for d in described.values()]
+    assert sum(counts) == 22
+    assert len(set(described.values())) == 13  # each box a different combination
+    assert parsed["classes"]["fsm_deadlock"]  # the deadlock states' boxes
+    assert sum(label.startswith("step ") for _, _, label in parsed["edges"]) >= 1
+    assert "--full' draws every state" in out
+    page = tmp_path / "p.md"
+    assert run_cli(capsys, "diagram", NAIVE, "--product", "-n", "2", "-o", page)[0] == 0
+    assert "22 reachable states and 32 steps, drawn as 13 boxes" in page.read_text()
+    code, _, err = run_cli(capsys, "diagram", NAIVE, "--full")
+    assert code == 2 and "--full applies to the reachable product" in err
+
+
+def test_a_mermaid_text_over_the_limit_is_refused(capsys, monkeypatch) -> None:
+    """Forced past the state cap, acs's product was 74,302 characters of Mermaid, which Mermaid
+    draws as an error box: it is refused, with the formats that can draw it."""
+    monkeypatch.setattr(render_mermaid, "TEXT_LIMIT", 2_000)
+    code, out, err = run_cli(capsys, "diagram", NAIVE, "--product", "-n", "2", "--full")
+    assert code == 2 and out == ""
+    assert "more than Mermaid's limit of 2,000" in err and "--format svg" in err
 
 
 def test_product_too_large_is_refused_with_its_size(capsys) -> None:

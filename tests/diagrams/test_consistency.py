@@ -9,8 +9,10 @@ from fsmspec.output.diagram import (
     Arrow,
     Note,
     ProductTooLarge,
+    control_key,
     explore_product,
     product_graph,
+    product_summary,
     sequence_chart,
     step_label,
 )
@@ -107,3 +109,24 @@ def test_sequence_chart_is_the_trace(path, topo, n) -> None:
     for f in finals:
         assert ("(end)" not in f.text) == (f.over[0] in stuck) or f.over[0] in stuck
     assert chart.events[-1].role == "verdict" and chart.events[-1].over == tuple(range(n))
+
+
+@pytest.mark.parametrize(("path", "topo", "n"), CASES, ids=lambda x: getattr(x, "stem", str(x)))
+def test_a_summary_merges_exactly_the_states_with_the_same_control_states(path, topo, n) -> None:
+    net = compile_network(load_protocol(str(path)), build_topology(topo, n))
+    report = check_safety(net.protocol, net.graph)
+    prod = explore_product(net, limit=10_000)
+    full = product_graph(net, report.trace, limit=10_000)
+    g = product_summary(net, prod, report.trace)
+    assert product_graph(net, report.trace, limit=10_000, summary_above=len(prod.states)) == full
+    assert product_graph(net, report.trace, 10_000, summary_above=len(prod.states) - 1) == g
+    keys = [control_key(net, s) for s in prod.states]
+    assert len(g.nodes) == len(set(keys))
+    box = {key: f"g{k}" for k, key in enumerate(dict.fromkeys(keys))}
+    counts = {nd.id: int(nd.notes[-1].split()[0]) for nd in g.nodes}
+    assert counts == {b: keys.count(key) for key, b in box.items()}
+    assert {(e.src, e.dst) for e in g.edges} == \
+        {(box[keys[a]], box[keys[b]]) for a, _, b in prod.steps}
+    for role in ("deadlock", "end", "trace", "initial"):  # a box has a role if a member has it
+        members = {box[keys[int(nd.id[1:])]] for nd in full.nodes if role in nd.roles}
+        assert {nd.id for nd in g.nodes if role in nd.roles} == members, role
