@@ -27,7 +27,7 @@ PROTOCOLS = sorted((ROOT / "examples" / "protocols").glob("*.yaml")) + sorted(
     p for p in SAMPLES.glob("*.yaml") if p.stem not in ("broken", "tee"))  # those two are invalid
 FENCE = re.compile(r"^```mermaid\n(.*?)^```$", re.S | re.M)
 TOLERANCE = 1.0  # px: rounding of the browser's text boxes
-SCREENSHOTS = ("docs/protocols/acs.md#1", "trace acs_v1", "product acs_naive")
+SCREENSHOTS = ("docs/protocols/acs.md#1", "docs/protocols/acs_naive.md#2", "trace acs_v1")
 
 if not MERMAID_JS.is_file() and REQUIRED:
     raise RuntimeError(f"FSMSPEC_REQUIRE_TOOLS=1 but {MERMAID_JS} is missing: run {INSTALL}")
@@ -67,10 +67,21 @@ def cli_diagrams(folder: Path) -> list[tuple[str, str]]:
     return out
 
 
+def unique(diagrams: list[tuple[str, str]]) -> list[tuple[str, str]]:
+    """Each drawing once: a docs page and the command line draw the same template or product,
+    differing only in comments (their titles); rendering it twice only costs time."""
+    seen: dict[str, str] = {}
+    for name, text in diagrams:
+        body = "\n".join(line for line in text.splitlines() if not line.strip().startswith("%%"))
+        seen.setdefault(body, name)
+    names = set(seen.values())
+    return [(name, text) for name, text in diagrams if name in names]
+
+
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory) -> list[dict]:
     folder = tmp_path_factory.mktemp("mermaid")
-    diagrams = doc_diagrams() + cli_diagrams(folder)
+    diagrams = unique(doc_diagrams() + cli_diagrams(folder))
     with Browser() as browser:
         results = browser.render(diagrams)
         shots = folder / "screenshots"
@@ -88,7 +99,7 @@ def test_every_kind_of_diagram_is_rendered(rendered) -> None:
     assert len(names) == len(set(names))
     for kind in ("docs/protocols/", "template ", "product ", "trace "):
         assert any(n.startswith(kind) for n in names), kind
-    assert len(rendered) > 60
+    assert len(rendered) > 45
 
 
 def test_every_diagram_parses_and_renders(rendered) -> None:

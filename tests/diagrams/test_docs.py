@@ -58,3 +58,15 @@ def test_rows_round_trip_through_the_table() -> None:
     assert docgen.parse_rows(page) == rows
     header = next(line for line in page.splitlines() if line.startswith("| N |"))
     assert "inconclusive (max states 750,000)" in page and "time" not in header
+
+
+def test_every_figure_of_the_docs_is_generated() -> None:
+    """Regression: README.md showed as what `fsmspec diagram acs.yaml` draws a hand-copied
+    figure of another protocol (acs_v2's five states; acs has six). A ```mermaid block may only
+    sit in a page `python -m tools.docgen` writes, which the tests above regenerate."""
+    generated = set(docgen.DOCS.glob("*.md"))
+    pages = [docgen.ROOT / "README.md", *sorted((docgen.ROOT / "docs").rglob("*.md"))]
+    copied = [p.relative_to(docgen.ROOT).as_posix() for p in pages if p not in generated
+              and "```mermaid" in p.read_text(encoding="utf-8")]
+    assert not copied, f"hand-copied diagrams in {copied}: link to docs/protocols/ instead"
+    assert all(p.read_text(encoding="utf-8").startswith(docgen.HEADER) for p in generated)
