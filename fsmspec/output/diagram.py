@@ -21,7 +21,7 @@ Roles (a small closed vocabulary the renderers style):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 from fsmspec.lang.model import Template, Transition
@@ -38,6 +38,9 @@ PRODUCT_LIMIT = 1000
 #: Above this many states a product is drawn as a summary (one box per combination of control
 #: states) unless every state is asked for: twenty boxes with their notes fill a page column.
 PRODUCT_READABLE = 20
+#: A summary with more boxes than this is not drawn when there is a counterexample to show:
+#: the counterexample's neighbourhood is (`trace_neighbourhood`).
+SUMMARY_LIMIT = 60
 #: How far a refused product is still counted, to say how many states it has.
 PRODUCT_COUNT_CAP = 250_000
 
@@ -219,11 +222,36 @@ def product_graph(net: Network, trace: Trace | None = None, limit: int = PRODUCT
                   summary_above: int | None = None) -> Graph:
     """The reachable product of `net`, deadlocks marked and `trace` (a counterexample) drawn.
 
-    With `summary_above`, a product of more states is drawn as `product_summary` instead.
+    With `summary_above`, a product of more states is drawn as `product_summary` instead; when
+    that has more than SUMMARY_LIMIT boxes too and there is a counterexample, as
+    `trace_neighbourhood`.
     """
     prod = explore_product(net, limit, count_cap)
-    if summary_above is not None and len(prod.states) > summary_above:
-        return product_summary(net, prod, trace, title)
+    if summary_above is None or len(prod.states) <= summary_above:
+        return _states_graph(net, prod, trace, title)
+    summary = product_summary(net, prod, trace, title)
+    if len(summary.nodes) > SUMMARY_LIMIT and trace is not None:
+        return trace_neighbourhood(net, prod, trace, title)
+    return summary
+
+
+def trace_neighbourhood(net: Network, prod: Product, trace: Trace, title: str = "") -> Graph:
+    """The counterexample's states, the states one step off it and the steps from the path:
+    what a product too large even to summarise shows of a violation."""
+    index = {s: k for k, s in enumerate(prod.states)}
+    path = {index[s] for s in trace.states}
+    keep = path | {dst for src, _, dst in prod.steps if src in path}
+    g = _states_graph(net, prod, trace, title, keep, path)
+    note = (f"{len(prod.states)} reachable states and {len(prod.steps)} steps; drawn: the "
+            f"counterexample's {len(path)} states and the {len(keep) - len(path)} states one "
+            "step off it; 'fsmspec diagram --product --full --format svg' draws every state")
+    return replace(g, notes=(note,))
+
+
+def _states_graph(net: Network, prod: Product, trace: Trace | None, title: str,
+                  keep: set[int] | None = None, sources: set[int] | None = None) -> Graph:
+    """One box per state of `prod` (those in `keep`), one arrow per step (those from
+    `sources`, into `keep`)."""
     on_trace_states: set[State] = set(trace.states) if trace else set()
     trace_steps: dict[tuple[State, Step, State], int] = {}
     if trace:
@@ -233,6 +261,8 @@ def product_graph(net: Network, trace: Trace | None = None, limit: int = PRODUCT
     has_out = {src for src, _, _ in prod.steps}
     nodes = []
     for k, s in enumerate(prod.states):
+        if keep is not None and k not in keep:
+            continue
         roles = set()
         if k == 0:
             roles.add("initial")
@@ -250,6 +280,8 @@ def product_graph(net: Network, trace: Trace | None = None, limit: int = PRODUCT
         nodes.append(Node(f"p{k}", f"S{k}", notes, frozenset(roles)))
     edges = []
     for src, st, dst in prod.steps:
+        if sources is not None and src not in sources or keep is not None and dst not in keep:
+            continue
         k = trace_steps.pop((prod.states[src], st, prod.states[dst]), 0)
         edges.append(Edge(f"p{src}", f"p{dst}", step_label(net, st),
                           frozenset({"trace"}) if k else frozenset(), k))

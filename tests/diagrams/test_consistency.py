@@ -5,7 +5,10 @@ from __future__ import annotations
 import pytest
 
 from fsmspec import build_topology, check_safety, compile_network, load_protocol
+from fsmspec.output import mermaid as render_mermaid
 from fsmspec.output.diagram import (
+    PRODUCT_READABLE,
+    SUMMARY_LIMIT,
     Arrow,
     Note,
     ProductTooLarge,
@@ -15,6 +18,7 @@ from fsmspec.output.diagram import (
     product_summary,
     sequence_chart,
     step_label,
+    trace_neighbourhood,
 )
 from verify import explore
 
@@ -119,7 +123,8 @@ def test_a_summary_merges_exactly_the_states_with_the_same_control_states(path, 
     full = product_graph(net, report.trace, limit=10_000)
     g = product_summary(net, prod, report.trace)
     assert product_graph(net, report.trace, limit=10_000, summary_above=len(prod.states)) == full
-    assert product_graph(net, report.trace, 10_000, summary_above=len(prod.states) - 1) == g
+    drawn = g if len(g.nodes) <= SUMMARY_LIMIT else trace_neighbourhood(net, prod, report.trace)
+    assert product_graph(net, report.trace, 10_000, summary_above=len(prod.states) - 1) == drawn
     keys = [control_key(net, s) for s in prod.states]
     assert len(g.nodes) == len(set(keys))
     box = {key: f"g{k}" for k, key in enumerate(dict.fromkeys(keys))}
@@ -130,3 +135,23 @@ def test_a_summary_merges_exactly_the_states_with_the_same_control_states(path, 
     for role in ("deadlock", "end", "trace", "initial"):  # a box has a role if a member has it
         members = {box[keys[int(nd.id[1:])]] for nd in full.nodes if role in nd.roles}
         assert {nd.id for nd in g.nodes if role in nd.roles} == members, role
+
+
+def test_a_product_too_large_to_summarise_shows_the_counterexample_neighbourhood() -> None:
+    """acs_naive on a complete graph of 3: 6,919 states in 1,074 combinations of control
+    states, over Mermaid's text limit even summarised; the diagram is the counterexample's
+    path, every state one step off it and the steps from the path."""
+    net = compile_network(load_protocol(str(NAIVE)), build_topology("complete", 3))
+    report = check_safety(net.protocol, net.graph)
+    prod = explore_product(net, limit=10_000)
+    assert len(product_summary(net, prod, report.trace).nodes) > SUMMARY_LIMIT
+    g = product_graph(net, report.trace, 10_000, summary_above=PRODUCT_READABLE)
+    index = {s: k for k, s in enumerate(prod.states)}
+    path = {index[s] for s in report.trace.states}
+    near = path | {b for a, _, b in prod.steps if a in path}
+    assert {n.id for n in g.nodes} == {f"p{k}" for k in near}
+    assert sorted((e.src, e.dst) for e in g.edges) == \
+        sorted((f"p{a}", f"p{b}") for a, _, b in prod.steps if a in path)
+    assert sorted(e.step for e in g.edges if e.step) == list(range(1, len(report.trace) + 1))
+    assert "one step off it" in g.notes[0] and "--full" in g.notes[0]
+    assert len(render_mermaid.graph(g)) < render_mermaid.TEXT_LIMIT

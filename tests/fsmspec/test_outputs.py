@@ -98,7 +98,7 @@ def test_a_large_output_into_a_closed_pipe_exits_141() -> None:
     without an error, and the command exited 0."""
     fsmspec = f"{sys.executable} -m fsmspec.cli.main"
     cmd = (f"{fsmspec} diagram {EXAMPLES / 'acs_naive.yaml'} --product "
-           "-n 3 -t complete --max-states 10000 | head -c 10 > /dev/null; "
+           "-n 3 -t complete --max-states 10000 --full -f dot | head -c 10 > /dev/null; "
            "echo ${PIPESTATUS[0]}")
     run = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=120)
     assert run.stdout.strip() == "141", run.stderr
