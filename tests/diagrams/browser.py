@@ -25,8 +25,8 @@ INSTALL = "npm ci --prefix tests/diagrams/browser"
 
 
 def chromium() -> str | None:
-    """The Chromium to run (FSMSPEC_CHROMIUM, else chromium on PATH), or None."""
-    return shutil.which(os.environ.get("FSMSPEC_CHROMIUM", "chromium"))
+    """Debian's `chromium` on PATH, or None."""
+    return shutil.which("chromium")
 
 
 class Browser:

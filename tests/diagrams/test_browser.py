@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 
 from fsmspec.cli.main import main
-from fsmspec.output.mermaid import TEXT_LIMIT
+from fsmspec.output.mermaid import TEXT_LIMIT, note_text
 from tests.tools import REQUIRED, needs
 
 from .browser import INSTALL, MERMAID_JS, Browser
@@ -34,6 +34,15 @@ if not MERMAID_JS.is_file() and REQUIRED:
 pytestmark = [needs("chromium", reason="Debian's chromium renders the Mermaid diagrams"),
               pytest.mark.skipif(not MERMAID_JS.is_file(),
                                  reason=f"the npm mermaid package is not installed ({INSTALL})")]
+
+
+_LONG = "LIVELOCK: " + "a note of one long line that Mermaid does not wrap " * 4
+_PROBE_SEQ = ("sequenceDiagram\n    participant v0 as vehicle 0\n"
+              "    participant v1 as vehicle 1\n    Note over v0,v1: {}\n")
+PROBES = [("probe parse error", "stateDiagram-v2\n    s0 -- > s1\n"),
+          ("probe over the limit", "stateDiagram-v2\n" + "    s0 --> s1\n" * 5000),
+          ("probe wide note", _PROBE_SEQ.format(_LONG)),
+          ("probe wrapped note", _PROBE_SEQ.format(note_text(_LONG, 2)))]
 
 
 def blocks(text: str) -> list[str]:
@@ -79,11 +88,13 @@ def unique(diagrams: list[tuple[str, str]]) -> list[tuple[str, str]]:
 
 
 @pytest.fixture(scope="module")
-def rendered(tmp_path_factory) -> list[dict]:
+def rendered(tmp_path_factory) -> dict:
     folder = tmp_path_factory.mktemp("mermaid")
     diagrams = unique(doc_diagrams() + cli_diagrams(folder))
     with Browser() as browser:
-        results = browser.render(diagrams)
+        results = browser.render(diagrams + PROBES)
+        probes = {r["name"]: r for r in results[len(diagrams):]}
+        results = results[:len(diagrams)]
         shots = folder / "screenshots"
         shots.mkdir()
         for r in results:
@@ -91,36 +102,52 @@ def rendered(tmp_path_factory) -> list[dict]:
                 path = shots / (re.sub(r"\W+", "_", r["name"]) + ".png")
                 browser.screenshot(r["clip"], path)
                 print(f"screenshot: {path}")
-    return results
+    return {"results": results, "probes": probes}
+
+
+def test_the_checks_see_what_a_reader_would(rendered) -> None:
+    """Diagrams known to be broken are reported: the measurements can fail."""
+    probes = rendered["probes"]
+    assert "Parse error" in probes["probe parse error"]["error"]
+    assert "Maximum text size" in probes["probe over the limit"]["error"]
+    (note,) = probes["probe wide note"]["notes"]
+    assert note["overflow"] > 100 and note["text_width"] > note["box"]
+    assert max(probes["probe wide note"]["clipped"].values()) > TOLERANCE
+    (fits,) = probes["probe wrapped note"]["notes"]
+    assert fits["overflow"] <= TOLERANCE
 
 
 def test_every_kind_of_diagram_is_rendered(rendered) -> None:
-    names = [r["name"] for r in rendered]
+    names = [r["name"] for r in rendered["results"]]
     assert len(names) == len(set(names))
     for kind in ("docs/protocols/", "template ", "product ", "trace "):
         assert any(n.startswith(kind) for n in names), kind
-    assert len(rendered) > 45
+    assert len(names) > 45
 
 
 def test_every_diagram_parses_and_renders(rendered) -> None:
-    errors = [f"{r['name']}: {r['error']}" for r in rendered if r["error"]]
+    results = rendered["results"]
+    errors = [f"{r['name']}: {r['error']}" for r in results if r["error"]]
     assert not errors, "\n".join(errors)
 
 
 def test_no_diagram_is_over_the_text_limit(rendered) -> None:
-    over = [f"{r['name']}: {r['chars']:,} characters" for r in rendered
+    results = rendered["results"]
+    over = [f"{r['name']}: {r['chars']:,} characters" for r in results
             if r["chars"] > TEXT_LIMIT]
     assert not over, "\n".join(over)
 
 
 def test_nothing_is_cut_at_the_image_edge(rendered) -> None:
-    cut = [f"{r['name']}: {r['clipped']}" for r in rendered
+    results = rendered["results"]
+    cut = [f"{r['name']}: {r['clipped']}" for r in results
            if not r["error"] and max(r["clipped"].values()) > TOLERANCE]
     assert not cut, "\n".join(cut)
 
 
 def test_every_note_fits_its_box(rendered) -> None:
+    results = rendered["results"]
     wide = [f"{r['name']}: {n['text_width']:.0f} px of text in a {n['box']:.0f} px box: "
-            f"{n['text'][:60]!r}" for r in rendered if not r["error"] for n in r["notes"]
+            f"{n['text'][:60]!r}" for r in results if not r["error"] for n in r["notes"]
             if n["overflow"] > TOLERANCE]
     assert not wide, f"{len(wide)} notes wider than their boxes:\n" + "\n".join(wide)
