@@ -197,13 +197,15 @@ def _examples(protocol: Protocol, path: Path, rows: Sequence[Row]) -> list[str]:
                           title=f"{protocol.name} on ring, N=2: reachable product",
                           summary_above=PRODUCT_READABLE)
         command = f"`fsmspec diagram {_rel(path)} --product --vehicles 2`"
-        if g.nodes[0].id.startswith("g"):  # a summary
-            what = (f"The reachable global states of two linked vehicles, {g.notes[0]} "
-                    f"(more than {PRODUCT_READABLE} states are too many to read): a box "
-                    "lists each machine's control state and how many states share them, an "
-                    "arrow the moves between boxes; values, queues and clocks differ inside a "
-                    f"box. {command} draws this; add `--full` (or `--format svg`) for every "
-                    "state. ")
+        if g.nodes[0].id.startswith("g"):  # a summary: each box's last note counts its states
+            states = sum(int(n.notes[-1].split()[0]) for n in g.nodes)
+            what = (f"The {states} reachable global states of two linked vehicles, more than "
+                    f"the {PRODUCT_READABLE} a diagram can show one by one, drawn as "
+                    f"{len(g.nodes)} boxes: a box stands for the states in which every machine "
+                    "is in the same control state (its notes: those control states and how "
+                    "many states share them; values, queues and clocks differ inside a box), "
+                    "an arrow for the steps between two boxes, labelled with the vehicles that "
+                    f"move. {command} draws this, with `--full` every state. ")
         else:
             what = (f"All {len(g.nodes)} reachable global states of two linked vehicles and "
                     f"the {len(g.edges)} steps between them ({command}). ")
