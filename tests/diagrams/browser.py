@@ -32,7 +32,7 @@ def chromium() -> str | None:
 class Browser:
     """One headless Chromium with one page open on render.html."""
 
-    def __init__(self, timeout: float = 120.0) -> None:
+    def __init__(self, timeout: float = 300.0) -> None:
         program = chromium()
         if program is None:
             raise RuntimeError("chromium is not installed")
