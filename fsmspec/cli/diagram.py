@@ -128,7 +128,7 @@ def cmd_diagram(args: argparse.Namespace) -> int:
         dot = render_dot.graph(g)
         return dot.encode("utf-8") if fmt == "dot" else render_dot.run_dot(dot, fmt)
 
-    out = Path(args.output) if args.output else None
+    out = Path(args.output) if args.output and args.output != "-" else None  # -o -: stdout
     # Several Mermaid diagrams on stdout are a Markdown page too: one block holds one diagram
     # (two in one block, joined by a comment, failed to parse where a user pasted them).
     if fmt == "mermaid" and (out.suffix.lower() == ".md" if out is not None

@@ -207,7 +207,7 @@ def test_an_output_name_whose_format_is_unknown_is_refused(capsys, tmp_path) -> 
     assert code == 0 and (tmp_path / ".gv").read_text().startswith("digraph")
 
 
-def test_several_templates_on_stdout_are_one_block_each(capsys, tmp_path) -> None:
+def test_several_templates_on_stdout_are_one_block_each(capsys, tmp_path, monkeypatch) -> None:
     """Regression: zeno's two templates were printed as one diagram text joined by a comment,
     which Mermaid cannot parse when pasted as one block."""
     zeno = ACS.parents[2] / "docs" / "examples" / "zeno.yaml"
@@ -216,6 +216,9 @@ def test_several_templates_on_stdout_are_one_block_each(capsys, tmp_path) -> Non
     page = tmp_path / "z.md"
     assert run_cli(capsys, "diagram", zeno, "-o", page)[0] == 0
     assert out == page.read_text(encoding="utf-8")
+    monkeypatch.chdir(tmp_path)  # `-o -` is stdout: it wrote files named '-.toggle', '-.waiter'
+    assert run_cli(capsys, "diagram", zeno, "-o", "-")[:2] == (0, out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["z.md"]
     blocks = re.findall(r"^```mermaid\n(.*?)^```$", out, re.S | re.M)
     assert len(blocks) == 2 and "%% ----" not in out
     names = [set(lint_state_diagram(b)["states"].values()) for b in blocks]
