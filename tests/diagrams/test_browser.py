@@ -2,10 +2,11 @@
 
 The npm `mermaid` package (pinned in browser/package.json) renders in headless Chromium
 (tests/diagrams/browser.py): the ```mermaid blocks of README.md and docs/, and what `fsmspec
-diagram` (templates, N = 2 products) and `fsmspec check --trace-out` (N = 2 counterexamples)
-write for every example. A diagram fails on a parse error, on text over Mermaid's limit, on
-drawing that sticks out of its image, and on a note whose text is wider than its box. A few
-screenshots are kept in pytest's temporary folder (their paths are printed).
+diagram` (templates, N = 2 products; a full product, a counterexample's neighbourhood) and
+`fsmspec check --trace-out` (N = 2 counterexamples) write for every example. A diagram fails on
+a parse error, on text over Mermaid's limit, on drawing that sticks out of its image, and on a
+note whose text is wider than its box. A few screenshots are kept in pytest's temporary folder
+(their paths are printed).
 """
 
 from __future__ import annotations
@@ -73,6 +74,13 @@ def cli_diagrams(folder: Path) -> list[tuple[str, str]]:
         main(["check", str(path), "-n", "2", "--trace-out", str(trace)])
         if trace.is_file():
             out.append((f"trace {path.stem}", trace.read_text("utf-8")))
+    naive = ROOT / "examples" / "protocols" / "acs_naive.yaml"
+    for name, extra in (("product acs_naive --full", ["-n", "2", "--full"]),
+                        ("product acs_naive N=3 (neighbourhood)",
+                         ["-n", "3", "-t", "complete", "--max-states", "10000"])):
+        product = folder / "extra.mmd"
+        assert main(["diagram", str(naive), "--product", *extra, "-o", str(product)]) == 0
+        out.append((name, product.read_text("utf-8")))
     return out
 
 
