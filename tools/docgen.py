@@ -3,6 +3,8 @@
     python -m tools.docgen            # regenerate docs/protocols/ (about a few minutes)
     python -m tools.docgen --check    # recompute everything, exit 1 if a page differs
 
+It also redraws the figures of the hand-written pages that name their command (tools/figures.py).
+
 Each page holds the protocol's template diagrams (Mermaid), its states, the reachable product and
 a counterexample chart when they are small, and its verdict table for N = 2..6 on rings and
 complete graphs. Every check stops at a fixed number of states (MAX_STATES), never at a time
@@ -36,6 +38,7 @@ from fsmspec.output.diagram import (
 )
 from fsmspec.semantics.network import compile_network
 from fsmspec.semantics.topology import build_topology
+from tools import figures
 from verify import Limits
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -288,6 +291,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="keep the verdict rows recorded in the pages; re-render the rest")
     args = ap.parse_args(argv)
     pages = generate(args.out, MAX_STATES, args.jobs, reuse=args.reuse_verdicts)
+    if args.out == DOCS:  # and the figures of the hand-written pages (tools/figures.py)
+        pages.update(figures.generate())
     if args.check:
         stale = [p for p, text in pages.items()
                  if not p.is_file() or p.read_text(encoding="utf-8") != text]

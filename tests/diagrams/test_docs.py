@@ -14,7 +14,7 @@ import os
 
 import pytest
 
-from tools import docgen
+from tools import docgen, figures
 
 from .helpers import EXAMPLES
 
@@ -62,11 +62,24 @@ def test_rows_round_trip_through_the_table() -> None:
 
 def test_every_figure_of_the_docs_is_generated() -> None:
     """Regression: README.md showed as what `fsmspec diagram acs.yaml` draws a hand-copied
-    figure of another protocol (acs_v2's five states; acs has six). A ```mermaid block may only
-    sit in a page `python -m tools.docgen` writes, which the tests above regenerate."""
+    figure of another protocol (acs_v2's five states; acs has six). A ```mermaid block sits in
+    a page `python -m tools.docgen` writes (regenerated above) or under a marker naming the
+    command that draws it (tools/figures.py), and is what that command draws now."""
     generated = set(docgen.DOCS.glob("*.md"))
-    pages = [docgen.ROOT / "README.md", *sorted((docgen.ROOT / "docs").rglob("*.md"))]
-    copied = [p.relative_to(docgen.ROOT).as_posix() for p in pages if p not in generated
-              and "```mermaid" in p.read_text(encoding="utf-8")]
-    assert not copied, f"hand-copied diagrams in {copied}: link to docs/protocols/ instead"
     assert all(p.read_text(encoding="utf-8").startswith(docgen.HEADER) for p in generated)
+    pages = [docgen.ROOT / "README.md", *sorted((docgen.ROOT / "docs").rglob("*.md"))]
+    assert set(pages) - generated == set(figures.hand_pages())
+    copied = [p.name for p in figures.hand_pages() if figures.unmarked(p.read_text("utf-8"))]
+    assert not copied, f"copied diagrams in {copied}: mark them (tools/figures.py) or link"
+    for page in figures.hand_pages():
+        text = page.read_text(encoding="utf-8")
+        assert figures.update(text) == text, f"{page.name}: {REGEN}"
+    assert figures.MARKER.search((docgen.ROOT / "docs" / "replay.md").read_text("utf-8"))
+
+
+def test_a_marked_figure_is_redrawn() -> None:
+    stale = ("<!-- figure: fsmspec diagram docs/examples/zeno.yaml --template waiter -->\n"
+             "```mermaid\nstateDiagram-v2\n    state \"Old\" as s0\n```\n")
+    fresh = figures.update(stale)
+    assert fresh != stale and '"Wait" as s0' in fresh and figures.update(fresh) == fresh
+    assert figures.unmarked(fresh) == 0 and figures.unmarked("```mermaid\nx\n```\n") == 1
