@@ -10,6 +10,7 @@ the standard library is needed and the test waits for the page's promise, never 
 from __future__ import annotations
 
 import base64
+import fcntl
 import json
 import os
 import select
@@ -41,22 +42,22 @@ class Browser:
         self._log = open(Path(self._profile.name) / "chromium.log", "wb")  # noqa: SIM115
         to_child, self._send = os.pipe()
         self._recv, from_child = os.pipe()
-
-        def fds() -> None:  # the child reads commands on fd 3, writes answers on fd 4
-            commands, answers = os.dup(to_child), os.dup(from_child)  # above 4: no clash
-            os.dup2(commands, 3)  # dup2 copies are inheritable
-            os.dup2(answers, 4)
-
+        # the child reads commands on fd 3 and writes answers on fd 4: bash moves the pipe ends
+        # there (from copies at 10 and above, so neither move overwrites the other end; dash
+        # reads only one-digit descriptors) and execs chromium. No preexec_fn: it is unsafe
+        # where threads run (pytest-xdist workers).
+        ends = [fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, 10) for fd in (to_child, from_child)]
+        for fd in (to_child, from_child):
+            os.close(fd)
+        script = f'exec "$0" "$@" 3<&{ends[0]} 4>&{ends[1]} {ends[0]}<&- {ends[1]}>&-'
         self._proc = subprocess.Popen(
-            [program, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
-             "--remote-debugging-pipe", "--allow-file-access-from-files",
+            ["bash", "-c", script, program, "--headless", "--no-sandbox", "--disable-gpu",
+             "--no-first-run", "--remote-debugging-pipe", "--allow-file-access-from-files",
              f"--user-data-dir={self._profile.name}", "about:blank"],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=self._log,
-            # os.pipe() makes non-inheritable ends: with close_fds=False the child keeps only
-            # 0-2 and the inheritable copies fds() makes (close_fds would close 3 and 4)
-            preexec_fn=fds, close_fds=False)  # noqa: PLW1509 (the test starts no threads)
-        os.close(to_child)
-        os.close(from_child)
+            pass_fds=ends)
+        for fd in ends:
+            os.close(fd)
         self._buffer = b""
         self._next = 0
         self._events: list[dict] = []

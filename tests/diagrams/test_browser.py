@@ -95,67 +95,51 @@ def unique(diagrams: list[tuple[str, str]]) -> list[tuple[str, str]]:
     return [(name, text) for name, text in diagrams if name in names]
 
 
-@pytest.fixture(scope="module")
-def rendered(tmp_path_factory) -> dict:
-    folder = tmp_path_factory.mktemp("mermaid")
+def render(folder: Path) -> tuple[list[dict], dict[str, dict]]:
+    """Every diagram and the probes rendered in one browser; screenshots of a few."""
     diagrams = unique(doc_diagrams() + cli_diagrams(folder))
     with Browser() as browser:
         results = browser.render(diagrams + PROBES)
-        probes = {r["name"]: r for r in results[len(diagrams):]}
-        results = results[:len(diagrams)]
         shots = folder / "screenshots"
         shots.mkdir()
-        for r in results:
+        for r in results[:len(diagrams)]:
             if r["name"] in SCREENSHOTS and "clip" in r:
                 path = shots / (re.sub(r"\W+", "_", r["name"]) + ".png")
                 browser.screenshot(r["clip"], path)
                 print(f"screenshot: {path}")
-    return {"results": results, "probes": probes}
+    return results[:len(diagrams)], {r["name"]: r for r in results[len(diagrams):]}
 
 
-def test_the_checks_see_what_a_reader_would(rendered) -> None:
-    """Diagrams known to be broken are reported: the measurements can fail."""
-    probes = rendered["probes"]
+def problems(r: dict) -> list[str]:
+    """What a reader would see wrong in one rendered diagram."""
+    if r["error"]:
+        return [f"{r['name']}: {r['error']}"]
+    out = []
+    if r["chars"] > TEXT_LIMIT:
+        out.append(f"{r['name']}: {r['chars']:,} characters, over Mermaid's limit")
+    if max(r["clipped"].values()) > TOLERANCE:
+        out.append(f"{r['name']}: cut at the image edge by {r['clipped']} px")
+    out += [f"{r['name']}: {n['text_width']:.0f} px of text in a {n['box']:.0f} px box: "
+            f"{n['text'][:60]!r}" for n in r["notes"] if n["overflow"] > TOLERANCE]
+    return out
+
+
+def test_every_diagram_renders_as_a_reader_sees_it(tmp_path) -> None:
+    """One test, so that one browser renders everything once (pytest-xdist would render a
+    module fixture again in each worker that runs one of its tests)."""
+    results, probes = render(tmp_path)
+    # the checks see what they look for: diagrams known to be broken are reported
     assert "Parse error" in probes["probe parse error"]["error"]
     assert "Maximum text size" in probes["probe over the limit"]["error"]
     (note,) = probes["probe wide note"]["notes"]
     assert note["overflow"] > 100 and note["text_width"] > note["box"]
     assert max(probes["probe wide note"]["clipped"].values()) > TOLERANCE
-    (fits,) = probes["probe wrapped note"]["notes"]
-    assert fits["overflow"] <= TOLERANCE
-
-
-def test_every_kind_of_diagram_is_rendered(rendered) -> None:
-    names = [r["name"] for r in rendered["results"]]
-    assert len(names) == len(set(names))
-    for kind in ("docs/protocols/", "template ", "product ", "trace "):
+    assert len(problems(probes["probe wide note"])) == 2
+    assert problems(probes["probe wrapped note"]) == []
+    # every kind of diagram is there, each once
+    names = [r["name"] for r in results]
+    assert len(names) == len(set(names)) > 45
+    for kind in ("docs/protocols/", "docs/replay.md", "template ", "product ", "trace "):
         assert any(n.startswith(kind) for n in names), kind
-    assert len(names) > 45
-
-
-def test_every_diagram_parses_and_renders(rendered) -> None:
-    results = rendered["results"]
-    errors = [f"{r['name']}: {r['error']}" for r in results if r["error"]]
-    assert not errors, "\n".join(errors)
-
-
-def test_no_diagram_is_over_the_text_limit(rendered) -> None:
-    results = rendered["results"]
-    over = [f"{r['name']}: {r['chars']:,} characters" for r in results
-            if r["chars"] > TEXT_LIMIT]
-    assert not over, "\n".join(over)
-
-
-def test_nothing_is_cut_at_the_image_edge(rendered) -> None:
-    results = rendered["results"]
-    cut = [f"{r['name']}: {r['clipped']}" for r in results
-           if not r["error"] and max(r["clipped"].values()) > TOLERANCE]
-    assert not cut, "\n".join(cut)
-
-
-def test_every_note_fits_its_box(rendered) -> None:
-    results = rendered["results"]
-    wide = [f"{r['name']}: {n['text_width']:.0f} px of text in a {n['box']:.0f} px box: "
-            f"{n['text'][:60]!r}" for r in results if not r["error"] for n in r["notes"]
-            if n["overflow"] > TOLERANCE]
-    assert not wide, f"{len(wide)} notes wider than their boxes:\n" + "\n".join(wide)
+    found = [p for r in results for p in problems(r)]
+    assert not found, f"{len(found)} problems:\n" + "\n".join(found)
