@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import json
+import re
 import xml.etree.ElementTree as ET
 
 import pytest
+
+from fsmspec.output import mermaid as render_mermaid
+from fsmspec.output.diagram import PRODUCT_READABLE
 
 from .helpers import ACS, NAIVE, needs_dot, run_cli
 from .mermaid_lint import lint_sequence, lint_state_diagram
@@ -57,13 +61,44 @@ def test_svg_without_graphviz_says_how_to_install(capsys, tmp_path, monkeypatch)
 
 
 def test_product_diagram(capsys) -> None:
-    code, out, _ = run_cli(capsys, "diagram", NAIVE, "--product", "--vehicles", "2")
+    code, out, _ = run_cli(capsys, "diagram", NAIVE, "--product", "--vehicles", "2", "--full")
     assert code == 0
     parsed = lint_state_diagram(out)
     assert len(parsed["states"]) == 22
     assert len(parsed["classes"]["fsm_deadlock"]) == 3
     assert sum(label.startswith("step ") for _, _, label in parsed["edges"]) == 3
     assert "verdict: deadlock, shortest counterexample of 3 steps highlighted" in out
+
+
+def test_a_product_above_the_readable_size_is_summarised(capsys, tmp_path) -> None:
+    """Regression: acs_naive's 22-state product drew 2008 x 2262 px, acs_v1's 111 states about
+    26,000 px wide; above PRODUCT_READABLE states one box stands for each combination of
+    control states, and the diagram says how to get every state."""
+    code, out, _ = run_cli(capsys, "diagram", NAIVE, "--product", "--vehicles", "2")
+    assert code == 0
+    parsed = lint_state_diagram(out)
+    assert len(parsed["states"]) == 13 < PRODUCT_READABLE < 22
+    described = {sid: " / ".join(lines) for sid, lines in parsed["descriptions"].items()}
+    counts = [int(re.search(r"(\d+) states?\b", d).group(1)) for d in described.values()]
+    assert sum(counts) == 22
+    assert len(set(described.values())) == 13  # each box a different combination
+    assert parsed["classes"]["fsm_deadlock"]  # the deadlock states' boxes
+    assert sum(label.startswith("step ") for _, _, label in parsed["edges"]) >= 1
+    assert "--full' draws every state" in out
+    page = tmp_path / "p.md"
+    assert run_cli(capsys, "diagram", NAIVE, "--product", "-n", "2", "-o", page)[0] == 0
+    assert "22 reachable states and 32 steps, drawn as 13 boxes" in page.read_text()
+    code, _, err = run_cli(capsys, "diagram", NAIVE, "--full")
+    assert code == 2 and "--full applies to the reachable product" in err
+
+
+def test_a_mermaid_text_over_the_limit_is_refused(capsys, monkeypatch) -> None:
+    """Forced past the state cap, acs's product was 74,302 characters of Mermaid, which Mermaid
+    draws as an error box: it is refused, with the formats that can draw it."""
+    monkeypatch.setattr(render_mermaid, "TEXT_LIMIT", 2_000)
+    code, out, err = run_cli(capsys, "diagram", NAIVE, "--product", "-n", "2", "--full")
+    assert code == 2 and out == ""
+    assert "more than Mermaid's limit of 2,000" in err and "--format svg" in err
 
 
 def test_product_too_large_is_refused_with_its_size(capsys) -> None:
@@ -170,3 +205,21 @@ def test_an_output_name_whose_format_is_unknown_is_refused(capsys, tmp_path) -> 
     assert run_cli(capsys, "diagram", ACS, "-f", "dot", "-o", tmp_path / ".gv")[0] == 0
     code, _, _ = run_cli(capsys, "diagram", ACS, "-o", tmp_path / ".gv")
     assert code == 0 and (tmp_path / ".gv").read_text().startswith("digraph")
+
+
+def test_several_templates_on_stdout_are_one_block_each(capsys, tmp_path, monkeypatch) -> None:
+    """Regression: zeno's two templates were printed as one diagram text joined by a comment,
+    which Mermaid cannot parse when pasted as one block."""
+    zeno = ACS.parents[2] / "docs" / "examples" / "zeno.yaml"
+    code, out, _ = run_cli(capsys, "diagram", zeno)
+    assert code == 0
+    page = tmp_path / "z.md"
+    assert run_cli(capsys, "diagram", zeno, "-o", page)[0] == 0
+    assert out == page.read_text(encoding="utf-8")
+    monkeypatch.chdir(tmp_path)  # `-o -` is stdout: it wrote files named '-.toggle', '-.waiter'
+    assert run_cli(capsys, "diagram", zeno, "-o", "-")[:2] == (0, out)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["z.md"]
+    blocks = re.findall(r"^```mermaid\n(.*?)^```$", out, re.S | re.M)
+    assert len(blocks) == 2 and "%% ----" not in out
+    names = [set(lint_state_diagram(b)["states"].values()) for b in blocks]
+    assert names == [{"Up", "Down"}, {"Wait", "Done"}]
