@@ -11,6 +11,7 @@ from fsmspec.checks.compose.livelock import check_compositional_livelock
 from fsmspec.checks.compose.safety import applicability, check_compositional
 from fsmspec.checks.liveness import check_livelock
 from fsmspec.checks.report import SAFETY, CheckReport, CheckResult, resolve_properties
+from fsmspec.checks.stores import check_stored, refusal
 from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 from fsmspec.checks.symmetry.safety import check_reduced
 from fsmspec.checks.unreduced import check_unreduced
@@ -20,6 +21,7 @@ from fsmspec.semantics.network import Network, compile_network, require_machines
 from fsmspec.semantics.topology import build_topology
 from textio.errors import Diagnostic, SpecError
 from verify import Limits, Stats
+from verify.stores import STORES
 
 ENGINES = ("auto", "compiled", "python")
 
@@ -29,7 +31,7 @@ def check_network(net: Network, limits: Limits | None = None,
                   engine: str = "auto",
                   properties: tuple[str, ...] = SAFETY, symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
-                  coverage: bool = False) -> CheckReport:
+                  coverage: bool = False, store: str = "exact") -> CheckReport:
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
@@ -49,6 +51,9 @@ def check_network(net: Network, limits: Limits | None = None,
     A search that holds reports the control states no reachable state visits (`unreached`) and, with
     `coverage`, the transitions no reachable step takes (`untaken`; one more pass over the states,
     `fsmspec.checks.coverage`).
+    store: "exact" (every state kept), or "hashcompact" / "bitstate" (`fsmspec.checks.stores`:
+    breadth-first, compiled engine, unreduced; a violation is real and its counterexample
+    replays, a "holds" is probabilistic: `CheckReport.store` gives its figures).
     """
     require_machines(net.protocol, net.graph)
     if engine not in ENGINES:
@@ -58,6 +63,14 @@ def check_network(net: Network, limits: Limits | None = None,
         raise ValueError(f"check_network checks {SAFETY}, not {sorted(unknown)}")
     if "invariants" in properties:
         net.require_invariants()
+    compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
+    if store not in STORES:
+        raise ValueError(f"store must be one of {STORES}")
+    if store != "exact":
+        if symmetry or compositional or search != "bfs" or coverage or not compiled:
+            raise ValueError(f"store {store!r} runs the compiled breadth-first search, "
+                             "unreduced, without coverage")
+        return check_stored(net, store, limits, progress, properties)
     if compositional:
         if symmetry:
             raise ValueError("choose symmetry or compositional, not both")
@@ -72,7 +85,7 @@ def check_network(net: Network, limits: Limits | None = None,
 
 def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
-                  coverage: bool = False) -> None:
+                  coverage: bool = False, store: str = "exact") -> None:
     """Refuse combinations of the ways to check that cannot run together (a SpecError naming
     the command line's options, which are the keyword arguments of `check`)."""
     errors = []
@@ -93,6 +106,20 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
         errors.append(Diagnostic("error", None, "--coverage",
                                  "--coverage reports with the search for deadlocks and "
                                  "invariants", "add -p deadlock"))
+    if store not in STORES:
+        errors.append(Diagnostic("error", None, "--store", f"unknown store '{store}'",
+                                 f"expected one of: {', '.join(STORES)}"))
+    elif store != "exact":
+        for on, what, option, hint in (
+                (symmetry, "the symmetry reduction", "--symmetry", ""),
+                (compositional, "the compositional check", "--compositional", ""),
+                (search != "bfs", "the depth-first search", "--search dfs", ""),
+                (coverage, "the coverage report", "--coverage", ""),
+                ("livelock" in properties, "the livelock search (it revisits the stored "
+                 "states' components)", "-p livelock",
+                 "check livelock with --store exact, or drop livelock from -p")):
+            if on:
+                errors.append(refusal(store, what, option, hint))
     if errors:
         raise SpecError(errors)
 
@@ -100,17 +127,19 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
 def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None = None,
                progress: Callable[[Stats], None] | None = None, symmetry: bool = False,
                compositional: bool = False, search: str = "bfs", coverage: bool = False,
-               engine: str = "auto") -> tuple[CheckReport, ...]:
+               engine: str = "auto", store: str = "exact") -> tuple[CheckReport, ...]:
     """One report for the safety properties asked for (deadlock, invariants: one search), then
     one for livelock if asked; a Ctrl-C in the first leaves the second unstarted."""
     safety = tuple(p for p in properties if p in SAFETY)
     reports = []
     if safety:
         reports.append(check_network(net, limits, progress, engine, safety, symmetry,
-                                     compositional, search, coverage))
+                                     compositional, search, coverage, store))
         if reports[-1].limit == "interrupted":
             return tuple(reports)
     if "livelock" in properties:
+        if store != "exact":
+            raise SpecError([refusal(store, "the livelock search", "-p livelock", "")])
         reports.append(check_compositional_livelock(net, limits, progress) if compositional
                        else check_livelock_reduced(net, limits, progress) if symmetry
                        else check_livelock(net, limits, progress))
@@ -122,11 +151,12 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
           time: str = "untimed", symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None,
-          engine: str = "auto") -> CheckResult:
+          engine: str = "auto", store: str = "exact") -> CheckResult:
     """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
     `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
     asked for, or everything the file declares (deadlock; its invariants; livelock when it
-    has a progress state), under `time` ("untimed" or "discrete"), with the same options.
+    has a progress state), under `time` ("untimed" or "discrete"), with the same options
+    (`store`: "exact", "hashcompact" or "bitstate", as `check_network` says).
 
         >>> from fsmspec import check
         >>> check("examples/protocols/acs_naive.yaml", "ring", vehicles=3).kind
@@ -136,10 +166,10 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
         protocol = load_protocol(protocol)
     graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
     asked = resolve_properties(properties, protocol, "properties")
-    check_options(protocol, asked, symmetry, compositional, search, coverage)
+    check_options(protocol, asked, symmetry, compositional, search, coverage, store)
     net = compile_network(protocol, graph, time)
     return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
-                                  search, coverage, engine))
+                                  search, coverage, engine, store))
 
 
 def check_safety(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,

@@ -17,6 +17,7 @@ from verify import Stats
 if TYPE_CHECKING:
     from fsmspec.checks.compose.safety import CompositionReport
     from fsmspec.checks.symmetry.safety import SymmetryReport
+    from verify.stores import StoreFigures
 
 PROPERTIES = ("deadlock", "invariants", "livelock")
 SAFETY = ("deadlock", "invariants")  # checked together, in one breadth-first search
@@ -51,6 +52,9 @@ class CheckReport:
     # length every counterexample has at least (the depth the search had checked completely)
     shortest: bool = True
     at_least: int | None = None
+    # a store that keeps less than the states (hash compaction, bitstate): its figures, the
+    # probability behind a "holds" (verify.stores)
+    store: StoreFigures | None = None
 
     @property
     def exit_code(self) -> int:

@@ -36,7 +36,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
     args.properties = resolve_properties(args.property, protocol)
     check_options(protocol, args.properties, args.symmetry, args.compositional, args.search,
-                  args.coverage)
+                  args.coverage, args.store)
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     topology_warnings: list[Diagnostic] = []
@@ -62,7 +62,8 @@ def cmd_check(args: argparse.Namespace) -> int:
             if show_progress else None
         net = compile_network(protocol, g, args.time)  # once, for both searches
         for report in run_checks(net, args.properties, limits, progress, args.symmetry,
-                                 args.compositional, args.search, args.coverage):
+                                 args.compositional, args.search, args.coverage,
+                                 store=args.store):
             if show_progress:
                 print(file=sys.stderr)
             reports.append((g.number_of_nodes(), t, report))

@@ -86,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="bfs (default): breadth-first, shortest counterexamples; dfs: "
                         "depth-first, as SPIN, often far fewer states to a deep deadlock, "
                         "a counterexample that need not be shortest")
+    c.add_argument("--store", choices=("exact", "hashcompact", "bitstate"), default="exact",
+                   help="exact (default): every state kept; hashcompact: a 64-bit hash of each "
+                        "(as SPIN's -DHC), bitstate: 3 bits of a table sized from --max-memory "
+                        "(-DBITSTATE); both breadth-first: a violation is real, a HOLDS is "
+                        "probabilistic, with the expected number of states missed")
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
     add_diagram_parser(sub, OTHER_EXIT_CODES)

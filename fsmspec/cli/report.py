@@ -58,7 +58,11 @@ def print_single(args, name: str, n: int, topo: str, report) -> None:
           f"{time_label(report.network.protocol, args.time)}")
     held = claims(report.properties, report.network)
     comp = report.composition
-    if report.verdict == "holds":
+    if report.verdict == "holds" and report.store is not None:
+        print(f"verdict: HOLDS (probabilistic: {report.store.expected_omissions:.3g} states "
+              f"expected missed) — {' and '.join(held)} among the states the "
+              f"{report.store.store} store kept apart")
+    elif report.verdict == "holds":
         print(f"verdict: HOLDS — {' and '.join(held)}")
     elif comp is not None and comp.failure and report.verdict == "inconclusive":
         print_composition_failure(comp)
@@ -92,6 +96,8 @@ def print_single(args, name: str, n: int, topo: str, report) -> None:
         print(symmetry_stats_line(report.symmetry, stats_line(report.stats)))
     else:
         print(stats_line(report.stats))
+    if report.store is not None:
+        print(report.store.line())
     print_unreached(report, coverage=getattr(args, "coverage", False))
 
 
@@ -261,6 +267,10 @@ def result_dict(report, args=None) -> dict:
         d.update(report.symmetry.as_dict(report.stats.states))
     if report.composition is not None:
         d["compositional"] = report.composition.as_dict()
+    if report.store is not None:
+        d["store"] = report.store.as_dict()
+        if report.verdict == "holds":
+            d["probabilistic"] = True
     if report.unreached is not None:
         d["unreached_states"] = {t: list(states) for t, states in report.unreached}
         # compositional: what is named is unused, what is not may still be unused
