@@ -9,6 +9,7 @@ import networkx as nx
 
 from fsmspec.checks.compose.livelock import check_compositional_livelock
 from fsmspec.checks.compose.safety import applicability, check_compositional
+from fsmspec.checks.distributed import check_distributed
 from fsmspec.checks.liveness import check_livelock
 from fsmspec.checks.report import SAFETY, CheckReport, CheckResult, resolve_properties
 from fsmspec.checks.stores import check_stored, refusal
@@ -31,7 +32,8 @@ def check_network(net: Network, limits: Limits | None = None,
                   engine: str = "auto",
                   properties: tuple[str, ...] = SAFETY, symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
-                  coverage: bool = False, store: str = "exact") -> CheckReport:
+                  coverage: bool = False, store: str = "exact", scheduler=None,
+                  workers: int | None = None) -> CheckReport:
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
@@ -54,6 +56,10 @@ def check_network(net: Network, limits: Limits | None = None,
     store: "exact" (every state kept), or "hashcompact" / "bitstate" (`fsmspec.checks.stores`:
     breadth-first, compiled engine, unreduced; a violation is real and its counterexample
     replays, a "holds" is probabilistic: `CheckReport.store` gives its figures).
+    scheduler / workers: the breadth-first search on a Dask cluster (`fsmspec.checks.distributed`:
+    a `distributed.Client`, a scheduler's address "tcp://HOST:PORT", or with `workers` alone a
+    local cluster of that many processes), the states partitioned by hash over its workers; the
+    same report as the single-process search's (`CheckReport.workers`: how many).
     """
     require_machines(net.protocol, net.graph)
     if engine not in ENGINES:
@@ -71,6 +77,11 @@ def check_network(net: Network, limits: Limits | None = None,
             raise ValueError(f"store {store!r} runs the compiled breadth-first search, "
                              "unreduced, without coverage")
         return check_stored(net, store, limits, progress, properties)
+    if scheduler is not None or workers is not None:
+        if symmetry or compositional or search != "bfs" or coverage or not compiled:
+            raise ValueError("the distributed search is the compiled breadth-first search, "
+                             "unreduced, with the exact store, without coverage")
+        return check_distributed(net, limits, progress, properties, scheduler, workers)
     if compositional:
         if symmetry:
             raise ValueError("choose symmetry or compositional, not both")
@@ -85,7 +96,8 @@ def check_network(net: Network, limits: Limits | None = None,
 
 def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
-                  coverage: bool = False, store: str = "exact") -> None:
+                  coverage: bool = False, store: str = "exact",
+                  distributed: bool = False) -> None:
     """Refuse combinations of the ways to check that cannot run together (a SpecError naming
     the command line's options, which are the keyword arguments of `check`)."""
     errors = []
@@ -120,6 +132,17 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
                  "check livelock with --store exact, or drop livelock from -p")):
             if on:
                 errors.append(refusal(store, what, option, hint))
+    if distributed:
+        for on, option in ((symmetry, "--symmetry"), (compositional, "--compositional"),
+                           (search != "bfs", "--search dfs"), (coverage, "--coverage"),
+                           (store != "exact", f"--store {store}"),
+                           ("livelock" in properties, "-p livelock")):
+            if on:
+                errors.append(Diagnostic(
+                    "error", None, "--scheduler", f"the distributed search (--scheduler, "
+                    f"--workers) runs the breadth-first search for deadlocks and invariants "
+                    f"with the exact store; {option} runs in one process",
+                    f"drop {option}, or --scheduler/--workers"))
     if errors:
         raise SpecError(errors)
 
@@ -127,19 +150,23 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
 def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None = None,
                progress: Callable[[Stats], None] | None = None, symmetry: bool = False,
                compositional: bool = False, search: str = "bfs", coverage: bool = False,
-               engine: str = "auto", store: str = "exact") -> tuple[CheckReport, ...]:
+               engine: str = "auto", store: str = "exact", scheduler=None,
+               workers: int | None = None) -> tuple[CheckReport, ...]:
     """One report for the safety properties asked for (deadlock, invariants: one search), then
     one for livelock if asked; a Ctrl-C in the first leaves the second unstarted."""
     safety = tuple(p for p in properties if p in SAFETY)
     reports = []
     if safety:
         reports.append(check_network(net, limits, progress, engine, safety, symmetry,
-                                     compositional, search, coverage, store))
+                                     compositional, search, coverage, store, scheduler,
+                                     workers))
         if reports[-1].limit == "interrupted":
             return tuple(reports)
     if "livelock" in properties:
         if store != "exact":
             raise SpecError([refusal(store, "the livelock search", "-p livelock", "")])
+        if scheduler is not None or workers is not None:
+            raise ValueError("the livelock search runs in one process")
         reports.append(check_compositional_livelock(net, limits, progress) if compositional
                        else check_livelock_reduced(net, limits, progress) if symmetry
                        else check_livelock(net, limits, progress))
@@ -151,12 +178,14 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
           time: str = "untimed", symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None,
-          engine: str = "auto", store: str = "exact") -> CheckResult:
+          engine: str = "auto", store: str = "exact", scheduler=None,
+          workers: int | None = None) -> CheckResult:
     """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
     `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
     asked for, or everything the file declares (deadlock; its invariants; livelock when it
     has a progress state), under `time` ("untimed" or "discrete"), with the same options
-    (`store`: "exact", "hashcompact" or "bitstate", as `check_network` says).
+    (`store`: "exact", "hashcompact" or "bitstate"; `scheduler`, `workers`: on a Dask
+    cluster; as `check_network` says).
 
         >>> from fsmspec import check
         >>> check("examples/protocols/acs_naive.yaml", "ring", vehicles=3).kind
@@ -166,10 +195,11 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
         protocol = load_protocol(protocol)
     graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
     asked = resolve_properties(properties, protocol, "properties")
-    check_options(protocol, asked, symmetry, compositional, search, coverage, store)
+    check_options(protocol, asked, symmetry, compositional, search, coverage, store,
+                  scheduler is not None or workers is not None)
     net = compile_network(protocol, graph, time)
     return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
-                                  search, coverage, engine, store))
+                                  search, coverage, engine, store, scheduler, workers))
 
 
 def check_safety(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,

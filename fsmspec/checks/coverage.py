@@ -158,3 +158,11 @@ def untaken(protocol: Protocol, covers: list[Coverage]) -> tuple | None:
         return None
     return _missing(protocol, used,  # type: ignore[arg-type]
                     lambda t: ((tr.index, tr.index) for tr in t.transitions))
+
+
+class Unknown:
+    """The coverage of a search whose states are not at hand afterwards (a store that keeps
+    hashes, states spread over workers): not known, whatever the verdict."""
+
+    def fields(self, verdict: str) -> dict:
+        return {"unreached": None, "untaken": None}

@@ -55,6 +55,7 @@ class CheckReport:
     # a store that keeps less than the states (hash compaction, bitstate): its figures, the
     # probability behind a "holds" (verify.stores)
     store: StoreFigures | None = None
+    workers: int | None = None  # the distributed search (fsmspec.checks.distributed): workers
 
     @property
     def exit_code(self) -> int:

@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fsmspec.checks.coverage import Unknown
 from fsmspec.checks.report import CheckReport, safety_report
 from fsmspec.lang import invariants as _invariants
 from fsmspec.lang.invariants import NO_INVARIANTS, holds
@@ -142,15 +143,8 @@ def check_stored(net: Network, store: str, limits: Limits | None,
     if result.verdict == "violated" and not replays(net, result.trace):
         result = Result("inconclusive", limit="a re-derived counterexample that does not "
                         "replay", stats=result.stats)
-    report = safety_report(net, result, properties, "bfs", _NoCoverage())
+    report = safety_report(net, result, properties, "bfs", Unknown())
     return replace(report, store=run.figures)
-
-
-class _NoCoverage:
-    """The stores keep no states to scan afterwards: no coverage report."""
-
-    def fields(self, verdict: str) -> dict:
-        return {}
 
 
 def refusal(store: str, what: str, option: str, hint: str) -> Diagnostic:

@@ -36,7 +36,8 @@ def cmd_check(args: argparse.Namespace) -> int:
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
     args.properties = resolve_properties(args.property, protocol)
     check_options(protocol, args.properties, args.symmetry, args.compositional, args.search,
-                  args.coverage, args.store)
+                  args.coverage, args.store,
+                  args.scheduler is not None or args.workers is not None)
     runs = [(n, t) for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     topology_warnings: list[Diagnostic] = []
@@ -63,7 +64,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         net = compile_network(protocol, g, args.time)  # once, for both searches
         for report in run_checks(net, args.properties, limits, progress, args.symmetry,
                                  args.compositional, args.search, args.coverage,
-                                 store=args.store):
+                                 store=args.store, scheduler=args.scheduler,
+                                 workers=args.workers):
             if show_progress:
                 print(file=sys.stderr)
             reports.append((g.number_of_nodes(), t, report))

@@ -91,6 +91,12 @@ def build_parser() -> argparse.ArgumentParser:
                         "(as SPIN's -DHC), bitstate: 3 bits of a table sized from --max-memory "
                         "(-DBITSTATE); both breadth-first: a violation is real, a HOLDS is "
                         "probabilistic, with the expected number of states missed")
+    c.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run the breadth-first search on the Dask cluster of this scheduler "
+                        "(`dask scheduler`, `dask worker`), the states partitioned by hash "
+                        "over its workers")
+    c.add_argument("--workers", type=at_least(int, 1), default=None, metavar="N",
+                   help="run it on a local Dask cluster of N worker processes")
     add_trace_out_option(c)
     c.set_defaults(func=cmd_check)
     add_diagram_parser(sub, OTHER_EXIT_CODES)

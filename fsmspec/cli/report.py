@@ -98,6 +98,9 @@ def print_single(args, name: str, n: int, topo: str, report) -> None:
         print(stats_line(report.stats))
     if report.store is not None:
         print(report.store.line())
+    if report.workers is not None:
+        print(f"distributed: {report.workers} worker{'s' if report.workers != 1 else ''}, the "
+              f"states partitioned by hash; peak memory: the largest worker's")
     print_unreached(report, coverage=getattr(args, "coverage", False))
 
 
@@ -267,6 +270,8 @@ def result_dict(report, args=None) -> dict:
         d.update(report.symmetry.as_dict(report.stats.states))
     if report.composition is not None:
         d["compositional"] = report.composition.as_dict()
+    if report.workers is not None:
+        d["workers"] = report.workers
     if report.store is not None:
         d["store"] = report.store.as_dict()
         if report.verdict == "holds":
