@@ -32,6 +32,7 @@ from verify.memory import over_budget, peak_rss
 
 POLL = 0.2  # seconds between two looks at the workers while tasks run
 CONNECT_TIMEOUT = 20  # seconds to reach a scheduler
+FORGET_TIMEOUT = 5  # seconds the workers have to let a search's partitions go
 
 
 class WorkerLost(Exception):
@@ -186,10 +187,14 @@ class _Run:
         return Result("violated", "violation", reason, trace, stats)
 
     def forget(self) -> None:
+        """Let the partitions go on the workers still there (a few seconds at most)."""
+        from dask.distributed import wait  # noqa: PLC0415
+
         try:
+            present = set(self.client.scheduler_info()["workers"])
             futures = [self.submit(partition.forget, self.sid, on=i)
-                       for i in range(len(self.addresses))]
-            self.client.gather(futures, errors="skip")
+                       for i, a in enumerate(self.addresses) if a in present]
+            wait(futures, timeout=FORGET_TIMEOUT)
         except Exception:  # noqa: BLE001 (a cluster going away: nothing left to free)
             pass
 
