@@ -32,6 +32,7 @@ again, keeping each level's parent indices, then once more to collect the rows o
 from __future__ import annotations
 
 import math
+import mmap
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -149,6 +150,13 @@ def hc_table(states: int) -> np.ndarray:
     """An empty compaction table for `states` hashes at two thirds of its fill limit."""
     size = min(max(1 << 12, -(-states * 15 // HC_FILL_TENTHS)), (1 << 32) - 1)
     return np.zeros(size + 1, np.uint64)
+
+
+def zeroed_words(words: int) -> np.ndarray:
+    """A zeroed uint64 table from an anonymous mapping: pages cost memory once touched, one
+    small page at a time (numpy's own large arrays ask for huge pages, and a bitstate table's
+    scattered bits would then touch all of it at once)."""
+    return np.frombuffer(mmap.mmap(-1, 8 * words), np.uint64)
 
 
 def bitstate_words(memory: int) -> int:
@@ -293,7 +301,7 @@ class _Levels:
         self.store, self.limits, self.watch = store, limits, watch
         if self.kind == BITSTATE:
             self.words = words or bitstate_words(limits.memory)
-            self.vis = np.zeros(self.words, np.uint64)
+            self.vis = zeroed_words(self.words)
         else:
             self.words, self.vis = 0, hc_table(4 * margin)
         self.until, self.keep_parents, self.capture = until, keep_parents, capture

@@ -43,7 +43,12 @@ def connect(scheduler, workers: int | None) -> tuple:
     """(a Dask client, what to close after the check): `scheduler` a `distributed.Client`
     (used as it is, left open), the address of a cluster's scheduler (tcp://HOST:PORT), or
     None: a local cluster of `workers` processes (loopback only, one thread each)."""
-    from dask.distributed import Client, LocalCluster  # noqa: PLC0415 (a heavy import)
+    try:
+        from dask.distributed import Client, LocalCluster  # noqa: PLC0415 (a heavy import)
+    except ImportError:
+        raise SpecError([Diagnostic("error", Location("--scheduler", 1, 1), "",
+                                    "the distributed search needs dask.distributed",
+                                    "pip install 'medusa-fsm[dask]'")]) from None
 
     if scheduler is not None and not isinstance(scheduler, str):
         return scheduler, ()

@@ -9,6 +9,7 @@ import os
 import signal
 from pathlib import Path
 
+import jsonschema
 import pytest
 from hypothesis import HealthCheck, given, settings
 
@@ -133,7 +134,10 @@ def test_a_killed_worker_ends_inconclusive_never_holds():
 def test_cli_local_cluster(capsys):
     code = main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock",
                  "--workers", "2", "--json", "-q"])
-    run = json.loads(capsys.readouterr().out)["runs"][0]
+    doc = json.loads(capsys.readouterr().out)
+    jsonschema.validate(doc, json.loads((Path(__file__).parents[2] / "fsmspec" / "cli" /
+                                         "check_output.schema.json").read_text("utf-8")))
+    run = doc["runs"][0]
     main(["check", str(EXAMPLES / "acs_naive.yaml"), "-n", "3", "-p", "deadlock", "--json",
           "-q"])
     exact = json.loads(capsys.readouterr().out)["runs"][0]

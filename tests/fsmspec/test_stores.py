@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import jsonschema
 import pytest
 from hypothesis import HealthCheck, given, settings
 
@@ -19,6 +20,8 @@ from verify import Limits
 from .strategies import generated_network, protocol_yaml, topologies
 
 EXAMPLES = sorted((Path(__file__).parents[2] / "examples" / "protocols").glob("*.yaml"))
+SCHEMA = json.loads((Path(__file__).parents[2] / "fsmspec" / "cli" /
+                     "check_output.schema.json").read_text(encoding="utf-8"))
 WORDS = 1 << 20  # a bitstate table of 64 Mbit: the tests' searches miss nothing in it
 
 
@@ -118,7 +121,9 @@ def test_cli_holds_is_labelled_probabilistic(capsys):
 def test_cli_json_names_the_store_and_its_figures(capsys):
     code = main(["check", "examples/protocols/acs_naive.yaml", "-n", "3", "-p", "deadlock",
                  "--store", "hashcompact", "--json", "-q"])
-    run = json.loads(capsys.readouterr().out)["runs"][0]
+    doc = json.loads(capsys.readouterr().out)
+    jsonschema.validate(doc, SCHEMA)
+    run = doc["runs"][0]
     assert code == 1
     assert run["store"]["store"] == "hashcompact"
     assert run["store"]["expected_omissions"] < 1e-6
@@ -129,8 +134,9 @@ def test_cli_json_names_the_store_and_its_figures(capsys):
     assert run["statistics"]["states"] == exact["statistics"]["states"]
     code = main(["check", "examples/protocols/acs.yaml", "-n", "2", "-p", "deadlock",
                  "--store", "hashcompact", "--json", "-q"])
-    run = json.loads(capsys.readouterr().out)["runs"][0]
-    assert code == 0 and run["probabilistic"] is True
+    doc = json.loads(capsys.readouterr().out)
+    jsonschema.validate(doc, SCHEMA)
+    assert code == 0 and doc["runs"][0]["probabilistic"] is True
 
 
 @pytest.mark.parametrize("options,named", [
