@@ -73,14 +73,18 @@ def check_network(net: Network, limits: Limits | None = None,
     if store not in STORES:
         raise ValueError(f"store must be one of {STORES}")
     if store != "exact":
-        if symmetry or compositional or search != "bfs" or coverage or not compiled:
+        if symmetry or compositional or search != "bfs" or coverage:
             raise ValueError(f"store {store!r} runs the compiled breadth-first search, "
                              "unreduced, without coverage")
+        if not compiled:
+            raise SpecError([not_bytes(f"--store {store}")])
         return check_stored(net, store, limits, progress, properties)
     if scheduler is not None or workers is not None:
-        if symmetry or compositional or search != "bfs" or coverage or not compiled:
+        if symmetry or compositional or search != "bfs" or coverage:
             raise ValueError("the distributed search is the compiled breadth-first search, "
                              "unreduced, with the exact store, without coverage")
+        if not compiled:
+            raise SpecError([not_bytes("--scheduler")])
         return check_distributed(net, limits, progress, properties, scheduler, workers)
     if compositional:
         if symmetry:
@@ -92,6 +96,14 @@ def check_network(net: Network, limits: Limits | None = None,
     if symmetry:
         return check_reduced(net, limits, progress, engine, properties, coverage)
     return check_unreduced(net, limits, progress, compiled, properties, search, coverage)
+
+
+def not_bytes(option: str) -> Diagnostic:
+    """Why a compiled-only way to check cannot take a network whose states are not bytes."""
+    return Diagnostic("error", None, option.split()[0],
+                      f"{option} runs the compiled search, and this network's states do not "
+                      "fit one byte a slot (a variable of more than 256 values)",
+                      f"drop {option}: the exact store's Python engine checks it")
 
 
 def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: bool = False,

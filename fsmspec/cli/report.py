@@ -208,6 +208,9 @@ def print_sweep(args, name: str, reports) -> None:
         verdict = r.kind if r.verdict == "violated" else r.verdict
         full = f"  (unreduced {r.symmetry.states_full:,}, group {r.symmetry.group_size})" \
             if r.symmetry is not None else ""
+        if r.store is not None:
+            full = f"  ({r.store.store}: {r.store.expected_omissions:.2g} states expected " \
+                   f"missed)"
         if r.composition is not None:
             k = r.composition.links
             full = f"  (compositional: {k} link{'s' if k != 1 else ''}, largest " \

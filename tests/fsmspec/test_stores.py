@@ -11,7 +11,14 @@ import jsonschema
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from fsmspec import build_topology, check, compile_network, parse_protocol_text
+from fsmspec import (
+    SpecError,
+    build_topology,
+    check,
+    check_network,
+    compile_network,
+    parse_protocol_text,
+)
 from fsmspec.checks.safety import explore_network
 from fsmspec.checks.stores import explore_stored, replays
 from fsmspec.cli.main import main
@@ -149,3 +156,32 @@ def test_what_a_store_cannot_do_is_refused_naming_it(capsys, options, named):
     err = capsys.readouterr().err
     assert code == 2
     assert "--store hashcompact keeps no states" in err and named in err
+
+
+def test_a_sweep_names_the_store_per_row(capsys):
+    code = main(["check", "examples/protocols/acs.yaml", "-n", "2,3", "-p", "deadlock",
+                 "--store", "hashcompact", "-q"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert out.count("(hashcompact:") == 2 and "states expected missed" in out
+
+
+def test_a_network_whose_states_are_not_bytes_is_refused_naming_the_store():
+    text = """protocol: wide
+signals: [a]
+channels:
+  rv: {kind: rendezvous}
+templates:
+  T:
+    per: vehicle
+    variables:
+      x: {type: int, min: 0, max: 260, init: 0}
+    states:
+      s: {initial: true, end: true}
+    transitions:
+      - {from: s, to: s, guard: "self == 0 and x < 260", do: [{set: {x: "x + 1"}}]}
+"""
+    protocol, _ = parse_protocol_text(text, "wide.yaml")
+    net = compile_network(protocol, build_topology("line", 2))
+    with pytest.raises(SpecError, match="--store bitstate runs the compiled search"):
+        check_network(net, store="bitstate")
