@@ -185,3 +185,22 @@ templates:
     net = compile_network(protocol, build_topology("line", 2))
     with pytest.raises(SpecError, match="--store bitstate runs the compiled search"):
         check_network(net, store="bitstate")
+
+
+@pytest.mark.parametrize("store", ["hashcompact", "bitstate"])
+def test_ctrl_c_and_the_time_limit_end_inconclusive(store):
+    net = network("acs", "ring", 3)
+    calls = {"n": 0}
+
+    def clock() -> float:
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return 0.0
+
+    run = explore_stored(net, store, Limits(), clock=clock, words=WORDS)
+    assert (run.result.verdict, run.result.limit) == ("inconclusive", "interrupted")
+    ticks = iter(range(10**6))
+    run = explore_stored(net, store, Limits(time_limit=2), clock=lambda: next(ticks),
+                         words=WORDS)
+    assert (run.result.verdict, run.result.limit) == ("inconclusive", "time limit 2 s")
