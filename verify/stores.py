@@ -55,6 +55,7 @@ from verify.fastbfs import (
     VIOLATION,
     packed_row,
     packed_width,
+    row_hash,
     unpack,
 )
 from verify.jitcache import refresh
@@ -324,7 +325,6 @@ class _Levels:
     def search(self, stats_of: Callable[[], Stats] | None = None) -> Result:
         width = packed_width(self.bits)
         first = packed_row(self.initial, self.bits)
-        from verify.fastbfs import row_hash  # noqa: PLC0415 (a compiled function, one call)
         cur = np.zeros((max(1, 4 * self.margin), width), np.uint8)
         cur[0] = first
         ncur = 1
