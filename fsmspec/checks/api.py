@@ -9,8 +9,10 @@ import networkx as nx
 
 from fsmspec.checks.compose.livelock import check_compositional_livelock
 from fsmspec.checks.compose.safety import applicability, check_compositional
+from fsmspec.checks.distributed import check_distributed
 from fsmspec.checks.liveness import check_livelock
 from fsmspec.checks.report import SAFETY, CheckReport, CheckResult, resolve_properties
+from fsmspec.checks.stores import check_stored, refusal
 from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 from fsmspec.checks.symmetry.safety import check_reduced
 from fsmspec.checks.unreduced import check_unreduced
@@ -27,6 +29,7 @@ from fsmspec.semantics.network import Network, compile_network, require_machines
 from fsmspec.semantics.topology import build_topology
 from textio.errors import Diagnostic, SpecError
 from verify import Limits, Stats
+from verify.stores import STORES
 
 ENGINES = ("auto", "compiled", "python")
 
@@ -36,7 +39,8 @@ def check_network(net: Network, limits: Limits | None = None,
                   engine: str = "auto",
                   properties: tuple[str, ...] = SAFETY, symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
-                  coverage: bool = False) -> CheckReport:
+                  coverage: bool = False, store: str = "exact", scheduler=None,
+                  workers: int | None = None) -> CheckReport:
     """Explore `net` exhaustively for deadlocks, declared invariants and semantic errors.
 
     properties: which of "deadlock" and "invariants" to report (semantic errors such as an
@@ -56,6 +60,13 @@ def check_network(net: Network, limits: Limits | None = None,
     A search that holds reports the control states no reachable state visits (`unreached`) and, with
     `coverage`, the transitions no reachable step takes (`untaken`; one more pass over the states,
     `fsmspec.checks.coverage`).
+    store: "exact" (every state kept), or "hashcompact" / "bitstate" (`fsmspec.checks.stores`:
+    breadth-first, compiled engine, unreduced; a violation is real and its counterexample
+    replays, a "holds" is probabilistic: `CheckReport.store` gives its figures).
+    scheduler / workers: the breadth-first search on a Dask cluster (`fsmspec.checks.distributed`:
+    a `distributed.Client`, a scheduler's address "tcp://HOST:PORT", or with `workers` alone a
+    local cluster of that many processes), the states partitioned by hash over its workers; the
+    same report as the single-process search's (`CheckReport.workers`: how many).
     """
     require_machines(net.protocol, net.graph)
     if engine not in ENGINES:
@@ -65,6 +76,23 @@ def check_network(net: Network, limits: Limits | None = None,
         raise ValueError(f"check_network checks {SAFETY}, not {sorted(unknown)}")
     if "invariants" in properties:
         net.require_invariants()
+    compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
+    if store not in STORES:
+        raise ValueError(f"store must be one of {STORES}")
+    if store != "exact":
+        if symmetry or compositional or search != "bfs" or coverage:
+            raise ValueError(f"store {store!r} runs the compiled breadth-first search, "
+                             "unreduced, without coverage")
+        if not compiled:
+            raise SpecError([not_bytes(f"--store {store}")])
+        return check_stored(net, store, limits, progress, properties)
+    if scheduler is not None or workers is not None:
+        if symmetry or compositional or search != "bfs" or coverage:
+            raise ValueError("the distributed search is the compiled breadth-first search, "
+                             "unreduced, with the exact store, without coverage")
+        if not compiled:
+            raise SpecError([not_bytes("--scheduler")])
+        return check_distributed(net, limits, progress, properties, scheduler, workers)
     if compositional:
         if symmetry:
             raise ValueError("choose symmetry or compositional, not both")
@@ -77,9 +105,18 @@ def check_network(net: Network, limits: Limits | None = None,
     return check_unreduced(net, limits, progress, compiled, properties, search, coverage)
 
 
+def not_bytes(option: str) -> Diagnostic:
+    """Why a compiled-only way to check cannot take a network whose states are not bytes."""
+    return Diagnostic("error", None, option.split()[0],
+                      f"{option} runs the compiled search, and this network's states do not "
+                      "fit one byte a slot (a variable of more than 256 values)",
+                      f"drop {option}: the exact store's Python engine checks it")
+
+
 def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
-                  coverage: bool = False) -> None:
+                  coverage: bool = False, store: str = "exact",
+                  distributed: bool = False) -> None:
     """Refuse combinations of the ways to check that cannot run together (a SpecError naming
     the command line's options, which are the keyword arguments of `check`)."""
     errors = []
@@ -100,6 +137,31 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
         errors.append(Diagnostic("error", None, "--coverage",
                                  "--coverage reports with the search for deadlocks and "
                                  "invariants", "add -p deadlock"))
+    if store not in STORES:
+        errors.append(Diagnostic("error", None, "--store", f"unknown store '{store}'",
+                                 f"expected one of: {', '.join(STORES)}"))
+    elif store != "exact":
+        for on, what, option, hint in (
+                (symmetry, "the symmetry reduction", "--symmetry", ""),
+                (compositional, "the compositional check", "--compositional", ""),
+                (search != "bfs", "the depth-first search", "--search dfs", ""),
+                (coverage, "the coverage report", "--coverage", ""),
+                ("livelock" in properties, "the livelock search (it revisits the stored "
+                 "states' components)", "-p livelock",
+                 "check livelock with --store exact, or drop livelock from -p")):
+            if on:
+                errors.append(refusal(store, what, option, hint))
+    if distributed:
+        for on, option in ((symmetry, "--symmetry"), (compositional, "--compositional"),
+                           (search != "bfs", "--search dfs"), (coverage, "--coverage"),
+                           (store != "exact", f"--store {store}"),
+                           ("livelock" in properties, "-p livelock")):
+            if on:
+                errors.append(Diagnostic(
+                    "error", None, "--scheduler", f"the distributed search (--scheduler, "
+                    f"--workers) runs the breadth-first search for deadlocks and invariants "
+                    f"with the exact store; {option} runs in one process",
+                    f"drop {option}, or --scheduler/--workers"))
     if errors:
         raise SpecError(errors)
 
@@ -107,17 +169,23 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
 def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None = None,
                progress: Callable[[Stats], None] | None = None, symmetry: bool = False,
                compositional: bool = False, search: str = "bfs", coverage: bool = False,
-               engine: str = "auto") -> tuple[CheckReport, ...]:
+               engine: str = "auto", store: str = "exact", scheduler=None,
+               workers: int | None = None) -> tuple[CheckReport, ...]:
     """One report for the safety properties asked for (deadlock, invariants: one search), then
     one for livelock if asked; a Ctrl-C in the first leaves the second unstarted."""
     safety = tuple(p for p in properties if p in SAFETY)
     reports = []
     if safety:
         reports.append(check_network(net, limits, progress, engine, safety, symmetry,
-                                     compositional, search, coverage))
+                                     compositional, search, coverage, store, scheduler,
+                                     workers))
         if reports[-1].limit == "interrupted":
             return tuple(reports)
     if "livelock" in properties:
+        if store != "exact":
+            raise SpecError([refusal(store, "the livelock search", "-p livelock", "")])
+        if scheduler is not None or workers is not None:
+            raise ValueError("the livelock search runs in one process")
         reports.append(check_compositional_livelock(net, limits, progress) if compositional
                        else check_livelock_reduced(net, limits, progress) if symmetry
                        else check_livelock(net, limits, progress))
@@ -129,12 +197,15 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
           time: str = "untimed", symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None,
-          engine: str = "auto",
+          engine: str = "auto", store: str = "exact", scheduler=None,
+          workers: int | None = None,
           envelope: TimingEnvelope | str | PathLike[str] | None = None) -> CheckResult:
     """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
     `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
     asked for, or everything the file declares (deadlock; its invariants; livelock when it
-    has a progress state), under `time` ("untimed" or "discrete"), with the same options.
+    has a progress state), under `time` ("untimed" or "discrete"), with the same options
+    (`store`: "exact", "hashcompact" or "bitstate"; `scheduler`, `workers`: on a Dask
+    cluster; as `check_network` says).
     `envelope` (discrete time only; a TimingEnvelope or an envelope file's path, as
     `--envelope`) replaces the declared input delays by its bounds (`apply_envelope`); a
     latency longer than the tick makes a verdict that holds inconclusive (`envelope_breach`).
@@ -148,10 +219,12 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
     protocol, breach = with_envelope(protocol, envelope, time)
     graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
     asked = resolve_properties(properties, protocol, "properties")
-    check_options(protocol, asked, symmetry, compositional, search, coverage)
+    check_options(protocol, asked, symmetry, compositional, search, coverage, store,
+                  scheduler is not None or workers is not None)
     net = compile_network(protocol, graph, time)
     return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
-                                  search, coverage, engine), breach or "")
+                                  search, coverage, engine, store, scheduler, workers),
+                       breach or "")
 
 
 def with_envelope(protocol: Protocol, envelope: TimingEnvelope | str | PathLike[str] | None,

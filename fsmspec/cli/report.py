@@ -58,7 +58,11 @@ def print_single(args, name: str, n: int, topo: str, report) -> None:
           f"{time_label(report.network.protocol, args.time)}")
     held = claims(report.properties, report.network)
     comp = report.composition
-    if report.verdict == "holds":
+    if report.verdict == "holds" and report.store is not None:
+        print(f"verdict: HOLDS (probabilistic: {report.store.expected_omissions:.3g} states "
+              f"expected missed) — {' and '.join(held)} among the states the "
+              f"{report.store.store} store kept apart")
+    elif report.verdict == "holds":
         print(f"verdict: HOLDS — {' and '.join(held)}")
     elif comp is not None and comp.failure and report.verdict == "inconclusive":
         print_composition_failure(comp)
@@ -92,6 +96,11 @@ def print_single(args, name: str, n: int, topo: str, report) -> None:
         print(symmetry_stats_line(report.symmetry, stats_line(report.stats)))
     else:
         print(stats_line(report.stats))
+    if report.store is not None:
+        print(report.store.line())
+    if report.workers is not None:
+        print(f"distributed: {report.workers} worker{'s' if report.workers != 1 else ''}, the "
+              f"states partitioned by hash; peak memory: the largest worker's")
     print_unreached(report, coverage=getattr(args, "coverage", False))
 
 
@@ -199,6 +208,9 @@ def print_sweep(args, name: str, reports) -> None:
         verdict = r.kind if r.verdict == "violated" else r.verdict
         full = f"  (unreduced {r.symmetry.states_full:,}, group {r.symmetry.group_size})" \
             if r.symmetry is not None else ""
+        if r.store is not None:
+            full = f"  ({r.store.store}: {r.store.expected_omissions:.2g} states expected " \
+                   f"missed)"
         if r.composition is not None:
             k = r.composition.links
             full = f"  (compositional: {k} link{'s' if k != 1 else ''}, largest " \
@@ -265,6 +277,12 @@ def result_dict(report, args=None) -> dict:
         d.update(report.symmetry.as_dict(report.stats.states))
     if report.composition is not None:
         d["compositional"] = report.composition.as_dict()
+    if report.workers is not None:
+        d["workers"] = report.workers
+    if report.store is not None:
+        d["store"] = report.store.as_dict()
+        if report.verdict == "holds":
+            d["probabilistic"] = True
     if report.unreached is not None:
         d["unreached_states"] = {t: list(states) for t, states in report.unreached}
         # compositional: what is named is unused, what is not may still be unused
