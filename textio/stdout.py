@@ -24,9 +24,13 @@ class GuardedStdout:
     """`sys.stdout` while a command runs: its first failed write or flush is kept in
     `error`, and nothing is written after it."""
 
-    def __init__(self, stream: TextIO) -> None:
-        self.stream = stream
+    def __init__(self, stream: TextIO | None) -> None:
         self.error: OSError | None = None
+        if stream is None:  # started with stdout closed (`>&-`): an output that cannot be written
+            self.error = OSError(errno.EBADF, "stdout is closed")
+            # /dev/null takes the free descriptor 1, so no file opened later becomes stdout
+            stream = open(os.devnull, "w")  # noqa: SIM115 - it is the process's stdout now
+        self.stream = stream
 
     def write(self, text: str) -> int:
         if self.error is None:
@@ -76,7 +80,7 @@ def run_guarded(command: Callable[[], int], write_failed: int, invalid: int) -> 
     stderr and `write_failed` (unless the command failed otherwise: its code is kept); a
     closed pipe ends quietly with 141. argparse's exits (--help, usage errors) pass through,
     `invalid` standing for a code that is not a number."""
-    guard = GuardedStdout(sys.stdout)
+    guard = GuardedStdout(sys.stdout)  # None when the process started with stdout closed
     sys.stdout = guard  # type: ignore[assignment]
     stop: SystemExit | None = None
     try:
