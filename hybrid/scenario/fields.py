@@ -15,6 +15,23 @@ from textio.errors import Collector, Location, did_you_mean
 from textio.yamlload import Node, unknown_keys
 
 SIMPLE_NAME = re.compile(r"[A-Za-z0-9_.-]+")
+# Every number of a scenario or sweep file and of the command line is read here and bounded
+# before any arithmetic: at 1e308 a duration over a step or a backoff window overflowed to inf
+# (OverflowError). Past 1e300 a quotient by a small step or a product of two values is inf; each
+# field's own range, most far tighter, is checked by its reader after this. Integers (seeds,
+# sizes) are exact at any size and are bounded by their fields.
+MAX_NUMBER = 1e300
+
+
+def out_of_bounds(v: float) -> str:
+    """Why the number ``v`` is no value of any field ("" when it may be one): not finite, or
+    of a magnitude past :data:`MAX_NUMBER` (an int compared exactly: 2**1100 is no float)."""
+    if not isinstance(v, int) and not math.isfinite(v):
+        return f"expected a finite number, got {v}"
+    if abs(v) <= MAX_NUMBER:
+        return ""
+    what = f"an integer of {v.bit_length()} bits" if isinstance(v, int) else f"{v:g}"
+    return f"{what} is out of range [-1e+300, 1e+300]"
 
 
 class Fields:
@@ -22,6 +39,7 @@ class Fields:
 
     def __init__(self, out: Collector) -> None:
         self.out = out
+        self.numeric: list[str] = []  # the paths read as numbers, in order (the file's schema)
 
     def err(self, where: Node | Location | None, path: str, msg: str, hint: str = "") -> None:
         loc = where.loc if isinstance(where, Node) else where
@@ -45,11 +63,16 @@ class Fields:
 
     def number(self, node: Node | None, path: str, default: float, lo: float | None = None,
                hi: float | None = None, positive: bool = False) -> float:
+        self.numeric.append(path)
         if node is None:
             return default
         v = node.value
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        if isinstance(v, bool) or not isinstance(v, int | float) or (
+                isinstance(v, float) and not math.isfinite(v)):
             self.err(node, path, f"expected a number, got {node.kind()}")
+            return default
+        if (why := out_of_bounds(v)):
+            self.err(node, path, why)
             return default
         v = float(v)
         if positive and v <= 0.0:
@@ -63,6 +86,7 @@ class Fields:
         return v
 
     def integer(self, node: Node | None, path: str, default: int, lo: int | None = None) -> int:
+        self.numeric.append(path)
         if node is None:
             return default
         v = node.value

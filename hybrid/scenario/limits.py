@@ -18,6 +18,7 @@ from textio.yamlload import Node
 
 MAX_OFFSET = 1e6  # |offset| [m]: a lane 1000 km from the path is a typo, not a formation
 MAX_CURRENT = 20.0  # |current| [m/s]: twice the fastest tidal races (about 10 m/s)
+MIN_STEP = 1e-6  # [s]: a duration over the step stays finite (1e300 s is 1e306 steps)
 MAX_SAMPLES = 10_000_000  # recorded sample times: the arrays are allocated before the run
 
 

@@ -25,7 +25,7 @@ from hybrid.comms.channels import (
     beer_lambert_range,
 )
 from hybrid.scenario import limits as L
-from hybrid.scenario.fields import Fields, get
+from hybrid.scenario.fields import Fields, get, out_of_bounds
 from hybrid.scenario.inputs import read_input, read_yaml
 from hybrid.scenario.limits import (
     MAX_CURRENT,
@@ -149,8 +149,8 @@ class Scenario:
             if strategy_of(changes["protocol_file"]):
                 changes["strategy"] = strategy_of(changes["protocol_file"])
         if duration is not None:
-            if not (duration > 0.0 and math.isfinite(duration)):
-                out.error(None, "--duration",
+            if not (duration > 0.0 and math.isfinite(duration)) or out_of_bounds(duration):
+                out.error(None, "--duration", out_of_bounds(duration) or
                           f"expected a positive, finite number of seconds, got {duration:g}")
             elif (short := too_short(duration, self.step)):
                 out.error(None, "--duration", short)
@@ -204,6 +204,19 @@ def load_scenario(name_or_path: str | FsPath,
     out.raise_if_errors()
     assert scenario is not None
     return scenario
+
+
+def numeric_keys(name_or_path: str | FsPath) -> tuple[str, ...]:
+    """The keys that the reader of this scenario reads as numbers, each bounded there
+    (`fields.out_of_bounds`): the scenario schema's numeric fields for this file (its path
+    type's, one set per vehicle), whether the file gives them or not."""
+    path = scenario_path(name_or_path)
+    out = Collector(str(path))
+    root, _ = read_yaml(path, out, "a scenario file")
+    loader = _Loader(out, path)
+    if root is not None:
+        loader.scenario(root)
+    return tuple(dict.fromkeys(loader.f.numeric))
 
 
 def scenario_from_node(root: Node, path: FsPath, out: Collector,
@@ -290,6 +303,9 @@ class _Loader:
         outn = f.mapping(r.get("output"), "output", ("sample_every", "converged_after"))
         current = self.varying_current(r.get("current"))
         step = f.number(r.get("step"), "step", 0.01, positive=True, hi=1.0)
+        if step < L.MIN_STEP:  # 600 s over a step of 1e-308 is inf steps
+            f.err(r.get("step"), "step", f"{step:g} is out of range [{L.MIN_STEP:g}, 1]")
+            step = 0.01
         duration = f.number(r.get("duration"), "duration", 600.0, positive=True)
         sample = f.number(get(outn, "sample_every"), "output.sample_every", 0.1, positive=True)
         if sample < step or abs(sample / step - round(sample / step)) > 1e-6:

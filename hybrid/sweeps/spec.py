@@ -87,6 +87,18 @@ class _Values:
         return self.items[k]
 
 
+def numeric_keys(path: str | Path) -> tuple[str, ...]:
+    """The keys of this sweep file (not of its base scenario) read as numbers, each bounded
+    there (`fields.out_of_bounds`)."""
+    p = Path(path)
+    out = Collector(str(p))
+    root, _ = read_yaml(p, out, "a sweep file")
+    loader = _SweepLoader(out, p)
+    if root is not None:
+        loader.sweep(root)
+    return tuple(dict.fromkeys(loader.f.numeric))
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read, expand and validate a sweep file; raises SpecError with located errors."""
     p = Path(path)
@@ -136,7 +148,9 @@ class _SweepLoader:
                   self.sample(vary, samples, seed, r.get("samples")))
         if combos is None:
             return None
-        runs = self.runs(base, base_root, text, fixed, combos)
+        checks = self.every_value(vary, combos) if mode == "random" else []
+        runs = self.runs(base, base_root, text, fixed, combos + checks)
+        runs = None if runs is None else runs[:len(combos)]
         return None if runs is None else Sweep(
             name=name,
             description=f.string(r.get("description"), "description", ""), file=str(self.path),
@@ -258,6 +272,31 @@ class _SweepLoader:
                 break
         return combos
 
+    @staticmethod
+    def every_value(vary: list[_Values],
+                    combos: list[list[tuple[str, Node]]]) -> list[list[tuple[str, Node]]]:
+        """Combinations that validate each listed value (and the ends of a range) of a random
+        sweep, whatever the draw: the first drawn run with that one value changed."""
+        if not combos:
+            return []
+        first = combos[0]
+        drawn = json.dumps([[k, n.plain()] for k, n in first])
+        seen, checks = {drawn}, []
+        for i, v in enumerate(vary):
+            if v.uniform is not None:
+                values = [Node(x, v.node.loc) for x in v.uniform]
+            elif v.integers is not None:
+                values = [v.value(0), v.value(v.size - 1)]
+            else:
+                values = list(v.items)
+            for node in values:
+                combo = [*first[:i], (v.key, node), *first[i + 1:]]
+                sig = json.dumps([[k, n.plain()] for k, n in combo])
+                if sig not in seen:
+                    seen.add(sig)
+                    checks.append(combo)
+        return checks
+
     def runs(self, base: Path, base_root: Node, text: str, fixed: list[tuple[str, Node]],
              combos: list[list[tuple[str, Node]]]) -> tuple[RunSpec, ...] | None:
         runs = []
@@ -333,6 +372,7 @@ class _SweepLoader:
                       did_you_mean(state, timed) or f"states with a timeout: {', '.join(timed)}")
                 continue
             found.append((state, value))
+        self.f.numeric.extend(f.numeric)
         return tuple(found)
 
 
