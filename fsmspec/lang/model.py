@@ -210,6 +210,8 @@ class TimeDecl:
         if not abs(q) <= MAX_TICKS:  # also NaN, and inf (1e308 / 0.5)
             return None
         n = round(q)
+        if n == 0 and seconds != 0:  # 20 s at a tick of 1e308 s: no tick, not an instant
+            return None
         # float noise only (0.3 / 0.1 is 2.9999999999999996): 1e-9 s at a 5 s tick was taken
         # for 0 ticks, 5.000000001 s for one
         return n if abs(q - n) <= 1e-12 * max(1.0, abs(q)) else None
