@@ -52,6 +52,13 @@ def build_parser() -> argparse.ArgumentParser:
             self.print_usage(sys.stderr)
             self.exit(EXIT_INVALID, f"{self.prog}: error: {message}\n")
 
+    def path(text: str) -> str:
+        """A path option: an empty one names no file (it wrote to the default folder)."""
+        if not text:
+            raise argparse.ArgumentTypeError("an empty path; give a file or folder name, or "
+                                             "leave the option out for the default")
+        return text
+
     p = _Parser(prog="hybrid", description=__doc__.splitlines()[0], epilog=EPILOG,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -59,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("scenario", help="a built-in scenario name (see `hybrid list`) or a YAML file")
     s.add_argument("--protocol", help="protocol: a built-in name (acs, scs) or a YAML file")
-    s.add_argument("--out", help="run folder (default runs/NAME-seedSEED)")
+    s.add_argument("--out", type=path, help="run folder (default runs/NAME-seedSEED)")
     s.add_argument("--seed", type=int, help="random seed (acoustic losses, choices)")
     s.add_argument("--duration", type=float, help="simulated seconds")
     s.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -91,17 +98,19 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("sweep", help="run a parameter sweep into a results table",
                        epilog=SWEEP_EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     w.add_argument("sweep", help="a sweep file (docs/sweeps.md)")
-    w.add_argument("--out", help="results folder (default runs/SWEEPNAME); holds results.csv")
+    w.add_argument("--out", type=path,
+                   help="results folder (default runs/SWEEPNAME); holds results.csv")
     w.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
     w.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT)")
     w.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
     w.set_defaults(func=cmd_sweep)
     r = sub.add_parser("report", help="plots and a Markdown summary of a sweep's results")
     r.add_argument("results", help="a results.csv written by `hybrid sweep`")
-    r.add_argument("--out", help="Markdown file (default: report.md beside the table)")
-    r.add_argument("--figures", help="folder of the figures (default: FOLDER-of-out/img)")
+    r.add_argument("--out", type=path, help="Markdown file (default: report.md beside the table)")
+    r.add_argument("--figures", type=path,
+                   help="folder of the figures (default: FOLDER-of-out/img)")
     r.add_argument("--title", help="title of the summary")
-    r.add_argument("--intro", help="a Markdown file placed after the title")
+    r.add_argument("--intro", type=path, help="a Markdown file placed after the title")
     r.set_defaults(func=cmd_report)
     e = sub.add_parser("envelope", help="the timing bounds a scenario's physics gives its "
                        "protocol, beside the declared ones", epilog=ENVELOPE_EPILOG,

@@ -150,7 +150,8 @@ class Scenario:
                 changes["strategy"] = strategy_of(changes["protocol_file"])
         if duration is not None:
             if not (duration > 0.0 and math.isfinite(duration)) or out_of_bounds(duration):
-                out.error(None, "--duration", out_of_bounds(duration) or
+                out.error(None, "--duration", out_of_bounds(duration) if duration > 0.0 and
+                          math.isfinite(duration) else
                           f"expected a positive, finite number of seconds, got {duration:g}")
             elif (short := too_short(duration, self.step)):
                 out.error(None, "--duration", short)

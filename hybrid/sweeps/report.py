@@ -13,6 +13,7 @@ run defines the metric).
 from __future__ import annotations
 
 import os
+import sys
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -346,7 +347,10 @@ def write_report(table: Path, out: Path, figures: Path, title: str, intro: str =
     WriteError, and SpecError for an output that is the table (before anything is read)."""
     figure = figures / FIGURE
     check_not_input([(out, "--out"), (figure, "--figures")], [table])
-    rows = read_table(table)
+    notes: list = []
+    rows = read_table(table, notes)
+    for note in notes:  # rows the report counts once: never silently
+        print(note, file=sys.stderr)
     text = summary(rows, table, out, figure, title, intro)
     plot(groups([r for r in rows if r["status"] == "ok"]), figure)
     with writing(out):

@@ -111,6 +111,8 @@ class ResultsTable:
             else:
                 self.rows[row["key"]] = row
         _dropped_rows(table, out)
+        out.items.extend(_duplicate_notes(table, str(self.path), "the first is kept, this "
+                                          "one is dropped"))
         if stale:
             out.error(Location(str(self.path), 1, 1), "",
                       f"{stale} rows of this table are runs that the sweep no longer has "
@@ -163,11 +165,13 @@ NUMBERS = ("th", "th_m", "duration_s", "wall_time_s", *METRICS)  # cells the rep
 MAX_ROW_ERRORS = 20  # a table broken on every row: the first few say enough
 
 
-def read_table(path: str | Path) -> list[dict[str, str]]:
+def read_table(path: str | Path,
+               notes: list[Diagnostic] | None = None) -> list[dict[str, str]]:
     """The rows of a results table (complete lines only; blank lines skipped). A bad file is
     a located error: not a table, a row with too few or too many cells, an unknown status,
     a cell of a numeric column that is not a number (the rows :func:`parse_table` finds bad:
-    a resumed sweep runs them again instead)."""
+    a resumed sweep runs them again instead). A row of a run key already read is counted
+    once: a located warning, added to ``notes``."""
     p = Path(path)
     out = Collector(str(p))
     text = read_input(p, "a results table", "give the results.csv that `hybrid sweep` writes")
@@ -186,6 +190,8 @@ def read_table(path: str | Path) -> list[dict[str, str]]:
         out.error(None, "", f"{len(table.bad) - MAX_ROW_ERRORS} more rows of {p} have errors "
                   "(not shown)")
     out.raise_if_errors()
+    if notes is not None:
+        notes.extend(_duplicate_notes(table, str(p), "the first is counted, this one is not"))
     return [row for _line_no, row in table.rows]
 
 
@@ -209,6 +215,7 @@ class ParsedTable:
     rows: list[tuple[int, dict[str, str]]]
     bad: list[tuple[int, list[Problem]]]
     cut: tuple[int, int] | None
+    duplicates: tuple[tuple[int, int, int, str], ...] = ()  # line, column, first line, key
 
 
 def parse_table(p: Path, text: str) -> ParsedTable:
@@ -217,7 +224,8 @@ def parse_table(p: Path, text: str) -> ParsedTable:
     Blank lines are no rows; the part after the last newline is a row cut short."""
     lines = text.split("\n")
     header = next(csv.reader(lines[:1]), []) if len(lines) > 1 else []
-    rows, bad = [], []
+    rows, bad, dupes = [], [], []
+    first: dict[str, int] = {}  # run key -> the line of its first row
     for line_no, line in enumerate(lines[1:-1], start=2):
         vals = next(csv.reader([line]), [])
         if not vals:
@@ -225,12 +233,31 @@ def parse_table(p: Path, text: str) -> ParsedTable:
         problems = _row_problems(p, line_no, line, header, vals)
         if problems:
             bad.append((line_no, problems))
-        else:
-            rows.append((line_no, dict(zip(header, vals, strict=True))))
+            continue
+        row = dict(zip(header, vals, strict=True))
+        key = row.get("key")
+        if key is not None and key in first:  # a row copied: one run, counted once
+            dupes.append((line_no, _cell_columns(line)[header.index("key")], first[key], key))
+            continue
+        if key is not None:
+            first[key] = line_no
+        rows.append((line_no, row))
     cut = None
     if len(lines) > 1 and lines[-1]:
         cut = (len(lines), len(next(csv.reader([lines[-1]]), [])))
-    return ParsedTable(header, rows, bad, cut)
+    return ParsedTable(header, rows, bad, cut, tuple(dupes))
+
+
+def _duplicate_notes(table: ParsedTable, file: str, what: str) -> list[Diagnostic]:
+    """One located warning for each row whose run key an earlier row has."""
+    out = Collector(file)
+    for line_no, column, first, key in table.duplicates[:MAX_ROW_ERRORS]:
+        out.warning(Location(file, line_no, column), "key",
+                    f"run {quote(key)!r} is also on line {first}: a row written twice", what)
+    if len(table.duplicates) > MAX_ROW_ERRORS:
+        out.warning(None, "", f"{len(table.duplicates) - MAX_ROW_ERRORS} more rows of {file} "
+                    "repeat a run key (not shown)", what)
+    return list(out.warnings)
 
 
 def _dropped_rows(table: ParsedTable, out: Collector) -> None:
