@@ -24,11 +24,14 @@ class Limits:
     """When to stop with an inconclusive verdict (None = no limit; a time limit already
     spent stops at once). max_memory: the bytes the process may occupy (None: 90 % of the
     machine's or container's memory, `verify.memory`); a limit the process already passes
-    stops at the first check."""
+    stops at the first check. started: the `time.perf_counter()` reading the time limit
+    counts from (None: the start of each search); a command line sets it at its start, so
+    that parsing and compiling count, as its user reads `--time-limit`."""
 
     max_states: int | None = None
     time_limit: float | None = None
     max_memory: int | None = None
+    started: float | None = None
 
     def __post_init__(self) -> None:
         if self.max_states is not None and self.max_states < 0:
@@ -37,6 +40,11 @@ class Limits:
         if self.max_memory is not None and self.max_memory <= 0:
             raise ValueError(f"max_memory must be a positive number of bytes (None: the "
                              f"default), not {self.max_memory}")
+
+    def spent(self) -> bool:
+        """Whether the time limit, counted from `started`, has passed (False without both)."""
+        return (self.time_limit is not None and self.started is not None
+                and time.perf_counter() - self.started >= self.time_limit)
 
     @property
     def memory(self) -> int:
@@ -85,12 +93,25 @@ class Watch:
     """What every engine checks between batches of work: the time and memory limits, and
     progress reports."""
 
+    CHECK_EVERY = 0.05  # seconds between two checks of `due` callers: a state of a large team
+    # takes a large fraction of a second to expand, 1024 of them minutes (issue: --time-limit 5
+    # stopped after 26 s, --max-memory 1G at 5 GiB)
+
     def __init__(self, limits: Limits, progress: Callable[[Stats], None] | None,
                  every: float, clock: Callable[[], float], start: float) -> None:
         self.limits, self.progress, self.every, self.clock = limits, progress, every, clock
-        self.start = start
+        self.start = start if limits.started is None else min(start, limits.started)
         self.next_report = start + every
+        self.next_check = start
         self.memory = limits.memory
+
+    def due(self, stats: Callable[[], Stats]) -> Result | None:
+        """`poll`, at most every CHECK_EVERY seconds (a clock reading otherwise): callable
+        after every unit of work, however small or large."""
+        if self.clock() < self.next_check:
+            return None
+        self.next_check = self.clock() + self.CHECK_EVERY
+        return self.poll(stats)
 
     def fits(self, extra: int = 0) -> bool:
         """Whether the process, and `extra` bytes more, stay under the memory limit."""
@@ -186,7 +207,7 @@ def explore(
                 return Result("violated", "deadlock", "no step is enabled",
                               path_to(cursor), stats())
             cursor += 1
-            if (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
+            if (stop := watch.due(stats)) is not None:
                 return stop
             if limits.max_states is not None and len(order) > limits.max_states:
                 return Result("inconclusive", limit=f"max states {limits.max_states}",

@@ -50,7 +50,20 @@ refresh(__file__, jit.__file__)  # the prefetch intrinsic is compiled into the k
 DONE, BUDGET, GROW, DEADLOCK, VIOLATION, MAX_STATES, FULL = range(7)
 STATES, CURSOR, LEVEL_END, DEPTH, TRANSITIONS = range(5)
 
-CHUNK = 8192  # expansions between two returns to Python
+CHUNK = 8192  # expansions between two returns to Python, at most
+CHUNK_FIRST = 64  # the first chunk's: a state of a large team takes milliseconds to expand
+CHUNK_SECONDS = 0.05  # a chunk's aim: the limits and Ctrl-C are checked between two
+
+
+def chunk_budget(budget: int, seconds: float) -> int:
+    """The next chunk's expansions after `budget` took `seconds`: doubled while chunks are
+    quick, halved while slow (8192 states of 400 machines took minutes past a time limit);
+    the search order does not depend on it."""
+    if seconds < CHUNK_SECONDS / 2:
+        return min(2 * budget, CHUNK)
+    if seconds > 2 * CHUNK_SECONDS:
+        return max(budget // 2, 1)
+    return budget
 
 
 @njit(cache=True, inline="always")
@@ -356,8 +369,12 @@ def explore_rows(initial: bytes, bits: np.ndarray, chunk, args: tuple, margin: i
         try:
             if (stop := watch.poll(stats)) is not None:  # a limit passed already
                 return stop
+            budget = CHUNK_FIRST
             while True:
-                code = chunk(store, parent, table, counters, CHUNK, max_states, margin, bits, *args)
+                began = clock()
+                code = chunk(store, parent, table, counters, budget, max_states, margin, bits,
+                             *args)
+                budget = chunk_budget(budget, clock() - began)
                 if on_chunk is not None and on_chunk(store, parent, table, counters):
                     return Result("inconclusive", limit="stopped", stats=stats())
                 if code == GROW:

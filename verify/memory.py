@@ -87,7 +87,16 @@ def rss_bytes() -> int:
 
 
 def peak_rss() -> int:
-    """This process's peak resident memory so far (ru_maxrss: bytes on macOS, KiB elsewhere)."""
+    """This process's peak resident memory so far: Linux's VmHWM, which starts again at exec
+    (ru_maxrss keeps the parent's at the fork: a check started by a 700 MiB test run reported
+    700 MiB), else ru_maxrss (bytes on macOS, KiB elsewhere)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return peak if sys.platform == "darwin" else peak * 1024
 

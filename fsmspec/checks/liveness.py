@@ -161,30 +161,33 @@ def _graph_python(net: Network, limits: Limits, progress,
         return Stats(len(order), len(src), depth, time.perf_counter() - start, peak_rss())
 
     stop = None  # set when a states limit cut the search (with `partial`: no new states)
-    while cursor < len(order):
-        if stop is None and cursor == level_end:
-            depth += 1
-            level_end = len(order)
-        for info, succ in net.expand_state(order[cursor]):
-            if stop is None:
-                j = index.setdefault(succ, len(order))
-                if j == len(order):
-                    order.append(succ)
-                    parent.append(cursor)
-            else:  # a state not stored: the extra progress state
-                j = index.get(succ, len(order))
-            src.append(cursor)
-            dst.append(j)
-            mov.append(info_movers(net, info))
-        cursor += 1
-        if stop is not None:
-            continue
-        if limits.max_states is not None and len(order) > limits.max_states:
-            stop = _Stop(f"max states {limits.max_states}", stats())
-            if not partial:
-                return None, stop
-        elif (cursor & 1023) == 0 and (stop := watch.poll(stats)) is not None:
-            return None, stop
+    try:
+        if (late := watch.poll(stats)) is not None:  # a limit passed already
+            return None, late
+        while cursor < len(order):
+            if stop is None and cursor == level_end:
+                depth += 1
+                level_end = len(order)
+            for info, succ in net.expand_state(order[cursor]):
+                if stop is None:
+                    j = index.setdefault(succ, len(order))
+                    if j == len(order):
+                        order.append(succ)
+                        parent.append(cursor)
+                else:  # a state not stored: the extra progress state
+                    j = index.get(succ, len(order))
+                src.append(cursor)
+                dst.append(j)
+                mov.append(info_movers(net, info))
+            cursor += 1
+            if (late := watch.due(stats)) is not None:  # also after a states limit: the
+                return None, late  # stored states' steps are still to list (minutes at N=1000)
+            if stop is None and limits.max_states is not None and len(order) > limits.max_states:
+                stop = _Stop(f"max states {limits.max_states}", stats())
+                if not partial:
+                    return None, stop
+    except KeyboardInterrupt:
+        return None, _Stop("interrupted", stats())
     extra = [] if stop is None else [True]
     mov = np.array(mov, np.int32).reshape(-1, 2)
     flags = np.array([any(tab[m][s[m]] for m in range(loss_agent)) for s in order] + extra, bool)

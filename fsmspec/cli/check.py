@@ -37,7 +37,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         print_envelope(args, protocol, breach)
     counts = vehicle_counts(args.vehicles, "e.g. --vehicles 3 or --vehicles 2..6")
     topologies = list(dict.fromkeys(split_topologies(args.topology)))  # each once
-    limits = Limits(args.max_states, args.time_limit, args.max_memory)
+    limits = Limits(args.max_states, args.time_limit, args.max_memory,
+                    getattr(args, "started", None))
     args.properties = resolve_properties(args.property, protocol)
     check_options(protocol, args.properties, args.symmetry, args.compositional, args.search,
                   args.coverage)
@@ -50,6 +51,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         require_machines(protocol, g)
     if len(graphs) > 1:  # nor by an error of one network (compiling is quick beside a check)
         for t, g in graphs:
+            if limits.spent():  # the runs left are not checked (below)
+                break
             try:
                 net = compile_network(protocol, g, args.time)
                 if "invariants" in args.properties:
@@ -62,6 +65,12 @@ def cmd_check(args: argparse.Namespace) -> int:
                                         or (not args.json and sys.stderr.isatty()))
     reports = []
     for k, (t, g) in enumerate(graphs):
+        if reports and limits.spent():  # each run left would stop at once, after compiling
+            args.not_checked = [{"vehicles": g.number_of_nodes(), "topology": t}
+                                for t, g in graphs[k:]]
+            left = ", ".join(f"N={r['vehicles']} {r['topology']}" for r in args.not_checked)
+            print(f"stopped at the time limit: not checked: {left}", file=sys.stderr)
+            break
         progress = progress_printer(f"N={g.number_of_nodes()} {t}", limits.memory) \
             if show_progress else None
         net = compile_network(protocol, g, args.time)  # once, for both searches

@@ -10,6 +10,7 @@ Exit codes (also in `fsmspec check --help`):
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
@@ -111,18 +112,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     is one line on stderr and exit 2, as any output fsmspec cannot write; a reader that went
     away (`fsmspec check ... | head`) ends quietly with 141 (`textio.stdout`). Ctrl-C at any
     moment, while the modules load too, is one line on stderr and exit 3."""
+    started = time.perf_counter()  # --time-limit counts from here: reading the file counts
     command = ["fsmspec"]  # named once the arguments are parsed
     try:
         from textio.errors import EXIT_INVALID  # noqa: PLC0415 (see the imports)
         from textio.stdout import run_guarded  # noqa: PLC0415
 
-        return run_guarded(lambda: _run(argv, command), EXIT_INVALID, EXIT_INVALID)
+        return run_guarded(lambda: _run(argv, command, started), EXIT_INVALID, EXIT_INVALID)
     except KeyboardInterrupt:  # before a search began (a search reports its own statistics)
         print(f"{' '.join(command)}: stopped by Ctrl-C before a verdict", file=sys.stderr)
         return 3  # EXIT_INCONCLUSIVE (textio.errors), which may not be loaded yet
 
 
-def _run(argv: Sequence[str] | None, command: list[str]) -> int:
+def _run(argv: Sequence[str] | None, command: list[str], started: float) -> int:
     import json  # noqa: PLC0415 (see the imports)
 
     from fsmspec.cli.args import diagnostic_dict, print_diagnostics  # noqa: PLC0415
@@ -130,6 +132,7 @@ def _run(argv: Sequence[str] | None, command: list[str]) -> int:
     from verify import sigint  # noqa: PLC0415
 
     args = build_parser().parse_args(argv)
+    args.started = started
     command.append(args.command)
     sigint.install()  # Ctrl-C while numba compiles waits for it (a traceback, or a hang)
     try:

@@ -217,7 +217,8 @@ def print_run_notes(args, reports) -> None:
 
 
 def not_checked(args) -> dict:
-    """The runs of a sweep that Ctrl-C stopped before they started (JSON: `not_checked`)."""
+    """The runs of a sweep that Ctrl-C or the time limit stopped before they started (JSON:
+    `not_checked`)."""
     left = getattr(args, "not_checked", [])
     return {"not_checked": left} if left else {}
 
