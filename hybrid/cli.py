@@ -10,7 +10,7 @@
 
 Exit codes: 0 ok, 1 a monitor violation stopped the run (sweep: some runs failed), 2 invalid
 input or usage, 3 an output (a file, stdout) could not be written, 130 interrupted (Ctrl-C),
-141 stdout was a pipe that its reader closed.
+143 stopped by SIGTERM (as Ctrl-C), 141 stdout was a pipe that its reader closed.
 """
 
 from __future__ import annotations
@@ -34,6 +34,17 @@ EXIT_VIOLATED = 1  # as textio.errors
 EXIT_INVALID = 2
 EXIT_WRITE = 3  # as hybrid.run.writes
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 128 + 15  # SIGTERM, handled as Ctrl-C: the finished work is kept
+_terminated: list[int] = []  # the SIGTERM received, if one was
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    """SIGTERM (a job scheduler, `kill`) stops the command as Ctrl-C does, through the same
+    handler (`verify.sigint`); the exit code then says SIGTERM."""
+    import signal
+
+    _terminated.append(signum)
+    signal.raise_signal(signal.SIGINT)
 EPILOG = """exit codes:
   0    the run completed
   1    a monitor violation stopped the run (report printed, violation.json written)
@@ -41,6 +52,7 @@ EPILOG = """exit codes:
   3    an output file could not be written (disk full, no permission); summary printed
        (also: stdout could not be written)
   130  interrupted with Ctrl-C (the partial run is written, without plots)
+  143  stopped by SIGTERM: as Ctrl-C
   141  the reader of stdout went away (a closed pipe): the run is written, nothing said"""
 
 
@@ -155,6 +167,7 @@ SWEEP_EPILOG = """exit codes:
   3    the results table could not be written (disk full): the finished runs are in it, rerun
        (also: stdout could not be written)
   130  interrupted with Ctrl-C: the finished runs are in results.csv, rerun to continue
+  143  stopped by SIGTERM: as Ctrl-C (the workers end too)
   141  the reader of stdout went away (a closed pipe): nothing said"""
 
 
@@ -227,15 +240,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         from textio.stdout import run_guarded
 
-        return run_guarded(lambda: run_command(argv, command), EXIT_WRITE, EXIT_INVALID)
+        code = run_guarded(lambda: run_command(argv, command), EXIT_WRITE, EXIT_INVALID)
     except KeyboardInterrupt:
         print(f"{' '.join(command)}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        code = EXIT_INTERRUPTED
+    return EXIT_TERMINATED if code == EXIT_INTERRUPTED and _terminated else code
 
 
 def run_command(argv: Sequence[str] | None, command: list[str] | None = None) -> int:
     """Parse ``argv`` and run its command; input errors and failed file writes become their
     exit codes (Ctrl-C is `main`'s); `command` gets the command's name."""
+    import signal
+    import threading
+
     from hybrid.run.writes import WriteError
     from textio.errors import SpecError
     from verify import sigint
@@ -244,6 +261,8 @@ def run_command(argv: Sequence[str] | None, command: list[str] | None = None) ->
     if command is not None:
         command.append(args.command)
     sigint.install()  # Ctrl-C while numba compiles waits for it (verify.sigint)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)  # as Ctrl-C: the finished work is kept
     try:
         return int(args.func(args))
     except SpecError as exc:

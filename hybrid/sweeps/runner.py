@@ -9,7 +9,11 @@ finish; runs whose key the table already holds are skipped.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
+import ctypes
+import multiprocessing
 import os
+import signal
 import sys
 import time
 from collections.abc import Generator
@@ -163,28 +167,60 @@ def run_sweep(sweep: Sweep, out: Path, jobs: int | None = None, scheduler: str |
                         bad)
 
 
+PR_SET_PDEATHSIG = 1  # prctl(2): the signal a process gets when its parent dies
+
+
+def _worker_start(parent: int, pids: Any) -> None:
+    """A pool worker's start: it ends when the sweep's process dies, by any signal (Linux's
+    PR_SET_PDEATHSIG; a worker re-parented to init stayed for minutes, holding the table and
+    the stdout pipe), takes SIGTERM's default action (the parent's handler is inherited),
+    and says its process id, so that the sweep can end it at once when interrupted."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    with contextlib.suppress(OSError, AttributeError):  # no libc prctl: not Linux
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    if os.getppid() != parent:  # the parent died before prctl
+        os._exit(1)
+    pids.put(os.getpid())
+
+
+def _end_workers(pids: Any) -> None:
+    """SIGTERM to every worker that said its id (Ctrl-C or SIGTERM stops the sweep: a run in
+    flight would hold the pool's shutdown, and the process's exit, to its end)."""
+    while not pids.empty():
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pids.get(), signal.SIGTERM)
+
+
 def _pool_results(todo: list[RunSpec], jobs: int | None) -> Generator[dict, None, None]:
     """Rows from a local process pool; a pool broken by a dying worker is restarted for the
-    unfinished runs (twice), then they are recorded as failed."""
+    unfinished runs (twice), then they are recorded as failed. Interrupted (KeyboardInterrupt,
+    which SIGTERM raises too, `hybrid.cli`), the workers are ended and no run is recorded."""
     pending = {r.key: r for r in todo}
     why = ""
     for _attempt in range(POOL_ATTEMPTS):
         if not pending:
             return
         workers = max(1, min(jobs or os.cpu_count() or 1, len(pending)))
+        pids = multiprocessing.SimpleQueue()
         try:
-            with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+            with cf.ProcessPoolExecutor(max_workers=workers, initializer=_worker_start,
+                                        initargs=(os.getpid(), pids)) as pool:
                 futures = {pool.submit(run_one, r): r for r in pending.values()}
                 try:
                     for fut in cf.as_completed(futures):
                         row = fut.result()
                         del pending[futures[fut].key]
                         yield row
+                except KeyboardInterrupt:
+                    _end_workers(pids)
+                    raise
                 finally:
                     for fut in futures:
                         fut.cancel()
         except BrokenProcessPool as exc:
             why = f"a worker process died while it ran ({exc})"
+        finally:
+            pids.close()
     for r in list(pending.values()):
         yield lost_row(r, why)
 
