@@ -12,7 +12,7 @@ EXIT_INVALID = 2
 EXIT_INCONCLUSIVE = 3
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Location:
     """A position in a source file (1-based line and column)."""
 

@@ -6,18 +6,29 @@ its file:line:column; the parser reports errors against those positions.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import yaml
+from yaml.composer import Composer
+from yaml.constructor import SafeConstructor
+from yaml.resolver import Resolver
+
+try:
+    from yaml.cyaml import CParser as _CParser
+except ImportError:  # PyYAML built without libyaml: the pure-Python loader alone
+    _CParser = None
 
 from textio.errors import Collector, Location, SpecError, did_you_mean, quote
 from textio.inputs import read_input
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Node:
     """A YAML value with its location; `value` is a dict[str, Node], list[Node] or a scalar."""
 
@@ -89,6 +100,7 @@ _TAGS = {yaml.ScalarNode: _SCALAR_TAGS, yaml.MappingNode: {_CORE + "map"},
          yaml.SequenceNode: {_CORE + "seq"}}
 _CORE_TAGS = set().union(*_TAGS.values())
 _SHOWN = 60  # characters of a value a message quotes
+_STR = _CORE + "str"
 
 
 def _tag(node: yaml.Node) -> str:
@@ -119,6 +131,8 @@ def _scalar(file: str, node: yaml.Node, out: Collector, path: str) -> Any:
     located error, and the value is the text (so that only that is reported)."""
     if _tagged(file, node, out, path):
         return node.value
+    if node.tag == _STR:  # its value is the text (most scalars: names)
+        return node.value
     try:
         return _CONSTRUCTOR.construct_object(node)  # type: ignore[arg-type]
     except Exception as exc:  # noqa: BLE001 - PyYAML's constructors raise all kinds
@@ -141,7 +155,9 @@ def _key(file: str, node: yaml.ScalarNode, out: Collector, path: str) -> str:
     return value if isinstance(value, str) else str(node.value)
 
 
-def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
+def _convert(file: str, node: yaml.Node, out: Collector, path: str, text: str = "") -> Node:
+    """`node` as located Nodes (`text`: the source, for a string's raw text where the marks
+    do not hold it, as libyaml's do not)."""
     loc = _loc(file, node.start_mark)
     if not isinstance(node, yaml.ScalarNode):
         _tagged(file, node, out, path)
@@ -166,15 +182,17 @@ def _convert(file: str, node: yaml.Node, out: Collector, path: str) -> Node:
                           f"duplicate key '{quote(key)}'", f"first defined at line {first.line}")
                 continue
             key_locs[key] = kloc
-            result[key] = _convert(file, value_node, out, f"{path}.{key}" if path else key)
+            result[key] = _convert(file, value_node, out, f"{path}.{key}" if path else key, text)
         return Node(result, loc, key_locs)
     if isinstance(node, yaml.SequenceNode):
-        return Node([_convert(file, v, out, f"{path}[{i}]") for i, v in enumerate(node.value)], loc)
+        return Node([_convert(file, v, out, f"{path}[{i}]", text)
+                     for i, v in enumerate(node.value)], loc)
     value = _scalar(file, node, out, path)
     style = getattr(node, "style", None) or ""
     raw = ""
-    if isinstance(value, str) and node.end_mark is not None and node.start_mark.buffer:
-        raw = node.start_mark.buffer[node.start_mark.index:node.end_mark.index]
+    if isinstance(value, str) and node.end_mark is not None:
+        raw = (node.start_mark.buffer or text)[node.start_mark.index:node.end_mark.index]
+        raw = value if raw == value else raw
     return Node(value, loc, None, style in ("'", '"'), style, raw)
 
 
@@ -185,28 +203,25 @@ class AliasBomb(yaml.MarkedYAMLError):
     """Aliases that repeat more than MAX_ALIASED nodes, raised at the alias that passes it."""
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader with the YAML 1.2 core schema: booleans are only true/false (so `on:` stays
-    the string "on"), integers are decimal, 0o octal or 0x hexadecimal (`010` is 10; `1_0`,
-    `0b11` and `1:30` are strings), floats need no dot (`1e3`), and there are no timestamps
-    (`2024-01-01` is a string). Aliases may repeat at most MAX_ALIASED nodes in all."""
+class _Aliases:
+    """A composer's alias cap: aliases may repeat at most MAX_ALIASED nodes in all."""
 
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self.aliased = 0
-        self.sizes: dict[int, int] = {}
+    aliased = 0  # nodes repeated by aliases so far (an instance's own once it counts one)
+    sizes: dict[int, int]
 
     def compose_node(self, parent, index):  # type: ignore[no-untyped-def]
-        if self.check_event(yaml.AliasEvent):
-            event = self.peek_event()
-            node = super().compose_node(parent, index)
+        if self.check_event(yaml.AliasEvent):  # type: ignore[attr-defined]
+            event = self.peek_event()  # type: ignore[attr-defined]
+            node = super().compose_node(parent, index)  # type: ignore[misc]
+            if "sizes" not in vars(self):
+                self.sizes = {}
             self.aliased += self._size(node)
             if self.aliased > MAX_ALIASED:
                 raise AliasBomb(None, None, f"aliases repeat more than {MAX_ALIASED:,} "
                                 "nodes (each alias stands for a copy of what its anchor holds)",
                                 event.start_mark)
             return node
-        return super().compose_node(parent, index)
+        return super().compose_node(parent, index)  # type: ignore[misc]
 
     def _size(self, root: yaml.Node) -> int:
         """How many nodes `root` stands for, aliases expanded (memoised, without recursion)."""
@@ -224,6 +239,28 @@ class _Loader(yaml.SafeLoader):
                 stack.append((node, True))
                 stack.extend((k, False) for k in kids if id(k) not in sizes)
         return sizes[id(root)]
+
+
+class _Loader(_Aliases, yaml.SafeLoader):
+    """SafeLoader with the YAML 1.2 core schema: booleans are only true/false (so `on:` stays
+    the string "on"), integers are decimal, 0o octal or 0x hexadecimal (`010` is 10; `1_0`,
+    `0b11` and `1:30` are strings), floats need no dot (`1e3`), and there are no timestamps
+    (`2024-01-01` is a string). Aliases may repeat at most MAX_ALIASED nodes in all."""
+
+
+if _CParser is not None:
+    class _CLoader(_Aliases, Composer, _CParser, SafeConstructor, Resolver):  # type: ignore
+        """`_Loader` over libyaml's scanner and parser (several times faster than PyYAML's
+        pure-Python ones, which took 100 s for 100,000 transitions): the events come from C,
+        the nodes are composed in Python as `_Loader` composes them (the alias cap, and
+        nesting that ends in a RecursionError: libyaml's own composer recurses in C, and
+        100,000 nested lists crashed the process)."""
+
+        def __init__(self, stream: str) -> None:
+            _CParser.__init__(self, stream)
+            SafeConstructor.__init__(self)
+            Resolver.__init__(self)
+            Composer.__init__(self)
 
 
 _DROPPED = {_CORE + t for t in ("bool", "int", "float", "timestamp")}
@@ -260,14 +297,127 @@ def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
 
 
 _Loader.add_constructor(_CORE + "int", _construct_int)
+if _CParser is not None:
+    _CLoader.yaml_implicit_resolvers = _Loader.yaml_implicit_resolvers
 _CONSTRUCTOR = _Loader("")
 MAX_NESTING = 100  # lists and mappings inside each other (PyYAML's composer recurses)
 
 
+def _compose(text: str) -> yaml.Node | None:
+    """The node tree of `text`: composed from libyaml's events where PyYAML has libyaml; a
+    syntax error is then found again by PyYAML's own parser, whose messages (and positions)
+    the error reports give."""
+    if _CParser is None:
+        return yaml.compose(text, Loader=_Loader)
+    try:
+        return yaml.compose(text, Loader=_CLoader)
+    except (AliasBomb, RecursionError):
+        raise
+    except yaml.YAMLError:
+        return yaml.compose(text, Loader=_Loader)  # raises its error (or, if none, reads it)
+
+
 def load_yaml(text: str, file: str, out: Collector) -> Node | None:
     """Parse YAML text into located nodes; syntax errors go to `out` with their position."""
+    text = text.removeprefix("\ufeff")  # libyaml's marks count from after a BOM
+    with no_gc():
+        return _load(text, file, out)
+
+
+@contextlib.contextmanager
+def no_gc() -> Iterator[None]:
+    """Python's cyclic collector paused: the node trees hold no cycles, and collections while
+    they grow (a million nodes for 100,000 transitions) took most of the loading time."""
+    was = gc.isenabled()
+    gc.disable()
     try:
-        root = yaml.compose(text, Loader=_Loader)
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+class _Unusual(Exception):  # noqa: N818 - a signal, not an error
+    """What `_plain_nodes` does not read: the full reader then reads the file."""
+
+
+def _plain_nodes(text: str, file: str) -> Node | None:
+    """The located nodes of a file that needs no diagnostic, built straight from libyaml's
+    events (no node tree, no marks kept: a third of the memory, and quicker); None for any
+    other file (a syntax error, an anchor or alias, a tag, a merge key, a key that is not a
+    plain scalar, a duplicate key, nesting past MAX_NESTING, a value its tag cannot hold,
+    not one document), which `_load` then reads as it always has, with its diagnostics."""
+    if _CParser is None:
+        return None
+    parser = _CParser(text)
+    resolve, construct = _CONSTRUCTOR.resolve, _CONSTRUCTOR.construct_object
+    stack: list[list] = []  # [value, loc, key_locs or None, key waiting for its value]
+    root: Node | None = None
+    try:
+        parser.get_event()  # StreamStart
+        if not parser.check_event(yaml.DocumentStartEvent):
+            return None
+        parser.get_event()
+        while True:
+            event = parser.get_event()
+            kind = type(event)
+            if kind is yaml.DocumentEndEvent:
+                break
+            if getattr(event, "anchor", None) is not None or kind is yaml.AliasEvent:
+                raise _Unusual
+            mark = event.start_mark
+            loc = Location(file, mark.line + 1, mark.column + 1)
+            if kind is yaml.ScalarEvent:
+                if event.tag not in (None, "!"):
+                    raise _Unusual
+                tag = resolve(yaml.ScalarNode, event.value, event.implicit)
+                if stack and stack[-1][2] is not None and stack[-1][3] is None:  # a key
+                    if tag != _STR:
+                        construct(yaml.ScalarNode(tag, event.value, mark, event.end_mark))
+                    if event.value in stack[-1][0] or tag == _CORE + "merge":
+                        raise _Unusual
+                    stack[-1][3] = event.value
+                    stack[-1][2][event.value] = loc
+                    continue
+                value = event.value if tag == _STR else construct(
+                    yaml.ScalarNode(tag, event.value, mark, event.end_mark))
+                style = event.style or ""
+                raw = text[mark.index:event.end_mark.index] if isinstance(value, str) else ""
+                raw = value if raw == value else raw  # one string, not two (most names)
+                node = Node(value, loc, None, style in ("'", '"'), style, raw)
+            elif kind is yaml.SequenceStartEvent or kind is yaml.MappingStartEvent:
+                if event.tag not in (None, "!") or len(stack) >= MAX_NESTING:
+                    raise _Unusual
+                if stack and stack[-1][2] is not None and stack[-1][3] is None:
+                    raise _Unusual  # a key that is a collection
+                seq = kind is yaml.SequenceStartEvent
+                stack.append([[] if seq else {}, loc, None if seq else {}, None])
+                continue
+            elif kind is yaml.SequenceEndEvent or kind is yaml.MappingEndEvent:
+                value, loc, key_locs, _ = stack.pop()
+                node = Node(value, loc, key_locs)
+            else:
+                raise _Unusual
+            if not stack:
+                root = node
+            elif stack[-1][2] is None:
+                stack[-1][0].append(node)
+            else:
+                stack[-1][0][stack[-1][3]] = node
+                stack[-1][3] = None
+        if not parser.check_event(yaml.StreamEndEvent):
+            return None
+    except (_Unusual, yaml.YAMLError, ValueError, TypeError, OverflowError):
+        return None
+    return root
+
+
+def _load(text: str, file: str, out: Collector) -> Node | None:
+    plain = _plain_nodes(text, file)
+    if plain is not None:
+        return plain
+    try:
+        root = _compose(text)
     except AliasBomb as exc:
         assert exc.problem_mark is not None
         out.error(_loc(file, exc.problem_mark), "", str(exc.problem),
@@ -301,7 +451,7 @@ def load_yaml(text: str, file: str, out: Collector) -> Node | None:
         out.error(_loc(file, deep.start_mark), "", f"YAML nested more than {MAX_NESTING} "
                   "levels deep (lists and mappings inside each other)")
         return None
-    return _convert(file, root, out, "")
+    return _convert(file, root, out, "", text)
 
 
 def _too_deep(root: yaml.Node) -> yaml.Node | None:

@@ -26,7 +26,7 @@ from fsmspec.lang.reader import IDENT, RESERVED, expr_location, is_int, reserved
 from fsmspec.lang.timing import check_multiple, parse_inputs, parse_time
 from fsmspec.lang.transitions import TransitionReader
 from textio.errors import Collector, Location, SpecError, article, did_you_mean, quote
-from textio.yamlload import Node, load_yaml, read_yaml_file
+from textio.yamlload import Node, load_yaml, no_gc, read_yaml_file
 
 _LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")  # invariant names
 MAX_LOCAL_STATES = 200_000
@@ -63,7 +63,8 @@ def _finish(root: Node | None, out: Collector, default_name: str) -> tuple[Proto
     if root is None:
         out.raise_if_errors()
         raise SpecError(out.items)  # pragma: no cover - load_yaml always reports why
-    protocol = _Parser(out, default_name).protocol(root)
+    with no_gc():  # a large file's objects, scanned by every collection as they grow
+        protocol = _Parser(out, default_name).protocol(root)
     out.raise_if_errors()
     assert protocol is not None
     return protocol, out.warnings
