@@ -24,6 +24,20 @@ KINDS = ((stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
 _PIPES: dict[tuple[int, int], bytes] = {}  # (device, inode) of a pipe read -> what it held
 
 
+def file_kind(p: Path | str) -> str:
+    """What `read_input` would refuse `p` as, before reading it: "" for a regular file or a
+    pipe, else "missing", "a folder" or the kind of file ("a character device", ...)."""
+    try:
+        mode = os.stat(p).st_mode
+    except OSError:
+        return "missing"
+    if stat.S_ISREG(mode) or stat.S_ISFIFO(mode):
+        return ""
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    return next((k for test, k in KINDS if test(mode)), "not a file")
+
+
 def read_input(p: Path | str, what: str, hint: str = "", limit: int | None = None) -> str:
     """The UTF-8 text of ``what`` (e.g. "a results table") at ``p``; a missing or unreadable
     file, a folder, a device or socket, more than ``limit`` bytes (``MAX_INPUT_BYTES``) or bytes

@@ -56,6 +56,11 @@ def _names_file(p: str) -> bool:
 def _build(spec: str, n: int | None, out: Collector) -> nx.Graph | None:
     spec = spec.strip()
     where = Location("--topology", 1, 1)
+    if not spec:  # `-t ''`, `-t ring,`: read as the folder '.' before
+        out.error(where, "", "an empty topology name",
+                  f"give {', '.join(NAMED)}, an edge list 0-1,1-2 or a YAML file; a comma "
+                  "separates topologies")
+        return None
     if spec in NAMED:
         if n is None or n < 1:
             out.error(Location("--vehicles", 1, 1), "",

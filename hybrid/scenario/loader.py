@@ -47,6 +47,7 @@ from hybrid.vehicle.guidance import GuidanceParams
 from hybrid.vehicle.navigation import Navigation
 from hybrid.vehicle.presets import DEFAULT_PRESET, PRESETS, VehicleParams
 from textio.errors import Collector, Location, did_you_mean
+from textio.inputs import file_kind
 from textio.yamlload import Node
 
 DATA = FsPath(__file__).resolve().parents[1] / "data"
@@ -240,11 +241,15 @@ def resolve_protocol(spec: str, base: FsPath, node: Node | None, out: Collector,
         return str(p)
     p = FsPath(spec)
     p = p if p.is_absolute() else base / p
-    if p.is_dir():
+    kind = file_kind(p)
+    if kind == "a folder":
         out.error(node.loc if node else None, where, f"protocol file {p} is a folder",
                   "give a protocol YAML file")
-    elif not p.is_file():
+    elif kind == "missing":
         out.error(node.loc if node else None, where, f"protocol file not found: {p}")
+    elif kind:  # /dev/zero: as the reader says it (a pipe, <(...), is read)
+        out.error(node.loc if node else None, where,
+                  f"protocol file {p} is not a regular file ({kind})", "give a protocol YAML file")
     return str(p)
 
 

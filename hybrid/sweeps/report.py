@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import sys
+import warnings
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -144,7 +145,15 @@ def varied(rows: list[dict[str, str]]) -> list[str]:
 
 
 def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
-    """Each shown metric against th, one line per protocol: median and interquartile band."""
+    """Each shown metric against th, one line per protocol: median and interquartile band.
+    A th near the float's end (1e308) overflows matplotlib's log ticks: the figure is drawn
+    all the same, without its RuntimeWarning printed four times."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        _draw(g, path)
+
+
+def _draw(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
     fig, grid = plt.subplots(2, 2, figsize=(9.0, 6.6))
     axes = grid.ravel()
     protocols = sorted({p for p, _ in g})
@@ -165,8 +174,8 @@ def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
         ax.grid(True, alpha=0.3)
     if protocols:
         axes[0].legend(title="protocol")
-    fig.tight_layout()
     try:
+        fig.tight_layout()
         with writing(path):
             path.parent.mkdir(parents=True, exist_ok=True)
             fig.savefig(path, dpi=110)

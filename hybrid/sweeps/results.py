@@ -17,6 +17,7 @@ import io
 import json
 import math
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -72,6 +73,9 @@ def _line(header: list[str], row: dict) -> str:
     return buf.getvalue()
 
 
+RUN_KEY = re.compile(r"[0-9a-f]{12}")  # as `hybrid.sweeps.spec` writes them
+
+
 class ResultsTable:
     """Open (or resume) a results file: complete rows are kept, a cut-off last row is dropped."""
 
@@ -105,8 +109,12 @@ class ResultsTable:
                       "use another --out folder, or delete the table to start over")
             out.raise_if_errors()
         stale = 0
-        for _line_no, row in table.rows:
-            if row["key"] not in valid_keys:
+        for line_no, row in table.rows:
+            if not RUN_KEY.fullmatch(row["key"]):  # a NUL byte, an edit: no key a sweep writes
+                out.warning(Location(str(self.path), line_no, 1), "key",
+                            f"{quote(row['key'])!r} is not a run key (12 hexadecimal digits)",
+                            "the row is dropped and its run runs again")
+            elif row["key"] not in valid_keys:
                 stale += 1
             else:
                 self.rows[row["key"]] = row

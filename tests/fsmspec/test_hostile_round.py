@@ -26,3 +26,12 @@ def test_a_tick_longer_than_every_timeout_is_an_error(tmp_path: Path, capsys, ti
     assert (f"error: timeout 20 s is not a whole number of ticks (time.tick is {shown} s) "
             "(at templates.link.states.Search.timeout)") in err
     assert err.endswith("6 errors\n"), err
+
+
+@pytest.mark.parametrize("topology", ["", ",,", "ring,"])
+def test_an_empty_topology_name_is_a_usage_error(capsys, topology: str) -> None:
+    """Regression: `-t ''` said `.:1:1: error: is a folder; expected a topology file`."""
+    assert main(["check", str(ACS), "-n", "2", "-t", topology, "-q"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("--topology:1:1: error: an empty topology name; give complete, ring, "
+                          "line, star, an edge list 0-1,1-2 or a YAML file"), err

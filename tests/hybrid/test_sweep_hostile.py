@@ -69,3 +69,44 @@ def test_an_empty_path_is_a_usage_error(capsys, args: list[str]) -> None:
     assert stop.value.code == 2
     assert (f"error: argument {args[-2]}: an empty path; give a file or folder name, or leave "
             "the option out for the default") in capsys.readouterr().err
+
+
+def test_a_protocol_that_is_a_device_says_so(tmp_path: Path, capsys) -> None:
+    """Regression: `--protocol /dev/zero` said "protocol file not found"."""
+    assert main(["simulate", "example", "--protocol", "/dev/zero", "--no-plots",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert ("error: protocol file /dev/zero is not a regular file (a character device) "
+            "(at --protocol)") in capsys.readouterr().err
+
+
+def test_a_huge_th_reports_without_warnings(tmp_path: Path, capsys) -> None:
+    """Regression: th 1e308 printed matplotlib's overflow RuntimeWarning four times."""
+    from tests.hybrid.test_sweep_report import hand_table
+    table, lines = hand_table(tmp_path)
+    th = lines[0].split(",").index("th")
+    rows = [",".join(c[:th] + ["1e308"] + c[th + 1:]) for c in
+            (line.split(",") for line in lines[1:])]
+    table.write_text("\n".join([lines[0], *rows]) + "\n", encoding="utf-8")
+    assert main(["report", str(table)]) == 0
+    err = capsys.readouterr().err
+    assert err == "", err
+
+
+def test_a_key_that_is_no_run_key_is_dropped_and_run_again(tmp_path: Path, capsys) -> None:
+    """Regression: a NUL byte in a key made the sweep say it "no longer has" the run."""
+    f = tmp_path / "one.yaml"
+    f.write_text("base: example\nset: {duration: 2}\nvary: {seed: [1]}\n", encoding="utf-8")
+    out = tmp_path / "o"
+    assert main(["sweep", str(f), "--out", str(out), "--jobs", "1", "--no-progress"]) == 0
+    table = out / "results.csv"
+    lines = table.read_text(encoding="utf-8").splitlines()
+    key = lines[1].split(",")[1]
+    table.write_text("\n".join([lines[0], lines[1].replace(key, key[:5] + "\0" + key[6:])])
+                     + "\n", encoding="utf-8")
+    capsys.readouterr()
+    assert main(["sweep", str(f), "--out", str(out), "--jobs", "1", "--no-progress"]) == 0
+    std = capsys.readouterr()
+    assert (f"{table}:2:1: warning: '{key[:5]}\\x00{key[6:]}' is not a run key (12 hexadecimal "
+            "digits) (at key); the row is dropped and its run runs again") in std.err, std.err
+    assert "no longer has" not in std.err
+    assert "1 runs, 0 already done, 1 run now" in std.out
