@@ -76,3 +76,21 @@ def test_no_worker_survives_the_sweep(tmp_path: Path, sig: signal.Signals) -> No
         assert f"interrupted: finished runs are in {table}; rerun to continue" in err
         assert "Traceback" not in err
         assert len(rows(table)) >= 2  # the finished runs are kept
+
+
+def test_sigterm_stops_a_simulation_as_ctrl_c_does(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "hybrid.cli", "simulate", "example",
+                             "--no-plots", "--out", str(out)], cwd=ROOT,
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: out.is_dir() or proc.poll() is not None, "no run folder came")
+        assert proc.poll() is None, "the run ended before it could be stopped"
+        proc.send_signal(signal.SIGTERM)
+        err = proc.communicate(timeout=DEADLINE)[1]
+    finally:
+        proc.kill()
+        proc.wait()
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err and "interrupted" in err, err
