@@ -213,6 +213,9 @@ def _pool_results(todo: list[RunSpec], jobs: int | None) -> Generator[dict, None
                         yield row
                 except KeyboardInterrupt:
                     _end_workers(pids)
+                    # the pool finds its workers gone and fails the runs left, before any is
+                    # cancelled below (a cancelled one made its thread raise InvalidStateError)
+                    pool.shutdown(wait=True)
                     raise
                 finally:
                     for fut in futures:
