@@ -13,6 +13,8 @@ run defines the metric).
 from __future__ import annotations
 
 import os
+import sys
+import warnings
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
@@ -143,7 +145,15 @@ def varied(rows: list[dict[str, str]]) -> list[str]:
 
 
 def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
-    """Each shown metric against th, one line per protocol: median and interquartile band."""
+    """Each shown metric against th, one line per protocol: median and interquartile band.
+    A th near the float's end (1e308) overflows matplotlib's log ticks: the figure is drawn
+    all the same, without its RuntimeWarning printed four times."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        _draw(g, path)
+
+
+def _draw(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
     fig, grid = plt.subplots(2, 2, figsize=(9.0, 6.6))
     axes = grid.ravel()
     protocols = sorted({p for p, _ in g})
@@ -164,8 +174,8 @@ def plot(g: dict[tuple[str, float], list[dict[str, str]]], path: Path) -> None:
         ax.grid(True, alpha=0.3)
     if protocols:
         axes[0].legend(title="protocol")
-    fig.tight_layout()
     try:
+        fig.tight_layout()
         with writing(path):
             path.parent.mkdir(parents=True, exist_ok=True)
             fig.savefig(path, dpi=110)
@@ -346,7 +356,10 @@ def write_report(table: Path, out: Path, figures: Path, title: str, intro: str =
     WriteError, and SpecError for an output that is the table (before anything is read)."""
     figure = figures / FIGURE
     check_not_input([(out, "--out"), (figure, "--figures")], [table])
-    rows = read_table(table)
+    notes: list = []
+    rows = read_table(table, notes)
+    for note in notes:  # rows the report counts once: never silently
+        print(note, file=sys.stderr)
     text = summary(rows, table, out, figure, title, intro)
     plot(groups([r for r in rows if r["status"] == "ok"]), figure)
     with writing(out):
