@@ -61,6 +61,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, help="random seed (acoustic losses, choices)")
     s.add_argument("--duration", type=float, help="simulated seconds")
     s.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    s.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="set a parameter of the protocol's 'params:' section (as fsmspec "
+                        "check --set; one value each)")
     s.set_defaults(func=cmd_simulate)
     ls = sub.add_parser("list", help="list the built-in scenarios")
     ls.set_defaults(func=cmd_list)
@@ -207,12 +210,14 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from fsmspec.cli.params import one_value_each
     from hybrid.run.outputs import PLOT_FILES, RUN_FILES, metrics, write_run
     from hybrid.run.simulate import simulate
     from hybrid.run.writes import WriteError, check_not_input, make_folder
     from hybrid.scenario.loader import load_scenario
 
-    sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed)
+    sc = load_scenario(args.scenario).with_overrides(args.protocol, args.duration, args.seed,
+                                                     one_value_each(args.set))
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"
     check_not_input([(out / f, "--out") for f in RUN_FILES]
                     + [(out / "plots" / f, "--out") for f in PLOT_FILES],

@@ -156,6 +156,10 @@ def _summary(protocol: Protocol) -> str:
              ("input events", ", ".join(f"`{s}`" for s in protocol.inputs)),
              ("resources (per vehicle)", ", ".join(f"`{s}`" for s in protocol.resources)),
              ("channels", chans)]
+    if protocol.params:  # only where there are: the other pages stay as they were
+        items.append(("parameters (the defaults are checked; `--set` changes them)", ", ".join(
+            f"`{p.name}` = {p.value:g}" + (" s" if p.kind == "duration" else "")
+            for p in protocol.params)))
     return "".join(f"- {k}: {v or '—'}\n" for k, v in items)
 
 

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import itertools
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from os import PathLike
 
 import networkx as nx
@@ -15,7 +16,7 @@ from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 from fsmspec.checks.symmetry.safety import check_reduced
 from fsmspec.checks.unreduced import check_unreduced
 from fsmspec.lang.model import Protocol
-from fsmspec.lang.parse import load_protocol
+from fsmspec.lang.parse import load_protocol, load_protocol_variants
 from fsmspec.semantics.network import Network, compile_network, require_machines
 from fsmspec.semantics.topology import build_topology
 from textio.errors import Diagnostic, SpecError
@@ -119,27 +120,54 @@ def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None 
 
 def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "ring",
           properties: str | Sequence[str] | None = None, *, vehicles: int | None = None,
-          time: str = "untimed", symmetry: bool = False, compositional: bool = False,
+          params: Mapping[str, int | float] | None = None, time: str = "untimed",
+          symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None,
           engine: str = "auto") -> CheckResult:
     """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
     `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
     asked for, or everything the file declares (deadlock; its invariants; livelock when it
-    has a progress state), under `time` ("untimed" or "discrete"), with the same options.
+    has a progress state), under `time` ("untimed" or "discrete"), with the same options;
+    `params` overrides parameters of the file's `params:` section (`--set NAME=VALUE`).
 
         >>> from fsmspec import check
         >>> check("examples/protocols/acs_naive.yaml", "ring", vehicles=3).kind
         'deadlock'
     """
     if not isinstance(protocol, Protocol):
-        protocol = load_protocol(protocol)
+        protocol = load_protocol(protocol, params)
+    elif params:
+        raise ValueError("params= overrides a protocol file's parameters: pass its path "
+                         "(or load_protocol(path, params))")
     graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
     asked = resolve_properties(properties, protocol, "properties")
     check_options(protocol, asked, symmetry, compositional, search, coverage)
     net = compile_network(protocol, graph, time)
     return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
                                   search, coverage, engine))
+
+
+def check_params(protocol: str | PathLike[str], params: Mapping[str, Iterable[int | float]],
+                 topology: nx.Graph | str = "ring",
+                 properties: str | Sequence[str] | None = None, *, vehicles: int | None = None,
+                 **options) -> list[tuple[dict[str, int | float], CheckResult]]:
+    """`fsmspec check FILE --set NAME=LO..HI ...` as data: `check` of the protocol file for
+    every combination of the parameter values in `params` (name → values), each as
+    (values, result), in the order of the command's table (the file is read once).
+
+        >>> from fsmspec import check_params
+        >>> [(v["T"], r.verdict) for v, r in check_params(
+        ...     "examples/protocols/request_timeout.yaml", {"T": [6, 7]}, "line", vehicles=2,
+        ...     properties="deadlock", time="discrete")]
+        [(6, 'violated'), (7, 'holds')]
+    """
+    names = list(params)
+    combos = [dict(zip(names, c, strict=True))
+              for c in itertools.product(*(list(params[n]) for n in names))]
+    protocols, _ = load_protocol_variants(protocol, combos)
+    return [(values, check(p, topology, properties, vehicles=vehicles, **options))
+            for values, p in zip(combos, protocols, strict=True)]
 
 
 def check_safety(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,

@@ -50,6 +50,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--topology", "-t", default="ring",
                    help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file "
                         "with 'edges: [[0, 1], ...]'; several, comma-separated names sweep")
+    c.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="override a parameter of the protocol's 'params:' section; "
+                        "NAME=LO..HI[:STEP] or NAME=A,B,C sweeps it, and several --set "
+                        "check every combination (one verdict table)")
     c.add_argument("--max-states", type=at_least(int, 0), default=None,
                    help="stop after this many states")
     c.add_argument("--time-limit", type=at_least(float, 0.0), default=None,

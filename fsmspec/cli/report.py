@@ -15,6 +15,39 @@ from fsmspec.semantics.clocks import time_label
 from verify import Stats
 
 
+def run_values(args, protocol) -> dict:
+    """The values of the parameters given by `--set` in the protocol of one run."""
+    names = getattr(args, "set_names", [])
+    return {p.name: p.value for p in protocol.params if p.name in names}
+
+
+def run_params(args, protocol) -> str:
+    """`T=15 K=2`: those values as the tables and headers show them ("" without --set)."""
+    return " ".join(f"{k}={v:g}" for k, v in run_values(args, protocol).items())
+
+
+def _params_cell(args, r, width: int) -> str:
+    """A table row's parameter column ("" without --set)."""
+    return f"{run_params(args, r.network.protocol):<{width}} " if width else ""
+
+
+def _params_width(args, reports) -> int:
+    """The parameter column's width (0: no column, without --set)."""
+    if not getattr(args, "set_names", []):
+        return 0
+    return max(len("params"), *(len(run_params(args, r.network.protocol)) for *_, r in reports))
+
+
+def _params_head(width: int) -> str:
+    return f"{'params':<{width}} " if width else ""
+
+
+def _header_params(args, report) -> str:
+    """`, T=15` after the header's topology when parameters were set."""
+    text = run_params(args, report.network.protocol)
+    return f", {text}" if text else ""
+
+
 def stopped(limit: str) -> str:
     """How a search that hit `limit` ended, for the verdict line."""
     return "stopped by Ctrl-C" if limit == "interrupted" else f"stopped at the {limit}"
@@ -24,7 +57,7 @@ def print_properties(args, name: str, reports) -> int:
     """Several properties: each run's report in turn (JSON: a list of them)."""
     if args.json:
         print_json(args, name, reports)
-    elif len({(n, t) for n, t, _ in reports}) == 1:
+    elif len({(n, t, run_params(args, r.network.protocol)) for n, t, r in reports}) == 1:
         for n, t, r in reports:
             print_single(args, name, n, t, r)
         write_trace_out(args, name, reports[0][0], reports[0][1],
@@ -32,14 +65,16 @@ def print_properties(args, name: str, reports) -> int:
     else:
         semantics = time_label(reports[0][2].network.protocol, args.time)
         print(f"{args.file}: protocol '{name}', {semantics}")
-        header = f"{'N':>3}  {'topology':<10} {'property':<19} {'verdict':<13} " \
-                 f"{'states':>10} {'depth':>6} {'time':>8}"
+        pw = _params_width(args, reports)
+        header = f"{_params_head(pw)}{'N':>3}  {'topology':<10} {'property':<19} " \
+                 f"{'verdict':<13} {'states':>10} {'depth':>6} {'time':>8}"
         print(header)
         print("-" * len(header))
         for n, t, r in reports:
             prop = "/".join(r.properties)
             verdict = r.kind if r.verdict == "violated" else r.verdict
-            print(f"{n:>3}  {t:<10} {prop:<19} {verdict:<13} {r.stats.states:>10} "
+            print(f"{_params_cell(args, r, pw)}{n:>3}  {t:<10} {prop:<19} {verdict:<13} "
+                  f"{r.stats.states:>10} "
                   f"{r.stats.depth:>6} {r.stats.elapsed:>7.2f}s")
         print_run_notes(args, reports)
     return worst_exit_code(r.exit_code for _, _, r in reports)
@@ -53,7 +88,7 @@ def print_single(args, name: str, n: int, topo: str, report) -> None:
         print_livelock(args, name, n, topo, report)
         return
     count = len(report.network.machines)
-    print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
+    print(f"{args.file}: protocol '{name}', N={n}, topology {topo}{_header_params(args, report)}, "
           f"{count} machine{'s' if count != 1 else ''}, "
           f"{time_label(report.network.protocol, args.time)}")
     held = claims(report.properties, report.network)
@@ -152,7 +187,7 @@ def print_composition_failure(comp) -> None:
 
 def print_livelock(args, name: str, n: int, topo: str, report) -> None:
     count = len(report.network.machines)
-    print(f"{args.file}: protocol '{name}', N={n}, topology {topo}, "
+    print(f"{args.file}: protocol '{name}', N={n}, topology {topo}{_header_params(args, report)}, "
           f"{count} machine{'s' if count != 1 else ''}, "
           f"{time_label(report.network.protocol, args.time)}")
     comp = report.composition
@@ -192,7 +227,9 @@ def print_sweep(args, name: str, reports) -> None:
         return
     semantics = time_label(reports[0][2].network.protocol, args.time)
     print(f"{args.file}: protocol '{name}', {semantics}")
-    header = f"{'N':>3}  {'topology':<10} {'verdict':<13} {'states':>10} {'depth':>6} {'time':>8}"
+    pw = _params_width(args, reports)
+    header = f"{_params_head(pw)}{'N':>3}  {'topology':<10} {'verdict':<13} {'states':>10} " \
+             f"{'depth':>6} {'time':>8}"
     print(header)
     print("-" * len(header))
     for n, t, r in reports:
@@ -203,8 +240,8 @@ def print_sweep(args, name: str, reports) -> None:
             k = r.composition.links
             full = f"  (compositional: {k} link{'s' if k != 1 else ''}, largest " \
                    f"{r.composition.largest:,} states)"
-        print(f"{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} {r.stats.depth:>6} "
-              f"{r.stats.elapsed:>7.2f}s{full}")
+        print(f"{_params_cell(args, r, pw)}{n:>3}  {t:<10} {verdict:<13} {r.stats.states:>10} "
+              f"{r.stats.depth:>6} {r.stats.elapsed:>7.2f}s{full}")
     print_run_notes(args, reports)
 
 
@@ -213,7 +250,8 @@ def print_run_notes(args, reports) -> None:
     for n, t, r in reports:
         if "livelock" in r.properties:
             continue  # the livelock search reports no coverage
-        print_unreached(r, f"N={n} {t}: ", getattr(args, "coverage", False))
+        where = " ".join(filter(None, [run_params(args, r.network.protocol), f"N={n} {t}"]))
+        print_unreached(r, f"{where}: ", getattr(args, "coverage", False))
 
 
 def not_checked(args) -> dict:
@@ -228,7 +266,9 @@ def print_json(args, name: str, reports) -> None:
     and the properties of that search), each with its counterexample when it has one
     (fsmspec/cli/check_output.schema.json)."""
     verdict = CheckResult(tuple(r for _, _, r in reports)).verdict
-    runs = [{"vehicles": n, "topology": t, **result_dict(r, args),
+    runs = [{**({"params": run_values(args, r.network.protocol)}
+                if getattr(args, "set_names", []) else {}),
+             "vehicles": n, "topology": t, **result_dict(r, args),
              **({"counterexample": trace_json(r.network, r.trace)} if r.trace else {}),
              **({"cycle_start": r.cycle_start} if r.cycle_start is not None else {})}
             for n, t, r in reports]

@@ -102,13 +102,16 @@ def parse_bounded(src: str) -> ast.Expression:
     return tree
 
 
-def compile_expr(text: str, scope: Mapping[str, Type]) -> Expr:
-    """Parse and type-check `text` against the names in `scope` (name → Type)."""
+def compile_expr(text: str, scope: Mapping[str, Type],
+                 constants: Mapping[str, int] | None = None) -> Expr:
+    """Parse and type-check `text` against the names in `scope` (name → Type) and the
+    integer `constants` (the protocol's parameters: their values are part of the evaluator,
+    so that every reader of the compiled expression sees the same number)."""
     src = str(text).strip()
     if src == "":
         raise ExprError("empty expression")
     tree = parse_bounded(src)
-    checker = Checker(scope)
+    checker = Checker(scope, constants)
     try:
         typ, ev = checker.visit(tree.body)
     except RecursionError:  # pragma: no cover - parse_bounded keeps the depth far below
@@ -117,8 +120,10 @@ def compile_expr(text: str, scope: Mapping[str, Type]) -> Expr:
 
 
 class Checker:
-    def __init__(self, scope: Mapping[str, Type]) -> None:
+    def __init__(self, scope: Mapping[str, Type],
+                 constants: Mapping[str, int] | None = None) -> None:
         self.scope = scope
+        self.constants = constants or {}
         self.used: set[str] = set()
         self.enum_values = {v for t in scope.values() if t.kind == "enum" for v in t.values}
 
@@ -151,10 +156,13 @@ class Checker:
         if name in self.scope:
             self.used.add(name)
             return self.scope[name], lambda env, n=name: env[n]
+        if name in self.constants:
+            return INT, lambda env, v=self.constants[name]: v
         if name in self.enum_values:
             return Type("enum", (name,)), lambda env, v=name: v
         raise ExprError(f"unknown name '{name}'", node.col_offset,
-                        did_you_mean(name, list(self.scope) + sorted(self.enum_values)))
+                        did_you_mean(name, list(self.scope) + list(self.constants)
+                                     + sorted(self.enum_values)))
 
     def visit_BoolOp(self, node: ast.BoolOp) -> tuple[Type, Evaluator]:
         parts = [self.expect(v, BOOL) for v in node.values]

@@ -27,7 +27,7 @@ import functools
 import math
 import operator
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from fsmspec.lang.exact_ints import SAFE, exact, magnitude
 from fsmspec.lang.expr import BOOL, INT, Checker, Env, Evaluator, ExprError, Type, parse_bounded
@@ -48,14 +48,15 @@ class Context:
     templates: Mapping[str, tuple[str, tuple[str, ...], Mapping[str, Type]]]
     resources: tuple[str, ...]
     fifos: tuple[str, ...]
+    constants: Mapping[str, int] = field(default_factory=dict)  # the int parameters
 
     @staticmethod
     def of(templates: Iterable[Template], resources: tuple[str, ...],
-           channels: Iterable[Channel]) -> Context:
+           channels: Iterable[Channel], constants: Mapping[str, int] | None = None) -> Context:
         return Context(
             {t.name: (t.per, tuple(s.name for s in t.states), {d.name: d.type for d in t.variables})
              for t in templates},
-            resources, tuple(c.name for c in channels if c.kind == "fifo"))
+            resources, tuple(c.name for c in channels if c.kind == "fifo"), dict(constants or {}))
 
 
 class _Reader:
@@ -83,7 +84,7 @@ class _InvChecker(Checker):
     """The guard-language checker with state readers and quantifiers (see the module doc)."""
 
     def __init__(self, scope: Mapping[str, Type], ctx: Context, bound: frozenset[str]) -> None:
-        super().__init__(scope)
+        super().__init__(scope, ctx.constants)
         self.ctx, self.bound = ctx, bound
         for _, states, _ in ctx.templates.values():
             self.enum_values |= set(states)
@@ -486,7 +487,7 @@ def compile_invariants(net, errors: Collector, large: Collector | None = None,
     go to `errors`.
     """
     p = net.protocol
-    ctx = Context.of(p.templates, p.resources, p.channels)
+    ctx = Context.of(p.templates, p.resources, p.channels, p.constants)
     conjuncts: list[Conjunct] = []
     tables: list[np.ndarray] = []
     headers: list[list[int]] = []

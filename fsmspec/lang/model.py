@@ -227,6 +227,21 @@ class InputDelay:
 
 
 @dataclass(frozen=True)
+class ParamDecl:
+    """A named constant of the protocol (`params:`): an integer, or a duration in seconds,
+    with its declared range; `value` is the one in effect (the default, or an override of
+    `fsmspec check --set`), substituted wherever the name is used."""
+
+    name: str
+    kind: str  # "int" | "duration"
+    default: int | float
+    lo: int | float
+    hi: int | float
+    value: int | float
+    loc: Location | None = None
+
+
+@dataclass(frozen=True)
 class Protocol:
     """A whole protocol file."""
 
@@ -241,6 +256,12 @@ class Protocol:
     time: TimeDecl | None = None
     delays: tuple[InputDelay, ...] = ()
     invariants: tuple[InvariantDecl, ...] = ()
+    params: tuple[ParamDecl, ...] = ()
+
+    @property
+    def constants(self) -> dict[str, int]:
+        """The integer parameters by name, with their values (what expressions may read)."""
+        return {p.name: int(p.value) for p in self.params if p.kind == "int"}
 
     def channel(self, name: str) -> Channel:
         return next(c for c in self.channels if c.name == name)

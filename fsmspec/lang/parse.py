@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from fsmspec.lang.expr import BOOL, INT, ExprError, Type
@@ -22,6 +23,7 @@ from fsmspec.lang.model import (
     Template,
     VarDecl,
 )
+from fsmspec.lang.params import parse_params, resolve, shown
 from fsmspec.lang.reader import IDENT, RESERVED, expr_location, is_int, reserved
 from fsmspec.lang.timing import check_multiple, parse_inputs, parse_time
 from fsmspec.lang.transitions import TransitionReader
@@ -31,8 +33,8 @@ from textio.yamlload import Node, load_yaml, read_yaml_file
 _LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")  # invariant names
 MAX_LOCAL_STATES = 200_000
 
-TOP_KEYS = ("protocol", "description", "time", "signals", "channels", "inputs", "resources",
-            "templates", "invariants")
+TOP_KEYS = ("protocol", "description", "params", "time", "signals", "channels", "inputs",
+            "resources", "templates", "invariants")
 INVARIANT_KEYS = ("expr", "description")
 CHANNEL_KEYS = ("kind", "capacity", "lossy", "description")
 TEMPLATE_KEYS = ("per", "description", "variables", "states", "transitions")
@@ -40,30 +42,54 @@ VAR_KEYS = ("type", "min", "max", "values", "init")
 STATE_KEYS = ("initial", "end", "progress", "timeout", "description")
 
 
-def load_protocol(path: str | Path) -> Protocol:
-    """Load and validate a protocol file; raises SpecError listing every error found."""
-    protocol, _ = load_protocol_with_warnings(path)
+Overrides = Mapping[str, int | float]  # parameter name → value (`params:`, `--set`)
+
+
+def load_protocol(path: str | Path, params: Overrides | None = None) -> Protocol:
+    """Load and validate a protocol file, its parameters overridden by `params`; raises
+    SpecError listing every error found."""
+    protocol, _ = load_protocol_with_warnings(path, params)
     return protocol
 
 
-def load_protocol_with_warnings(path: str | Path) -> tuple[Protocol, tuple]:
+def load_protocol_with_warnings(path: str | Path, params: Overrides | None = None
+                                ) -> tuple[Protocol, tuple]:
     out = Collector(str(path))
     root = read_yaml_file(path, out, "a protocol file")
-    return _finish(root, out, Path(path).stem)
+    return _finish(root, out, Path(path).stem, params)
 
 
-def parse_protocol_text(text: str, file: str = "<string>") -> tuple[Protocol, tuple]:
+def load_protocol_variants(path: str | Path, variants: Sequence[Overrides]
+                           ) -> tuple[list[Protocol], tuple]:
+    """The protocol once per set of parameter overrides (a `--set` sweep), the file read
+    and composed once; the warnings are those of the defaults."""
+    out = Collector(str(path))
+    root = read_yaml_file(path, out, "a protocol file")
+    protocols = []
+    warnings: tuple = ()
+    for k, v in enumerate(variants):
+        p, w = _finish(root, Collector(str(path)) if k else out, Path(path).stem, v)
+        protocols.append(p)
+        warnings = warnings if k else w
+    return protocols, warnings
+
+
+def parse_protocol_text(text: str, file: str = "<string>", params: Overrides | None = None
+                        ) -> tuple[Protocol, tuple]:
     """Parse protocol YAML from a string; returns the protocol and its warnings."""
     out = Collector(file)
     root = load_yaml(text, file, out)
-    return _finish(root, out, Path(file).stem)
+    return _finish(root, out, Path(file).stem, params)
 
 
-def _finish(root: Node | None, out: Collector, default_name: str) -> tuple[Protocol, tuple]:
+def _finish(root: Node | None, out: Collector, default_name: str,
+            params: Overrides | None = None) -> tuple[Protocol, tuple]:
     if root is None:
         out.raise_if_errors()
         raise SpecError(out.items)  # pragma: no cover - load_yaml always reports why
-    protocol = _Parser(out, default_name).protocol(root)
+    parser = _Parser(out, default_name)
+    parser.overrides = dict(params or {})
+    protocol = parser.protocol(root)
     out.raise_if_errors()
     assert protocol is not None
     return protocol, out.warnings
@@ -82,6 +108,7 @@ class _Parser(TransitionReader):
         if (n := root.get("protocol")) is not None:
             name = self.name(n, "protocol", "protocol") or name
         description = self.text(root.get("description"), "description")
+        self.params = parse_params(self, root.get("params"), self.overrides)
         if root.get("signals") is None:
             self.err(root, "signals", "missing key 'signals'", "expected a list of signal names")
         self.signals = self.name_list(root.get("signals"), "signals", "signal")
@@ -114,7 +141,7 @@ class _Parser(TransitionReader):
         invariants = self.invariants(root.get("invariants"), templates)
         return Protocol(name, description, self.signals, tuple(self.channels.values()),
                         self.inputs, self.resources, tuple(templates), self.out.file,
-                        self.time, self.delays, invariants)
+                        self.time, self.delays, invariants, tuple(self.params.values()))
 
     def invariants(self, node: Node | None, templates: list[Template]
                    ) -> tuple[InvariantDecl, ...]:
@@ -122,7 +149,7 @@ class _Parser(TransitionReader):
         node = self.mapping(node, "invariants", "invariant name → expression")
         if node is None:
             return ()
-        ctx = Context.of(templates, self.resources, self.channels.values())
+        ctx = Context.of(templates, self.resources, self.channels.values(), self.constants)
         result = []
         for name, inode in node.value.items():
             path = f"invariants.{name}"
@@ -194,10 +221,11 @@ class _Parser(TransitionReader):
                 self.err(node, path + ".capacity", "a fifo channel needs a 'capacity'",
                          "expected an integer from 1 to 8")
                 return None
-            capacity = cap_node.value
+            capacity = resolve(self, cap_node, ("int",))
             if not is_int(capacity) or not 1 <= capacity <= 8:
                 self.err(cap_node, path + ".capacity",
-                         f"capacity must be an integer from 1 to 8, got {cap_node.show()}")
+                         "capacity must be an integer from 1 to 8, got "
+                         f"{shown(self, cap_node, ('int',))}")
                 capacity = 1  # keep the channel, so its uses do not report it as unknown
         else:
             if cap_node is not None:
@@ -260,6 +288,10 @@ class _Parser(TransitionReader):
             if not IDENT.match(vname) or vname in RESERVED:
                 self.err(kloc, vpath, f"invalid or reserved variable name '{quote(vname)}'",
                          reserved(vname))
+                continue
+            if vname in self.params:
+                self.err(kloc, vpath, f"variable '{vname}' has the name of a parameter",
+                         "rename one of them")
                 continue
             vnode = self.mapping(vnode, vpath, "variable declaration")
             if vnode is None:
@@ -339,13 +371,14 @@ class _Parser(TransitionReader):
             self.keys(snode, STATE_KEYS, spath)
             timeout = None
             if (tn := snode.get("timeout")) is not None:
-                if isinstance(tn.value, bool) or not isinstance(tn.value, int | float) \
-                        or not 0 < tn.value < math.inf:
-                    self.err(tn, spath + ".timeout",
-                             f"expected a positive duration in seconds, got {tn.show()}")
+                tv = resolve(self, tn)
+                if isinstance(tv, bool) or not isinstance(tv, int | float) \
+                        or not 0 < tv < math.inf:
+                    self.err(tn, spath + ".timeout", "expected a positive duration in "
+                             f"seconds, got {shown(self, tn)}", "or a parameter's name")
                     timeout = 1.0  # keeps its timeout transitions from reporting twice
                 else:
-                    timeout = float(tn.value)
+                    timeout = float(tv)
                     check_multiple(self, self.time, timeout, tn, spath + ".timeout", "timeout")
             states[sname] = StateDecl(
                 sname, self.flag(snode.get("initial"), spath + ".initial"),

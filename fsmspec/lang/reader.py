@@ -20,6 +20,7 @@ from fsmspec.lang.model import (
     SENDER,
     Channel,
     InputDelay,
+    ParamDecl,
     TimeDecl,
 )
 from textio.errors import Collector, Location, article, did_you_mean, quote
@@ -55,6 +56,13 @@ class Reader:
         self.delays: tuple[InputDelay, ...] = ()
         self.time: TimeDecl | None = None
         self.resources: tuple[str, ...] = ()
+        self.params: dict[str, ParamDecl] = {}
+        self.overrides: dict[str, object] = {}  # parameter values asked for (--set)
+
+    @property
+    def constants(self) -> dict[str, int]:
+        """The integer parameters' values, by name (what expressions may read)."""
+        return {p.name: int(p.value) for p in self.params.values() if p.kind == "int"}
 
     # ---- helpers -------------------------------------------------------------------------
     def err(self, node: Node | Location | None, path: str, msg: str, hint: str = "") -> None:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 from fsmspec.lang.model import MAX_TICKS, InputDelay, TimeDecl
+from fsmspec.lang.params import resolve, shown
 from fsmspec.lang.reader import Reader
 from textio.errors import quote
 from textio.yamlload import Node
@@ -96,12 +97,12 @@ def _delay(p: Reader, node: Node, path: str, time: TimeDecl | None
            ) -> tuple[float, float] | None:
     """[MIN, MAX] seconds with 0 <= MIN <= MAX, each a whole number of ticks."""
     v = node.value
-    if not node.is_seq or len(v) != 2 or not all(_number(x.value) for x in v):
-        got = node.kind() if not node.is_seq else "[" + ", ".join(x.show() for x in v) + "]"
+    if not node.is_seq or len(v) != 2 or not all(_number(resolve(p, x)) for x in v):
+        got = node.kind() if not node.is_seq else "[" + ", ".join(shown(p, x) for x in v) + "]"
         p.err(node, path, f"expected [MIN, MAX] in seconds, got {quote(got, 80)}",
-              "e.g. delay: [2, 6]")
+              "e.g. delay: [2, 6], or a parameter's name: delay: [0, T]")
         return None
-    lo, hi = (float(x.value) for x in v)
+    lo, hi = (float(resolve(p, x)) for x in v)  # type: ignore[arg-type]
     if lo < 0 or lo > hi:
         p.err(node, path, f"expected 0 <= MIN <= MAX, got [{lo:g}, {hi:g}]")
         return None

@@ -174,7 +174,7 @@ class TransitionReader(Reader):
             self.err(node, path, f"expected an expression, got {node.kind()}")
             return None
         try:
-            return compile_expr(str(text), scope)
+            return compile_expr(str(text), scope, self.constants)
         except ExprError as exc:
             loc = expr_location(node, str(text), exc.offset)
             self.err(loc, path, f"in expression '{quote(text)}': {exc.message}", exc.hint)

@@ -154,7 +154,8 @@ class Exporter:
         return b
 
     def names(self, k: int) -> dict[str, str]:
-        out = {name: str(v) for name, v in self.builtins(k).items()}
+        out = {name: str(v) for name, v in self.p.constants.items()}
+        out.update({name: str(v) for name, v in self.builtins(k).items()})
         out.update({d.name: self.var(k, d.name) for d in self.net.machines[k].template.variables})
         return out
 

@@ -93,7 +93,8 @@ class InvariantExpr:
         self.ex, self.net = ex, ex.net
 
     def invariant(self, text: str) -> str:
-        return self.visit(ast.parse(text, mode="eval").body, {"N": self.net.n})
+        return self.visit(ast.parse(text, mode="eval").body,
+                          {"N": self.net.n, **self.net.protocol.constants})
 
     @staticmethod
     def static(n: ast.expr, env: dict) -> int:

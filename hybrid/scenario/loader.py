@@ -110,6 +110,7 @@ class Scenario:
     sample_every: float
     converged_after_given: float | None  # output.converged_after; None: the default below
     current_variation: GaussMarkovCurrent | None = None  # None: current is constant
+    params: tuple[tuple[str, int | float], ...] = ()  # the protocol's parameters set (--set)
 
     @property
     def converged_after(self) -> float:
@@ -127,12 +128,15 @@ class Scenario:
         return tuple(P.formation_paths(self.path, [v.offset for v in self.vehicles]))
 
     def protocol(self) -> Protocol:
+        """The protocol the scenario runs, its parameters set as `params` says."""
         text = read_input(self.protocol_file, "a protocol file")
-        return parse_protocol_text(text, self.protocol_file)[0]
+        return parse_protocol_text(text, self.protocol_file, dict(self.params))[0]
 
     def with_overrides(self, protocol: str | None = None, duration: float | None = None,
-                       seed: int | None = None) -> Scenario:
-        """A copy with command-line overrides (a protocol name or file, duration, seed).
+                       seed: int | None = None,
+                       params: dict[str, int | float] | None = None) -> Scenario:
+        """A copy with command-line overrides (a protocol name or file, duration, seed, the
+        protocol's parameters: `hybrid simulate --set NAME=VALUE`, checked here).
 
         A protocol file named after a strategy (`strategy_of`) also selects it.
         """
@@ -159,6 +163,9 @@ class Scenario:
                 out.error(None, "--seed", f"expected a seed >= 0, got {seed}")
             changes["seed"] = seed
         out.raise_if_errors()
+        if params:
+            changes["params"] = tuple(params.items())
+            dataclasses.replace(self, **changes).protocol()  # a SpecError names a bad one
         return dataclasses.replace(self, **changes)
 
 

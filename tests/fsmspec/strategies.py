@@ -33,6 +33,10 @@ ASSIGN = {
     "enum": ["'hi'", "lo", "'lo' if e == 'hi' else 'hi'"],
 }
 VAR_NAME = {"bool": "b", "int": "x", "enum": "e"}
+# With `params:` (K an int parameter): guards and assignments that read it.
+PARAM_GUARDS = {"bool": ["b or K > 0"], "int": ["x < K", "x + K >= 2"], "enum": ["K == 1"],
+                None: ["self < K", "K == 0"]}
+PARAM_ASSIGN = {"bool": ["K > 1"], "int": ["K", "x + K - 1"], "enum": ["'hi' if K > 0 else 'lo'"]}
 
 
 def _flow(d: dict) -> str:
@@ -45,9 +49,10 @@ def _q(expr: str) -> str:
 
 @st.composite
 def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
-                  ids: bool, timed: bool = False) -> str:
+                  ids: bool, timed: bool = False, params: bool = False) -> str:
     """The YAML text of one template (explicit vehicle ids as endpoints only when `ids`;
-    timeouts of 1 to 3 ticks when `timed`, else 5 s)."""
+    timeouts of 1 to 3 ticks when `timed`, else 5 s; with `params`, the parameter T as every
+    timeout, and guards and assignments that read K)."""
     per = draw(st.sampled_from(["vehicle", "link"]))
     var = draw(st.sampled_from([None, "bool", "int", "enum"]))
     lines = [f"  {name}:", f"    per: {per}"]
@@ -74,7 +79,7 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
         if draw(st.integers(0, 3)) == 0:
             flags["progress"] = "true"
         if timeouts[i]:
-            flags["timeout"] = str(draw(st.integers(1, 3))) if timed else "5"
+            flags["timeout"] = "T" if params else str(draw(st.integers(1, 3))) if timed else "5"
         lines.append(f"      S{i}: {_flow(flags)}")
     lines.append("    transitions:")
     ntrans = draw(st.integers(2, 5))
@@ -119,7 +124,8 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
                 trig["via"] = trig_chan
             tr["on"] = _flow(trig)
         if draw(st.integers(0, 2)) == 0:
-            tr["guard"] = _q(draw(st.sampled_from(GUARDS[var] + BUILTIN_GUARDS[per])))
+            tr["guard"] = _q(draw(st.sampled_from(GUARDS[var] + BUILTIN_GUARDS[per]
+                                                  + (PARAM_GUARDS[var] if params else []))))
         actions = []
         rv_sent = False
         for j in range(draw(st.integers(1 if starter else 0, 3))):
@@ -144,7 +150,7 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
                 rv_sent = rv_sent or rv
                 actions.append(_flow(send))
             elif what == "set" and var is not None:
-                expr = draw(st.sampled_from(ASSIGN[var]))
+                expr = draw(st.sampled_from(ASSIGN[var] + (PARAM_ASSIGN[var] if params else [])))
                 actions.append(f"{{set: {{{VAR_NAME[var]}: {_q(expr)}}}}}")
             elif what in ("acquire", "release") and resources:
                 actions.append(f"{{{what}: r}}")
@@ -155,15 +161,26 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
 
 
 @st.composite
-def protocol_yaml(draw, timed: bool = False) -> str:
-    """A random protocol; `timed` adds `time: {tick: 1}`, and sometimes a delay to the input
-    (without it, the draws and hence the protocols are those of the untimed tests before)."""
+def protocol_yaml(draw, timed: bool = False, params: bool | None = None) -> str:
+    """A random protocol; `timed` adds `time: {tick: 1}`, and sometimes a delay to the input;
+    `params` (drawn when None) a `params:` section: K (0 to 2) read by guards and assignments,
+    C the fifo's capacity, T every timeout, and D the input delay's upper bound."""
+    if params is None:
+        params = draw(st.integers(0, 2)) == 0
     signals = ["a", "b"][: draw(st.integers(1, 2))]
     channels: dict[str, str] = {}
     chan_lines = []
+    declared = {}
+    if params:
+        declared["K"] = str(draw(st.integers(0, 2)))
+        declared["T"] = f"{{type: duration, default: {draw(st.integers(1, 3)) if timed else 5}}}"
     if draw(st.booleans()):
         channels["f"] = "fifo"
-        chan_lines.append(f"  f: {{kind: fifo, capacity: {draw(st.integers(1, 2))}, "
+        capacity = str(draw(st.integers(1, 2)))
+        if params:
+            declared["C"] = f"{{default: {capacity}, min: 1, max: 2}}"
+            capacity = "C"
+        chan_lines.append(f"  f: {{kind: fifo, capacity: {capacity}, "
                           f"lossy: {draw(st.sampled_from(['true', 'false']))}}}")
     if not channels or draw(st.booleans()):
         channels["rv"] = "rendezvous"
@@ -175,13 +192,20 @@ def protocol_yaml(draw, timed: bool = False) -> str:
         delay = (lo, draw(st.integers(lo, 3)))
     resources = ["r"] if draw(st.booleans()) else []
     ids = draw(st.integers(0, 9)) == 0  # sometimes name vehicles by id (often not neighbours)
-    templates = [draw(template_yaml(f"T{i}", signals, channels, inputs, resources, ids, timed))
+    templates = [draw(template_yaml(f"T{i}", signals, channels, inputs, resources, ids, timed,
+                                    params))
                  for i in range(draw(st.integers(1, 2)))]
+    hi = str(delay[1]) if delay else ""
+    if params and delay:
+        declared["D"] = f"{{type: duration, default: {delay[1]}, min: {delay[0]}}}"
+        hi = "D"
     text = ["protocol: gen"] + (["time: {tick: 1}"] if timed else []) + \
         [f"signals: [{', '.join(signals)}]"]
+    if declared:
+        text += ["params:", *(f"  {k}: {v}" for k, v in declared.items())]
     if inputs:
         text.append("inputs: [go]" if delay is None else
-                    f"inputs: [{{name: go, delay: [{delay[0]}, {delay[1]}]}}]")
+                    f"inputs: [{{name: go, delay: [{delay[0]}, {hi}]}}]")
     if resources:
         text.append("resources: [r]")
     text += ["channels:", *chan_lines, "templates:", *templates]
