@@ -10,7 +10,7 @@ import networkx as nx
 
 from fsmspec.checks.compose.livelock import check_compositional_livelock
 from fsmspec.checks.compose.safety import applicability, check_compositional
-from fsmspec.checks.liveness import check_livelock
+from fsmspec.checks.liveness import FAIRNESS, check_livelock
 from fsmspec.checks.report import SAFETY, CheckReport, CheckResult, resolve_properties
 from fsmspec.checks.symmetry.livelock import check_livelock_reduced
 from fsmspec.checks.symmetry.safety import check_reduced
@@ -73,7 +73,7 @@ def check_network(net: Network, limits: Limits | None = None,
 
 def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
-                  coverage: bool = False) -> None:
+                  coverage: bool = False, fairness: str = "default") -> None:
     """Refuse combinations of the ways to check that cannot run together (a SpecError naming
     the command line's options, which are the keyword arguments of `check`)."""
     errors = []
@@ -94,6 +94,13 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
         errors.append(Diagnostic("error", None, "--coverage",
                                  "--coverage reports with the search for deadlocks and "
                                  "invariants", "add -p deadlock"))
+    if fairness not in FAIRNESS:
+        errors.append(Diagnostic("error", None, "--fairness", f"unknown fairness '{fairness}'",
+                                 f"expected one of {', '.join(FAIRNESS)}"))
+    elif fairness == "weak" and (symmetry or compositional):
+        errors.append(Diagnostic("error", None, "--fairness",
+                                 "--fairness weak runs the unreduced livelock search",
+                                 "drop --symmetry or --compositional"))
     if errors:
         raise SpecError(errors)
 
@@ -101,7 +108,7 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
 def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None = None,
                progress: Callable[[Stats], None] | None = None, symmetry: bool = False,
                compositional: bool = False, search: str = "bfs", coverage: bool = False,
-               engine: str = "auto") -> tuple[CheckReport, ...]:
+               engine: str = "auto", fairness: str = "default") -> tuple[CheckReport, ...]:
     """One report for the safety properties asked for (deadlock, invariants: one search), then
     one for livelock if asked; a Ctrl-C in the first leaves the second unstarted."""
     safety = tuple(p for p in properties if p in SAFETY)
@@ -114,7 +121,7 @@ def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None 
     if "livelock" in properties:
         reports.append(check_compositional_livelock(net, limits, progress) if compositional
                        else check_livelock_reduced(net, limits, progress) if symmetry
-                       else check_livelock(net, limits, progress))
+                       else check_livelock(net, limits, progress, fairness=fairness))
     return tuple(reports)
 
 
@@ -124,12 +131,13 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
           symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None,
-          engine: str = "auto") -> CheckResult:
+          engine: str = "auto", fairness: str = "default") -> CheckResult:
     """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
     `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
     asked for, or everything the file declares (deadlock; its invariants; livelock when it
     has a progress state), under `time` ("untimed" or "discrete"), with the same options;
-    `params` overrides parameters of the file's `params:` section (`--set NAME=VALUE`).
+    `params` overrides parameters of the file's `params:` section (`--set NAME=VALUE`);
+    `fairness` is the livelock search's ("weak": a lost message is no progress).
 
         >>> from fsmspec import check
         >>> check("examples/protocols/acs_naive.yaml", "ring", vehicles=3).kind
@@ -142,10 +150,10 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
                          "(or load_protocol(path, params))")
     graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
     asked = resolve_properties(properties, protocol, "properties")
-    check_options(protocol, asked, symmetry, compositional, search, coverage)
+    check_options(protocol, asked, symmetry, compositional, search, coverage, fairness)
     net = compile_network(protocol, graph, time)
     return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
-                                  search, coverage, engine))
+                                  search, coverage, engine, fairness))
 
 
 def check_params(protocol: str | PathLike[str], params: Mapping[str, Iterable[int | float]],

@@ -46,6 +46,7 @@ class Stored(NamedTuple):
     out: np.ndarray  # scratch: the successor rows and steps `kernel.expand` writes,
     desc: np.ndarray
     packed: np.ndarray  # and one packed row
+    loss_progress: int  # 1: a loss step counts as progress (left out of cycles); 0: weak
 
 
 class SccArrays(NamedTuple):
@@ -91,7 +92,8 @@ def _inner_target(g, i, nm, n) -> int:
     belongs to the searched graph (not a loss step, target not a progress state, among the
     first n states stored), else -1."""
     out, packed = g.out, g.packed
-    if g.desc[i, 0] == kernel.LOSS or is_progress(out[i], g.ptab, g.locbase, nm):
+    if (g.loss_progress and g.desc[i, 0] == kernel.LOSS) \
+            or is_progress(out[i], g.ptab, g.locbase, nm):
         return -1
     w = find(g.store, g.table, packed, pack(out[i], g.bits, packed))
     return w if w < n else -1  # a search still running stores more than the n searched
@@ -271,6 +273,7 @@ def component_edges(c, members, g, rindex, bound) -> tuple:
                 w = -1
             movers(desc, i, nm, ag)
             src[e], dst[e], mov[e, 0], mov[e, 1] = u, w, ag[0], ag[1]
-            inner[e] = desc[i, 0] != kernel.LOSS and w >= 0 and rindex[w] == c
+            inner[e] = not (g.loss_progress and desc[i, 0] == kernel.LOSS) and w >= 0 \
+                and rindex[w] == c
             e += 1
     return src[:e], dst[:e], mov[:e], inner[:e]

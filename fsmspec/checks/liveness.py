@@ -52,6 +52,7 @@ from verify.memory import over_budget, peak_rss, rss_bytes
 
 refresh(__file__, kernel.__file__, _fastbfs.__file__, fairscc.__file__, fastcheck.__file__)
 
+FAIRNESS = ("default", "weak")  # --fairness: is a lost message progress? (check_livelock)
 EDGE_STATES = 1 << 16  # states whose steps `_graph_compiled` lists in one compiled call
 
 
@@ -117,7 +118,7 @@ def _graph_compiled(net: Network, limits: Limits, progress) -> tuple[Graph | Non
     store, table, n = last["store"], last["table"], last["n"]
     rindex, packed = np.zeros(n, np.int32), np.zeros(width, np.uint8)
     ptab, locbase = progress_arrays(net)
-    graph = fairscc.Stored(store, table, bits, flat.prog, ptab, locbase, out, desc, packed)
+    graph = fairscc.Stored(store, table, bits, flat.prog, ptab, locbase, out, desc, packed, 1)
     parts = []
     watch = Watch(limits, progress, 0.5, time.perf_counter,
                   time.perf_counter() - result.stats.elapsed)
@@ -308,7 +309,8 @@ class EarlySearches:
         return bool(self.found)
 
 
-def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckReport:
+def _check_compiled(net: Network, limits: Limits, progress, t0: float,
+                    weak: bool = False) -> CheckReport:
     """The livelock check without the graph: the states are stored as by the safety check,
     then searched for a fair component by `fsmspec.checks.fairscc` (see there).
 
@@ -322,7 +324,7 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
     found there ends the check."""
     watch = Watch(limits, progress, 0.5, time.perf_counter, t0)
     early = EarlySearches(lambda store, parent, table, k, base: _search_stored(
-        net, store, parent, table, k, "", base, watch, t0), "states")
+        net, store, parent, table, k, "", base, watch, t0, weak), "states")
     result = fastcheck.explore_network(net, limits, progress, deadlocks=False, invariants=False,
                                        semantic=False, on_stop=early.keep, on_chunk=early)
     if early.found:
@@ -333,11 +335,11 @@ def _check_compiled(net: Network, limits: Limits, progress, t0: float) -> CheckR
                            result.limit, ("livelock",))
     last = early.last
     return _search_stored(net, last["store"], last["parent"], last["table"], last["n"],
-                          result.limit if partial else "", result.stats, watch, t0)
+                          result.limit if partial else "", result.stats, watch, t0, weak)
 
 
 def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: Stats,
-                   watch: Watch, t0: float) -> CheckReport:
+                   watch: Watch, t0: float, weak: bool = False) -> CheckReport:
     """The component search over the first n states stored, and the lasso through the fair
     component it finds (`cut`: the states limit that ended the exploration, "" if none; `base`:
     the exploration's statistics). "holds" is only said when `cut` is "" and n is every
@@ -349,7 +351,8 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
     ptab, locbase = progress_arrays(net)
     counters, arrays = fairscc.new_search(n, len(net.machines), flat.width)
     packed = np.zeros(packed_width(bits), np.uint8)
-    graph = fairscc.Stored(store, table, bits, flat.prog, ptab, locbase, out, desc, packed)
+    graph = fairscc.Stored(store, table, bits, flat.prog, ptab, locbase, out, desc, packed,
+                           int(not weak))
 
     def stats() -> Stats:
         return Stats(n, base.transitions, base.depth, time.perf_counter() - t0, peak_rss())
@@ -401,15 +404,18 @@ def _search_stored(net: Network, store, parent, table, n: int, cut: str, base: S
                        parent, enabled=enabled)
     graph = Graph(n, src, dst, mov, mov[:, 0] == len(net.machines), np.zeros(0, bool), parent,
                   base.depth, decode)
-    found = (*lasso_trace(net, graph, lasso), lasso.cycle_start)
+    found = (*lasso_trace(net, graph, lasso, weak), lasso.cycle_start)
     return livelock_report(net, cut, stats(), components, found)
 
 
 def check_livelock(net: Network, limits: Limits | None = None,
                    progress: Callable[[Stats], None] | None = None,
-                   engine: str = "auto") -> CheckReport:
+                   engine: str = "auto", fairness: str = "default") -> CheckReport:
     """Search `net` for a weakly fair non-progress cycle (see the module docstring; over the
     orbits of its symmetry group: `fsmspec.checks.symmetry.livelock.check_livelock_reduced`).
+    fairness: "default" (a lost message counts as progress: cycles through loss steps are
+    not livelocks) or "weak" (plain weak fairness: they are, as SPIN's non-progress cycles
+    with weak fairness; the loss agent must then move on the cycle where it stays enabled).
 
     The verdict is "violated" with a lasso as the trace (`cycle_start`: the index of the state
     where the cycle begins; the last state equals it), "holds", or "inconclusive" when a limit
@@ -417,11 +423,14 @@ def check_livelock(net: Network, limits: Limits | None = None,
     limit they are searched all the same: `_check_compiled`, `_graph_python`).
     """
     require_machines(net.protocol, net.graph)
+    if fairness not in FAIRNESS:
+        raise ValueError(f"fairness must be one of {FAIRNESS}")
+    weak = fairness == "weak"
     t0 = time.perf_counter()
     limits = limits or Limits()
     compiled = engine == "compiled" or (engine == "auto" and isinstance(net.initial_state, bytes))
     if limits.max_states is not None:
-        return _check(net, limits, progress, engine, compiled, t0)
+        return _check(net, limits, progress, engine, compiled, t0, weak)
     # No states limit: stop where the states and the component search would fill `fraction`
     # of the memory left under the limit, and search the states stored (the memory limit
     # itself would stop the search with nothing searched).
@@ -429,7 +438,8 @@ def check_livelock(net: Network, limits: Limits | None = None,
     per_state, fraction = (BYTES_PER_STATE_COMPILED + width, 0.75) if compiled \
         else (BYTES_PER_STATE, 0.5)
     return memory_capped(limits, per_state, fraction, "state",
-                         lambda capped: _check(net, capped, progress, engine, compiled, t0))
+                         lambda capped: _check(net, capped, progress, engine, compiled, t0,
+                                               weak))
 
 
 def memory_capped(limits: Limits, per_state: int, fraction: float, unit: str,
@@ -447,15 +457,16 @@ def memory_capped(limits: Limits, per_state: int, fraction: float, unit: str,
 
 
 def _check(net: Network, limits: Limits, progress: Callable[[Stats], None] | None,
-           engine: str, compiled: bool, t0: float) -> CheckReport:
+           engine: str, compiled: bool, t0: float, weak: bool = False) -> CheckReport:
     if compiled:
-        return _check_compiled(net, limits, progress, t0)
+        return _check_compiled(net, limits, progress, t0, weak)
     graph, stop = build_graph(net, limits, progress, engine, partial=True)
     if graph is None:
         return CheckReport(net, "inconclusive", "livelock", "", None, stop.stats, stop.limit,
                            ("livelock",))
     found = fair_cycles(graph.states, graph.src, graph.dst, graph.movers, agents(net),
-                        graph.progress, graph.loss, graph.parent)
+                        graph.progress, np.zeros_like(graph.loss) if weak else graph.loss,
+                        graph.parent)
     # After a states limit: counts as at the cut, less the extra state standing for the rest.
     states, edges = (graph.states, len(graph.src)) if stop is None else \
         (graph.states - 1, stop.stats.transitions)
@@ -464,8 +475,8 @@ def _check(net: Network, limits: Limits, progress: Callable[[Stats], None] | Non
     cut = "" if stop is None else stop.limit
     if found.lasso is None:
         return livelock_report(net, cut, stats, components)
-    return livelock_report(net, cut, stats, components, (*lasso_trace(net, graph, found.lasso),
-                                                 found.lasso.cycle_start))
+    return livelock_report(net, cut, stats, components, (
+        *lasso_trace(net, graph, found.lasso, weak), found.lasso.cycle_start))
 
 
 def livelock_report(net: Network, cut: str, stats: Stats, components: int,
@@ -483,7 +494,7 @@ def livelock_report(net: Network, cut: str, stats: Stats, components: int,
                        cycle_start=start, components=components)
 
 
-def lasso_trace(net: Network, graph: Graph, lasso) -> tuple[Trace, str]:
+def lasso_trace(net: Network, graph: Graph, lasso, weak: bool = False) -> tuple[Trace, str]:
     """The lasso as a trace of `net` (each edge matched to its step, movers included), and
     the reason a report gives."""
     states = tuple(graph.decode(k) for k in lasso.states)
@@ -496,5 +507,5 @@ def lasso_trace(net: Network, graph: Graph, lasso) -> tuple[Trace, str]:
                      - {time_agent(net)})  # time passing is no machine's doing
     reason = ("a weakly fair cycle without progress: " +
               ", ".join(agent_name(net, a) for a in cycling) + " move forever, no machine "
-              "reaches a progress state and no message is lost")
+              "reaches a progress state" + ("" if weak else " and no message is lost"))
     return Trace(states, tuple(steps)), reason

@@ -23,7 +23,7 @@ from fsmspec.cli.report import (
 from fsmspec.cli.traceout import check_trace_out, write_trace_out
 from fsmspec.lang.parse import load_protocol_variants
 from fsmspec.semantics.network import compile_network, require_machines
-from fsmspec.semantics.topology import build_topology, split_topologies
+from fsmspec.semantics.topology import build_topology, set_attributes, split_topologies
 from textio.errors import (
     Diagnostic,
     SpecError,
@@ -60,11 +60,13 @@ def cmd_check(args: argparse.Namespace) -> int:
     limits = Limits(args.max_states, args.time_limit, args.max_memory)
     args.properties = resolve_properties(args.property, protocol)
     check_options(protocol, args.properties, args.symmetry, args.compositional, args.search,
-                  args.coverage)
+                  args.coverage, args.fairness)
     runs = [(p, n, t) for p in protocols for t in topologies for n in counts]
     check_trace_out(args, runs)  # several properties: the first counterexample is written
     topology_warnings: list[Diagnostic] = []
     built = {(n, t): build_topology(t, n, topology_warnings) for t in topologies for n in counts}
+    for g in built.values():
+        set_attributes(g, args.attr)
     graphs = [(p, t, built[(n, t)]) for p, n, t in runs]
     print_diagnostics(list(dict.fromkeys(topology_warnings)))
     for p, _, g in graphs:  # before any run: a sweep is not cut short by its last row
@@ -89,7 +91,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         progress = progress_printer(label, limits.memory) if show_progress else None
         net = compile_network(p, g, args.time)  # once, for both searches
         for report in run_checks(net, args.properties, limits, progress, args.symmetry,
-                                 args.compositional, args.search, args.coverage):
+                                 args.compositional, args.search, args.coverage,
+                                 fairness=args.fairness):
             if show_progress:
                 print(file=sys.stderr)
             reports.append((g.number_of_nodes(), t, report))

@@ -25,6 +25,13 @@ def add_export_parser(sub, epilog: str) -> None:
                    help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file")
     e.add_argument("--livelock", action="store_true",
                    help="for SPIN's non-progress-cycle search: a loss passes a progress label")
+    e.add_argument("--fairness", choices=("default", "weak"), default="default",
+                   help="with --livelock, weak: a loss passes no progress label (as fsmspec "
+                        "check --fairness weak)")
+    e.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="a parameter's value (as fsmspec check --set; one value each)")
+    e.add_argument("--attr", action="append", default=None, metavar="V.NAME=VALUE",
+                   help="a vehicle attribute (as fsmspec check --attr)")
     e.add_argument("--time", choices=("untimed", "discrete"), default="untimed",
                    help="untimed (default), or discrete: each machine's clock is a byte, and a "
                    "process 'tick' advances the clocks when no urgent step is enabled")
@@ -33,19 +40,21 @@ def add_export_parser(sub, epilog: str) -> None:
 
 def cmd_export(args) -> int:
     # here, not above: the parser is built without the network (fsmspec --help)
+    from fsmspec.cli.params import one_value_each
     from fsmspec.lang.parse import load_protocol_with_warnings
     from fsmspec.output.promela import export_promela, pan_flags
     from fsmspec.semantics.network import compile_network
-    from fsmspec.semantics.topology import build_topology, topology_files
+    from fsmspec.semantics.topology import build_topology, set_attributes, topology_files
 
     check_output(args.promela, "--promela", [args.file, *topology_files(args.topology)])
-    protocol, warnings = load_protocol_with_warnings(args.file)
+    protocol, warnings = load_protocol_with_warnings(args.file, one_value_each(args.set))
     topology_warnings: list = []
     graph = build_topology(args.topology, args.vehicles, topology_warnings)
+    set_attributes(graph, args.attr)
     for w in (*warnings, *topology_warnings):
         print(w, file=sys.stderr)
     net = compile_network(protocol, graph, args.time)
-    text = export_promela(net, args.livelock)
+    text = export_promela(net, args.livelock, args.fairness)
     try:
         write_file(args.promela, text.encode("utf-8"))
     except (OSError, ValueError) as exc:  # ValueError: an empty or NUL-bearing path

@@ -54,6 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a parameter of the protocol's 'params:' section; "
                         "NAME=LO..HI[:STEP] or NAME=A,B,C sweeps it, and several --set "
                         "check every combination (one verdict table)")
+    c.add_argument("--attr", action="append", default=None, metavar="V.NAME=VALUE",
+                   help="set attribute NAME of vehicle V (the protocol's 'attributes:'), as "
+                        "a topology file's 'vehicles:' does")
     c.add_argument("--max-states", type=at_least(int, 0), default=None,
                    help="stop after this many states")
     c.add_argument("--time-limit", type=at_least(float, 0.0), default=None,
@@ -69,6 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--time", choices=TIMES, default="untimed",
                    help="untimed (default): timeouts and inputs may happen whenever enabled; "
                         "discrete: clocks count ticks of the protocol's 'time: {tick: ...}'")
+    c.add_argument("--fairness", choices=("default", "weak"), default="default",
+                   help="the livelock search's: default, a lost message counts as progress; "
+                        "weak, plain weak fairness (a cycle that loses messages forever is a "
+                        "livelock, as SPIN's -f -l finds)")
     c.add_argument("--coverage", action="store_true",
                    help="after a search that holds, also name the transitions no reachable "
                         "step takes (one more pass over the states)")

@@ -24,6 +24,21 @@ INVARIANT_DOMAINS = ("vehicles", "neighbours")
 
 
 @dataclass(frozen=True)
+class VehicleExpr:
+    """An endpoint computed per machine: `to: (self + 1) % N`, an int expression over self,
+    N, degree, peer, the parameters and the vehicle attributes (no variables), evaluated when
+    the network is compiled, where it must name a neighbour."""
+
+    expr: Expr
+
+    def __str__(self) -> str:
+        return self.expr.text
+
+    def evaluate(self, builtins: dict) -> int:
+        return int(self.expr.evaluate(builtins))  # type: ignore[call-overload]
+
+
+@dataclass(frozen=True)
 class VarDecl:
     """A finite-domain local variable: bool, bounded int, or enum."""
 
@@ -72,12 +87,12 @@ class Trigger:
 
     kind: "receive" (a signal from `source` over `channel`), "input" (an event of the continuous
     world named `name`), "timeout", or "internal" (no trigger).
-    source: PEER, ANY, or a vehicle id.
+    source: PEER, ANY, a vehicle id, or a VehicleExpr.
     """
 
     kind: str
     name: str = ""
-    source: str | int = ANY
+    source: str | int | VehicleExpr = ANY
     channel: str = ""
 
     def label(self) -> str:
@@ -91,7 +106,7 @@ class Trigger:
 @dataclass(frozen=True)
 class Send:
     signal: str
-    to: str | int  # PEER, ALL, SENDER, or a vehicle id
+    to: str | int | VehicleExpr  # PEER, ALL, SENDER, a vehicle id or an expression
     channel: str
     loc: Location | None = None
 
@@ -257,6 +272,13 @@ class Protocol:
     delays: tuple[InputDelay, ...] = ()
     invariants: tuple[InvariantDecl, ...] = ()
     params: tuple[ParamDecl, ...] = ()
+    attributes: tuple[VarDecl, ...] = ()  # per-vehicle constants; `init` is the default
+
+    def attribute_values(self, graph_node: dict) -> dict[str, bool | int | str]:
+        """A vehicle's attributes: the defaults, updated by its graph node's `attributes`
+        (the topology file's `vehicles:`, or `fsmspec check --attr`)."""
+        given = graph_node.get("attributes", {})
+        return {a.name: given.get(a.name, a.init) for a in self.attributes}
 
     @property
     def constants(self) -> dict[str, int]:

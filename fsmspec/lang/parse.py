@@ -33,8 +33,8 @@ from textio.yamlload import Node, load_yaml, read_yaml_file
 _LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")  # invariant names
 MAX_LOCAL_STATES = 200_000
 
-TOP_KEYS = ("protocol", "description", "params", "time", "signals", "channels", "inputs",
-            "resources", "templates", "invariants")
+TOP_KEYS = ("protocol", "description", "params", "attributes", "time", "signals", "channels",
+            "inputs", "resources", "templates", "invariants")
 INVARIANT_KEYS = ("expr", "description")
 CHANNEL_KEYS = ("kind", "capacity", "lossy", "description")
 TEMPLATE_KEYS = ("per", "description", "variables", "states", "transitions")
@@ -109,6 +109,8 @@ class _Parser(TransitionReader):
             name = self.name(n, "protocol", "protocol") or name
         description = self.text(root.get("description"), "description")
         self.params = parse_params(self, root.get("params"), self.overrides)
+        attributes = self.attributes(root.get("attributes"))
+        self.attribute_scope = {a.name: a.type for a in attributes}
         if root.get("signals") is None:
             self.err(root, "signals", "missing key 'signals'", "expected a list of signal names")
         self.signals = self.name_list(root.get("signals"), "signals", "signal")
@@ -138,10 +140,12 @@ class _Parser(TransitionReader):
             self.err(templates_node, "templates", "no templates declared",
                      "expected at least one machine template")
         self._usage_warnings(templates, root.get("signals"))
+        self.peer_warnings(templates)
         invariants = self.invariants(root.get("invariants"), templates)
         return Protocol(name, description, self.signals, tuple(self.channels.values()),
                         self.inputs, self.resources, tuple(templates), self.out.file,
-                        self.time, self.delays, invariants, tuple(self.params.values()))
+                        self.time, self.delays, invariants, tuple(self.params.values()),
+                        attributes)
 
     def invariants(self, node: Node | None, templates: list[Template]
                    ) -> tuple[InvariantDecl, ...]:
@@ -257,7 +261,7 @@ class _Parser(TransitionReader):
                 per = per_node.value
         variables = self.variables(node.get("variables"), path + ".variables")
         states = self.states(node.get("states"), path + ".states", node)
-        scope: dict[str, Type] = {"self": INT, "degree": INT, "N": INT}
+        scope: dict[str, Type] = {"self": INT, "degree": INT, "N": INT, **self.attribute_scope}
         if per == "link":
             scope["peer"] = INT
         scope.update({v.name: v.type for v in variables})
@@ -277,6 +281,30 @@ class _Parser(TransitionReader):
         self._template_warnings(template, path)
         return template
 
+    def attributes(self, node: Node | None) -> tuple[VarDecl, ...]:
+        """`attributes: {NAME: {type, min, max, values, default}}`: per-vehicle constants,
+        declared as variables are (`default` for `init`), set per vehicle by the topology."""
+        node = self.mapping(node, "attributes", "attribute name → declaration")
+        if node is None:
+            return ()
+        renamed = {}
+        for name, anode in node.value.items():
+            if anode.is_map and "init" in anode.value:
+                self.err(anode.key_locs["init"], f"attributes.{name}",  # type: ignore[index]
+                         "unknown key 'init'", "an attribute has a 'default'")
+            if anode.is_map and "default" in anode.value:
+                value = {("init" if k == "default" else k): v for k, v in anode.value.items()}
+                locs = {("init" if k == "default" else k): v
+                        for k, v in (anode.key_locs or {}).items()}
+                anode = Node(value, anode.loc, locs)
+            renamed[name] = anode
+        decls = self.variables(Node(renamed, node.loc, node.key_locs), "attributes")
+        for d in decls:
+            if d.name in self.params:
+                self.err(d.loc, f"attributes.{d.name}",
+                         f"attribute '{d.name}' has the name of a parameter")
+        return decls
+
     def variables(self, node: Node | None, path: str) -> tuple[VarDecl, ...]:
         node = self.mapping(node, path, "variable name → declaration")
         if node is None:
@@ -289,8 +317,9 @@ class _Parser(TransitionReader):
                 self.err(kloc, vpath, f"invalid or reserved variable name '{quote(vname)}'",
                          reserved(vname))
                 continue
-            if vname in self.params:
-                self.err(kloc, vpath, f"variable '{vname}' has the name of a parameter",
+            if vname in self.params or vname in self.attribute_scope:
+                what = "a parameter" if vname in self.params else "a vehicle attribute"
+                self.err(kloc, vpath, f"variable '{vname}' has the name of {what}",
                          "rename one of them")
                 continue
             vnode = self.mapping(vnode, vpath, "variable declaration")

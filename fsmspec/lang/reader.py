@@ -11,6 +11,7 @@ import keyword
 import re
 from collections.abc import Iterable
 
+from fsmspec.lang.expr import Type
 from fsmspec.lang.model import (
     ALL,
     ANY,
@@ -58,6 +59,8 @@ class Reader:
         self.resources: tuple[str, ...] = ()
         self.params: dict[str, ParamDecl] = {}
         self.overrides: dict[str, object] = {}  # parameter values asked for (--set)
+        self.attribute_scope: dict[str, Type] = {}  # the vehicle attributes' types
+        self.peer_receives: list[tuple] = []  # per-link receives with `from` left out
 
     @property
     def constants(self) -> dict[str, int]:

@@ -6,7 +6,7 @@ docs/language.md, sections "Transitions", "Triggers", "Guards and expressions" a
 
 from __future__ import annotations
 
-from fsmspec.lang.expr import ExprError, Type, assignable, compile_expr
+from fsmspec.lang.expr import INT, ExprError, Type, assignable, compile_expr
 from fsmspec.lang.model import (
     ALL,
     ANY,
@@ -21,8 +21,9 @@ from fsmspec.lang.model import (
     Transition,
     Trigger,
     VarDecl,
+    VehicleExpr,
 )
-from fsmspec.lang.reader import BUILTINS, Reader, expr_location, is_int
+from fsmspec.lang.reader import BUILTINS, IDENT, Reader, expr_location, is_int
 from textio.errors import did_you_mean, quote
 from textio.yamlload import Node
 
@@ -132,9 +133,12 @@ class TransitionReader(Reader):
         channel = self.via(node, path, node.get("receive"))
         if signal is None or source is None or channel is None:
             return None
+        if per == "link" and node.get("from") is None:  # `from: peer` by default: see
+            self.peer_receives.append((path, signal, channel, node.loc))  # peer_warnings
         return Trigger("receive", signal, source, channel)
 
-    def endpoint(self, node: Node | None, path: str, per: str, receive: bool) -> str | int | None:
+    def endpoint(self, node: Node | None, path: str, per: str, receive: bool
+                 ) -> str | int | VehicleExpr | None:
         allowed = (PEER, ANY) if receive else (PEER, ALL, SENDER)
         if node is None:
             if per == "link":
@@ -146,6 +150,10 @@ class TransitionReader(Reader):
                 self.err(node, path, f"a vehicle id is >= 0, got {v}")
                 return None
             return v
+        if isinstance(v, str) and v not in allowed and not IDENT.match(v.strip()) \
+                or isinstance(v, str) and (v.strip() in self.constants
+                                           or v.strip() in self.attribute_scope):
+            return self.vehicle_expr(node, path, per)
         if v not in allowed:
             self.err(node, path,
                      f"expected {', '.join(allowed)} or a vehicle id, got {node.show()}",
@@ -155,6 +163,19 @@ class TransitionReader(Reader):
             self.err(node, path, "'peer' is only defined in a template with 'per: link'")
             return None
         return v
+
+    def vehicle_expr(self, node: Node, path: str, per: str) -> VehicleExpr | None:
+        """An endpoint given as an int expression over the machine's constants."""
+        scope = {"self": INT, "degree": INT, "N": INT, **({"peer": INT} if per == "link" else {}),
+                 **self.attribute_scope}
+        e = self.expr(node, path, scope)
+        if e is None:
+            return None
+        if e.type.kind != "int":
+            self.err(node, path, f"a vehicle expression must be an int, got {e.type}",
+                     "e.g. to: (self + 1) % N")
+            return None
+        return VehicleExpr(e)
 
     def via(self, node: Node, path: str, anchor: Node | None) -> str | None:
         via = node.get("via")
@@ -262,6 +283,25 @@ class TransitionReader(Reader):
                 continue
             result.append(Assign(var, e, enode.loc))
         return result if len(result) == len(body.value) else None
+
+    def peer_warnings(self, templates) -> None:
+        """Warn where a per-link receive hears only its peer (`from` left out) although the
+        protocol sends that signal from machines that do not address their link's peer: a
+        per-vehicle machine, or a per-link send to all, an id or an expression. Such a receive
+        waits for a message its link never carries (a deadlock with nothing to hint at it)."""
+        others: dict[tuple[str, str], str] = {}
+        for t in templates:
+            for tr in t.transitions:
+                for a in tr.actions:
+                    if isinstance(a, Send) and (a.to not in (PEER, SENDER) if t.per == "link"
+                                                else a.to != SENDER):
+                        others.setdefault((a.signal, a.channel), f"template '{t.name}' "
+                                          f"({t.per}) sends it to {a.to}")
+        for path, signal, channel, loc in self.peer_receives:
+            if (why := others.get((signal, channel))) is not None:
+                self.out.warning(loc, path, f"this per-link receive of '{signal}' hears only "
+                                 f"the link's peer ('from' left out: from: peer), but {why}",
+                                 "write from: any if a message from any neighbour will do")
 
     def rendezvous_rules(self, actions: list[Action], node: Node, path: str,
                          trigger: Trigger | None) -> None:

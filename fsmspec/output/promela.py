@@ -73,7 +73,18 @@ from __future__ import annotations
 import itertools
 import re
 
-from fsmspec.lang.model import ALL, ANY, PEER, SENDER, Acquire, Assign, Release, Send, Transition
+from fsmspec.lang.model import (
+    ALL,
+    ANY,
+    PEER,
+    SENDER,
+    Acquire,
+    Assign,
+    Release,
+    Send,
+    Transition,
+    VehicleExpr,
+)
 from fsmspec.output.promela_expr import Expr, InvariantExpr, conj, ident
 from fsmspec.semantics.clocks import ClockPlan, clock_plan
 from fsmspec.semantics.network import Network, require_machines
@@ -98,10 +109,11 @@ class Exporter:
     def __init__(self, net: Network, livelock: bool = False) -> None:
         self.net = net
         self.livelock = livelock
+        self.weak = False  # livelock under plain weak fairness: no progress label on a loss
         self.p = net.protocol
         enum_values: list[str] = []
-        for t in self.p.templates:
-            for d in t.variables:
+        for t in (*self.p.templates, None):
+            for d in t.variables if t is not None else self.p.attributes:
                 if d.type.kind == "enum":
                     enum_values += [v for v in d.type.values if v not in enum_values]
         self.enum_ids = {v: i for i, v in enumerate(enum_values)}
@@ -147,15 +159,12 @@ class Exporter:
         return f"own_{v}_{ident(r)}"
 
     def builtins(self, k: int) -> dict:
-        m = self.net.machines[k]
-        b = {"self": m.vehicle, "degree": len(self.net.neighbours[m.vehicle]), "N": self.net.n}
-        if m.peer is not None:
-            b["peer"] = m.peer
-        return b
+        return self.net.builtins(self.net.machines[k])
 
     def names(self, k: int) -> dict[str, str]:
         out = {name: str(v) for name, v in self.p.constants.items()}
-        out.update({name: str(v) for name, v in self.builtins(k).items()})
+        out.update({name: str(self.enum_ids[v] if isinstance(v, str) else int(v))
+                    for name, v in self.builtins(k).items()})
         out.update({d.name: self.var(k, d.name) for d in self.net.machines[k].template.variables})
         return out
 
@@ -182,6 +191,8 @@ class Exporter:
             return (m.peer,)  # type: ignore[return-value]
         if who in (ANY, ALL):
             return self.net.neighbours[m.vehicle]
+        if isinstance(who, VehicleExpr):
+            return (who.evaluate(self.builtins(k)),)
         return (who,)
 
     def parts(self, k: int, tr: Transition, sender: int) -> dict:
@@ -329,7 +340,7 @@ class Exporter:
         if lossy:
             out += ["", "active proctype lossy() {  /* a lossy FIFO may drop its head */",
                     "end_lossy:", "  do"]
-            if self.livelock:  # a loss counts as progress (see fsmspec.checks.liveness)
+            if self.livelock and not self.weak:  # a loss counts as progress (check_livelock)
                 out += [f"  :: {self.queue(c, i, j)}?_; goto progress_loss" for c, i, j in lossy]
                 out += ["  od;", "progress_loss:", "  goto end_lossy", "}"]
             else:
@@ -460,14 +471,17 @@ class Exporter:
 
 
 
-def export_promela(net: Network, livelock: bool = False) -> str:
+def export_promela(net: Network, livelock: bool = False, fairness: str = "default") -> str:
     """The Promela text of a compiled network, untimed or under discrete time (see the module
     docstring for the mapping); `livelock`: for SPIN's non-progress search, a loss step passes
-    a `progress` label (and the invariant monitor is left out)."""
+    a `progress` label (and the invariant monitor is left out), but for `fairness` "weak"
+    (`check_livelock(..., fairness="weak")`: a loss is no progress)."""
     require_machines(net.protocol, net.graph)  # SPIN: "no runable process"
     if not livelock:
         net.require_invariants()  # their monitor asserts them
-    text = Exporter(net, livelock).export()
+    exporter = Exporter(net, livelock)
+    exporter.weak = fairness == "weak"
+    text = exporter.export()
     spin_limits(net, text)
     return text
 

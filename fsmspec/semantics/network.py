@@ -52,11 +52,12 @@ from fsmspec.lang.model import (
     Release,
     Send,
     Template,
+    VehicleExpr,
 )
 from fsmspec.semantics import kernel
 from fsmspec.semantics.clocks import clock_plan, require_time
 from fsmspec.semantics.kernel import ACQ, PUSH, REL
-from textio.errors import Collector, Diagnostic, Location, SpecError
+from textio.errors import Collector, Diagnostic, Location, SpecError, did_you_mean
 
 State = bytes | tuple[int, ...]
 
@@ -172,6 +173,8 @@ class Network:
         self.machine_of = {(m.template.name, m.vehicle, m.peer): m.index for m in machines}
         self._layout()
         errors = Collector(protocol.file)
+        self.attributes = self._attributes(errors)
+        errors.raise_if_errors()
         tables = [self._compile_machine(m, errors) for m in self.machines]
         # An invariant that cannot be tabled here (one instance reading too many machines)
         # stops only the checks that need the invariants (`require_invariants`); its other
@@ -265,12 +268,42 @@ class Network:
         return self.machine_info[m.index].index(control, values)
 
     # ---- compilation ------------------------------------------------------------------------
+    def builtins(self, m: Machine) -> dict:
+        """The names a machine's expressions read besides its variables: self, degree, N,
+        peer (per link) and its vehicle's attributes."""
+        b = {"self": m.vehicle, "degree": len(self.neighbours[m.vehicle]), "N": self.n,
+             **self.attributes[m.vehicle]}
+        if m.peer is not None:
+            b["peer"] = m.peer
+        return b
+
+    def _attributes(self, errors: Collector) -> list[dict]:
+        """Each vehicle's attributes (the protocol's defaults, set by the graph's nodes);
+        an unknown attribute or a value outside its domain is an error where it was set."""
+        decl = {a.name: a for a in self.protocol.attributes}
+        locs = self.graph.graph.get("attribute_locs", {})
+        for v in range(self.n):
+            for name, value in self.graph.nodes[v].get("attributes", {}).items():
+                loc = locs.get((v, name), Location("--attr", 1, 1))
+                if name not in decl:
+                    errors.error(loc, "", f"vehicle {v}: unknown attribute '{name}'",
+                                 did_you_mean(name, decl) or (
+                                     f"declared attributes: {', '.join(decl)}" if decl else
+                                     "the protocol declares no attributes"))
+                elif value not in decl[name].domain or isinstance(value, bool) != (
+                        decl[name].type.kind == "bool"):
+                    d = decl[name]
+                    allowed = f"[{d.lo}, {d.hi}]" if d.type.kind == "int" else \
+                        ", ".join(map(str, d.domain)).lower()
+                    errors.error(loc, "", f"vehicle {v}: attribute '{name}' is {d.type}, "
+                                 f"got {value!r}", did_you_mean(str(value), map(str, d.domain))
+                                 or f"expected {allowed}")
+        return [self.protocol.attribute_values(self.graph.nodes[v]) for v in range(self.n)]
+
     def _compile_machine(self, m: Machine, errors: Collector) -> list[list[_Entry]]:
         """Every transition of `m` from every local state, guards and assignments evaluated."""
         mi = self.machine_info[m.index]
-        builtins = {"self": m.vehicle, "degree": len(self.neighbours[m.vehicle]), "N": self.n}
-        if m.peer is not None:
-            builtins["peer"] = m.peer
+        builtins = self.builtins(m)
         table: list[list[_Entry]] = [[] for _ in range(mi.size)]
         for tr in m.template.transitions:
             if not self._guard_can_hold(tr, builtins, mi):
@@ -361,10 +394,21 @@ class Network:
             return (m.peer,)  # type: ignore[return-value]
         if who in (ANY, ALL):
             return self.neighbours[m.vehicle]
+        text = str(who)
+        if isinstance(who, VehicleExpr):
+            try:
+                who = who.evaluate(self.builtins(m))
+            except ZeroDivisionError:
+                errors.error(loc, f"templates.{m.template.name}", f"on vehicle {m.vehicle}, "
+                             f"'{what} {text}' divides by zero")
+                return ()
+            text = f"{text}' (= {who})"
+        else:
+            text += "'"
         assert isinstance(who, int)
         if who not in self.neighbours[m.vehicle]:
             errors.error(loc, f"templates.{m.template.name}",
-                         f"on vehicle {m.vehicle}, '{what} {who}' names a vehicle that is not "
+                         f"on vehicle {m.vehicle}, '{what} {text} names a vehicle that is not "
                          f"a neighbour (neighbours: {list(self.neighbours[m.vehicle])})",
                          "use peer/any/all, or a topology where they are linked")
             return ()

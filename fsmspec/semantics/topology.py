@@ -109,7 +109,7 @@ def _from_file(path: str, n: int | None, out: Collector) -> nx.Graph | None:
     if edges_node is None or not edges_node.is_seq:
         out.error(root.loc, "edges", "expected a mapping with 'edges: [[I, J], ...]'")
         return None
-    unknown_keys(root, ("edges",), "", out)  # a misspelt key is not silently ignored
+    unknown_keys(root, ("edges", "vehicles"), "", out)  # a misspelt key is not ignored
     edges = []
     for k, e in enumerate(edges_node.value):
         pair = e.plain()
@@ -119,7 +119,60 @@ def _from_file(path: str, n: int | None, out: Collector) -> nx.Graph | None:
                       f"{quote(repr(pair), 60)}")
             continue
         edges.append(((pair[0], pair[1]), e.loc, k))
-    return _graph(edges, n, out)
+    g = _graph(edges, n, out)
+    if g is not None and root.get("vehicles") is not None:
+        _attributes(g, root.get("vehicles"), out)
+    return g
+
+
+def _attributes(g: nx.Graph, node, out: Collector) -> None:
+    """`vehicles: {ID: {ATTRIBUTE: VALUE, ...}}`: the protocol's vehicle attributes, kept on
+    the graph's nodes with where each was set (the network checks them against the protocol)."""
+    if not node.is_map:
+        out.error(node.loc, "vehicles", "expected a mapping of vehicle id → attributes, e.g. "
+                  "vehicles: {0: {role: leader}}")
+        return
+    locs = g.graph.setdefault("attribute_locs", {})
+    for key, vnode in node.value.items():
+        kloc = node.key_locs[key]
+        text = str(key)
+        if not (text.isdecimal() and text.isascii()) or int(text) not in g.nodes:
+            out.error(kloc, f"vehicles.{key}", f"expected a vehicle id from 0 to "
+                      f"{g.number_of_nodes() - 1}, got {quote(text, 40)}")
+            continue
+        if not vnode.is_map:
+            out.error(vnode.loc, f"vehicles.{key}", "expected a mapping of attribute → value")
+            continue
+        v = int(text)
+        attrs = g.nodes[v].setdefault("attributes", {})
+        for name, anode in vnode.value.items():
+            attrs[name] = anode.value
+            locs[(v, name)] = anode.loc
+
+
+def set_attributes(g: nx.Graph, items: list[str] | None) -> None:
+    """`--attr V.NAME=VALUE` options onto the graph's nodes (a usage error when malformed or
+    naming a vehicle the graph lacks; the network checks names and values)."""
+    for item in items or ():
+        where, eq, value = item.partition("=")
+        vehicle, dot, name = where.partition(".")
+        if not eq or not dot or not vehicle.strip().isdecimal() or not name.strip():
+            raise SpecError([Diagnostic("error", Location("--attr", 1, 1), "",
+                                        f"expected V.NAME=VALUE, got '{item}'",
+                                        "e.g. --attr 0.role=leader")])
+        v = int(vehicle)
+        if v not in g.nodes:
+            raise SpecError([Diagnostic("error", Location("--attr", 1, 1), "",
+                                        f"'{item}' names vehicle {v}, outside 0.."
+                                        f"{g.number_of_nodes() - 1}")])
+        text = value.strip()
+        parsed: object = text
+        if text in ("true", "false"):
+            parsed = text == "true"
+        elif text.lstrip("-").isdecimal():
+            parsed = int(text)
+        g.nodes[v].setdefault("attributes", {})[name.strip()] = parsed
+        g.graph.setdefault("attribute_locs", {})[(v, name.strip())] = Location("--attr", 1, 1)
 
 
 def _graph(edges: list[tuple[tuple[int, int], Location, int]], n: int | None,

@@ -34,8 +34,8 @@ ASSIGN = {
 }
 VAR_NAME = {"bool": "b", "int": "x", "enum": "e"}
 # With `params:` (K an int parameter): guards and assignments that read it.
-PARAM_GUARDS = {"bool": ["b or K > 0"], "int": ["x < K", "x + K >= 2"], "enum": ["K == 1"],
-                None: ["self < K", "K == 0"]}
+PARAM_GUARDS = {"bool": ["b or K > 0", "b and lead"], "int": ["x < K", "x + K >= 2"],
+                "enum": ["K == 1", "not lead"], None: ["self < K", "K == 0", "lead"]}
 PARAM_ASSIGN = {"bool": ["K > 1"], "int": ["K", "x + K - 1"], "enum": ["'hi' if K > 0 else 'lo'"]}
 
 
@@ -118,6 +118,8 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
             source = draw(st.sampled_from(sources))
             if ids and draw(st.integers(0, 3)) == 0:
                 source = draw(st.integers(0, 2))
+            elif params and draw(st.integers(0, 3)) == 0:
+                source = _q("(self + N - 1) % N")
             if source is not None:
                 trig["from"] = source
             if len(channels) > 1 or draw(st.booleans()):
@@ -141,6 +143,8 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
                     ([SENDER] if kind == "receive" else [])
                 if ids and draw(st.integers(0, 3)) == 0:
                     targets = [draw(st.integers(0, 2))]
+                elif params and draw(st.integers(0, 3)) == 0:  # often not a neighbour
+                    targets = [_q(draw(st.sampled_from(["(self + 1) % N", "(self + K) % N"])))]
                 if not targets:
                     continue
                 send = {"send": draw(st.sampled_from(signals)),
@@ -164,7 +168,8 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
 def protocol_yaml(draw, timed: bool = False, params: bool | None = None) -> str:
     """A random protocol; `timed` adds `time: {tick: 1}`, and sometimes a delay to the input;
     `params` (drawn when None) a `params:` section: K (0 to 2) read by guards and assignments,
-    C the fifo's capacity, T every timeout, and D the input delay's upper bound."""
+    C the fifo's capacity, T every timeout, and D the input delay's upper bound; a vehicle
+    attribute `lead` read by guards; and destinations and sources given as expressions."""
     if params is None:
         params = draw(st.integers(0, 2)) == 0
     signals = ["a", "b"][: draw(st.integers(1, 2))]
@@ -203,6 +208,8 @@ def protocol_yaml(draw, timed: bool = False, params: bool | None = None) -> str:
         [f"signals: [{', '.join(signals)}]"]
     if declared:
         text += ["params:", *(f"  {k}: {v}" for k, v in declared.items())]
+        text.append(f"attributes: {{lead: {{type: bool, default: "
+                    f"{draw(st.sampled_from(['true', 'false']))}}}}}")
     if inputs:
         text.append("inputs: [go]" if delay is None else
                     f"inputs: [{{name: go, delay: [{delay[0]}, {hi}]}}]")

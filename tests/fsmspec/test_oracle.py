@@ -28,7 +28,18 @@ from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis.control import currently_in_test_context
 
 from fsmspec import SpecError, build_topology, check_safety, compile_network, parse_protocol_text
-from fsmspec.lang.model import ALL, ANY, PEER, SENDER, Acquire, Assign, Protocol, Release, Send
+from fsmspec.lang.model import (
+    ALL,
+    ANY,
+    PEER,
+    SENDER,
+    Acquire,
+    Assign,
+    Protocol,
+    Release,
+    Send,
+    VehicleExpr,
+)
 
 from .strategies import protocol_yaml, topologies
 
@@ -130,9 +141,9 @@ class Oracle:
                         tr.guard.evaluate(self.env(key, values))
                         for values in itertools.product(*(d.domain for d in t.variables))):
                     continue
-                ids = [a.to for a in tr.actions if isinstance(a, Send)]
+                ids = [self.vehicle(key, a.to) for a in tr.actions if isinstance(a, Send)]
                 if tr.trigger.kind == "receive":
-                    ids.append(tr.trigger.source)
+                    ids.append(self.vehicle(key, tr.trigger.source))
                 if any(isinstance(w, int) and w not in self.nb[v] for w in ids):
                     return True
         return False
@@ -155,13 +166,17 @@ class Oracle:
         return all(self.tmpl[t].state(control).end
                    for (_, t, _), (control, _, _) in zip(self.keys, s[0], strict=True))
 
+    def vehicle(self, key, who):
+        """An endpoint with an expression (`to: (self + 1) % N`) evaluated for `key`."""
+        return who.expr.evaluate(self.env(key, ())) if isinstance(who, VehicleExpr) else who
+
     def sources(self, key, source) -> list[int]:
         v, _, peer = key
         if source == PEER:
             return [peer]
         if source == ANY:
             return list(self.nb[v])
-        return [source]
+        return [self.vehicle(key, source)]
 
     # -- steps ----------------------------------------------------------------------------
     def step(self, s) -> tuple[set, bool]:
@@ -222,7 +237,7 @@ class Oracle:
                 self.urgent = self.urgent or flags["urgent"]
             return
         a = rv[0]
-        dst = sender if a.to == SENDER else key[2] if a.to == PEER else a.to
+        dst = sender if a.to == SENDER else key[2] if a.to == PEER else self.vehicle(key, a.to)
         for mj, key2 in enumerate(self.keys):
             if key2[0] != dst:
                 continue
@@ -249,10 +264,12 @@ class Oracle:
     def env(self, key, values) -> dict:
         """The names a guard or an assignment of machine `key` sees."""
         v, tname, peer = key
-        env = {"self": v, "degree": len(self.nb[v]), "N": self.n}
+        env = {"self": v, "degree": len(self.nb[v]), "N": self.n,
+               **{a.name: a.init for a in self.p.attributes}}  # the defaults: no topology sets them
         if peer is not None:
             env["peer"] = peer
-        env.update(zip((d.name for d in self.tmpl[tname].variables), values, strict=True))
+        # values (): an endpoint expression, which reads no variable
+        env.update(zip((d.name for d in self.tmpl[tname].variables), values, strict=False))
         return env
 
     def local_effects(self, w: _World, mi: int, tr, sender) -> str | None:
@@ -284,7 +301,7 @@ class Oracle:
                 elif a.to == PEER:
                     dests = [peer]
                 else:
-                    dests = [a.to]
+                    dests = [self.vehicle(key, a.to)]
                 for dst in dests:
                     q = w.queues[(a.channel, v, dst)]
                     if len(q) >= self.chan[a.channel].capacity:

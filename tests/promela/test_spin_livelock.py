@@ -58,6 +58,18 @@ def test_livelock_export_differs_only_for_loss():
 
 
 CASES = [(p, t, n) for p in EXAMPLES for t, n in (("line", 2), ("line", 3), ("ring", 3))]
+CLASSIC = Path(__file__).resolve().parents[2] / "examples" / "protocols" / "classic"
+
+
+@pytest.mark.parametrize("fairness", ["default", "weak"])
+def test_weak_fairness_agrees_with_spin_on_the_alternating_bit(fairness):
+    """A loss passes a progress label only by default: SPIN finds the endless losses the
+    weakly fair check finds, and none where a loss is progress."""
+    net = compile_network(load_protocol(CLASSIC / "alternating_bit.yaml"),
+                          build_topology(str(CLASSIC / "pair.yaml"), None))
+    ours = check_livelock(net, fairness=fairness).verdict == "violated"
+    assert ours == (fairness == "weak")
+    assert spin_livelock(export_promela(net, livelock=True, fairness=fairness)) == ours
 
 
 @pytest.mark.slow
@@ -75,17 +87,19 @@ VERDICTS: list[str] = []
 
 
 @SPIN_BATCHES
-@given(st.lists(st.tuples(livelock_protocol_yaml(), topologies()), min_size=BATCH, max_size=BATCH))
+@given(st.lists(st.tuples(livelock_protocol_yaml(), topologies(),
+                          st.sampled_from(["default", "default", "weak"])),
+                min_size=BATCH, max_size=BATCH))
 def test_random_protocols_agree_with_spin(cases):
     models = []
-    for text, (spec, n, _) in cases:
+    for text, (spec, n, _), fairness in cases:
         net = generated_network(text, spec, n)
         if net is None:
             continue
-        report = check_livelock(net, Limits(max_states=3000))
+        report = check_livelock(net, Limits(max_states=3000), fairness=fairness)
         if report.verdict != "inconclusive":
-            models.append((f"{spec} N={n}\n{text}", report.verdict,
-                           export_promela(net, livelock=True)))
+            models.append((f"{spec} N={n} fairness {fairness}\n{text}", report.verdict,
+                           export_promela(net, livelock=True, fairness=fairness)))
     with ThreadPoolExecutor(JOBS) as pool:
         theirs = list(pool.map(lambda m: spin_livelock(m[2]), models))
     for (where, verdict, _), spin in zip(models, theirs, strict=True):

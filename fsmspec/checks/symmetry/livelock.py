@@ -242,7 +242,7 @@ class _CompiledQuotient:
         out, desc = flat.buffers()
         ptab, locbase = progress_arrays(net)
         self.graph = fairscc.Stored(store, table, self.bits, flat.prog, ptab, locbase, out,
-                                    desc, np.zeros(packed_width(self.bits), np.uint8))
+                                    desc, np.zeros(packed_width(self.bits), np.uint8), 1)
         self.sym = group.tables(np.zeros(flat.width, np.uint8), np.zeros(flat.width, np.int64))
         self.state, self.ag = np.zeros(flat.width, np.uint8), np.zeros(2, np.int64)
 
