@@ -118,7 +118,7 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
             source = draw(st.sampled_from(sources))
             if ids and draw(st.integers(0, 3)) == 0:
                 source = draw(st.integers(0, 2))
-            elif params and draw(st.integers(0, 3)) == 0:
+            elif params and draw(st.integers(0, 5)) == 0:
                 source = _q("(self + N - 1) % N")
             if source is not None:
                 trig["from"] = source
@@ -143,7 +143,7 @@ def template_yaml(draw, name: str, signals, channels: dict, inputs, resources,
                     ([SENDER] if kind == "receive" else [])
                 if ids and draw(st.integers(0, 3)) == 0:
                     targets = [draw(st.integers(0, 2))]
-                elif params and draw(st.integers(0, 3)) == 0:  # often not a neighbour
+                elif params and draw(st.integers(0, 5)) == 0:  # often not a neighbour
                     targets = [_q(draw(st.sampled_from(["(self + 1) % N", "(self + K) % N"])))]
                 if not targets:
                     continue

@@ -30,7 +30,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 DOC = ROOT / "docs" / "language.md"
 # The pages whose blocks are executed: the language reference, the command line, the results.
-PAGES = (DOC, ROOT / "docs" / "cli.md", ROOT / "docs" / "results.md")
+PAGES = (DOC, ROOT / "docs" / "cli.md", ROOT / "docs" / "results.md",
+         ROOT / "docs" / "classic.md")
 
 _FENCE = re.compile(r"^```(\w*)\s*$")
 _MARKER = re.compile(r"^<!--\s*([a-z]+)\s*(?::\s*(.*?))?\s*-->\s*$")
