@@ -74,6 +74,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
     w.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT)")
     w.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    w.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="set a parameter of the protocol's 'params:' section in every run")
     w.set_defaults(func=cmd_sweep)
     r = sub.add_parser("report", help="plots and a Markdown summary of a sweep's results")
     r.add_argument("results", help="a results.csv written by `hybrid sweep`")
@@ -96,12 +98,13 @@ SWEEP_EPILOG = """exit codes:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from fsmspec.cli.params import one_value_each
     from hybrid.run.writes import WriteError, check_not_input, make_folder
     from hybrid.sweeps.runner import check_pool, run_sweep
-    from hybrid.sweeps.spec import load_sweep
+    from hybrid.sweeps.spec import load_sweep, with_params
 
     check_pool(args.jobs, args.scheduler)
-    sweep = load_sweep(args.sweep)
+    sweep = with_params(load_sweep(args.sweep), one_value_each(args.set))
     out = Path(args.out) if args.out else Path("runs") / sweep.name
     check_not_input([(out / "results.csv", "--out"), (out / "results.csv.tmp", "--out")],
                     sweep.inputs())

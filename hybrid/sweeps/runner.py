@@ -30,8 +30,9 @@ POOL_ATTEMPTS = 3
 
 
 @lru_cache(maxsize=16)
-def _protocol(text: str, file: str, timeouts: tuple[tuple[str, float], ...]) -> Protocol:
-    return apply_timeouts(parse_protocol_text(text, file)[0], timeouts)
+def _protocol(text: str, file: str, timeouts: tuple[tuple[str, float], ...],
+              params: tuple[tuple[str, int | float], ...] = ()) -> Protocol:
+    return apply_timeouts(parse_protocol_text(text, file, dict(params))[0], timeouts)
 
 
 def _row(spec: RunSpec) -> dict[str, Any]:
@@ -54,7 +55,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         res = simulate(spec.scenario, _protocol(spec.protocol_text, spec.scenario.protocol_file,
-                                                spec.timeouts))
+                                                spec.timeouts, spec.scenario.params))
         m = metrics(res)
     except Exception as exc:  # noqa: BLE001 - a failing run is recorded, the sweep goes on
         row.update(status="failed", error=f"{type(exc).__name__}: {exc}")

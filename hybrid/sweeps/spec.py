@@ -343,6 +343,24 @@ def _draw(rng: np.random.Generator, size: int) -> int:
     return int.from_bytes(rng.bytes(size.bit_length() // 8 + 9), "little") % size
 
 
+def with_params(sweep: Sweep, params: dict[str, int | float]) -> Sweep:
+    """The sweep with the protocol parameters of `hybrid sweep --set` in every run (checked
+    against each protocol once: a SpecError names a bad one); each run's key changes with them,
+    so that a results table of other values is not taken for these."""
+    if not params:
+        return sweep
+    checked: set[str] = set()
+    runs = []
+    for r in sweep.runs:
+        if r.scenario.protocol_file not in checked:
+            parse_protocol_text(r.protocol_text, r.scenario.protocol_file, params)
+            checked.add(r.scenario.protocol_file)
+        key = hashlib.sha1(json.dumps([r.key, sorted(params.items())]).encode()).hexdigest()[:12]
+        runs.append(replace(r, key=key, scenario=replace(r.scenario,
+                                                          params=tuple(params.items()))))
+    return replace(sweep, runs=tuple(runs))
+
+
 def apply_timeouts(proto: Protocol, timeouts: tuple[tuple[str, float], ...]) -> Protocol:
     """A copy of ``proto`` whose named states have the given timeouts (every template)."""
     if not timeouts:

@@ -212,3 +212,39 @@ def test_the_simulator_runs_the_protocol_with_its_parameters(tmp_path, capsys):
     assert code == 2
     assert "--set:1:1: error: unknown parameter 'Tx'; did you mean 'T'?" in err
     assert not (tmp_path / "run").exists()
+
+
+def _acs_with_a_parameter(tmp_path):
+    """acs.yaml with Wait's timeout a parameter W (default 10, as written)."""
+    text = (EXAMPLES / "acs.yaml").read_text()
+    assert text.count("Wait: {timeout: 10,") == 1
+    text = text.replace("Wait: {timeout: 10,", "Wait: {timeout: W,").replace(
+        "\nsignals:", "\nparams:\n  W: {type: duration, default: 10, min: 5, max: 40}\nsignals:", 1)
+    path = tmp_path / "acs_w.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_a_scenario_runs_its_protocol_with_the_values_set(tmp_path):
+    from hybrid.scenario.loader import load_scenario
+
+    path = _acs_with_a_parameter(tmp_path)
+    sc = load_scenario("example").with_overrides(str(path), params={"W": 20})
+    assert sc.protocol().template("link").state("Wait").timeout == 20.0
+    with pytest.raises(SpecError, match="parameter 'W' = 50 is outside"):
+        load_scenario("example").with_overrides(str(path), params={"W": 50})
+
+
+def test_a_sweep_sets_the_values_in_every_run_and_keys_them(tmp_path):
+    from hybrid.sweeps.spec import load_sweep, with_params
+
+    path = _acs_with_a_parameter(tmp_path)
+    sweep_file = tmp_path / "s.yaml"
+    sweep_file.write_text(f"sweep: s\nbase: example\nset: {{protocol: {path}}}\n"
+                          "vary:\n  seed: [1, 2]\n")
+    sweep = load_sweep(sweep_file)
+    set_ = with_params(sweep, {"W": 20})
+    assert [r.scenario.params for r in set_.runs] == [(("W", 20),)] * 2
+    assert {r.key for r in set_.runs}.isdisjoint(r.key for r in sweep.runs)
+    with pytest.raises(SpecError, match="unknown parameter 'V'; declared parameters: W"):
+        with_params(sweep, {"V": 20})  # a one-letter name has no near miss
