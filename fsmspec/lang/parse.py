@@ -32,6 +32,14 @@ from textio.yamlload import Node, load_yaml, read_yaml_file
 
 _LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")  # invariant names
 MAX_LOCAL_STATES = 200_000
+MAX_CAPACITY = 255  # of a fifo queue: SPIN's largest channel
+MAX_CONTENTS = 1 << 16  # the contents a queue's tables list (every sequence of signals)
+
+
+def queue_contents(signals: int, capacity: int) -> int:
+    """How many contents a fifo queue of `capacity` over `signals` signals has (the empty one
+    included): the network tables each one (`fsmspec.semantics.network`)."""
+    return capacity + 1 if signals <= 1 else (signals ** (capacity + 1) - 1) // (signals - 1)
 
 TOP_KEYS = ("protocol", "description", "params", "attributes", "time", "signals", "channels",
             "inputs", "resources", "templates", "invariants")
@@ -223,14 +231,20 @@ class _Parser(TransitionReader):
         if kind == "fifo":
             if cap_node is None:
                 self.err(node, path + ".capacity", "a fifo channel needs a 'capacity'",
-                         "expected an integer from 1 to 8")
+                         f"expected an integer from 1 to {MAX_CAPACITY}")
                 return None
             capacity = resolve(self, cap_node, ("int",))
-            if not is_int(capacity) or not 1 <= capacity <= 8:
+            if not is_int(capacity) or not 1 <= capacity <= MAX_CAPACITY:
                 self.err(cap_node, path + ".capacity",
-                         "capacity must be an integer from 1 to 8, got "
+                         f"capacity must be an integer from 1 to {MAX_CAPACITY}, got "
                          f"{shown(self, cap_node, ('int',))}")
                 capacity = 1  # keep the channel, so its uses do not report it as unknown
+            elif (contents := queue_contents(len(self.signals), capacity)) > MAX_CONTENTS:
+                self.err(cap_node, path + ".capacity", f"a queue of {capacity} messages over "
+                         f"{len(self.signals)} signals has {contents:,} possible contents, "
+                         f"more than the {MAX_CONTENTS:,} that can be tabled",
+                         "use a smaller capacity, or fewer signals")
+                capacity = 1
         else:
             if cap_node is not None:
                 self.err(cap_node, path + ".capacity", "a rendezvous channel has no capacity",

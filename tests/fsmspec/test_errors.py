@@ -183,9 +183,12 @@ def test_unknown_key_in_a_state_with_did_you_mean(capsys, tmp_path):
 
 
 @pytest.mark.parametrize("old,new,needle,message", [
-    ("capacity: 1}", "capacity: one}", "one}", r"capacity must be an integer from 1 to 8, "
+    ("capacity: 1}", "capacity: one}", "one}", r"capacity must be an integer from 1 to 255, "
                                                 r"got 'one'"),
-    ("capacity: 1}", "capacity: 9}", "9}", r"capacity must be an integer from 1 to 8, got 9"),
+    ("capacity: 1}", "capacity: 256}", "256}", r"capacity must be an integer from 1 to 255, "
+                                               r"got 256"),
+    ("capacity: 1}", "capacity: 20}", "20}", r"a queue of 20 messages over 2 signals has "
+     r"2,097,151 possible contents, more than the 65,536 that can be tabled"),
     ("capacity: 1}", "capacity: true}", "true}", r"capacity must be an integer .* got True"),
     ("per: link", "per: 3", "3", r"expected vehicle or link, got 3"),
     ("{timeout: 5}", "{timeout: soon}", "soon", r"expected a positive duration in seconds, "

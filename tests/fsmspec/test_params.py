@@ -183,9 +183,9 @@ def test_an_int_parameter_takes_no_fraction():
     ("T: {type: duration, default: 10}", "T: {type: duration}", "{type: duration}",
      "missing key 'default'"),
     ("  CAP: 2\n", "  self: 2\n", "self", "'self' is reserved"),
-    ("capacity: CAP", "capacity: CAPP", "CAPP", "capacity must be an integer from 1 to 8, "
+    ("capacity: CAP", "capacity: CAPP", "CAPP", "capacity must be an integer from 1 to 255, "
      "got 'CAPP' (did you mean 'CAP'?)"),
-    ("capacity: CAP", "capacity: T", "T}", "capacity must be an integer from 1 to 8, got "
+    ("capacity: CAP", "capacity: T", "T}", "capacity must be an integer from 1 to 255, got "
      "T (a duration parameter)"),
     ("W: {timeout: T}", "W: {timeout: TT}", "TT", "expected a positive duration in seconds, "
      "got 'TT' (did you mean 'T'?)"),

@@ -113,7 +113,7 @@ INVALID = {
     "duplicate signal": (LINK, "[req, ack]", "[req, ack, req]", "duplicate signal 'req'"),
     "channel kind": (LINK, "kind: rendezvous", "kind: queue", "unknown channel kind 'queue'"),
     "fifo without capacity": (LINK, "capacity: 1, ", "", "a fifo channel needs a 'capacity'"),
-    "capacity too large": (LINK, "capacity: 1", "capacity: 9", "capacity must be an integer"),
+    "capacity too large": (LINK, "capacity: 1", "capacity: 256", "capacity must be an integer"),
     "capacity not an integer": (LINK, "capacity: 1", "capacity: '1'",
                                 "capacity must be an integer"),
     "lossy rendezvous": (LINK, "{kind: rendezvous}", "{kind: rendezvous, lossy: true}",

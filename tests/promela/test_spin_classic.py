@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from fsmspec import build_topology, load_protocol
+from fsmspec import build_topology, load_protocol, parse_protocol_text
 from tests.promela.test_spin import (
     cross_check,
     pytestmark,  # noqa: F401  (skip without SPIN)
@@ -34,3 +34,27 @@ def test_classic_protocols_agree_with_spin(name, topo, n, params, expected):
     spec = str(CLASSIC / topo) if topo.endswith(".yaml") else topo
     protocol = load_protocol(CLASSIC / f"{name}.yaml", params)
     assert cross_check(protocol, build_topology(spec, n)) == expected
+
+
+BURST = """\
+signals: [m]
+channels:
+  c: {kind: fifo, capacity: CAP}
+params:
+  CAP: 200
+templates:
+  link:
+    per: link
+    variables:
+      sent: {type: int, min: 0, max: 255}
+    states:
+      Send: {initial: true, end: true}
+    transitions:
+      - {from: Send, to: Send, guard: sent < CAP, do: [{send: m}, {set: {sent: sent + 1}}]}
+"""
+
+
+def test_a_queue_of_200_messages_agrees_with_spin():
+    """SPIN's channels hold up to 255 messages, and so do fsmspec's: a burst that fills one."""
+    protocol, _ = parse_protocol_text(BURST)
+    assert cross_check(protocol, build_topology("line", 2)) == "holds"
