@@ -61,6 +61,10 @@ def add_diagram_parser(sub, epilog: str) -> argparse.ArgumentParser:
                         "'fsmspec check --time discrete'; states show @ticks, steps 'tick')")
     d.add_argument("--max-states", type=int, default=PRODUCT_LIMIT,
                    help=f"refuse a product with more states (default {PRODUCT_LIMIT})")
+    d.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="a parameter's value (as fsmspec check --set; one value each)")
+    d.add_argument("--attr", action="append", default=None, metavar="V.NAME=VALUE",
+                   help="a vehicle attribute, with --product (as fsmspec check --attr)")
     d.set_defaults(func=cmd_diagram)
     return d
 
@@ -102,7 +106,11 @@ def cmd_diagram(args: argparse.Namespace) -> int:
     if fmt in ("svg", "png") and render_dot.dot_program() is None:
         raise usage_error("--format", f"Graphviz is not installed, so {fmt} cannot be drawn",
                      render_dot.INSTALL_HINT)
-    protocol, warnings = load_protocol_with_warnings(args.file)
+    from fsmspec.cli.params import one_value_each
+
+    if args.attr and not args.product:
+        raise usage_error("--attr", "--attr applies to the reachable product", "add --product")
+    protocol, warnings = load_protocol_with_warnings(args.file, one_value_each(args.set))
     for w in warnings:
         print(w, file=sys.stderr)
     graphs = [_product(args, protocol)] if args.product else _templates(args, protocol)
@@ -157,15 +165,16 @@ def _templates(args: argparse.Namespace, protocol: Protocol) -> list[Graph]:
 def _product(args: argparse.Namespace, protocol: Protocol) -> Graph:
     from fsmspec.checks.api import check_network  # the product needs the network and the check
     from fsmspec.semantics.network import compile_network
-    from fsmspec.semantics.topology import build_topology
+    from fsmspec.semantics.topology import build_topology, set_attributes
 
-    if args.vehicles is None:
+    if args.vehicles is None and not args.topology.endswith((".yaml", ".yml")):
         raise usage_error("--vehicles", "--product needs the number of vehicles",
                      "e.g. --product --vehicles 2 --topology ring")
     if args.template is not None:
         raise usage_error("--template", "--product draws every machine; --template does not apply")
     warnings: list = []
     graph = build_topology(args.topology, args.vehicles, warnings)
+    set_attributes(graph, args.attr)
     for w in warnings:
         print(w, file=sys.stderr)
     net = compile_network(protocol, graph, args.time)

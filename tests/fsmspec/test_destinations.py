@@ -210,3 +210,14 @@ def test_set_attributes_leaves_other_graphs_alone():
     set_attributes(g, ["0.role=transmitter"])
     assert g.nodes[0]["attributes"] == {"role": "transmitter"}
     assert "attributes" not in build_topology("line", 2).nodes[0]
+
+
+def test_the_product_diagram_takes_the_attributes(capsys):
+    assert main(["diagram", ABP, "--product", "-t", PAIR]) == 0
+    by_file = capsys.readouterr().out
+    assert main(["diagram", ABP, "--product", "-n", "2", "-t", "line",
+                 "--attr", "0.role=transmitter"]) == 0
+    by_option = capsys.readouterr().out
+    assert "69 reachable states" in by_file and "69 reachable states" in by_option
+    assert main(["diagram", ABP, "--attr", "0.role=transmitter"]) == 2
+    assert "--attr applies to the reachable product" in capsys.readouterr().err
