@@ -462,7 +462,8 @@ def test_compiled_search_matches_the_explicit_graph_on_every_example(name, time)
         assert_lasso(net, compiled)
 
 
-SMALL = ("acs_naive", "scs_naive", "ranging")
+# the examples whose ring of 3 has under 20,000 states (request_timeout: under discrete time)
+SMALL = ("acs_naive", "scs_naive", "ranging", "request_timeout/discrete")
 
 
 @pytest.mark.parametrize("name,time", SEMANTICS)
@@ -476,7 +477,8 @@ def test_the_compiled_graph_is_the_explicit_one(name, time, monkeypatch) -> None
         net = compile_network(protocol, build_topology(spec, n), time)
         compiled, _ = build_graph(net, Limits(max_states=20_000), engine="compiled")
         python, _ = build_graph(net, Limits(max_states=20_000), engine="python")
-        assert (compiled is None) == (python is None) == (spec == "ring" and name not in SMALL)
+        small = name in SMALL or f"{name}/{time}" in SMALL
+        assert (compiled is None) == (python is None) == (spec == "ring" and not small)
         if python is None:
             continue
         assert (compiled.states, compiled.depth) == (python.states, python.depth)

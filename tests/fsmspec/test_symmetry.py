@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from fsmspec import SpecError, build_topology, check_network, compile_network, parse_protocol_text
 from fsmspec.checks.symmetry.group import symmetry_group
 from fsmspec.cli.main import main
-from fsmspec.lang.model import Assign, Send
+from fsmspec.lang.model import Assign, Send, VehicleExpr
 from verify import Limits
 
 from .strategies import protocol_yaml
@@ -52,14 +52,16 @@ def reachable(net, cap: int, partial: bool = False) -> list | None:
 
 
 def names_vehicles(protocol) -> bool:
-    """Whether an expression names self/peer/sender or an endpoint is an explicit id."""
+    """Whether an expression names self/peer/sender or an endpoint is an explicit id or an
+    expression (`(self + 1) % N` has a direction a reflection of the ring reverses)."""
     for t in protocol.templates:
         for tr in t.transitions:
             exprs = [tr.guard] + [a.expr for a in tr.actions if isinstance(a, Assign)]
             if any(e is not None and e.names & {"self", "peer", "sender"} for e in exprs):
                 return True
-            if isinstance(tr.trigger.source, int) or any(
-                    isinstance(a, Send) and isinstance(a.to, int) for a in tr.actions):
+            if isinstance(tr.trigger.source, int | VehicleExpr) or any(
+                    isinstance(a, Send) and isinstance(a.to, int | VehicleExpr)
+                    for a in tr.actions):
                 return True
     return False
 
