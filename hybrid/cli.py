@@ -86,6 +86,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="idealise the world, replacing the scenario's `ideal`: all, none, or a "
                    "comma list of thrusters, navigation, acoustic")
     s.add_argument("--no-animation", action="store_true", help="skip animation.html")
+    s.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="set a parameter of the protocol's 'params:' section (as fsmspec "
+                        "check --set; one value each)")
     s.set_defaults(func=cmd_simulate)
     rp = sub.add_parser("replay", help="drive a simulation along a counterexample of "
                         "`fsmspec check --trace-out TRACE.json`", epilog=EPILOG,
@@ -115,6 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--jobs", type=int, help="local worker processes (default: all cores)")
     w.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT)")
     w.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
+    w.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="set a parameter of the protocol's 'params:' section in every run")
     w.set_defaults(func=cmd_sweep)
     r = sub.add_parser("report", help="plots and a Markdown summary of a sweep's results")
     r.add_argument("results", help="a results.csv written by `hybrid sweep`")
@@ -172,12 +177,13 @@ SWEEP_EPILOG = """exit codes:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
+    from fsmspec.cli.params import one_value_each
     from hybrid.run.writes import WriteError, check_not_input, make_folder
     from hybrid.sweeps.runner import check_pool, run_sweep
-    from hybrid.sweeps.spec import load_sweep
+    from hybrid.sweeps.spec import load_sweep, with_params
 
     check_pool(args.jobs, args.scheduler)
-    sweep = load_sweep(args.sweep)
+    sweep = with_params(load_sweep(args.sweep), one_value_each(args.set))
     out = Path(args.out) if args.out else Path("runs") / sweep.name
     check_not_input([(out / "results.csv", "--out"), (out / "results.csv.tmp", "--out")],
                     sweep.inputs())
@@ -292,13 +298,14 @@ def cmd_list(_args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from fsmspec.cli.params import one_value_each
     from hybrid.run.simulate import simulate
     from hybrid.scenario.loader import load_scenario
 
     ideal = None if args.ideal is None else {"all": True, "none": False}.get(
         args.ideal, args.ideal.split(","))
     sc = load_scenario(args.scenario, ideal).with_overrides(args.protocol, args.duration,
-                                                            args.seed)
+                                                            args.seed, one_value_each(args.set))
     out = Path(args.out) if args.out else Path("runs") / f"{sc.name}-seed{sc.seed}"
     prepare_run_folder(out, [Path(sc.file), Path(sc.protocol_file)])
     return finish_run(args, simulate(sc, interruptible=True), out)

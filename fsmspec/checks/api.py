@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import itertools
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from os import PathLike
 
 import networkx as nx
@@ -10,7 +11,7 @@ import networkx as nx
 from fsmspec.checks.compose.livelock import check_compositional_livelock
 from fsmspec.checks.compose.safety import applicability, check_compositional
 from fsmspec.checks.distributed import check_distributed
-from fsmspec.checks.liveness import check_livelock
+from fsmspec.checks.liveness import FAIRNESS, check_livelock
 from fsmspec.checks.report import SAFETY, CheckReport, CheckResult, resolve_properties
 from fsmspec.checks.stores import check_stored, refusal
 from fsmspec.checks.symmetry.livelock import check_livelock_reduced
@@ -23,7 +24,7 @@ from fsmspec.lang.envelope import (
     load_envelope,
 )
 from fsmspec.lang.model import Protocol
-from fsmspec.lang.parse import load_protocol
+from fsmspec.lang.parse import load_protocol, load_protocol_variants
 from fsmspec.semantics.clocks import require_time
 from fsmspec.semantics.network import Network, compile_network, require_machines
 from fsmspec.semantics.topology import build_topology
@@ -116,7 +117,7 @@ def not_bytes(option: str) -> Diagnostic:
 def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: bool = False,
                   compositional: bool = False, search: str = "bfs",
                   coverage: bool = False, store: str = "exact",
-                  distributed: bool = False) -> None:
+                  distributed: bool = False, fairness: str = "default") -> None:
     """Refuse combinations of the ways to check that cannot run together (a SpecError naming
     the command line's options, which are the keyword arguments of `check`)."""
     errors = []
@@ -162,6 +163,13 @@ def check_options(protocol: Protocol, properties: tuple[str, ...], symmetry: boo
                     f"--workers) runs the breadth-first search for deadlocks and invariants "
                     f"with the exact store; {option} runs in one process",
                     f"drop {option}, or --scheduler/--workers"))
+    if fairness not in FAIRNESS:
+        errors.append(Diagnostic("error", None, "--fairness", f"unknown fairness '{fairness}'",
+                                 f"expected one of {', '.join(FAIRNESS)}"))
+    elif fairness == "weak" and (symmetry or compositional):
+        errors.append(Diagnostic("error", None, "--fairness",
+                                 "--fairness weak runs the unreduced livelock search",
+                                 "drop --symmetry or --compositional"))
     if errors:
         raise SpecError(errors)
 
@@ -170,7 +178,8 @@ def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None 
                progress: Callable[[Stats], None] | None = None, symmetry: bool = False,
                compositional: bool = False, search: str = "bfs", coverage: bool = False,
                engine: str = "auto", store: str = "exact", scheduler=None,
-               workers: int | None = None) -> tuple[CheckReport, ...]:
+               workers: int | None = None, fairness: str = "default"
+               ) -> tuple[CheckReport, ...]:
     """One report for the safety properties asked for (deadlock, invariants: one search), then
     one for livelock if asked; a Ctrl-C in the first leaves the second unstarted."""
     safety = tuple(p for p in properties if p in SAFETY)
@@ -188,24 +197,28 @@ def run_checks(net: Network, properties: tuple[str, ...], limits: Limits | None 
             raise ValueError("the livelock search runs in one process")
         reports.append(check_compositional_livelock(net, limits, progress) if compositional
                        else check_livelock_reduced(net, limits, progress) if symmetry
-                       else check_livelock(net, limits, progress))
+                       else check_livelock(net, limits, progress, fairness=fairness))
     return tuple(reports)
 
 
 def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "ring",
           properties: str | Sequence[str] | None = None, *, vehicles: int | None = None,
-          time: str = "untimed", symmetry: bool = False, compositional: bool = False,
+          params: Mapping[str, int | float] | None = None, time: str = "untimed",
+          symmetry: bool = False, compositional: bool = False,
           search: str = "bfs", coverage: bool = False, limits: Limits | None = None,
           progress: Callable[[Stats], None] | None = None,
           engine: str = "auto", store: str = "exact", scheduler=None,
           workers: int | None = None,
-          envelope: TimingEnvelope | str | PathLike[str] | None = None) -> CheckResult:
+          envelope: TimingEnvelope | str | PathLike[str] | None = None,
+          fairness: str = "default") -> CheckResult:
     """Check `protocol` (a Protocol or a file's path) on `topology` (a graph, or what
     `fsmspec check --topology` takes, with `vehicles`) as `fsmspec check` does: the properties
     asked for, or everything the file declares (deadlock; its invariants; livelock when it
     has a progress state), under `time` ("untimed" or "discrete"), with the same options
     (`store`: "exact", "hashcompact" or "bitstate"; `scheduler`, `workers`: on a Dask
-    cluster; as `check_network` says).
+    cluster; as `check_network` says); `params` overrides parameters of the file's `params:`
+    section (`--set NAME=VALUE`); `fairness` is the livelock search's ("weak": a lost message
+    is no progress).
     `envelope` (discrete time only; a TimingEnvelope or an envelope file's path, as
     `--envelope`) replaces the declared input delays by its bounds (`apply_envelope`); a
     latency longer than the tick makes a verdict that holds inconclusive (`envelope_breach`).
@@ -215,15 +228,19 @@ def check(protocol: Protocol | str | PathLike[str], topology: nx.Graph | str = "
         'deadlock'
     """
     if not isinstance(protocol, Protocol):
-        protocol = load_protocol(protocol)
+        protocol = load_protocol(protocol, params)
+    elif params:
+        raise ValueError("params= overrides a protocol file's parameters: pass its path "
+                         "(or load_protocol(path, params))")
     protocol, breach = with_envelope(protocol, envelope, time)
     graph = topology if isinstance(topology, nx.Graph) else build_topology(topology, vehicles)
     asked = resolve_properties(properties, protocol, "properties")
     check_options(protocol, asked, symmetry, compositional, search, coverage, store,
-                  scheduler is not None or workers is not None)
+                  scheduler is not None or workers is not None, fairness)
     net = compile_network(protocol, graph, time)
     return CheckResult(run_checks(net, asked, limits, progress, symmetry, compositional,
-                                  search, coverage, engine, store, scheduler, workers),
+                                  search, coverage, engine, store, scheduler, workers,
+                                  fairness),
                        breach or "")
 
 
@@ -241,6 +258,28 @@ def with_envelope(protocol: Protocol, envelope: TimingEnvelope | str | PathLike[
     env = envelope if isinstance(envelope, TimingEnvelope) else load_envelope(envelope,
                                                                              protocol)
     return apply_envelope(protocol, env), latency_breach(protocol, env)
+
+
+def check_params(protocol: str | PathLike[str], params: Mapping[str, Iterable[int | float]],
+                 topology: nx.Graph | str = "ring",
+                 properties: str | Sequence[str] | None = None, *, vehicles: int | None = None,
+                 **options) -> list[tuple[dict[str, int | float], CheckResult]]:
+    """`fsmspec check FILE --set NAME=LO..HI ...` as data: `check` of the protocol file for
+    every combination of the parameter values in `params` (name → values), each as
+    (values, result), in the order of the command's table (the file is read once).
+
+        >>> from fsmspec import check_params
+        >>> [(v["T"], r.verdict) for v, r in check_params(
+        ...     "examples/protocols/request_timeout.yaml", {"T": [6, 7]}, "line", vehicles=2,
+        ...     properties="deadlock", time="discrete")]
+        [(6, 'violated'), (7, 'holds')]
+    """
+    names = list(params)
+    combos = [dict(zip(names, c, strict=True))
+              for c in itertools.product(*(list(params[n]) for n in names))]
+    protocols, _ = load_protocol_variants(protocol, combos)
+    return [(values, check(p, topology, properties, vehicles=vehicles, **options))
+            for values, p in zip(combos, protocols, strict=True)]
 
 
 def check_safety(protocol: Protocol, graph: nx.Graph, limits: Limits | None = None,

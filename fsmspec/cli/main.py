@@ -51,6 +51,13 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--topology", "-t", default="ring",
                    help="complete, ring, line, star, an edge list '0-1,1-2', or a YAML file "
                         "with 'edges: [[0, 1], ...]'; several, comma-separated names sweep")
+    c.add_argument("--set", action="append", default=None, metavar="NAME=VALUE",
+                   help="override a parameter of the protocol's 'params:' section; "
+                        "NAME=LO..HI[:STEP] or NAME=A,B,C sweeps it, and several --set "
+                        "check every combination (one verdict table)")
+    c.add_argument("--attr", action="append", default=None, metavar="V.NAME=VALUE",
+                   help="set attribute NAME of vehicle V (the protocol's 'attributes:'), as "
+                        "a topology file's 'vehicles:' does")
     c.add_argument("--max-states", type=at_least(int, 0), default=None,
                    help="stop after this many states")
     c.add_argument("--time-limit", type=at_least(float, 0.0), default=None,
@@ -69,6 +76,10 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--envelope", metavar="FILE", default=None,
                    help="with --time discrete: check under the input delays of an envelope "
                         "file (`hybrid envelope` writes one) instead of the declared ones")
+    c.add_argument("--fairness", choices=("default", "weak"), default="default",
+                   help="the livelock search's: default, a lost message counts as progress; "
+                        "weak, plain weak fairness (a cycle that loses messages forever is a "
+                        "livelock, as SPIN's -f -l finds)")
     c.add_argument("--coverage", action="store_true",
                    help="after a search that holds, also name the transitions no reachable "
                         "step takes (one more pass over the states)")

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from fsmspec.lang.expr import BOOL, INT, ExprError, Type
@@ -22,6 +23,7 @@ from fsmspec.lang.model import (
     Template,
     VarDecl,
 )
+from fsmspec.lang.params import parse_params, resolve, shown
 from fsmspec.lang.reader import IDENT, RESERVED, expr_location, is_int, reserved
 from fsmspec.lang.timing import check_multiple, parse_inputs, parse_time
 from fsmspec.lang.transitions import TransitionReader
@@ -30,9 +32,17 @@ from textio.yamlload import Node, load_yaml, no_gc, read_yaml_file
 
 _LABEL = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*\Z")  # invariant names
 MAX_LOCAL_STATES = 200_000
+MAX_CAPACITY = 255  # of a fifo queue: SPIN's largest channel
+MAX_CONTENTS = 1 << 16  # the contents a queue's tables list (every sequence of signals)
 
-TOP_KEYS = ("protocol", "description", "time", "signals", "channels", "inputs", "resources",
-            "templates", "invariants")
+
+def queue_contents(signals: int, capacity: int) -> int:
+    """How many contents a fifo queue of `capacity` over `signals` signals has (the empty one
+    included): the network tables each one (`fsmspec.semantics.network`)."""
+    return capacity + 1 if signals <= 1 else (signals ** (capacity + 1) - 1) // (signals - 1)
+
+TOP_KEYS = ("protocol", "description", "params", "attributes", "time", "signals", "channels",
+            "inputs", "resources", "templates", "invariants")
 INVARIANT_KEYS = ("expr", "description")
 CHANNEL_KEYS = ("kind", "capacity", "lossy", "description")
 TEMPLATE_KEYS = ("per", "description", "variables", "states", "transitions")
@@ -40,31 +50,55 @@ VAR_KEYS = ("type", "min", "max", "values", "init")
 STATE_KEYS = ("initial", "end", "progress", "timeout", "description")
 
 
-def load_protocol(path: str | Path) -> Protocol:
-    """Load and validate a protocol file; raises SpecError listing every error found."""
-    protocol, _ = load_protocol_with_warnings(path)
+Overrides = Mapping[str, int | float]  # parameter name → value (`params:`, `--set`)
+
+
+def load_protocol(path: str | Path, params: Overrides | None = None) -> Protocol:
+    """Load and validate a protocol file, its parameters overridden by `params`; raises
+    SpecError listing every error found."""
+    protocol, _ = load_protocol_with_warnings(path, params)
     return protocol
 
 
-def load_protocol_with_warnings(path: str | Path) -> tuple[Protocol, tuple]:
+def load_protocol_with_warnings(path: str | Path, params: Overrides | None = None
+                                ) -> tuple[Protocol, tuple]:
     out = Collector(str(path))
     root = read_yaml_file(path, out, "a protocol file")
-    return _finish(root, out, Path(path).stem)
+    return _finish(root, out, Path(path).stem, params)
 
 
-def parse_protocol_text(text: str, file: str = "<string>") -> tuple[Protocol, tuple]:
+def load_protocol_variants(path: str | Path, variants: Sequence[Overrides]
+                           ) -> tuple[list[Protocol], tuple]:
+    """The protocol once per set of parameter overrides (a `--set` sweep), the file read
+    and composed once; the warnings are those of the defaults."""
+    out = Collector(str(path))
+    root = read_yaml_file(path, out, "a protocol file")
+    protocols = []
+    warnings: tuple = ()
+    for k, v in enumerate(variants):
+        p, w = _finish(root, Collector(str(path)) if k else out, Path(path).stem, v)
+        protocols.append(p)
+        warnings = warnings if k else w
+    return protocols, warnings
+
+
+def parse_protocol_text(text: str, file: str = "<string>", params: Overrides | None = None
+                        ) -> tuple[Protocol, tuple]:
     """Parse protocol YAML from a string; returns the protocol and its warnings."""
     out = Collector(file)
     root = load_yaml(text, file, out)
-    return _finish(root, out, Path(file).stem)
+    return _finish(root, out, Path(file).stem, params)
 
 
-def _finish(root: Node | None, out: Collector, default_name: str) -> tuple[Protocol, tuple]:
+def _finish(root: Node | None, out: Collector, default_name: str,
+            params: Overrides | None = None) -> tuple[Protocol, tuple]:
     if root is None:
         out.raise_if_errors()
         raise SpecError(out.items)  # pragma: no cover - load_yaml always reports why
+    parser = _Parser(out, default_name)
+    parser.overrides = dict(params or {})
     with no_gc():  # a large file's objects, scanned by every collection as they grow
-        protocol = _Parser(out, default_name).protocol(root)
+        protocol = parser.protocol(root)
     out.raise_if_errors()
     assert protocol is not None
     return protocol, out.warnings
@@ -83,6 +117,9 @@ class _Parser(TransitionReader):
         if (n := root.get("protocol")) is not None:
             name = self.name(n, "protocol", "protocol") or name
         description = self.text(root.get("description"), "description")
+        self.params = parse_params(self, root.get("params"), self.overrides)
+        attributes = self.attributes(root.get("attributes"))
+        self.attribute_scope = {a.name: a.type for a in attributes}
         if root.get("signals") is None:
             self.err(root, "signals", "missing key 'signals'", "expected a list of signal names")
         self.signals = self.name_list(root.get("signals"), "signals", "signal")
@@ -112,10 +149,12 @@ class _Parser(TransitionReader):
             self.err(templates_node, "templates", "no templates declared",
                      "expected at least one machine template")
         self._usage_warnings(templates, root.get("signals"))
+        self.peer_warnings(templates)
         invariants = self.invariants(root.get("invariants"), templates)
         return Protocol(name, description, self.signals, tuple(self.channels.values()),
                         self.inputs, self.resources, tuple(templates), self.out.file,
-                        self.time, self.delays, invariants)
+                        self.time, self.delays, invariants, tuple(self.params.values()),
+                        attributes)
 
     def invariants(self, node: Node | None, templates: list[Template]
                    ) -> tuple[InvariantDecl, ...]:
@@ -123,7 +162,7 @@ class _Parser(TransitionReader):
         node = self.mapping(node, "invariants", "invariant name → expression")
         if node is None:
             return ()
-        ctx = Context.of(templates, self.resources, self.channels.values())
+        ctx = Context.of(templates, self.resources, self.channels.values(), self.constants)
         result = []
         for name, inode in node.value.items():
             path = f"invariants.{name}"
@@ -193,13 +232,20 @@ class _Parser(TransitionReader):
         if kind == "fifo":
             if cap_node is None:
                 self.err(node, path + ".capacity", "a fifo channel needs a 'capacity'",
-                         "expected an integer from 1 to 8")
+                         f"expected an integer from 1 to {MAX_CAPACITY}")
                 return None
-            capacity = cap_node.value
-            if not is_int(capacity) or not 1 <= capacity <= 8:
+            capacity = resolve(self, cap_node, ("int",))
+            if not is_int(capacity) or not 1 <= capacity <= MAX_CAPACITY:
                 self.err(cap_node, path + ".capacity",
-                         f"capacity must be an integer from 1 to 8, got {cap_node.show()}")
+                         f"capacity must be an integer from 1 to {MAX_CAPACITY}, got "
+                         f"{shown(self, cap_node, ('int',))}")
                 capacity = 1  # keep the channel, so its uses do not report it as unknown
+            elif (contents := queue_contents(len(self.signals), capacity)) > MAX_CONTENTS:
+                self.err(cap_node, path + ".capacity", f"a queue of {capacity} messages over "
+                         f"{len(self.signals)} signals has {contents:,} possible contents, "
+                         f"more than the {MAX_CONTENTS:,} that can be tabled",
+                         "use a smaller capacity, or fewer signals")
+                capacity = 1
         else:
             if cap_node is not None:
                 self.err(cap_node, path + ".capacity", "a rendezvous channel has no capacity",
@@ -230,7 +276,7 @@ class _Parser(TransitionReader):
                 per = per_node.value
         variables = self.variables(node.get("variables"), path + ".variables")
         states = self.states(node.get("states"), path + ".states", node)
-        scope: dict[str, Type] = {"self": INT, "degree": INT, "N": INT}
+        scope: dict[str, Type] = {"self": INT, "degree": INT, "N": INT, **self.attribute_scope}
         if per == "link":
             scope["peer"] = INT
         scope.update({v.name: v.type for v in variables})
@@ -250,6 +296,30 @@ class _Parser(TransitionReader):
         self._template_warnings(template, path)
         return template
 
+    def attributes(self, node: Node | None) -> tuple[VarDecl, ...]:
+        """`attributes: {NAME: {type, min, max, values, default}}`: per-vehicle constants,
+        declared as variables are (`default` for `init`), set per vehicle by the topology."""
+        node = self.mapping(node, "attributes", "attribute name → declaration")
+        if node is None:
+            return ()
+        renamed = {}
+        for name, anode in node.value.items():
+            if anode.is_map and "init" in anode.value:
+                self.err(anode.key_locs["init"], f"attributes.{name}",  # type: ignore[index]
+                         "unknown key 'init'", "an attribute has a 'default'")
+            if anode.is_map and "default" in anode.value:
+                value = {("init" if k == "default" else k): v for k, v in anode.value.items()}
+                locs = {("init" if k == "default" else k): v
+                        for k, v in (anode.key_locs or {}).items()}
+                anode = Node(value, anode.loc, locs)
+            renamed[name] = anode
+        decls = self.variables(Node(renamed, node.loc, node.key_locs), "attributes")
+        for d in decls:
+            if d.name in self.params:
+                self.err(d.loc, f"attributes.{d.name}",
+                         f"attribute '{d.name}' has the name of a parameter")
+        return decls
+
     def variables(self, node: Node | None, path: str) -> tuple[VarDecl, ...]:
         node = self.mapping(node, path, "variable name → declaration")
         if node is None:
@@ -261,6 +331,11 @@ class _Parser(TransitionReader):
             if not IDENT.match(vname) or vname in RESERVED:
                 self.err(kloc, vpath, f"invalid or reserved variable name '{quote(vname)}'",
                          reserved(vname))
+                continue
+            if vname in self.params or vname in self.attribute_scope:
+                what = "a parameter" if vname in self.params else "a vehicle attribute"
+                self.err(kloc, vpath, f"variable '{vname}' has the name of {what}",
+                         "rename one of them")
                 continue
             vnode = self.mapping(vnode, vpath, "variable declaration")
             if vnode is None:
@@ -340,13 +415,14 @@ class _Parser(TransitionReader):
             self.keys(snode, STATE_KEYS, spath)
             timeout = None
             if (tn := snode.get("timeout")) is not None:
-                if isinstance(tn.value, bool) or not isinstance(tn.value, int | float) \
-                        or not 0 < tn.value < math.inf:
-                    self.err(tn, spath + ".timeout",
-                             f"expected a positive duration in seconds, got {tn.show()}")
+                tv = resolve(self, tn)
+                if isinstance(tv, bool) or not isinstance(tv, int | float) \
+                        or not 0 < tv < math.inf:
+                    self.err(tn, spath + ".timeout", "expected a positive duration in "
+                             f"seconds, got {shown(self, tn)}", "or a parameter's name")
                     timeout = 1.0  # keeps its timeout transitions from reporting twice
                 else:
-                    timeout = float(tn.value)
+                    timeout = float(tv)
                     check_multiple(self, self.time, timeout, tn, spath + ".timeout", "timeout")
             states[sname] = StateDecl(
                 sname, self.flag(snode.get("initial"), spath + ".initial"),

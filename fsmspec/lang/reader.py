@@ -11,6 +11,7 @@ import keyword
 import re
 from collections.abc import Iterable
 
+from fsmspec.lang.expr import Type
 from fsmspec.lang.model import (
     ALL,
     ANY,
@@ -20,6 +21,7 @@ from fsmspec.lang.model import (
     SENDER,
     Channel,
     InputDelay,
+    ParamDecl,
     TimeDecl,
 )
 from textio.errors import Collector, Location, article, did_you_mean, quote
@@ -55,6 +57,15 @@ class Reader:
         self.delays: tuple[InputDelay, ...] = ()
         self.time: TimeDecl | None = None
         self.resources: tuple[str, ...] = ()
+        self.params: dict[str, ParamDecl] = {}
+        self.overrides: dict[str, object] = {}  # parameter values asked for (--set)
+        self.attribute_scope: dict[str, Type] = {}  # the vehicle attributes' types
+        self.peer_receives: list[tuple] = []  # per-link receives with `from` left out
+
+    @property
+    def constants(self) -> dict[str, int]:
+        """The integer parameters' values, by name (what expressions may read)."""
+        return {p.name: int(p.value) for p in self.params.values() if p.kind == "int"}
 
     # ---- helpers -------------------------------------------------------------------------
     def err(self, node: Node | Location | None, path: str, msg: str, hint: str = "") -> None:
