@@ -143,3 +143,29 @@ def test_a_run_stopped_at_its_start_still_opens(tmp_path: Path) -> None:
                  str(protocol), "--out", str(out)]) == 1
     attrs, text = status(chromium(tmp_path, (out / "animation.html").as_uri(), "--dump-dom"))
     assert attrs["errors"] == "0" and attrs["state"] == "ready", text
+
+
+@browser
+def test_clicking_an_event_tick_jumps_to_it(run: Path, tmp_path: Path) -> None:
+    """A click on a protocol step's tick pauses and shows that step's time (a script added to
+    a copy of the page clicks the fifth tick once the page has started)."""
+    page = tmp_path / "click.html"
+    text = (run / "animation.html").read_text(encoding="utf-8")
+    click = ("<script>window.addEventListener('load', () => "
+             "document.querySelectorAll('.tick')[4].click());</script>")
+    page.write_text(text.replace("</body>", click + "</body>", 1), encoding="utf-8")
+    dom = chromium(tmp_path, page.as_uri() + "#t=0&play=1", "--dump-dom")
+    attrs, shown = status(dom)
+    ticks = re.findall(r'<button class="tick[^"]*"[^>]*data-t="([^"]+)"', dom)
+    assert attrs["errors"] == "0" and attrs["state"] == "ready", shown
+    assert float(attrs["t"]) == pytest.approx(float(ticks[4]), abs=0.005) and float(ticks[4]) > 0
+
+
+@browser
+def test_play_advances_the_time(run: Path, tmp_path: Path) -> None:
+    """`#play=1&speed=20`: the page plays; after the virtual time budget it has moved on."""
+    dom = chromium(tmp_path, f"{(run / 'animation.html').as_uri()}#t=10&play=1&speed=20",
+                   "--dump-dom")
+    attrs, shown = status(dom)
+    assert attrs["errors"] == "0" and attrs["state"] == "playing", shown
+    assert float(attrs["t"]) > 10.0
