@@ -67,7 +67,7 @@ def chunk_budget(budget: int, seconds: float) -> int:
 
 
 @njit(cache=True, inline="always")
-def _mix(x) -> np.uint64:
+def mix(x) -> np.uint64:
     """splitmix64's finaliser: a bijection of the 64-bit words that scatters every input bit."""
     x ^= x >> np.uint64(30)
     x *= np.uint64(0xBF58476D1CE4E5B9)
@@ -81,17 +81,17 @@ _SEED = np.uint64(0x9E3779B97F4A7C15)
 
 @njit(cache=True, inline="always")
 def row_hash(row) -> np.uint64:
-    """The hash of a packed row: its little-endian 8-byte words chained through `_mix`. For a
+    """The hash of a packed row: its little-endian 8-byte words chained through `mix`. For a
     row of at most 8 bytes it is a bijection of the row."""
     h = _SEED
     w = np.uint64(0)
     for j in range(row.shape[0]):
         w |= np.uint64(row[j]) << np.uint64(8 * (j & 7))
         if j & 7 == 7:
-            h = _mix(h ^ w)
+            h = mix(h ^ w)
             w = np.uint64(0)
     if row.shape[0] & 7:
-        h = _mix(h ^ w)
+        h = mix(h ^ w)
     return h
 
 
@@ -242,13 +242,13 @@ def must_grow(n, margin, store, table) -> bool:
 def pack(row, bits, out) -> np.uint64:
     """Pack a row of small integers into bytes `out` as the layout `bits` (`slot_bits`) says,
     little-endian; returns `row_hash(out)`."""
-    if out.shape[0] <= 8:  # one word, so `row_hash(out)` is one `_mix` of it
+    if out.shape[0] <= 8:  # one word, so `row_hash(out)` is one `mix` of it
         w = np.uint64(0)
         for i in range(row.shape[0]):  # independent shifts: the loop vectorizes
             w |= np.uint64(row[i]) << np.uint64(bits[1, i])
         for j in range(out.shape[0]):
             out[j] = (w >> np.uint64(8 * j)) & np.uint64(255)
-        return _mix(_SEED ^ w)
+        return mix(_SEED ^ w)
     acc = np.uint64(0)
     fill = 0
     j = 0

@@ -53,6 +53,7 @@ from verify.fastbfs import (
     STATES,
     TRANSITIONS,
     VIOLATION,
+    mix,
     packed_row,
     packed_width,
     row_hash,
@@ -70,16 +71,6 @@ K_BITS = 3  # bits set per state in the bitstate table (SPIN's default, -k3)
 HC_BITS = 64
 HC_FILL_TENTHS = 7
 CHUNK = 8192
-
-
-@njit(cache=True, inline="always")
-def _mix(x) -> np.uint64:
-    """splitmix64's finaliser (the second, independent hash of the bitstate table)."""
-    x ^= x >> np.uint64(30)
-    x *= np.uint64(0xBF58476D1CE4E5B9)
-    x ^= x >> np.uint64(27)
-    x *= np.uint64(0x94D049BB133111EB)
-    return x ^ (x >> np.uint64(31))
 
 
 @njit(cache=True, inline="always")
@@ -107,7 +98,7 @@ def _bs_visit(table, h) -> bool:
     """Set the K_BITS bits of hash h (double hashing) in the bit table (uint64 words, a power
     of two of them); True when one was clear."""
     mask = np.uint64(table.shape[0] * 64 - 1)
-    step = _mix(h) | np.uint64(1)
+    step = mix(h) | np.uint64(1)
     new = False
     b = h
     for _ in range(K_BITS):
