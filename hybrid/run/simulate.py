@@ -103,11 +103,8 @@ class Simulation:
             sway_feedback=sc.sway_feedback, allocation=sc.allocation,
             navigation=sc.navigation, seed=sc.seed)
         self.form = Formation.build(cfg)
-        self.fs = self.form.initial_state(s0=[v.s0 for v in sc.vehicles])
-        self.fs.X[:, 3] = [v.speed for v in sc.vehicles]
-        self.form.start_navigation(self.fs)
-        # the thrusters hold the cruise thrust of each vehicle's own starting speed (not u_f's)
-        self.fs.TH = self.form.cruise_thrusters(self.fs.X)
+        self.fs = self.form.initial_state(s0=[v.s0 for v in sc.vehicles],
+                                          speed=[v.speed for v in sc.vehicles])
         self.bank = self.fs.bank
         self.rate = sc.consensus.nominal_rate
         self.rng = np.random.default_rng(sc.seed)
@@ -306,8 +303,7 @@ class Simulation:
         rec_own = np.full((m, n, n), np.nan)
         cur = self.current
         rec_vc = None if cur is None else np.zeros((m, 2))
-        filtered = fs.XN is not fs.X
-        rec_nav = np.zeros((m, n, 6)) if filtered else None
+        rec_nav = None if fs.noise is None else np.zeros((m, n, 6))
         link = form.A != 0.0
         r = 0
         violation = None
@@ -320,7 +316,7 @@ class Simulation:
                 self._boundary(t)
                 if k % every == 0:
                     rec_t[r], rec_X[r], rec_theta[r] = t, fs.X, self.theta
-                    rec_Z[r] = form.true_outputs(fs) if filtered else fs.Z
+                    rec_Z[r] = form.true_outputs(fs)
                     if rec_nav is not None:
                         rec_nav[r] = fs.XN
                     rec_est[r][link] = (bank.nbr + self.rate * t)[link]

@@ -43,10 +43,9 @@ from hybrid.vehicle.guidance import GuidanceParams, cross_track_error, guidance
 from hybrid.vehicle.navigation import (
     Navigation,
     NoiseStream,
-    initial_filter,
     navigation_rng,
     navigation_step,
-    start_estimate,
+    start_filter,
 )
 from hybrid.vehicle.paths import (
     SRS,
@@ -66,8 +65,8 @@ NZ = 10
 C_KV, C_KR, C_KPSI, C_KSURGE = range(4)
 # Entries of the global parameter vector G.
 (G_DT, G_UF, G_KU, G_KSN, G_UMIN, G_UMAX, G_FORM, G_DELTA, G_SIGMA, G_GMODE, G_WBACK,
- G_WAHEAD, G_ALLOC, G_VCX, G_VCY, G_EST, G_RATE, G_TH, G_LANEFF, G_NAV) = range(20)
-NG = 20
+ G_WAHEAD, G_ALLOC, G_VCX, G_VCY, G_EST, G_RATE, G_TH, G_LANEFF) = range(19)
+NG = 19
 _ALLOC = {"yaw_priority": ALLOC_YAW_PRIORITY, "clip": ALLOC_CLIP}
 NO_CURRENT = np.zeros((0, 2))  # formation_kernel's VC for a constant current
 NO_NOISE = np.zeros((0, 0, 0))  # formation_kernel's W with ideal navigation
@@ -111,7 +110,7 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
     time (possibly 0 steps). ``VC`` (m, 2): a time-varying ocean current, row ``k - k0`` held
     over step k (it must cover steps k0 .. k0 + n_steps - 1); empty (``NO_CURRENT``): the
     constant G[G_VCX], G[G_VCY]. Controllers and outputs read ``XN``, the navigation estimate
-    (hybrid.vehicle.navigation), the dynamics ``X``: with ideal navigation (G[G_NAV] 0) XN is
+    (hybrid.vehicle.navigation), the dynamics ``X``: with ideal navigation (``NQ`` empty) XN is
     X itself; otherwise every step runs the filters with sensor normals ``W[k - k0]``.
     """
     n = X.shape[0]
@@ -132,7 +131,7 @@ def formation_kernel(X: np.ndarray, Z: np.ndarray, P: np.ndarray, C: np.ndarray,
         if compute_triggers(est, own, A, Z[:, Z_SN], rate, t, th, trig) and stop_on_trigger:
             return 0
     varying = VC.shape[0] > 0
-    filtered = G[G_NAV] != 0.0
+    filtered = NQ.shape[0] > 0
     for k in range(n_steps):
         t = (k0 + k) * dt
         if varying:
@@ -263,7 +262,6 @@ class Formation:
         G[G_EST], G[G_RATE], G[G_TH] = ec.code, ec.rate, ec.th
         G[G_LANEFF] = float(config.lane_feedforward)
         nav = config.navigation
-        G[G_NAV] = float(nav is not None)
         NQ = np.zeros(0) if nav is None else nav.packed(config.dt)
         seg, meta = pack_paths(config.paths)
         return cls(config, pack_params(list(plist), n), C, G, seg, meta,
@@ -274,17 +272,20 @@ class Formation:
         return int(self.A.shape[0])
 
     def initial_state(self, X0: np.ndarray | None = None, s0: Sequence[float] | None = None,
-                      speed: float | None = None) -> FormationState:
-        """State at t = 0: given X0, or each vehicle on its lane at s0 (default 0) at speed."""
+                      speed: float | Sequence[float] | None = None) -> FormationState:
+        """State at t = 0: given X0, or each vehicle on its lane at s0 (default 0) at speed
+        (one for all or one each; default u_f). The thrusters hold each vehicle's cruise thrust
+        and the navigation estimate starts from the true state."""
         n = self.n
-        u0 = self.config.consensus.u_f if speed is None else speed
+        u = [self.config.consensus.u_f] * n if speed is None else \
+            [float(speed)] * n if isinstance(speed, float | int) else [float(v) for v in speed]
         Z = np.zeros((n, NZ))
         if X0 is None:
             X = np.zeros((n, 6))
             for i, p in enumerate(self.config.paths):
                 s = 0.0 if s0 is None else float(s0[i])
                 x, y, a, _ = p.pose(s)
-                X[i, :4] = (x, y, a, u0)
+                X[i, :4] = (x, y, a, u[i])
                 Z[i, Z_S] = s
         else:
             X = np.array(X0, dtype=float, copy=True)
@@ -293,21 +294,15 @@ class Formation:
         bank = EstimatorBank(self.config.estimators, self.A)
         state = FormationState(X, Z, bank, np.zeros((n, n + 3)), 0, self.config.dt,
                                self.cruise_thrusters(X))
-        self.start_navigation(state)
-        bank.initialize(state.S, 0.0)
-        return state
-
-    def start_navigation(self, state: FormationState) -> None:
-        """Start the navigation estimate from the true state (after X was set from outside
-        at t = 0) and refresh the outputs."""
         nav = self.config.navigation
         if nav is None:
             state.XN = state.X
         else:
-            state.NS = initial_filter(self.n, nav)
-            state.XN = start_estimate(state.X, state.NS, self.config.current)
-            state.noise = NoiseStream(self.n, navigation_rng(self.config.seed))
+            state.XN, state.NS = start_filter(state.X, nav, self.config.current)
+            state.noise = NoiseStream(n, navigation_rng(self.config.seed))
         self.refresh(state)
+        bank.initialize(state.S, 0.0)
+        return state
 
     def cruise_thrusters(self, X: np.ndarray) -> np.ndarray:
         """Thruster states of vehicles cruising straight at their surge X[:, 3] before t = 0."""

@@ -22,13 +22,14 @@ acoustic channel's draws are those of the same scenario with a constant current.
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
 
 from hybrid.numerics import jit
 
-CHUNK = 4096  # steps of current generated at a time (memory bounded for long runs)
+CHUNK = 4096  # steps generated at a time by a StepStream (memory bounded for long runs)
 
 
 @dataclass(frozen=True)
@@ -68,18 +69,18 @@ def current_rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
 
 
-class CurrentStream:
-    """The current step by step, generated in chunks: :meth:`window` gives the rows of steps
-    ``k .. k + n - 1`` (the same values whatever the windows asked for: one sequential draw)."""
+class StepStream(ABC):
+    """Per-step rows generated in chunks: :meth:`window` gives the rows of steps
+    ``k .. k + n - 1``, the same values whatever the windows asked for (one sequential draw;
+    skipped steps are drawn too). Subclasses say how the next rows are made (:meth:`more`)."""
 
-    def __init__(self, model: GaussMarkovCurrent, dt: float, rng: np.random.Generator) -> None:
-        self.model = model
-        self.rng = rng
-        self.a, self.b = model.coefficients(dt)
-        m = model.mean
-        first = rng.standard_normal(2)
-        self.buf = np.array([[m[0] + model.sigma * first[0], m[1] + model.sigma * first[1]]])
-        self.base = 0  # step index of buf[0]
+    def __init__(self, first: np.ndarray) -> None:
+        self.buf = first  # rows from step `base` on
+        self.base = 0
+
+    @abstractmethod
+    def more(self, count: int) -> np.ndarray:
+        """The ``count`` rows that follow ``self.buf``'s last."""
 
     def window(self, k: int, n: int) -> np.ndarray:
         """Rows for steps k .. k + n - 1 (k at or after the previous window's start)."""
@@ -87,14 +88,29 @@ class CurrentStream:
             raise ValueError(f"step {k} is before the stream's window at {self.base}")
         end = self.base + self.buf.shape[0]
         if k + n > end:
-            keep = self.buf[k - self.base:]
-            more = max(k + n - end, CHUNK)
-            noise = self.rng.standard_normal((more, 2))
-            new = np.empty((more, 2))
-            last = self.buf[-1]
-            m = self.model.mean
-            gauss_markov_fill(float(last[0]), float(last[1]), float(m[0]), float(m[1]),
-                              self.a, self.b, noise, new)
-            self.buf = np.concatenate([keep, new])
+            new = self.more(max(k + n - end, CHUNK))
+            self.buf = np.concatenate([self.buf, new])[k - self.base:]
             self.base = k
         return self.buf[k - self.base:k - self.base + n]
+
+
+class CurrentStream(StepStream):
+    """The current step by step, generated in chunks (:class:`StepStream`)."""
+
+    def __init__(self, model: GaussMarkovCurrent, dt: float, rng: np.random.Generator) -> None:
+        self.model = model
+        self.rng = rng
+        self.a, self.b = model.coefficients(dt)
+        m = model.mean
+        first = rng.standard_normal(2)
+        super().__init__(np.array([[m[0] + model.sigma * first[0],
+                                    m[1] + model.sigma * first[1]]]))
+
+    def more(self, count: int) -> np.ndarray:
+        noise = self.rng.standard_normal((count, 2))
+        new = np.empty((count, 2))
+        last = self.buf[-1]
+        m = self.model.mean
+        gauss_markov_fill(float(last[0]), float(last[1]), float(m[0]), float(m[1]),
+                          self.a, self.b, noise, new)
+        return new

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybrid.numerics import jit, wrap_angle
+from hybrid.vehicle.current import StepStream
 
-CHUNK = 4096  # steps of sensor noise drawn at a time
 NW = 6  # normals per vehicle and step: GNSS x, y; heading; yaw rate; DVL u, v
 # Columns of the filter state NS (n, NNS): the latest DVL sample (u, v over ground, body axes)
 # and gyro sample (r), the position variance (per axis) and the heading variance.
@@ -76,26 +76,22 @@ class Navigation:
         return q
 
 
-def initial_filter(n: int, nav: Navigation) -> np.ndarray:
-    """Filter states at t = 0: the variances of one sample of GNSS and AHRS (the samples are
-    set from the true state by :func:`start_estimate`)."""
-    ns = np.zeros((n, NNS))
-    ns[:, N_PP] = nav.gnss_sigma ** 2
-    ns[:, N_PH] = nav.heading_sigma ** 2
-    return ns
-
-
-def start_estimate(X: np.ndarray, NS: np.ndarray, current: tuple[float, float]) -> np.ndarray:
-    """The estimate at t = 0: the true state (the vehicle is initialised at launch), with the
-    held DVL and gyro samples taken from it (velocity over ground in body axes)."""
+def start_filter(X: np.ndarray, nav: Navigation,
+                 current: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The estimate XN and filter states NS at t = 0: the true state (the vehicle is
+    initialised at launch), the held DVL and gyro samples taken from it (velocity over ground
+    in body axes), and the variances of one GNSS and one AHRS sample."""
     XN = X.copy()
+    NS = np.zeros((X.shape[0], NNS))
+    NS[:, N_PP] = nav.gnss_sigma ** 2
+    NS[:, N_PH] = nav.heading_sigma ** 2
     for i in range(X.shape[0]):
         c, s = math.cos(X[i, 2]), math.sin(X[i, 2])
         NS[i, N_UM] = X[i, 3] + c * current[0] + s * current[1]
         NS[i, N_VM] = X[i, 4] - s * current[0] + c * current[1]
         NS[i, N_RM] = X[i, 5]
         XN[i, 3], XN[i, 4] = NS[i, N_UM], NS[i, N_VM]
-    return XN
+    return XN, NS
 
 
 @jit
@@ -147,24 +143,13 @@ def navigation_rng(seed: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
 
 
-class NoiseStream:
-    """Standard normals (steps, n, NW), drawn in chunks: :meth:`window` gives the rows of steps
-    ``k .. k + m - 1`` (the same values whatever the windows asked for: one sequential draw)."""
+class NoiseStream(StepStream):
+    """Standard normals (steps, n, NW), drawn in chunks (:class:`StepStream`)."""
 
     def __init__(self, n: int, rng: np.random.Generator) -> None:
         self.n = n
         self.rng = rng
-        self.buf = np.zeros((0, n, NW))
-        self.base = 0  # step index of buf[0]
+        super().__init__(np.zeros((0, n, NW)))
 
-    def window(self, k: int, m: int) -> np.ndarray:
-        """Rows for steps k .. k + m - 1 (k at or after the previous window's start)."""
-        if k < self.base:
-            raise ValueError(f"step {k} is before the stream's window at {self.base}")
-        end = self.base + self.buf.shape[0]
-        if k + m > end:
-            more = max(k + m - end, CHUNK)  # rows from `end` on: skipped steps are drawn too
-            new = self.rng.standard_normal((more, self.n, NW))
-            self.buf = np.concatenate([self.buf, new])[k - self.base:]
-            self.base = k
-        return self.buf[k - self.base:k - self.base + m]
+    def more(self, count: int) -> np.ndarray:
+        return self.rng.standard_normal((count, self.n, NW))
